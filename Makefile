@@ -1,0 +1,42 @@
+# shaker — the two commands that matter: `make demo` and `make test`.
+SHELL := /bin/bash
+CARGO ?= cargo
+APT_PKGS := build-essential pkg-config libhdf5-dev hdf5-tools
+TEST_PKGS := lammps liggghts openmpi-bin
+PY_PKGS := numpy scipy h5py
+
+.PHONY: all build deps deps-test demo test lint bench clean
+
+all: build
+
+# Install what is missing, and only that (Debian packages via apt-get).
+deps:
+	@missing=""; for p in $(APT_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then echo "installing:$$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; fi
+
+deps-test: deps
+	@missing=""; for p in $(TEST_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then echo "installing:$$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; fi
+	@python3 -c "import numpy, scipy, h5py" 2>/dev/null || python3 -m pip install -q $(PY_PKGS) || echo "warning: numpy/scipy/h5py unavailable: their comparison tests are skipped"
+
+build: deps
+	$(CARGO) build --release
+
+demo: build
+	./target/release/shaker config check workflows/demo.toml
+	./target/release/shaker demo workflows/demo.toml
+
+lint: deps
+	$(CARGO) fmt --check
+	$(CARGO) clippy --all-targets -- -D warnings
+
+test: deps-test lint
+	$(CARGO) test --release
+
+bench: deps-test
+	$(CARGO) bench
+
+clean:
+	$(CARGO) clean

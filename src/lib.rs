@@ -1,0 +1,9 @@
+//! shaker: a dense vibrofluidized granular bed in a shaken cylinder with a conical floor,
+//! after Plati & Puglisi, "Slow time scales in a dense vibrofluidized granular material".
+//!
+//! The library behind the `shaker` binary; modules follow the data flow of
+//! `shared/spec/architecture.md`.
+
+pub mod config;
+pub mod store;
+pub mod cli;
