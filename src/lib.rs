@@ -7,3 +7,5 @@
 pub mod config;
 pub mod store;
 pub mod cli;
+pub mod engine;
+pub mod series;

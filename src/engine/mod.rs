@@ -1,0 +1,45 @@
+//! Engines: one trait, one implementation per engine (native DEM, LAMMPS, LIGGGHTS). An engine
+//! runs one sweep point in its own directory and leaves `series.h5` there (written atomically),
+//! holding at least /series/omega and /series/omega_i (and /series/blade with a blade), with
+//! provenance naming the engine and its version.
+
+use crate::config::{EngineKind, Engines, LoadedWorkflow, Point};
+use std::path::{Path, PathBuf};
+
+/// File name of an engine's series output inside a point directory.
+pub const SERIES_FILE: &str = "series.h5";
+
+/// Options of one run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Show a progress bar (only when stderr is a terminal).
+    pub progress: bool,
+    /// Continue from the newest restart/checkpoint in the directory when there is one.
+    pub resume: bool,
+}
+
+/// What a finished run left behind.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// The series file (`<dir>/series.h5`).
+    pub series_file: PathBuf,
+    /// Engine name and version as recorded in the provenance.
+    pub engine: String,
+    pub engine_version: String,
+}
+
+/// A simulation engine.
+pub trait Engine {
+    /// Short name (`native`, `lammps`, `liggghts`).
+    fn name(&self) -> &'static str;
+    /// Version string of the engine (binary's own for external engines).
+    fn version(&self) -> anyhow::Result<String>;
+    /// Run `point` of `workflow` in `dir` (created if needed) and write `dir/series.h5`.
+    fn run(&self, workflow: &LoadedWorkflow, point: &Point, dir: &Path, opts: &RunOptions) -> anyhow::Result<RunOutput>;
+}
+
+/// The engine of a kind, configured with the binaries of `[engines]`.
+pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn Engine>> {
+    let _ = engines;
+    anyhow::bail!("the {} engine is not available in this build yet", kind.name())
+}
