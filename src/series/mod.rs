@@ -1,8 +1,7 @@
 //! Time series of the collective rotation: Omega(t), Omega_I(t), blade omega(t), Theta(t) and
 //! the forward moving average Omega_s (physics.md section 2).
 
-/// Rule for grains on the axis: a grain with x^2 + y^2 below `AXIS_R2_MIN` (in units of the
-/// squared grain diameter... here absolute [m^2]) contributes zero to the paper's Omega and is
+/// Rule for grains on the axis: a grain with x^2 + y^2 below `AXIS_R2_MIN` [m^2] contributes zero to the paper's Omega and is
 /// still counted in N. Its angular velocity about the axis is undefined (0/0); counting it as
 /// zero keeps Omega finite and unbiased for a bed rotating rigidly (such a grain carries no
 /// angular momentum either). LAMMPS decks use the same rule through the same threshold.
