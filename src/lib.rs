@@ -4,8 +4,8 @@
 //! The library behind the `shaker` binary; modules follow the data flow of
 //! `shared/spec/architecture.md`.
 
-pub mod config;
-pub mod store;
 pub mod cli;
+pub mod config;
 pub mod engine;
 pub mod series;
+pub mod store;

@@ -40,8 +40,17 @@ pub fn run(c: ConfigCmd) -> anyhow::Result<()> {
         }
         ConfigCmd::Show { file, point } => {
             let w = config::load(&file)?;
-            for p in w.points()?.iter().filter(|p| point.as_ref().is_none_or(|id| *id == p.id)) {
-                println!("# point {}  (seed {}, config hash {})", p.id, p.seed, p.config_hash());
+            for p in w
+                .points()?
+                .iter()
+                .filter(|p| point.as_ref().is_none_or(|id| *id == p.id))
+            {
+                println!(
+                    "# point {}  (seed {}, config hash {})",
+                    p.id,
+                    p.seed,
+                    p.config_hash()
+                );
                 println!("{}", p.to_toml());
                 let derived = toml::to_string_pretty(&p.derived())?;
                 println!("[derived]\n{derived}");

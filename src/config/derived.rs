@@ -112,7 +112,12 @@ impl Derived {
         let blade = &sys.blade;
         let blade_inertia = blade.enabled.then(|| {
             blade.inertia.unwrap_or_else(|| {
-                plate_inertia(blade.density.unwrap_or(0.0), blade.length, blade.thickness, blade.height)
+                plate_inertia(
+                    blade.density.unwrap_or(0.0),
+                    blade.length,
+                    blade.thickness,
+                    blade.height,
+                )
             })
         });
         Self {

@@ -62,7 +62,14 @@ impl LoadedWorkflow {
         let (line, column) = locate::key_span(&self.source, parts)
             .map(|s| line_col(&self.source, s.start))
             .unwrap_or((0, 0));
-        ConfigError { file: self.path.clone(), line, column, field: field.to_string(), kind, message }
+        ConfigError {
+            file: self.path.clone(),
+            line,
+            column,
+            field: field.to_string(),
+            kind,
+            message,
+        }
     }
 
     /// Expand the sweep into points and validate each; the first error found is returned.
@@ -93,7 +100,11 @@ pub fn load(path: &Path) -> Result<LoadedWorkflow, ConfigError> {
 pub fn parse(path: &Path, source: String) -> Result<LoadedWorkflow, ConfigError> {
     let workflow: Workflow =
         toml::from_str(&source).map_err(|e| validate::from_toml_error(path, &source, &e))?;
-    let loaded = LoadedWorkflow { path: path.to_path_buf(), source, workflow };
+    let loaded = LoadedWorkflow {
+        path: path.to_path_buf(),
+        source,
+        workflow,
+    };
     validate::workflow(&loaded)?;
     Ok(loaded)
 }

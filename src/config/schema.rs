@@ -33,7 +33,10 @@ pub struct WorkflowMeta {
 
 impl Default for WorkflowMeta {
     fn default() -> Self {
-        Self { name: "shaker".into(), workspace: "runs/shaker".into() }
+        Self {
+            name: "shaker".into(),
+            workspace: "runs/shaker".into(),
+        }
     }
 }
 
@@ -221,7 +224,11 @@ pub struct Drive {
 
 impl Default for Drive {
     fn default() -> Self {
-        Self { frequency: 200.0, gamma: OneOrMany::One(39.8), frame: Frame::Container }
+        Self {
+            frequency: 200.0,
+            gamma: OneOrMany::One(39.8),
+            frame: Frame::Container,
+        }
     }
 }
 
@@ -298,7 +305,11 @@ pub struct Engines {
 
 impl Default for Engines {
     fn default() -> Self {
-        Self { lammps: "lmp".into(), liggghts: "liggghts".into(), mpirun: "mpirun".into() }
+        Self {
+            lammps: "lmp".into(),
+            liggghts: "liggghts".into(),
+            mpirun: "mpirun".into(),
+        }
     }
 }
 
@@ -402,6 +413,9 @@ pub struct Sweep {
 
 impl Default for Sweep {
     fn default() -> Self {
-        Self { mode: SweepMode::Product, axes: Default::default() }
+        Self {
+            mode: SweepMode::Product,
+            axes: Default::default(),
+        }
     }
 }

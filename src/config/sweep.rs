@@ -63,7 +63,13 @@ fn value_label(v: &toml::Value) -> String {
 
 fn sanitize(s: &str) -> String {
     s.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
@@ -103,8 +109,15 @@ fn optional_leaf(path: &str) -> bool {
 /// Expand the sweep of a loaded workflow into points (not yet physically validated).
 pub fn resolve(w: &LoadedWorkflow) -> Result<Vec<Point>, ConfigError> {
     let wf = &w.workflow;
-    let mut axes: Vec<(String, Vec<toml::Value>)> =
-        vec![("gamma".into(), wf.drive.gamma.values().into_iter().map(toml::Value::Float).collect())];
+    let mut axes: Vec<(String, Vec<toml::Value>)> = vec![(
+        "gamma".into(),
+        wf.drive
+            .gamma
+            .values()
+            .into_iter()
+            .map(toml::Value::Float)
+            .collect(),
+    )];
     for (k, v) in &wf.sweep.axes {
         if k == "drive.gamma" {
             return Err(w.error_at_path(
@@ -147,15 +160,28 @@ pub fn resolve(w: &LoadedWorkflow) -> Result<Vec<Point>, ConfigError> {
             let n = if n == 1 { extra_len } else { n };
             for (k, vals) in &axes {
                 if vals.len() != n && vals.len() != 1 {
-                    let field = if k == "gamma" { "drive.gamma".to_string() } else { format!("sweep.axes.{k}") };
+                    let field = if k == "gamma" {
+                        "drive.gamma".to_string()
+                    } else {
+                        format!("sweep.axes.{k}")
+                    };
                     return Err(w.error_at(
                         &field,
                         ErrorKind::Physics,
-                        format!("zipped sweep axes must have one length: this one has {} values, others {n}", vals.len()),
+                        format!(
+                            "zipped sweep axes must have one length: this one has {} values, others {n}",
+                            vals.len()
+                        ),
                     ));
                 }
             }
-            (0..n).map(|i| axes.iter().map(|(_, v)| if v.len() == 1 { 0 } else { i }).collect()).collect()
+            (0..n)
+                .map(|i| {
+                    axes.iter()
+                        .map(|(_, v)| if v.len() == 1 { 0 } else { i })
+                        .collect()
+                })
+                .collect()
         }
     };
     let base = toml::Value::try_from(wf).expect("workflow serialises");
@@ -167,7 +193,11 @@ pub fn resolve(w: &LoadedWorkflow) -> Result<Vec<Point>, ConfigError> {
         let mut gamma = 0.0;
         for ((name, vals), &i) in axes.iter().zip(&combo) {
             let v = vals[i].clone();
-            let path = if name == "gamma" { "drive.gamma".to_string() } else { name.clone() };
+            let path = if name == "gamma" {
+                "drive.gamma".to_string()
+            } else {
+                name.clone()
+            };
             if name == "gamma" {
                 gamma = v.as_float().unwrap_or(0.0);
             }
@@ -195,7 +225,13 @@ pub fn resolve(w: &LoadedWorkflow) -> Result<Vec<Point>, ConfigError> {
         let seed = point_seed(config.run.seed, &id);
         let mut config = config;
         config.drive.gamma = OneOrMany::One(gamma);
-        points.push(Point { id, gamma, params, config, seed });
+        points.push(Point {
+            id,
+            gamma,
+            params,
+            config,
+            seed,
+        });
     }
     let mut seen = std::collections::HashSet::new();
     for p in &points {

@@ -18,7 +18,10 @@ pub const MODELS: &[&str] = &["ou", "two-ou", "tracer3", "itinerant", "baldovin"
 pub fn from_toml_error(path: &Path, src: &str, e: &toml::de::Error) -> ConfigError {
     let msg = e.message().trim().to_string();
     let (line, column) = e.span().map(|s| line_col(src, s.start)).unwrap_or((0, 0));
-    let field = e.span().and_then(|s| locate::path_at(src, s.start)).unwrap_or_default();
+    let field = e
+        .span()
+        .and_then(|s| locate::path_at(src, s.start))
+        .unwrap_or_default();
     let (kind, message) = if let Some(rest) = msg.strip_prefix("unknown field ") {
         let names: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
         let unknown = names.first().copied().unwrap_or("");
@@ -34,17 +37,37 @@ pub fn from_toml_error(path: &Path, src: &str, e: &toml::de::Error) -> ConfigErr
         };
         (
             ErrorKind::UnknownKey,
-            format!("unknown key `{unknown}`{hint} (valid keys here: {})", valid.join(", ")),
+            format!(
+                "unknown key `{unknown}`{hint} (valid keys here: {})",
+                valid.join(", ")
+            ),
         )
-    } else if e.span().is_some() && (msg.starts_with("invalid type") || msg.starts_with("unknown variant") || msg.contains("did not match any variant") || msg.starts_with("invalid value")) {
+    } else if e.span().is_some()
+        && (msg.starts_with("invalid type")
+            || msg.starts_with("unknown variant")
+            || msg.contains("did not match any variant")
+            || msg.starts_with("invalid value"))
+    {
         (ErrorKind::Type, msg)
     } else {
         (ErrorKind::Syntax, msg)
     };
-    ConfigError { file: path.to_path_buf(), line, column, field, kind, message }
+    ConfigError {
+        file: path.to_path_buf(),
+        line,
+        column,
+        field,
+        kind,
+        message,
+    }
 }
 
-fn check(w: &LoadedWorkflow, ok: bool, field: &str, message: impl FnOnce() -> String) -> Result<(), ConfigError> {
+fn check(
+    w: &LoadedWorkflow,
+    ok: bool,
+    field: &str,
+    message: impl FnOnce() -> String,
+) -> Result<(), ConfigError> {
     if ok {
         Ok(())
     } else {
@@ -53,7 +76,9 @@ fn check(w: &LoadedWorkflow, ok: bool, field: &str, message: impl FnOnce() -> St
 }
 
 fn positive(w: &LoadedWorkflow, v: f64, field: &str, what: &str) -> Result<(), ConfigError> {
-    check(w, v.is_finite() && v > 0.0, field, || format!("{what} must be positive and finite, got {v}"))
+    check(w, v.is_finite() && v > 0.0, field, || {
+        format!("{what} must be positive and finite, got {v}")
+    })
 }
 
 /// Checks that do not depend on the sweep point.
@@ -62,27 +87,62 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
     let name = &wf.workflow.name;
     check(
         w,
-        !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_'),
+        !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_'),
         "workflow.name",
         || format!("the name `{name}` may hold only letters, digits, `-` and `_`"),
     )?;
     let g = &wf.system.grains;
-    positive(w, g.diameter, "system.grains.diameter", "the grain diameter")?;
+    positive(
+        w,
+        g.diameter,
+        "system.grains.diameter",
+        "the grain diameter",
+    )?;
     positive(w, g.density, "system.grains.density", "the grain density")?;
-    positive(w, g.young_modulus, "system.grains.young_modulus", "the Young modulus")?;
-    check(w, (0.0..0.5).contains(&g.poisson_ratio), "system.grains.poisson_ratio", || {
-        format!("the Poisson ratio must lie in [0, 0.5), got {}", g.poisson_ratio)
-    })?;
-    check(w, g.restitution > 0.0 && g.restitution <= 1.0, "system.grains.restitution", || {
-        format!("the restitution coefficient must lie in (0, 1], got {}", g.restitution)
-    })?;
-    check(w, g.friction >= 0.0 && g.friction.is_finite(), "system.grains.friction", || {
-        format!("the friction coefficient must be >= 0, got {}", g.friction)
-    })?;
+    positive(
+        w,
+        g.young_modulus,
+        "system.grains.young_modulus",
+        "the Young modulus",
+    )?;
+    check(
+        w,
+        (0.0..0.5).contains(&g.poisson_ratio),
+        "system.grains.poisson_ratio",
+        || {
+            format!(
+                "the Poisson ratio must lie in [0, 0.5), got {}",
+                g.poisson_ratio
+            )
+        },
+    )?;
+    check(
+        w,
+        g.restitution > 0.0 && g.restitution <= 1.0,
+        "system.grains.restitution",
+        || {
+            format!(
+                "the restitution coefficient must lie in (0, 1], got {}",
+                g.restitution
+            )
+        },
+    )?;
+    check(
+        w,
+        g.friction >= 0.0 && g.friction.is_finite(),
+        "system.grains.friction",
+        || format!("the friction coefficient must be >= 0, got {}", g.friction),
+    )?;
     if let Some(mu) = g.wall_friction {
-        check(w, mu >= 0.0 && mu.is_finite(), "system.grains.wall_friction", || {
-            format!("the wall friction coefficient must be >= 0, got {mu}")
-        })?;
+        check(
+            w,
+            mu >= 0.0 && mu.is_finite(),
+            "system.grains.wall_friction",
+            || format!("the wall friction coefficient must be >= 0, got {mu}"),
+        )?;
     }
     match (g.damping, g.viscoelastic_eta) {
         (Damping::Viscoelastic, None) => {
@@ -92,11 +152,12 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
                 "`damping = \"viscoelastic\"` needs `viscoelastic_eta` (eta_n0 in 1/(m s))".into(),
             ))
         }
-        (Damping::Viscoelastic, Some(eta)) => {
-            check(w, eta >= 0.0 && eta.is_finite(), "system.grains.viscoelastic_eta", || {
-                format!("eta_n0 must be >= 0, got {eta}")
-            })?
-        }
+        (Damping::Viscoelastic, Some(eta)) => check(
+            w,
+            eta >= 0.0 && eta.is_finite(),
+            "system.grains.viscoelastic_eta",
+            || format!("eta_n0 must be >= 0, got {eta}"),
+        )?,
         (_, Some(_)) => {
             return Err(w.error_at(
                 "system.grains.viscoelastic_eta",
@@ -108,36 +169,95 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
     }
 
     let c = &wf.system.container;
-    positive(w, c.radius, "system.container.radius", "the container radius")?;
-    check(w, c.radius > 2.0 * g.diameter, "system.container.radius", || {
-        format!("the container radius {} m must exceed two grain diameters ({} m)", c.radius, 2.0 * g.diameter)
-    })?;
-    positive(w, c.height, "system.container.height", "the container height")?;
-    if c.orientation != Orientation::Flat {
-        positive(w, c.cone_apex_height, "system.container.cone_apex_height", "the cone height")?;
-        check(w, c.cone_apex_height < c.height, "system.container.cone_apex_height", || {
-            format!("the cone height {} m must be below the lid ({} m)", c.cone_apex_height, c.height)
-        })?;
-        check(w, c.cap_radius >= 0.5 * g.diameter, "system.container.cap_radius", || {
+    positive(
+        w,
+        c.radius,
+        "system.container.radius",
+        "the container radius",
+    )?;
+    check(
+        w,
+        c.radius > 2.0 * g.diameter,
+        "system.container.radius",
+        || {
             format!(
+                "the container radius {} m must exceed two grain diameters ({} m)",
+                c.radius,
+                2.0 * g.diameter
+            )
+        },
+    )?;
+    positive(
+        w,
+        c.height,
+        "system.container.height",
+        "the container height",
+    )?;
+    if c.orientation != Orientation::Flat {
+        positive(
+            w,
+            c.cone_apex_height,
+            "system.container.cone_apex_height",
+            "the cone height",
+        )?;
+        check(
+            w,
+            c.cone_apex_height < c.height,
+            "system.container.cone_apex_height",
+            || {
+                format!(
+                    "the cone height {} m must be below the lid ({} m)",
+                    c.cone_apex_height, c.height
+                )
+            },
+        )?;
+        check(
+            w,
+            c.cap_radius >= 0.5 * g.diameter,
+            "system.container.cap_radius",
+            || {
+                format!(
                 "the cap radius {} m is below the grain radius {} m: LAMMPS gives NaN or lost grains at a sharp apex (PITFALLS item 3)",
                 c.cap_radius,
                 0.5 * g.diameter
             )
-        })?;
-        check(w, c.cap_radius < c.radius, "system.container.cap_radius", || {
-            format!("the cap radius {} m must be below the container radius {} m", c.cap_radius, c.radius)
-        })?;
+            },
+        )?;
+        check(
+            w,
+            c.cap_radius < c.radius,
+            "system.container.cap_radius",
+            || {
+                format!(
+                    "the cap radius {} m must be below the container radius {} m",
+                    c.cap_radius, c.radius
+                )
+            },
+        )?;
     }
 
     let b = &wf.system.blade;
     if b.enabled {
         positive(w, b.length, "system.blade.length", "the blade length")?;
-        positive(w, b.thickness, "system.blade.thickness", "the blade thickness")?;
+        positive(
+            w,
+            b.thickness,
+            "system.blade.thickness",
+            "the blade thickness",
+        )?;
         positive(w, b.height, "system.blade.height", "the blade height")?;
-        check(w, b.length < 2.0 * (c.radius - g.diameter), "system.blade.length", || {
-            format!("the blade ({} m tip to tip) must clear the side wall by a grain diameter (at most {} m)", b.length, 2.0 * (c.radius - g.diameter))
-        })?;
+        check(
+            w,
+            b.length < 2.0 * (c.radius - g.diameter),
+            "system.blade.length",
+            || {
+                format!(
+                "the blade ({} m tip to tip) must clear the side wall by a grain diameter (at most {} m)",
+                b.length,
+                2.0 * (c.radius - g.diameter)
+            )
+            },
+        )?;
         match (b.inertia, b.density) {
             (Some(_), Some(_)) => {
                 return Err(w.error_at(
@@ -158,36 +278,71 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
         }
         let top = super::floor_top(c) + b.clearance + b.height;
         check(w, top < c.height, "system.blade.height", || {
-            format!("the blade's top at {top} m is above the lid at {} m", c.height)
+            format!(
+                "the blade's top at {top} m is above the lid at {} m",
+                c.height
+            )
         })?;
     }
 
-    positive(w, wf.drive.frequency, "drive.frequency", "the shaking frequency")?;
+    positive(
+        w,
+        wf.drive.frequency,
+        "drive.frequency",
+        "the shaking frequency",
+    )?;
     for gamma in wf.drive.gamma.values() {
-        check(w, gamma.is_finite() && gamma >= 0.0, "drive.gamma", || format!("Gamma must be >= 0, got {gamma}"))?;
+        check(w, gamma.is_finite() && gamma >= 0.0, "drive.gamma", || {
+            format!("Gamma must be >= 0, got {gamma}")
+        })?;
     }
-    check(w, !wf.drive.gamma.values().is_empty(), "drive.gamma", || "the Gamma list is empty".into())?;
+    check(
+        w,
+        !wf.drive.gamma.values().is_empty(),
+        "drive.gamma",
+        || "the Gamma list is empty".into(),
+    )?;
 
     let r = &wf.run;
-    check(w, r.n_grains >= 1, "run.n_grains", || "at least one grain is needed".into())?;
+    check(w, r.n_grains >= 1, "run.n_grains", || {
+        "at least one grain is needed".into()
+    })?;
     if let Some(dt) = r.timestep {
         positive(w, dt, "run.timestep", "the time step")?;
     }
-    check(w, r.settle_time >= 0.0 && r.settle_time.is_finite(), "run.settle_time", || {
-        format!("the settling time must be >= 0, got {}", r.settle_time)
-    })?;
+    check(
+        w,
+        r.settle_time >= 0.0 && r.settle_time.is_finite(),
+        "run.settle_time",
+        || format!("the settling time must be >= 0, got {}", r.settle_time),
+    )?;
     positive(w, r.run_time, "run.run_time", "the run time")?;
-    positive(w, r.output_interval, "run.output_interval", "the output interval")?;
-    check(w, r.output_interval <= r.run_time, "run.output_interval", || {
-        format!("the output interval {} s exceeds the run time {} s", r.output_interval, r.run_time)
-    })?;
+    positive(
+        w,
+        r.output_interval,
+        "run.output_interval",
+        "the output interval",
+    )?;
+    check(
+        w,
+        r.output_interval <= r.run_time,
+        "run.output_interval",
+        || {
+            format!(
+                "the output interval {} s exceeds the run time {} s",
+                r.output_interval, r.run_time
+            )
+        },
+    )?;
     if let Some(v) = r.dump_interval {
         positive(w, v, "run.dump_interval", "the dump interval")?;
     }
     if let Some(v) = r.restart_interval {
         positive(w, v, "run.restart_interval", "the restart interval")?;
     }
-    check(w, r.mpi_ranks >= 1, "run.mpi_ranks", || "at least one rank is needed".into())?;
+    check(w, r.mpi_ranks >= 1, "run.mpi_ranks", || {
+        "at least one rank is needed".into()
+    })?;
 
     let a = &wf.analysis;
     for s in &a.series {
@@ -195,23 +350,51 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
             format!("unknown series `{s}` (known: {})", SERIES.join(", "))
         })?;
     }
-    check(w, a.nperseg >= 8, "analysis.nperseg", || format!("a Welch segment needs at least 8 samples, got {}", a.nperseg))?;
-    check(w, (0.0..1.0).contains(&a.overlap), "analysis.overlap", || format!("the overlap must lie in [0, 1), got {}", a.overlap))?;
-    check(w, a.log_bins >= 1, "analysis.log_bins", || "at least one log bin is needed".into())?;
+    check(w, a.nperseg >= 8, "analysis.nperseg", || {
+        format!(
+            "a Welch segment needs at least 8 samples, got {}",
+            a.nperseg
+        )
+    })?;
+    check(
+        w,
+        (0.0..1.0).contains(&a.overlap),
+        "analysis.overlap",
+        || format!("the overlap must lie in [0, 1), got {}", a.overlap),
+    )?;
+    check(w, a.log_bins >= 1, "analysis.log_bins", || {
+        "at least one log bin is needed".into()
+    })?;
     for &t in &a.tau_f {
         positive(w, t, "analysis.tau_f", "a filter window tau_f")?;
     }
 
     let f = &wf.fit;
     for m in &f.models {
-        check(w, MODELS.contains(&m.as_str()), "fit.models", || format!("unknown model `{m}` (known: {})", MODELS.join(", ")))?;
+        check(w, MODELS.contains(&m.as_str()), "fit.models", || {
+            format!("unknown model `{m}` (known: {})", MODELS.join(", "))
+        })?;
     }
-    check(w, f.fmin >= 0.0 && f.fmin.is_finite(), "fit.fmin", || format!("fmin must be >= 0, got {}", f.fmin))?;
+    check(w, f.fmin >= 0.0 && f.fmin.is_finite(), "fit.fmin", || {
+        format!("fmin must be >= 0, got {}", f.fmin)
+    })?;
     if let Some(fmax) = f.fmax {
-        check(w, fmax > f.fmin, "fit.fmax", || format!("fmax {fmax} Hz must exceed fmin {} Hz", f.fmin))?;
+        check(w, fmax > f.fmin, "fit.fmax", || {
+            format!("fmax {fmax} Hz must exceed fmin {} Hz", f.fmin)
+        })?;
     }
     for band in &f.exclude {
-        check(w, band[0] < band[1] && band[0] >= 0.0, "fit.exclude", || format!("an excluded band [{}, {}] needs 0 <= lo < hi", band[0], band[1]))?;
+        check(
+            w,
+            band[0] < band[1] && band[0] >= 0.0,
+            "fit.exclude",
+            || {
+                format!(
+                    "an excluded band [{}, {}] needs 0 <= lo < hi",
+                    band[0], band[1]
+                )
+            },
+        )?;
     }
     Ok(())
 }
@@ -229,14 +412,27 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
     let err = |field: &str, message: String| -> ConfigError {
         let f = at(field);
         if let Some(axis) = f.strip_prefix("sweep.axes.") {
-            w.error_at_path(&["sweep", "axes", axis], &f, ErrorKind::Physics, format!("at point `{}`: {message}", p.id))
+            w.error_at_path(
+                &["sweep", "axes", axis],
+                &f,
+                ErrorKind::Physics,
+                format!("at point `{}`: {message}", p.id),
+            )
         } else {
-            w.error_at(&f, ErrorKind::Physics, format!("at point `{}`: {message}", p.id))
+            w.error_at(
+                &f,
+                ErrorKind::Physics,
+                format!("at point `{}`: {message}", p.id),
+            )
         }
     };
     // Re-run the point-independent checks on the swept configuration.
     if !p.params.keys().all(|k| k == "drive.gamma") {
-        let swept = LoadedWorkflow { path: w.path.clone(), source: w.source.clone(), workflow: p.config.clone() };
+        let swept = LoadedWorkflow {
+            path: w.path.clone(),
+            source: w.source.clone(),
+            workflow: p.config.clone(),
+        };
         workflow(&swept).map_err(|e| {
             if p.params.contains_key(&e.field) {
                 err(&e.field, e.message)
@@ -268,7 +464,13 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
         }
     }
     if cfg.run.output_interval < d.timestep {
-        return Err(err("run.output_interval", format!("the output interval {} s is shorter than the time step {} s", cfg.run.output_interval, d.timestep)));
+        return Err(err(
+            "run.output_interval",
+            format!(
+                "the output interval {} s is shorter than the time step {} s",
+                cfg.run.output_interval, d.timestep
+            ),
+        ));
     }
     let b = &cfg.system.blade;
     if b.enabled {

@@ -35,11 +35,20 @@ pub trait Engine {
     /// Version string of the engine (binary's own for external engines).
     fn version(&self) -> anyhow::Result<String>;
     /// Run `point` of `workflow` in `dir` (created if needed) and write `dir/series.h5`.
-    fn run(&self, workflow: &LoadedWorkflow, point: &Point, dir: &Path, opts: &RunOptions) -> anyhow::Result<RunOutput>;
+    fn run(
+        &self,
+        workflow: &LoadedWorkflow,
+        point: &Point,
+        dir: &Path,
+        opts: &RunOptions,
+    ) -> anyhow::Result<RunOutput>;
 }
 
 /// The engine of a kind, configured with the binaries of `[engines]`.
 pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn Engine>> {
     let _ = engines;
-    anyhow::bail!("the {} engine is not available in this build yet", kind.name())
+    anyhow::bail!(
+        "the {} engine is not available in this build yet",
+        kind.name()
+    )
 }

@@ -12,7 +12,10 @@ pub struct AtomicFile {
 }
 
 fn tmp_name(target: &Path) -> PathBuf {
-    let name = target.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
     target.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
@@ -20,22 +23,38 @@ impl AtomicFile {
     /// Start a new file that will replace `target`, stamped with `prov`.
     pub fn create(target: &Path, prov: &Provenance) -> Result<Self> {
         if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| StoreError::Io { file: dir.display().to_string(), source })?;
+            std::fs::create_dir_all(dir).map_err(|source| StoreError::Io {
+                file: dir.display().to_string(),
+                source,
+            })?;
         }
         let tmp = tmp_name(target);
         let file = hdf5::File::create(&tmp).ctx(target, || "create".into())?;
-        prov.write(&file).ctx(target, || "provenance attributes".into())?;
-        Ok(Self { file: Some(file), tmp, target: target.to_path_buf() })
+        prov.write(&file)
+            .ctx(target, || "provenance attributes".into())?;
+        Ok(Self {
+            file: Some(file),
+            tmp,
+            target: target.to_path_buf(),
+        })
     }
 
     /// Start from a copy of an existing file (to add groups to it), with provenance updated:
     /// the original stays untouched until commit.
     pub fn update(target: &Path, prov: &Provenance) -> Result<Self> {
         let tmp = tmp_name(target);
-        std::fs::copy(target, &tmp).map_err(|source| StoreError::Io { file: target.display().to_string(), source })?;
+        std::fs::copy(target, &tmp).map_err(|source| StoreError::Io {
+            file: target.display().to_string(),
+            source,
+        })?;
         let file = hdf5::File::open_rw(&tmp).ctx(target, || "open for update".into())?;
-        prov.write(&file).ctx(target, || "provenance attributes".into())?;
-        Ok(Self { file: Some(file), tmp, target: target.to_path_buf() })
+        prov.write(&file)
+            .ctx(target, || "provenance attributes".into())?;
+        Ok(Self {
+            file: Some(file),
+            tmp,
+            target: target.to_path_buf(),
+        })
     }
 
     /// The open file.
@@ -53,8 +72,10 @@ impl AtomicFile {
         let file = self.file.take().expect("open until commit");
         file.flush().ctx(&self.target, || "flush".into())?;
         file.close().ctx(&self.target, || "close".into())?;
-        std::fs::rename(&self.tmp, &self.target)
-            .map_err(|source| StoreError::Io { file: self.target.display().to_string(), source })?;
+        std::fs::rename(&self.tmp, &self.target).map_err(|source| StoreError::Io {
+            file: self.target.display().to_string(),
+            source,
+        })?;
         Ok(self.target.clone())
     }
 }

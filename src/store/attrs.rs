@@ -25,13 +25,19 @@ pub fn write_attr_str(loc: &Location, name: &str, v: &str) -> hdf5::Result<()> {
     if loc.attr(name).is_ok() {
         loc.delete_attr(name)?;
     }
-    let s: VarLenUnicode = v.parse().map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}")))?;
-    loc.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&s)
+    let s: VarLenUnicode = v
+        .parse()
+        .map_err(|e| hdf5::Error::from(format!("attribute {name}: {e}")))?;
+    loc.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&s)
 }
 
 /// Read a numeric scalar attribute as f64 (any integer or float type); `None` when absent.
 pub fn read_attr_f64(loc: &Location, name: &str) -> hdf5::Result<Option<f64>> {
-    let Ok(a) = loc.attr(name) else { return Ok(None) };
+    let Ok(a) = loc.attr(name) else {
+        return Ok(None);
+    };
     let v = match a.dtype()?.to_descriptor()? {
         TypeDescriptor::Integer(_) => a.read_scalar::<i64>()? as f64,
         TypeDescriptor::Unsigned(_) => a.read_scalar::<u64>()? as f64,
@@ -53,12 +59,16 @@ pub fn read_attr_u64(loc: &Location, name: &str) -> hdf5::Result<Option<u64>> {
 
 /// Read a string attribute of any HDF5 string type; `None` when absent.
 pub fn read_attr_str(loc: &Location, name: &str) -> hdf5::Result<Option<String>> {
-    let Ok(a) = loc.attr(name) else { return Ok(None) };
+    let Ok(a) = loc.attr(name) else {
+        return Ok(None);
+    };
     let s = match a.dtype()?.to_descriptor()? {
         TypeDescriptor::VarLenUnicode => a.read_scalar::<VarLenUnicode>()?.as_str().to_string(),
         TypeDescriptor::VarLenAscii => a.read_scalar::<VarLenAscii>()?.as_str().to_string(),
         TypeDescriptor::FixedAscii(_) => a.read_scalar::<FixedAscii<1024>>()?.as_str().to_string(),
-        TypeDescriptor::FixedUnicode(_) => a.read_scalar::<FixedUnicode<1024>>()?.as_str().to_string(),
+        TypeDescriptor::FixedUnicode(_) => {
+            a.read_scalar::<FixedUnicode<1024>>()?.as_str().to_string()
+        }
         other => return Err(format!("attribute {name} is {other:?}, not a string").into()),
     };
     Ok(Some(s))

@@ -13,10 +13,15 @@ fn attr_lines(loc: &Location, indent: &str, out: &mut String) -> hdf5::Result<()
     for n in names {
         let a = loc.attr(&n)?;
         let value = match a.dtype()?.to_descriptor()? {
-            TypeDescriptor::VarLenUnicode | TypeDescriptor::VarLenAscii | TypeDescriptor::FixedAscii(_) | TypeDescriptor::FixedUnicode(_) => {
+            TypeDescriptor::VarLenUnicode
+            | TypeDescriptor::VarLenAscii
+            | TypeDescriptor::FixedAscii(_)
+            | TypeDescriptor::FixedUnicode(_) => {
                 format!("{:?}", read_attr_str(loc, &n)?.unwrap_or_default())
             }
-            TypeDescriptor::Integer(_) | TypeDescriptor::Unsigned(_) | TypeDescriptor::Float(_) if a.size() == 1 => {
+            TypeDescriptor::Integer(_) | TypeDescriptor::Unsigned(_) | TypeDescriptor::Float(_)
+                if a.size() == 1 =>
+            {
                 format!("{}", read_attr_f64(loc, &n)?.unwrap_or(f64::NAN))
             }
             other => format!("<{other:?} {:?}>", a.shape()),
@@ -31,13 +36,21 @@ fn walk(g: &hdf5::Group, path: &str, depth: usize, out: &mut String) -> hdf5::Re
     let mut names = g.member_names()?;
     names.sort();
     for n in names {
-        let child = if path == "/" { format!("/{n}") } else { format!("{path}/{n}") };
+        let child = if path == "/" {
+            format!("/{n}")
+        } else {
+            format!("{path}/{n}")
+        };
         if let Ok(sub) = g.group(&n) {
             let _ = writeln!(out, "{indent}{child}/");
             attr_lines(&sub, &format!("{indent}  "), out)?;
             walk(&sub, &child, depth + 1, out)?;
         } else if let Ok(ds) = g.dataset(&n) {
-            let ty = ds.dtype()?.to_descriptor().map(|d| format!("{d}")).unwrap_or_else(|_| "?".into());
+            let ty = ds
+                .dtype()?
+                .to_descriptor()
+                .map(|d| format!("{d}"))
+                .unwrap_or_else(|_| "?".into());
             let _ = writeln!(out, "{indent}{child}  {ty}{:?}", ds.shape());
             attr_lines(&ds, &format!("{indent}  "), out)?;
         }

@@ -11,27 +11,39 @@
 //! /                       attrs: shaker_version, workflow_hash, engine, engine_version, seed, command, created
 //! ```
 
-mod attrs;
 mod atomic;
+mod attrs;
 mod inspect;
 mod provenance;
 mod series;
 
-pub use attrs::{read_attr_f64, read_attr_str, read_attr_u64, write_attr_f64, write_attr_str, write_attr_u64};
 pub use atomic::AtomicFile;
+pub use attrs::{
+    read_attr_f64, read_attr_str, read_attr_u64, write_attr_f64, write_attr_str, write_attr_u64,
+};
 pub use inspect::inspect;
 pub use provenance::Provenance;
-pub use series::{ensure_group, read_series, write_f64_dataset, write_series, Series, SeriesChunks, SeriesMeta, CHUNK};
+pub use series::{
+    ensure_group, read_series, write_f64_dataset, write_series, Series, SeriesChunks, SeriesMeta,
+    CHUNK,
+};
 
 /// Errors of the store, naming the file and the object.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     #[error("{file}: {what}: {source}")]
-    Hdf5 { file: String, what: String, source: hdf5::Error },
+    Hdf5 {
+        file: String,
+        what: String,
+        source: hdf5::Error,
+    },
     #[error("{file}: {0}", file = .1)]
     Layout(String, String),
     #[error("{file}: {source}")]
-    Io { file: String, source: std::io::Error },
+    Io {
+        file: String,
+        source: std::io::Error,
+    },
 }
 
 pub type Result<T> = std::result::Result<T, StoreError>;
@@ -43,6 +55,10 @@ pub(crate) trait Ctx<T> {
 
 impl<T> Ctx<T> for hdf5::Result<T> {
     fn ctx(self, file: &std::path::Path, what: impl FnOnce() -> String) -> Result<T> {
-        self.map_err(|source| StoreError::Hdf5 { file: file.display().to_string(), what: what(), source })
+        self.map_err(|source| StoreError::Hdf5 {
+            file: file.display().to_string(),
+            what: what(),
+            source,
+        })
     }
 }

@@ -59,7 +59,8 @@ impl Provenance {
 
     /// Read the root attributes (missing ones are empty: files from other tools have none).
     pub fn read(file: &hdf5::File) -> hdf5::Result<Self> {
-        let s = |n: &str| -> hdf5::Result<String> { Ok(read_attr_str(file, n)?.unwrap_or_default()) };
+        let s =
+            |n: &str| -> hdf5::Result<String> { Ok(read_attr_str(file, n)?.unwrap_or_default()) };
         Ok(Self {
             shaker_version: s("shaker_version")?,
             workflow_hash: s("workflow_hash")?,

@@ -2,7 +2,9 @@
 //! units, source and n_grains. Large series are chunked on write and can be read back in
 //! chunks ([`SeriesChunks`]) so that a 10^8-sample series never has to sit in memory whole.
 
-use super::attrs::{read_attr_f64, read_attr_str, read_attr_u64, write_attr_f64, write_attr_str, write_attr_u64};
+use super::attrs::{
+    read_attr_f64, read_attr_str, read_attr_u64, write_attr_f64, write_attr_str, write_attr_u64,
+};
 use super::{Ctx, Result, StoreError};
 use hdf5::Group;
 use std::path::Path;
@@ -50,13 +52,22 @@ pub fn write_f64_dataset(group: &Group, name: &str, data: &[f64]) -> hdf5::Resul
 pub fn ensure_group(file: &hdf5::File, path: &str) -> hdf5::Result<Group> {
     let mut g: Group = file.group("/")?;
     for part in path.split('/').filter(|p| !p.is_empty()) {
-        g = if g.link_exists(part) { g.group(part)? } else { g.create_group(part)? };
+        g = if g.link_exists(part) {
+            g.group(part)?
+        } else {
+            g.create_group(part)?
+        };
     }
     Ok(g)
 }
 
 /// Write `/series/<name>` with its attributes.
-pub fn write_series(file: &hdf5::File, name: &str, values: &[f64], meta: &SeriesMeta) -> hdf5::Result<()> {
+pub fn write_series(
+    file: &hdf5::File,
+    name: &str,
+    values: &[f64],
+    meta: &SeriesMeta,
+) -> hdf5::Result<()> {
     let g = ensure_group(file, "series")?;
     let ds = write_f64_dataset(&g, name, values)?;
     write_attr_f64(&ds, "dt", meta.dt)?;
@@ -69,24 +80,44 @@ pub fn write_series(file: &hdf5::File, name: &str, values: &[f64], meta: &Series
 fn open_series(path: &Path, name: &str) -> Result<(hdf5::Dataset, SeriesMeta)> {
     let file = hdf5::File::open(path).ctx(path, || "open".into())?;
     let ds = file.dataset(&format!("series/{name}")).map_err(|_| {
-        let known = file.group("series").and_then(|g| g.member_names()).unwrap_or_default();
+        let known = file
+            .group("series")
+            .and_then(|g| g.member_names())
+            .unwrap_or_default();
         StoreError::Layout(
-            format!("no dataset /series/{name} (series in this file: {})", if known.is_empty() { "none".into() } else { known.join(", ") }),
+            format!(
+                "no dataset /series/{name} (series in this file: {})",
+                if known.is_empty() {
+                    "none".into()
+                } else {
+                    known.join(", ")
+                }
+            ),
             path.display().to_string(),
         )
     })?;
     let what = || format!("/series/{name} attributes");
     let dt = read_attr_f64(&ds, "dt").ctx(path, what)?.ok_or_else(|| {
-        StoreError::Layout(format!("/series/{name} has no `dt` attribute (the sampling step in s)"), path.display().to_string())
+        StoreError::Layout(
+            format!("/series/{name} has no `dt` attribute (the sampling step in s)"),
+            path.display().to_string(),
+        )
     })?;
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(StoreError::Layout(format!("/series/{name} has dt = {dt}, not a positive step"), path.display().to_string()));
+        return Err(StoreError::Layout(
+            format!("/series/{name} has dt = {dt}, not a positive step"),
+            path.display().to_string(),
+        ));
     }
     let meta = SeriesMeta {
         dt,
         t0: read_attr_f64(&ds, "t0").ctx(path, what)?.unwrap_or(0.0),
-        units: read_attr_str(&ds, "units").ctx(path, what)?.unwrap_or_default(),
-        source: read_attr_str(&ds, "source").ctx(path, what)?.unwrap_or_default(),
+        units: read_attr_str(&ds, "units")
+            .ctx(path, what)?
+            .unwrap_or_default(),
+        source: read_attr_str(&ds, "source")
+            .ctx(path, what)?
+            .unwrap_or_default(),
         n_grains: read_attr_u64(&ds, "n_grains").ctx(path, what)?.unwrap_or(0),
     };
     Ok((ds, meta))
@@ -95,8 +126,14 @@ fn open_series(path: &Path, name: &str) -> Result<(hdf5::Dataset, SeriesMeta)> {
 /// Read `/series/<name>` whole (any float type is converted to f64).
 pub fn read_series(path: &Path, name: &str) -> Result<Series> {
     let (ds, meta) = open_series(path, name)?;
-    let values = ds.read_raw::<f64>().ctx(path, || format!("/series/{name}"))?;
-    Ok(Series { name: name.to_string(), values, meta })
+    let values = ds
+        .read_raw::<f64>()
+        .ctx(path, || format!("/series/{name}"))?;
+    Ok(Series {
+        name: name.to_string(),
+        values,
+        meta,
+    })
 }
 
 /// Chunked reader of `/series/<name>`: yields consecutive slices of at most `chunk` samples.
@@ -113,13 +150,23 @@ impl SeriesChunks {
     pub fn open(path: &Path, name: &str, chunk: usize) -> Result<Self> {
         let (ds, meta) = open_series(path, name)?;
         let len = ds.size();
-        Ok(Self { ds, path: path.to_path_buf(), meta, len, pos: 0, chunk: chunk.max(1) })
+        Ok(Self {
+            ds,
+            path: path.to_path_buf(),
+            meta,
+            len,
+            pos: 0,
+            chunk: chunk.max(1),
+        })
     }
 
     /// Read samples [start, start + n) into a new vector.
     pub fn read_range(&self, start: usize, n: usize) -> Result<Vec<f64>> {
         let end = (start + n).min(self.len);
-        let a = self.ds.read_slice_1d::<f64, _>(start..end).ctx(&self.path, || format!("samples {start}..{end}"))?;
+        let a = self
+            .ds
+            .read_slice_1d::<f64, _>(start..end)
+            .ctx(&self.path, || format!("samples {start}..{end}"))?;
         Ok(a.to_vec())
     }
 }
