@@ -9,3 +9,4 @@ pub mod config;
 pub mod engine;
 pub mod series;
 pub mod store;
+pub mod workflow;

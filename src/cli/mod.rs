@@ -3,6 +3,8 @@
 
 mod config;
 mod inspect;
+mod make;
+mod run;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +24,14 @@ pub enum Command {
     Config(config::ConfigCmd),
     /// List the groups, datasets and attributes of an HDF5 file.
     Inspect(inspect::Args),
+    /// Build the targets of a workflow (deck, run, spectra, fit, report) that are out of date.
+    Make(make::Args),
+    /// Table of points x stages: done, stale, running, interrupted, failed, missing.
+    Status(make::StatusArgs),
+    /// Remove the outputs of a stage and everything downstream.
+    Clean(make::CleanArgs),
+    /// Run the engine for the points of a workflow.
+    Run(run::Args),
 }
 
 /// Run a parsed command line.
@@ -29,5 +39,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Config(c) => config::run(c),
         Command::Inspect(a) => inspect::run(a),
+        Command::Make(a) => make::run(a),
+        Command::Status(a) => make::status(a),
+        Command::Clean(a) => make::clean(a),
+        Command::Run(a) => run::run(a),
     }
 }

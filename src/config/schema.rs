@@ -19,6 +19,8 @@ pub struct Workflow {
     /// Extra sweep axes: dotted field paths mapped to lists of values, e.g.
     /// `"run.n_grains" = [500, 2600]`. Combined with the `drive.gamma` list (see `sweep_mode`).
     pub sweep: Sweep,
+    /// Cluster scheduler settings for `shaker make --scheduler slurm`.
+    pub scheduler: Scheduler,
 }
 
 /// `[workflow]`: naming and where outputs go.
@@ -416,6 +418,33 @@ impl Default for Sweep {
         Self {
             mode: SweepMode::Product,
             axes: Default::default(),
+        }
+    }
+}
+
+/// `[scheduler]`: batch jobs for a cluster (`shaker make --scheduler slurm`). Values are checked
+/// before they reach a job script: names of letters, digits, `-`, `_`, `.`; a time limit as
+/// `MM`, `HH:MM:SS` or `D-HH:MM:SS`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scheduler {
+    /// Slurm partition (`--partition`); absent = the cluster's default.
+    pub partition: Option<String>,
+    /// Slurm account (`--account`); absent = the user's default.
+    pub account: Option<String>,
+    /// Wall-time limit of one point's job (`--time`).
+    pub time_limit: String,
+    /// MPI launcher inside a job: `srun` or `mpirun`.
+    pub launcher: String,
+}
+
+impl Default for Scheduler {
+    fn default() -> Self {
+        Self {
+            partition: None,
+            account: None,
+            time_limit: "24:00:00".into(),
+            launcher: "srun".into(),
         }
     }
 }

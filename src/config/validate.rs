@@ -369,6 +369,46 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
         positive(w, t, "analysis.tau_f", "a filter window tau_f")?;
     }
 
+    let sch = &wf.scheduler;
+    let safe_name = |s: &str| {
+        !s.is_empty()
+            && s.len() <= 64
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+    };
+    if let Some(p) = &sch.partition {
+        check(w, safe_name(p), "scheduler.partition", || {
+            format!("the partition `{p}` may hold only letters, digits, `-`, `_`, `.`")
+        })?;
+    }
+    if let Some(a) = &sch.account {
+        check(w, safe_name(a), "scheduler.account", || {
+            format!("the account `{a}` may hold only letters, digits, `-`, `_`, `.`")
+        })?;
+    }
+    check(
+        w,
+        valid_time_limit(&sch.time_limit),
+        "scheduler.time_limit",
+        || {
+            format!(
+                "the time limit `{}` must read MM, HH:MM:SS or D-HH:MM:SS",
+                sch.time_limit
+            )
+        },
+    )?;
+    check(
+        w,
+        matches!(sch.launcher.as_str(), "srun" | "mpirun"),
+        "scheduler.launcher",
+        || {
+            format!(
+                "the launcher must be `srun` or `mpirun`, got `{}`",
+                sch.launcher
+            )
+        },
+    )?;
+
     let f = &wf.fit;
     for m in &f.models {
         check(w, MODELS.contains(&m.as_str()), "fit.models", || {
@@ -490,4 +530,19 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
         }
     }
     Ok(())
+}
+
+/// Slurm time formats accepted: `MM`, `HH:MM:SS`, `D-HH:MM:SS`.
+fn valid_time_limit(t: &str) -> bool {
+    let digits = |s: &str, max_len: usize| {
+        !s.is_empty() && s.len() <= max_len && s.chars().all(|c| c.is_ascii_digit())
+    };
+    let hms = |s: &str| {
+        let p: Vec<&str> = s.split(':').collect();
+        p.len() == 3 && p.iter().all(|x| digits(x, 2)) && p[1] < "60" && p[2] < "60"
+    };
+    match t.split_once('-') {
+        Some((d, rest)) => digits(d, 3) && hms(rest),
+        None => digits(t, 6) || hms(t),
+    }
 }
