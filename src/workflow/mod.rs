@@ -12,7 +12,7 @@ mod lock;
 mod make;
 mod plan;
 mod slurm;
-mod stages;
+pub mod stages;
 mod stamp;
 mod status;
 

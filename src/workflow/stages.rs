@@ -5,6 +5,8 @@ use super::stamp::write_atomic;
 use crate::config::Point;
 use crate::engine::{self, RunOptions};
 use indicatif::ProgressBar;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Build one target of `p` (or the report when `p` is `None`) in `dir`.
@@ -67,6 +69,88 @@ fn fit(_ws: &Workspace, _p: &Point, _dir: &Path) -> anyhow::Result<()> {
     anyhow::bail!("the fit stage needs the fit module")
 }
 
-fn report(_ws: &Workspace, _dir: &Path) -> anyhow::Result<()> {
-    anyhow::bail!("the report stage needs the fit module")
+/// One fitted model of one series at one point, as stored in `fits.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitRecord {
+    pub series: String,
+    pub model: String,
+    /// Parameter name -> value (names as in physics.md: tau1, q1, tau2, q2, tau, q, alpha...).
+    pub params: BTreeMap<String, f64>,
+    /// Parameter name -> standard error (absent for a held parameter).
+    pub stderr: BTreeMap<String, f64>,
+    /// Objective name (`whittle`, `log-lsq`) and its value at the optimum.
+    pub objective: String,
+    pub objective_value: f64,
+    pub aic: f64,
+    pub bic: f64,
+    /// Fitted band [Hz].
+    pub fmin: f64,
+    pub fmax: f64,
+}
+
+/// `fits.json` of a point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointFits {
+    pub point: String,
+    pub gamma: f64,
+    pub seed: u64,
+    pub fits: Vec<FitRecord>,
+}
+
+/// `report/summary.json` and `report/summary.md`: every point's fits in one table per series
+/// and model, points sorted by Gamma, with the provenance of the sweep.
+fn report(ws: &Workspace, dir: &Path) -> anyhow::Result<()> {
+    let mut all = Vec::new();
+    for p in &ws.points {
+        let path = ws.point_dir(p).join("fits.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let fits: PointFits = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        all.push(fits);
+    }
+    all.sort_by(|a, b| a.gamma.total_cmp(&b.gamma).then(a.point.cmp(&b.point)));
+    let mut md = String::new();
+    md.push_str(&format!(
+        "# {} — fitted Langevin models\n\nworkflow `{}` (hash {}), shaker {}, {} point(s)\n",
+        ws.workflow.workflow.workflow.name,
+        ws.workflow.path.display(),
+        &ws.workflow.hash()[..16],
+        env!("CARGO_PKG_VERSION"),
+        all.len()
+    ));
+    let mut groups: BTreeMap<(String, String), Vec<(&PointFits, &FitRecord)>> = BTreeMap::new();
+    for pf in &all {
+        for f in &pf.fits {
+            groups.entry((f.series.clone(), f.model.clone())).or_default().push((pf, f));
+        }
+    }
+    for ((series, model), rows) in &groups {
+        let names: Vec<&String> = rows[0].1.params.keys().collect();
+        md.push_str(&format!("\n## {series}: {model}\n\n| point | Gamma | seed |"));
+        for n in &names {
+            md.push_str(&format!(" {n} |"));
+        }
+        md.push_str(" AIC | BIC |\n|---|---|---|");
+        md.push_str(&"---|".repeat(names.len() + 2));
+        md.push('\n');
+        for (pf, f) in rows {
+            md.push_str(&format!("| {} | {} | {} |", pf.point, pf.gamma, pf.seed));
+            for n in &names {
+                let v = f.params.get(*n).copied().unwrap_or(f64::NAN);
+                match f.stderr.get(*n) {
+                    Some(e) => md.push_str(&format!(" {v:.3e} ± {e:.1e} |")),
+                    None => md.push_str(&format!(" {v:.3e} (held) |")),
+                }
+            }
+            md.push_str(&format!(" {:.2} | {:.2} |\n", f.aic, f.bic));
+        }
+    }
+    let json = serde_json::json!({
+        "workflow": ws.workflow.path.display().to_string(),
+        "workflow_hash": ws.workflow.hash(),
+        "shaker_version": env!("CARGO_PKG_VERSION"),
+        "points": all,
+    });
+    write_atomic(&dir.join("report/summary.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    write_atomic(&dir.join("report/summary.md"), md.as_bytes())?;
+    Ok(())
 }
