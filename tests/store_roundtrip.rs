@@ -46,36 +46,26 @@ fn series_round_trip_with_provenance_and_chunks() {
     assert_eq!(names.len(), 1, "{names:?}");
 }
 
+fn two_samples(f: &AtomicFile) {
+    let meta = SeriesMeta {
+        dt: 1.0,
+        ..Default::default()
+    };
+    store::write_series(f.file(), "omega", &[1.0, 2.0], &meta).unwrap();
+}
+
 #[test]
 fn uncommitted_file_leaves_nothing_and_update_keeps_original_until_commit() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("a.h5");
     {
         let f = AtomicFile::create(&path, &Provenance::now()).unwrap();
-        store::write_series(
-            f.file(),
-            "omega",
-            &[1.0, 2.0],
-            &SeriesMeta {
-                dt: 1.0,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        two_samples(&f);
         // dropped without commit: an interrupted stage
     }
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     let f = AtomicFile::create(&path, &Provenance::now()).unwrap();
-    store::write_series(
-        f.file(),
-        "omega",
-        &[1.0, 2.0],
-        &SeriesMeta {
-            dt: 1.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    two_samples(&f);
     f.commit().unwrap();
     let u = AtomicFile::update(&path, &Provenance::now()).unwrap();
     store::write_series(

@@ -30,13 +30,7 @@ impl AtomicFile {
         }
         let tmp = tmp_name(target);
         let file = hdf5::File::create(&tmp).ctx(target, || "create".into())?;
-        prov.write(&file)
-            .ctx(target, || "provenance attributes".into())?;
-        Ok(Self {
-            file: Some(file),
-            tmp,
-            target: target.to_path_buf(),
-        })
+        Self::stamped(file, tmp, target, prov)
     }
 
     /// Start from a copy of an existing file (to add groups to it), with provenance updated:
@@ -48,6 +42,11 @@ impl AtomicFile {
             source,
         })?;
         let file = hdf5::File::open_rw(&tmp).ctx(target, || "open for update".into())?;
+        Self::stamped(file, tmp, target, prov)
+    }
+
+    /// Write the provenance into an open temporary file and wrap it.
+    fn stamped(file: hdf5::File, tmp: PathBuf, target: &Path, prov: &Provenance) -> Result<Self> {
         prov.write(&file)
             .ctx(target, || "provenance attributes".into())?;
         Ok(Self {

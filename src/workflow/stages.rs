@@ -103,8 +103,10 @@ fn report(ws: &Workspace, dir: &Path) -> anyhow::Result<()> {
     let mut all = Vec::new();
     for p in &ws.points {
         let path = ws.point_dir(p).join("fits.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        let fits: PointFits = serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let fits: PointFits =
+            serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         all.push(fits);
     }
     all.sort_by(|a, b| a.gamma.total_cmp(&b.gamma).then(a.point.cmp(&b.point)));
@@ -120,12 +122,17 @@ fn report(ws: &Workspace, dir: &Path) -> anyhow::Result<()> {
     let mut groups: BTreeMap<(String, String), Vec<(&PointFits, &FitRecord)>> = BTreeMap::new();
     for pf in &all {
         for f in &pf.fits {
-            groups.entry((f.series.clone(), f.model.clone())).or_default().push((pf, f));
+            groups
+                .entry((f.series.clone(), f.model.clone()))
+                .or_default()
+                .push((pf, f));
         }
     }
     for ((series, model), rows) in &groups {
         let names: Vec<&String> = rows[0].1.params.keys().collect();
-        md.push_str(&format!("\n## {series}: {model}\n\n| point | Gamma | seed |"));
+        md.push_str(&format!(
+            "\n## {series}: {model}\n\n| point | Gamma | seed |"
+        ));
         for n in &names {
             md.push_str(&format!(" {n} |"));
         }
@@ -150,7 +157,10 @@ fn report(ws: &Workspace, dir: &Path) -> anyhow::Result<()> {
         "shaker_version": env!("CARGO_PKG_VERSION"),
         "points": all,
     });
-    write_atomic(&dir.join("report/summary.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    write_atomic(
+        &dir.join("report/summary.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
     write_atomic(&dir.join("report/summary.md"), md.as_bytes())?;
     Ok(())
 }
