@@ -3,6 +3,7 @@
 
 mod config;
 mod inspect;
+mod spectra;
 
 use clap::{Parser, Subcommand};
 
@@ -22,6 +23,8 @@ pub enum Command {
     Config(config::ConfigCmd),
     /// List the groups, datasets and attributes of an HDF5 file.
     Inspect(inspect::Args),
+    /// Welch PSD and MSD of Theta of /series/NAME, written into the same file.
+    Spectra(spectra::Args),
 }
 
 /// Run a parsed command line.
@@ -29,5 +32,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Config(c) => config::run(c),
         Command::Inspect(a) => inspect::run(a),
+        Command::Spectra(a) => spectra::run(a),
     }
 }
