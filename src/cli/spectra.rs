@@ -42,6 +42,9 @@ pub const DEFAULT_MAX_LAG: usize = 1 << 20;
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let path = &a.file;
+    if !path.is_file() {
+        anyhow::bail!("{}: no such file", path.display());
+    }
     let n = store::SeriesChunks::open(path, &a.series, 1)?.len;
     let nperseg = a.nperseg.unwrap_or(DEFAULT_NPERSEG.min(n));
     let welch = WelchOpts {

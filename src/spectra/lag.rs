@@ -3,20 +3,23 @@
 //!
 //! The series is cut into blocks of B samples; block b (start k0) is correlated with its
 //! extension x[k0 .. k0 + B + L) by one zero-padded real FFT of size N >= B + L (no circular
-//! wrap for lags <= L). Before the transforms each block and its extension are shifted by their
-//! own mean: the squared increments do not change, and the terms that cancel in
+//! wrap for lags <= L). Before the transforms each block and its extension are detrended by
+//! their own chord and mean, with the change of the increments added back exactly (see
+//! `BlockCorrelator::add_block`), so the terms that cancel in
 //! sum (x_{k+m} - x_k)^2 = sum x_{k+m}^2 + sum x_k^2 - 2 sum x_k x_{k+m} stay of the size of the
-//! local excursion of the walk, not of its distance from the origin. With L >= n - 1 there is
-//! one block and one forward transform (|X|^2). Memory of a call: about 8 (N + 2 (N/2 + 1) +
-//! B + L) bytes; for the full MSD of n samples N = 2^ceil(log2(2n - 1)), e.g. 6.4 GB at n = 10^8.
+//! local diffusive excursion of the walk, not of its drift or distance from the origin. With L >= n - 1 there is
+//! one block and one forward transform (|X|^2). Memory of a call, besides the input: about
+//! 16 N + 24 (B + L) bytes (8 N more when there are several blocks); N ~ 4 L when L is given
+//! (a few MB for L = 10^5), and for the full MSD of n samples N = 2^ceil(log2(2n - 1)):
+//! 6.7 GB at n = 10^8 (N = 2^28). The streaming [`LagStream`] keeps one block in memory.
 
 use num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use std::sync::Arc;
 
-/// Smallest FFT used for the blocks (a block of 2^15 samples or more keeps the per-block
-/// overhead small).
-const MIN_FFT: usize = 1 << 15;
+/// Smallest FFT used for the blocks (blocks of ~2^14 samples keep the per-block overhead small
+/// and the local excursion, hence the rounding error, small).
+const MIN_FFT: usize = 1 << 14;
 
 /// Plans and buffers of the blocked correlator; allocates nothing per block.
 struct BlockCorrelator {
@@ -28,7 +31,7 @@ struct BlockCorrelator {
     fa: Vec<Complex<f64>>,
     fb: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
-    prefix: Vec<f64>,
+    prefix: Vec<(f64, f64)>,
     shifted: Vec<f64>,
 }
 
@@ -105,35 +108,55 @@ impl BlockCorrelator {
     }
 
     /// Add one block's contribution: lags m with k in [0, a_len), k + m < ext.len().
-    /// MSD: sums[m] += sum (y_{k+m} - y_k)^2; otherwise sums[m] += sum x_k x_{k+m}.
+    /// MSD: sums[m] += sum (x_{k+m} - x_k)^2; otherwise sums[m] += sum x_k x_{k+m}.
+    ///
+    /// For the MSD the block is first detrended, z_i = x_i - b i - c with b the slope of the
+    /// chord through its end points and c the mean of the rest. Increments change by a known
+    /// amount, z_{k+m} - z_k = x_{k+m} - x_k - b m, so
+    /// sum (x_{k+m} - x_k)^2 = sum (z_{k+m} - z_k)^2 + 2 b m sum (z_{k+m} - z_k) + b^2 m^2 k_max,
+    /// the last sums by prefix sums, exactly; the FFT then only sees the diffusive excursion
+    /// of the block, not its drift, which keeps the cancellation error at ~ eps N.
     fn add_block(&mut self, ext: &[f64], a_len: usize, msd: bool, sums: &mut [f64]) {
         let len = ext.len();
-        let shift = if msd {
-            ext.iter().sum::<f64>() / len as f64
-        } else {
-            0.0
-        };
         self.shifted.clear();
-        self.shifted.extend(ext.iter().map(|v| v - shift));
-        self.correlate(a_len);
         let top = self.max_lag.min(len - 1);
         if !msd {
+            self.shifted.extend_from_slice(ext);
+            self.correlate(a_len);
             for (s, r) in sums[..=top].iter_mut().zip(&self.real) {
                 *s += r;
             }
             return;
         }
+        let b = if len > 1 {
+            (ext[len - 1] - ext[0]) / (len - 1) as f64
+        } else {
+            0.0
+        };
+        self.shifted.extend(
+            ext.iter()
+                .enumerate()
+                .map(|(i, v)| v - ext[0] - b * i as f64),
+        );
+        let c = self.shifted.iter().sum::<f64>() / len as f64;
+        self.shifted.iter_mut().for_each(|v| *v -= c);
+        self.correlate(a_len);
+        // prefix sums of z^2 and z, interleaved
         self.prefix.clear();
-        self.prefix.push(0.0);
-        let mut acc = 0.0;
-        for y in &self.shifted {
-            acc += y * y;
-            self.prefix.push(acc);
+        self.prefix.push((0.0, 0.0));
+        let (mut s2, mut s1) = (0.0, 0.0);
+        for z in &self.shifted {
+            s2 += z * z;
+            s1 += z;
+            self.prefix.push((s2, s1));
         }
         let p = &self.prefix;
-        for m in 0..=top {
+        for m in 1..=top {
             let kmax = a_len.min(len - m);
-            sums[m] += p[kmax] + (p[kmax + m] - p[m]) - 2.0 * self.real[m];
+            let sq = p[kmax].0 + (p[kmax + m].0 - p[m].0) - 2.0 * self.real[m];
+            let dsum = (p[kmax + m].1 - p[m].1) - p[kmax].1;
+            let bm = b * m as f64;
+            sums[m] += sq + 2.0 * bm * dsum + bm * bm * kmax as f64;
         }
     }
 }

@@ -1,0 +1,121 @@
+//! Lag statistics: the FFT MSD and autocorrelation against their O(n^2) definitions (whole,
+//! blocked and streamed), and the MSD of Theta for an OU Omega against
+//! 2 q tau t + 2 q tau^2 (exp(-t/tau) - 1) (paper Eq. 8a with one OU).
+
+#[path = "spectra_support/mod.rs"]
+mod support;
+
+use shaker::series::theta;
+use shaker::spectra::{
+    autocorrelation_direct, autocorrelation_fft, msd_direct, msd_fft, LagStream,
+};
+use support::*;
+
+fn max_rel(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .skip(1)
+        .map(|(x, y)| ((x - y) / y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn fft_msd_equals_the_direct_sum_on_random_walks() {
+    for (n, drift, seed) in [
+        (5000usize, 0.0, 1u64),
+        (4096, 0.3, 2),
+        (777, -2.0, 3),
+        (2, 0.0, 4),
+    ] {
+        let x = random_walk(n, drift, seed);
+        let direct = msd_direct(&x, n - 1);
+        let fft = msd_fft(&x, n - 1);
+        assert_eq!(fft[0], 0.0);
+        let e = max_rel(&fft, &direct);
+        eprintln!("n = {n}, drift {drift}: max relative error {e:.1e}");
+        assert!(e < 1e-10, "n = {n}, drift {drift}: max relative error {e}");
+    }
+}
+
+#[test]
+fn blocked_and_streamed_msd_equal_the_direct_sum() {
+    // max_lag << n: many blocks (FFT 2^15, block 2^15 - L), each with its own shift
+    let n = 200_000;
+    let x = random_walk(n, 0.05, 5);
+    for l in [1usize, 10, 300, 3000] {
+        let direct = msd_direct(&x, l);
+        let fft = msd_fft(&x, l);
+        assert_eq!(fft.len(), l + 1);
+        let e = max_rel(&fft, &direct);
+        eprintln!("blocked, max_lag {l}: max relative error {e:.1e}");
+        assert!(e < 1e-10, "max_lag {l}: {e}");
+        for chunk in [1000usize, 65_536, n] {
+            let mut s = LagStream::msd(l, if chunk == n { n } else { 0 });
+            for c in x.chunks(chunk) {
+                s.push(c);
+            }
+            let st = s.finish();
+            let e = max_rel(&st, &direct);
+            assert!(e < 1e-10, "streamed, max_lag {l}, chunk {chunk}: {e}");
+        }
+    }
+    // a lag above n - 1 is clipped
+    assert_eq!(msd_fft(&x[..10], 100).len(), 10);
+    assert!(msd_fft(&[], 5).is_empty());
+}
+
+#[test]
+fn fft_autocorrelation_equals_the_direct_sum() {
+    let x = ou(0.01, 1.0, 1e-3, 20_000, 6);
+    for l in [19_999usize, 500] {
+        let d = autocorrelation_direct(&x, l);
+        let f = autocorrelation_fft(&x, l);
+        let scale = d[0];
+        let e = f
+            .iter()
+            .zip(&d)
+            .map(|(a, b)| (a - b).abs() / scale)
+            .fold(0.0, f64::max);
+        assert!(e < 1e-12, "max_lag {l}: {e}");
+    }
+    let mut s = LagStream::autocorrelation(500, 0);
+    for c in x.chunks(3333) {
+        s.push(c);
+    }
+    let st = s.finish();
+    let d = autocorrelation_direct(&x, 500);
+    assert!(st.iter().zip(&d).all(|(a, b)| (a - b).abs() < 1e-12 * d[0]));
+}
+
+#[test]
+fn msd_of_theta_for_an_ou_omega_matches_the_closed_form() {
+    // 16 independent series of 2^17 samples, tau = 50 dt; trapezoid Theta (error ~ (dt/tau)^2).
+    let (tau, q, dt) = (0.05, 2.0, 1e-3);
+    let lags = [1usize, 5, 20, 50, 150, 500, 1500];
+    let r = 16;
+    let mut est = vec![vec![0.0; r]; lags.len()];
+    for (s, seed) in (0..r).zip(100u64..) {
+        let omega = ou(tau, q, dt, 1 << 17, seed);
+        let m = msd_fft(&theta(&omega, dt), 1500);
+        for (i, &l) in lags.iter().enumerate() {
+            est[i][s] = m[l];
+        }
+    }
+    for (i, &l) in lags.iter().enumerate() {
+        let t = l as f64 * dt;
+        let mean = est[i].iter().sum::<f64>() / r as f64;
+        let sd = (est[i].iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (r - 1) as f64).sqrt();
+        let se = sd / (r as f64).sqrt();
+        let exact = ou_theta_msd(tau, q, t);
+        // ballistic q t^2 at t << tau, diffusive 2 q tau t at t >> tau: both regimes covered
+        assert!(
+            (mean - exact).abs() < 4.0 * se + 1e-3 * exact,
+            "t = {t}: {mean} +- {se} vs {exact}"
+        );
+        assert!(
+            se < 0.05 * exact,
+            "t = {t}: the test has no power (se {se}, value {exact})"
+        );
+    }
+}
