@@ -10,3 +10,4 @@ pub mod engine;
 pub mod series;
 pub mod store;
 pub mod workflow;
+pub mod spectra;

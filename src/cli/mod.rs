@@ -5,6 +5,7 @@ mod config;
 mod inspect;
 mod make;
 mod run;
+mod spectra;
 
 use clap::{Parser, Subcommand};
 
@@ -32,6 +33,8 @@ pub enum Command {
     Clean(make::CleanArgs),
     /// Run the engine for the points of a workflow.
     Run(run::Args),
+    /// Welch PSD and MSD of Theta of /series/NAME, written into the same file.
+    Spectra(spectra::Args),
 }
 
 /// Run a parsed command line.
@@ -43,5 +46,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Status(a) => make::status(a),
         Command::Clean(a) => make::clean(a),
         Command::Run(a) => run::run(a),
+        Command::Spectra(a) => spectra::run(a),
     }
 }
