@@ -10,3 +10,4 @@ pub mod cli;
 pub mod engine;
 pub mod series;
 pub mod langevin;
+pub mod fit;

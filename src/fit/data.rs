@@ -1,0 +1,104 @@
+//! The fitted data: band selection, excluded bands, and compression of many periodogram
+//! ordinates into log-spaced bins.
+//!
+//! Compression (the binned Whittle likelihood): the ordinates of one bin are replaced by their
+//! dof-weighted mean `S_hat = sum nu_i s_i / sum nu_i` at the dof-weighted mean frequency,
+//! with `nu = sum nu_i` degrees of freedom. When the model spectrum is nearly constant across
+//! a bin this leaves the Whittle log-likelihood unchanged (`sum (nu_i/2)(ln S + s_i/S)`), and it
+//! makes a 10^6-sample series cost a few hundred model evaluations instead of 5 10^5. Bins
+//! narrower than the ordinate spacing keep single ordinates, so the low frequencies are
+//! never merged.
+
+use super::FitError;
+use crate::langevin::SpectrumScales;
+
+/// A spectrum to fit: frequencies [Hz], values (paper convention), chi-square degrees of
+/// freedom of each value (2 for a raw periodogram ordinate, ~2K for a K-segment Welch
+/// average, the sum over a log bin).
+#[derive(Debug, Clone, Default)]
+pub struct SpectrumData {
+    pub f: Vec<f64>,
+    pub s: Vec<f64>,
+    pub dof: Vec<f64>,
+}
+
+impl SpectrumData {
+    /// Check lengths and values; errors say which index is bad.
+    pub fn validate(&self) -> Result<(), FitError> {
+        if self.f.len() != self.s.len() || self.f.len() != self.dof.len() {
+            return Err(FitError::Data(format!(
+                "f, S and dof have different lengths ({}, {}, {})",
+                self.f.len(),
+                self.s.len(),
+                self.dof.len()
+            )));
+        }
+        for i in 0..self.f.len() {
+            if !self.f[i].is_finite() || !self.s[i].is_finite() || !(self.dof[i].is_finite() && self.dof[i] > 0.0) {
+                return Err(FitError::Data(format!(
+                    "ordinate {i}: f = {}, S = {}, dof = {} (finite values and dof > 0 needed)",
+                    self.f[i], self.s[i], self.dof[i]
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Keep `fmin <= f <= fmax`, `f > 0`, `S > 0`, outside every `[lo, hi]` of `exclude`.
+    pub fn select(&self, fmin: Option<f64>, fmax: Option<f64>, exclude: &[(f64, f64)]) -> SpectrumData {
+        let keep = |i: usize| {
+            let f = self.f[i];
+            f > 0.0
+                && self.s[i] > 0.0
+                && fmin.is_none_or(|lo| f >= lo)
+                && fmax.is_none_or(|hi| f <= hi)
+                && !exclude.iter().any(|(lo, hi)| f >= *lo && f <= *hi)
+        };
+        let idx: Vec<usize> = (0..self.f.len()).filter(|&i| keep(i)).collect();
+        SpectrumData {
+            f: idx.iter().map(|&i| self.f[i]).collect(),
+            s: idx.iter().map(|&i| self.s[i]).collect(),
+            dof: idx.iter().map(|&i| self.dof[i]).collect(),
+        }
+    }
+
+    /// Merge ordinates into log bins of `per_decade` bins per decade (see the module doc).
+    /// Input must be sorted by frequency.
+    pub fn compress(&self, per_decade: f64) -> SpectrumData {
+        let mut out = SpectrumData::default();
+        let mut i = 0;
+        let n = self.f.len();
+        while i < n {
+            let bin = (self.f[i].log10() * per_decade).floor();
+            let (mut nu, mut sf, mut ss) = (0.0, 0.0, 0.0);
+            while i < n && (self.f[i].log10() * per_decade).floor() == bin {
+                nu += self.dof[i];
+                sf += self.dof[i] * self.f[i];
+                ss += self.dof[i] * self.s[i];
+                i += 1;
+            }
+            out.f.push(sf / nu);
+            out.s.push(ss / nu);
+            out.dof.push(nu);
+        }
+        out
+    }
+
+    /// Effective number of independent ordinates, `sum dof / 2`.
+    pub fn n_effective(&self) -> f64 {
+        self.dof.iter().sum::<f64>() / 2.0
+    }
+
+    /// Coarse features for starting values: band, `4 pi integral S df`, and a smoothed copy at
+    /// five bins per decade.
+    pub fn scales(&self) -> SpectrumScales {
+        let n = self.f.len();
+        let mut variance = 0.0;
+        for i in 1..n {
+            variance += 0.5 * (self.s[i] + self.s[i - 1]) * (self.f[i] - self.f[i - 1]);
+        }
+        variance *= 4.0 * std::f64::consts::PI;
+        let coarse = self.compress(5.0);
+        SpectrumScales { fmin: self.f[0], fmax: self.f[n - 1], variance, f: coarse.f, s: coarse.s }
+    }
+}

@@ -1,0 +1,134 @@
+//! Objectives over the free parameters in log space, `x = ln p_free`.
+//!
+//! - Whittle (default, periodogram/Welch data): `-ln L = sum (nu/2) [ln S_model + S_hat / S_model]`
+//!   (the data-only constant dropped), exact for independent `S_hat ~ S chi^2_nu / nu`.
+//! - Log least squares (log-binned spectra, the paper's practice):
+//!   `sum w (ln S_hat - b(nu) - ln S_model)^2` with the bias of the log of a chi-square
+//!   `b(nu) = psi(nu/2) - ln(nu/2)` removed and weights `w = 1 / psi_1(nu/2)` (the inverse
+//!   variance of `ln S_hat`, -> `nu/2` for large `nu`).
+//! - Optional MSD term (joint fit): `weight * sum (ln MSD_hat - ln MSD_model)^2`.
+
+use super::special::{digamma, trigamma};
+use super::{MsdData, Objective, SpectrumData};
+use crate::langevin::Model;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Cost of parameters the model rejects (unstable, out of domain) or that give S <= 0.
+pub const PENALTY: f64 = 1e100;
+
+/// The fitting problem: data, model, which parameters are free, and the objective.
+pub struct Problem<'a> {
+    pub model: &'a dyn Model,
+    pub data: &'a SpectrumData,
+    /// Full parameter vector; the free entries are overwritten from `x`.
+    pub base: Vec<f64>,
+    /// Indices of the free parameters.
+    pub free: Vec<usize>,
+    pub objective: Objective,
+    /// Fit the spectrum of the process sampled at this step (aliasing) instead of `S(f)`.
+    pub sampling: Option<f64>,
+    pub msd: Option<&'a MsdData>,
+    /// Log-lsq targets `ln S_hat - b(nu)` and weights (empty for Whittle).
+    lsq_target: Vec<f64>,
+    lsq_weight: Vec<f64>,
+    pub evals: AtomicU64,
+}
+
+impl<'a> Problem<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        model: &'a dyn Model,
+        data: &'a SpectrumData,
+        base: Vec<f64>,
+        free: Vec<usize>,
+        objective: Objective,
+        sampling: Option<f64>,
+        msd: Option<&'a MsdData>,
+    ) -> Self {
+        let (lsq_target, lsq_weight) = match objective {
+            Objective::Whittle => (vec![], vec![]),
+            Objective::LogLsq => data
+                .s
+                .iter()
+                .zip(&data.dof)
+                .map(|(s, nu)| (s.ln() - (digamma(nu / 2.0) - (nu / 2.0).ln()), 1.0 / trigamma(nu / 2.0)))
+                .unzip(),
+        };
+        Self { model, data, base, free, objective, sampling, msd, lsq_target, lsq_weight, evals: AtomicU64::new(0) }
+    }
+
+    /// Full parameters from the free log-parameters.
+    pub fn full(&self, x: &[f64]) -> Vec<f64> {
+        let mut p = self.base.clone();
+        for (k, &i) in self.free.iter().enumerate() {
+            p[i] = x[k].exp();
+        }
+        p
+    }
+
+    /// Free log-parameters from full parameters.
+    pub fn to_x(&self, p: &[f64]) -> Vec<f64> {
+        self.free.iter().map(|&i| p[i].ln()).collect()
+    }
+
+    /// Model spectrum at the data frequencies, `None` when the parameters are rejected.
+    pub fn predict(&self, p: &[f64]) -> Option<Vec<f64>> {
+        let sde = self.model.build(p).ok()?;
+        let ev = sde.evaluator(self.model.observable(), self.sampling);
+        let mut out = vec![0.0; self.data.f.len()];
+        ev.eval_into(&self.data.f, &mut out);
+        out.iter().all(|v| v.is_finite() && *v > 0.0).then_some(out)
+    }
+
+    /// Objective at full parameters `p`.
+    pub fn cost_full(&self, p: &[f64]) -> f64 {
+        self.evals.fetch_add(1, Ordering::Relaxed);
+        let Some(m) = self.predict(p) else { return PENALTY };
+        let d = self.data;
+        let mut c = match self.objective {
+            Objective::Whittle => {
+                (0..m.len()).map(|i| 0.5 * d.dof[i] * (m[i].ln() + d.s[i] / m[i])).sum::<f64>()
+            }
+            Objective::LogLsq => {
+                (0..m.len()).map(|i| self.lsq_weight[i] * (self.lsq_target[i] - m[i].ln()).powi(2)).sum::<f64>()
+            }
+        };
+        if let Some(msd) = self.msd {
+            let Ok(sde) = self.model.build(p) else { return PENALTY };
+            let obs = self.model.observable();
+            for (t, v) in msd.lag.iter().zip(&msd.msd) {
+                let mm = sde.msd(obs, *t);
+                if mm.is_nan() || mm <= 0.0 {
+                    return PENALTY;
+                }
+                c += msd.weight * (v.ln() - mm.ln()).powi(2);
+            }
+        }
+        if c.is_finite() {
+            c
+        } else {
+            PENALTY
+        }
+    }
+
+    /// Objective at free log-parameters `x`.
+    pub fn cost(&self, x: &[f64]) -> f64 {
+        self.cost_full(&self.full(x))
+    }
+
+    /// Central-difference gradient in log space.
+    pub fn gradient(&self, x: &[f64]) -> Vec<f64> {
+        let h = 1e-6;
+        let mut g = vec![0.0; x.len()];
+        let mut y = x.to_vec();
+        for i in 0..x.len() {
+            y[i] = x[i] + h;
+            let fp = self.cost(&y);
+            y[i] = x[i] - h;
+            let fm = self.cost(&y);
+            y[i] = x[i];
+            g[i] = (fp - fm) / (2.0 * h);
+        }
+        g
+    }
+}
