@@ -9,5 +9,6 @@ pub mod store;
 pub mod cli;
 pub mod engine;
 pub mod series;
+pub mod spectra;
 pub mod langevin;
 pub mod fit;

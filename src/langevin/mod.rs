@@ -22,7 +22,7 @@ mod sde;
 mod simulate;
 
 pub use evaluator::SpectrumEvaluator;
-pub use models::{by_name, Model, ParamInfo, SpectrumScales, MODEL_NAMES};
+pub use models::{by_name, Model, ParamInfo, ParamKind, SpectrumScales, MODEL_NAMES};
 pub use sde::{integrated_propagators, lyapunov, LinearSde};
 
 /// Errors of the Langevin module.
