@@ -11,3 +11,5 @@ pub mod series;
 pub mod store;
 pub mod workflow;
 pub mod spectra;
+pub mod langevin;
+pub mod fit;
