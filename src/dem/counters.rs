@@ -1,0 +1,49 @@
+//! Wall-clock time per stage of the step (after rapier's `counters` and LAMMPS's end-of-run
+//! breakdown): shows where the time goes without a profiler.
+
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Clone, Default)]
+pub struct Counters {
+    pub steps: u64,
+    pub integrate: Duration,
+    pub neighbor: Duration,
+    pub pairs: Duration,
+    /// Per-grain reduction of pair forces plus walls, blade and gravity.
+    pub grains: Duration,
+    pub guards: Duration,
+}
+
+impl Counters {
+    /// Add the time since `*t` to `slot` and reset `*t`.
+    #[inline(always)]
+    pub fn lap(slot: &mut Duration, t: &mut Instant) {
+        let now = Instant::now();
+        *slot += now - *t;
+        *t = now;
+    }
+
+    pub fn total(&self) -> Duration {
+        self.integrate + self.neighbor + self.pairs + self.grains + self.guards
+    }
+
+    /// A LAMMPS-like table: stage, seconds, percent.
+    pub fn report(&self) -> String {
+        let tot = self.total().as_secs_f64().max(1e-300);
+        let mut s = format!("{} steps, {:.3} s\n", self.steps, tot);
+        for (name, d) in [
+            ("integrate", self.integrate),
+            ("neighbor", self.neighbor),
+            ("pairs", self.pairs),
+            ("grains+walls", self.grains),
+            ("guards", self.guards),
+        ] {
+            s += &format!(
+                "  {name:<13} {:>9.3} s {:>6.1} %\n",
+                d.as_secs_f64(),
+                100.0 * d.as_secs_f64() / tot
+            );
+        }
+        s
+    }
+}

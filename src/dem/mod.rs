@@ -1,0 +1,37 @@
+//! The native DEM: a pure library (no workflow or schema knowledge) for monodisperse
+//! frictional spheres in a shaken cylinder with a conical floor, with the contact law of the
+//! generated LAMMPS decks (physics.md section 5):
+//!
+//! - [`contact`]: Hertz normal force F = (4/3) E* a delta, a = sqrt(R* delta), with the
+//!   `tsuji`, `viscoelastic` (LAMMPS) or restitution (LIGGGHTS) damping, Mindlin tangential
+//!   force k_t = 8 G* a with history and a Coulomb limit; torques with the lever arm
+//!   R_i - delta/2 (contact point), which conserves angular momentum exactly;
+//! - [`walls`]: analytic plane, cylinder and cone-with-cap surfaces with the rigid-wall modulus
+//!   E* = E/(1 - nu^2) (not LAMMPS's E/(2(1 - nu)), PITFALLS item 1);
+//! - [`params::Drive`]: container frame g_eff(t) = -g + A w^2 sin(w (t - t_s)), or lab frame
+//!   walls at z_w(t) = A sin(w (t - t_s)) whose velocity enters damping and friction;
+//! - [`blade`]: a rigid plate rotating about z;
+//! - [`integrate`]: velocity Verlet as LAMMPS `fix nve/sphere`;
+//! - [`neighbor`]: cell list + Verlet list with skin, contact history in flat arrays;
+//! - [`checkpoint`]: complete state, bit-for-bit resume; [`dump`]: LAMMPS text dumps;
+//! - [`counters`]: time per stage.
+//!
+//! Parallel loops (rayon) write disjoint slots and every sum runs in a fixed order, so results
+//! are bitwise identical for any thread count.
+
+pub mod blade;
+pub mod checkpoint;
+pub mod contact;
+pub mod counters;
+pub mod dump;
+pub mod integrate;
+pub mod neighbor;
+pub mod params;
+pub mod sim;
+pub mod state;
+pub mod vec3;
+pub mod walls;
+
+pub use params::{BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params};
+pub use sim::{DemError, Simulation};
+pub use state::State;

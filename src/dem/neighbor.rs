@@ -1,0 +1,206 @@
+//! Verlet pair list built from a cell list, with a skin, and the contact history stored in a
+//! flat array parallel to the pair list.
+//!
+//! - The list holds every pair (i < j) closer than 2 R_max + skin, sorted by (i, j). It is
+//!   rebuilt only when some grain has moved more than skin/2 since the last build, so no pair
+//!   outside it can touch in between.
+//! - On a rebuild the history of each pair that is in both lists is carried over by merging
+//!   the two sorted lists; new pairs start at zero.
+//! - `csr_start`/`csr` list, per grain, the pairs it belongs to (entry = 2 k + 0 when it is
+//!   the pair's i, 2 k + 1 when its j), in pair order: the force reduction sums them in this
+//!   fixed order, so results do not depend on the number of threads.
+//!
+//! All buffers are kept between builds (no allocation once they have grown).
+
+use super::vec3::{sub, V3};
+use rayon::prelude::*;
+
+#[derive(Debug, Clone, Default)]
+pub struct Neighbor {
+    pub skin: f64,
+    cutoff: f64,
+    /// Positions at the last build.
+    pub x_ref: Vec<V3>,
+    pub pairs: Vec<[u32; 2]>,
+    /// Tangential displacement history of each pair (zero when not touching).
+    pub hist: Vec<V3>,
+    new_pairs: Vec<[u32; 2]>,
+    new_hist: Vec<V3>,
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+    cell_of: Vec<u32>,
+    pub csr_start: Vec<u32>,
+    pub csr: Vec<u32>,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+impl Neighbor {
+    pub fn new(skin: f64, max_radius: f64) -> Self {
+        Self {
+            skin,
+            cutoff: 2.0 * max_radius + skin,
+            ..Default::default()
+        }
+    }
+
+    /// Whether some grain moved more than skin/2 since the last build.
+    pub fn needs_rebuild(&self, x: &[V3]) -> bool {
+        if self.x_ref.len() != x.len() {
+            return true;
+        }
+        let lim = 0.25 * self.skin * self.skin;
+        x.par_iter()
+            .zip(self.x_ref.par_iter())
+            .with_min_len(1024)
+            .any(|(a, b)| {
+                let d = sub(*a, *b);
+                d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > lim
+            })
+    }
+
+    /// Rebuild the pair list for positions `x`, carrying the history over.
+    pub fn rebuild(&mut self, x: &[V3]) {
+        let n = x.len();
+        self.builds += 1;
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(x);
+        self.new_pairs.clear();
+        self.new_hist.clear();
+        if n > 1 {
+            self.bin_and_search(x);
+        }
+        // carry history over: both lists sorted by (i, j)
+        let mut k = 0usize;
+        for p in &self.new_pairs {
+            while k < self.pairs.len() && self.pairs[k] < *p {
+                k += 1;
+            }
+            let h = if k < self.pairs.len() && self.pairs[k] == *p {
+                self.hist[k]
+            } else {
+                [0.0; 3]
+            };
+            self.new_hist.push(h);
+        }
+        std::mem::swap(&mut self.pairs, &mut self.new_pairs);
+        std::mem::swap(&mut self.hist, &mut self.new_hist);
+        self.build_csr(n);
+    }
+
+    fn bin_and_search(&mut self, x: &[V3]) {
+        let n = x.len();
+        let mut lo = x[0];
+        let mut hi = x[0];
+        for p in x {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        // cell edge >= cutoff; at most ~ 2 N + 8 cells
+        let mut edge = self.cutoff;
+        let dims = |edge: f64| -> [usize; 3] {
+            let mut d = [1usize; 3];
+            for a in 0..3 {
+                d[a] = (((hi[a] - lo[a]) / edge).floor() as usize).max(1);
+            }
+            d
+        };
+        let mut dim = dims(edge);
+        while (dim[0] * dim[1] * dim[2]) as f64 > 2.0 * n as f64 + 8.0 {
+            edge *= 1.26;
+            dim = dims(edge);
+        }
+        let size = [
+            (hi[0] - lo[0]) / dim[0] as f64,
+            (hi[1] - lo[1]) / dim[1] as f64,
+            (hi[2] - lo[2]) / dim[2] as f64,
+        ];
+        let ncell = dim[0] * dim[1] * dim[2];
+        let coord = |p: &V3, a: usize| -> usize {
+            if size[a] > 0.0 {
+                (((p[a] - lo[a]) / size[a]) as usize).min(dim[a] - 1)
+            } else {
+                0
+            }
+        };
+        self.cell_of.clear();
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        for p in x {
+            let c = (coord(p, 2) * dim[1] + coord(p, 1)) * dim[0] + coord(p, 0);
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_items.clear();
+        self.cell_items.resize(n, 0);
+        // fill using cell_start as a cursor, then restore it
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut self.cell_start[c as usize];
+            self.cell_items[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        for c in (1..=ncell).rev() {
+            self.cell_start[c] = self.cell_start[c - 1];
+        }
+        self.cell_start[0] = 0;
+        let cut2 = self.cutoff * self.cutoff;
+        for i in 0..n {
+            let c = self.cell_of[i] as usize;
+            let (cx, cy, cz) = (c % dim[0], (c / dim[0]) % dim[1], c / (dim[0] * dim[1]));
+            let start = self.new_pairs.len();
+            for zz in cz.saturating_sub(1)..=(cz + 1).min(dim[2] - 1) {
+                for yy in cy.saturating_sub(1)..=(cy + 1).min(dim[1] - 1) {
+                    for xx in cx.saturating_sub(1)..=(cx + 1).min(dim[0] - 1) {
+                        let cc = (zz * dim[1] + yy) * dim[0] + xx;
+                        for &j in &self.cell_items
+                            [self.cell_start[cc] as usize..self.cell_start[cc + 1] as usize]
+                        {
+                            if (j as usize) <= i {
+                                continue;
+                            }
+                            let d = sub(x[i], x[j as usize]);
+                            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
+                                self.new_pairs.push([i as u32, j]);
+                            }
+                        }
+                    }
+                }
+            }
+            self.new_pairs[start..].sort_unstable();
+        }
+    }
+
+    /// Rebuild only the per-grain index (after restoring a saved pair list).
+    pub fn rebuild_csr_only(&mut self, n: usize) {
+        self.build_csr(n);
+    }
+
+    fn build_csr(&mut self, n: usize) {
+        self.csr_start.clear();
+        self.csr_start.resize(n + 1, 0);
+        for p in &self.pairs {
+            self.csr_start[p[0] as usize + 1] += 1;
+            self.csr_start[p[1] as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.csr_start[i + 1] += self.csr_start[i];
+        }
+        self.csr.clear();
+        self.csr.resize(2 * self.pairs.len(), 0);
+        // cursor in cell_items' place: reuse cell_of as per-grain fill counter
+        self.cell_of.clear();
+        self.cell_of.extend_from_slice(&self.csr_start[..n]);
+        for (k, p) in self.pairs.iter().enumerate() {
+            for (side, &g) in p.iter().enumerate() {
+                let slot = &mut self.cell_of[g as usize];
+                self.csr[*slot as usize] = 2 * k as u32 + side as u32;
+                *slot += 1;
+            }
+        }
+    }
+}

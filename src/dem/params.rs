@@ -1,0 +1,249 @@
+//! Parameters of a native DEM simulation, independent of the workflow schema
+//! (`engine::native` translates a configuration point into these). SI units throughout.
+
+use super::contact::damping::Damping;
+
+/// Contact law of one kind of contact (grain-grain or grain-wall): Hertz normal force with
+/// damping, Mindlin tangential force with history and a Coulomb limit (LAMMPS
+/// `pair_style granular hertz/material E e nu tangential mindlin NULL 1.0 mu damping ...`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactLaw {
+    /// Effective modulus E* [Pa]: F_n = (4/3) E* a delta, a = sqrt(R* delta).
+    /// Two grains of one material: E / (2 (1 - nu^2)); a grain on a rigid wall: E / (1 - nu^2).
+    pub e_star: f64,
+    /// Mindlin stiffness coefficient 8 G* [Pa]: k_t = 8 G* a.
+    /// Two grains: 2 E / ((2 - nu)(1 + nu)); a grain on a rigid wall: 4 E / ((2 - nu)(1 + nu)).
+    pub kt_coeff: f64,
+    /// Coulomb coefficient mu: |F_t| <= mu |F_n|.
+    pub friction: f64,
+    /// Normal damping law; the tangential damping coefficient equals the normal one
+    /// (LAMMPS `tangential mindlin NULL 1.0 mu`: eta_t = 1.0 * eta_n).
+    pub damping: Damping,
+}
+
+impl ContactLaw {
+    /// Grain-grain law of a material (E, nu): E* = E / (2 (1 - nu^2)), 8 G* = 2E / ((2-nu)(1+nu)).
+    pub fn pair(young: f64, poisson: f64, friction: f64, damping: Damping) -> Self {
+        Self {
+            e_star: young / (2.0 * (1.0 - poisson * poisson)),
+            kt_coeff: 2.0 * young / ((2.0 - poisson) * (1.0 + poisson)),
+            friction,
+            damping,
+        }
+    }
+
+    /// Grain on a rigid wall of infinite mass: E* = E / (1 - nu^2), 8 G* = 4E / ((2-nu)(1+nu))
+    /// (only the grain deforms: 1/E* = (1 - nu^2)/E, 1/G* = (2 - nu)/G, G = E / (2(1+nu))).
+    pub fn rigid_wall(young: f64, poisson: f64, friction: f64, damping: Damping) -> Self {
+        Self {
+            e_star: young / (1.0 - poisson * poisson),
+            kt_coeff: 4.0 * young / ((2.0 - poisson) * (1.0 + poisson)),
+            friction,
+            damping,
+        }
+    }
+}
+
+/// Shape of the floor (see `config::Orientation`); heights in the container's own frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Floor {
+    /// Plane floor z = 0.
+    Flat,
+    /// Raised centre: flat cap of radius `cap` at z = `h`, then z(r) = h - (h/R)(r - cap).
+    Up { h: f64, cap: f64 },
+    /// Funnel: cap at z = 0, then z(r) = (h/R)(r - cap).
+    Down { h: f64, cap: f64 },
+}
+
+/// The container: a vertical cylinder about the z axis, a floor and a lid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Container {
+    /// Inner radius R [m].
+    pub radius: f64,
+    /// Lid height [m] (plane z = height facing down).
+    pub height: f64,
+    pub floor: Floor,
+    /// Whether the side wall and lid exist (false for free two-body tests: floor only).
+    pub side_and_lid: bool,
+    /// Whether the floor exists.
+    pub has_floor: bool,
+}
+
+impl Container {
+    /// No walls at all (free particles).
+    pub fn none() -> Self {
+        Self {
+            radius: f64::INFINITY,
+            height: f64::INFINITY,
+            floor: Floor::Flat,
+            side_and_lid: false,
+            has_floor: false,
+        }
+    }
+    /// Only a plane floor at z = 0.
+    pub fn floor_only() -> Self {
+        Self {
+            has_floor: true,
+            ..Self::none()
+        }
+    }
+    /// Height of the floor's highest point at rest.
+    pub fn floor_top(&self) -> f64 {
+        match self.floor {
+            Floor::Flat => 0.0,
+            Floor::Up { h, .. } => h,
+            Floor::Down { h, cap } => h * (1.0 - cap / self.radius),
+        }
+    }
+    /// Floor height z_f(r) at distance r from the axis.
+    pub fn floor_at(&self, r: f64) -> f64 {
+        match self.floor {
+            Floor::Flat => 0.0,
+            Floor::Up { h, cap } => {
+                if r <= cap {
+                    h
+                } else {
+                    h - h / self.radius * (r - cap)
+                }
+            }
+            Floor::Down { h, cap } => {
+                if r <= cap {
+                    0.0
+                } else {
+                    h / self.radius * (r - cap)
+                }
+            }
+        }
+    }
+}
+
+/// Frame in which the sinusoidal drive acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Frame {
+    /// Static walls; gravity g_eff(t) = -g + A w^2 sin(w (t - t_s)) for t > t_s.
+    Container,
+    /// Walls (and the blade axle) move as z_w(t) = A sin(w (t - t_s)) for t > t_s under -g.
+    Lab,
+}
+
+/// Vertical sinusoidal shaking that starts at `start` (the end of settling).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// Gravity magnitude g [m/s^2] (acts along -z).
+    pub gravity: f64,
+    /// Amplitude A [m].
+    pub amplitude: f64,
+    /// Angular frequency w [rad/s].
+    pub omega: f64,
+    /// Time t_s when shaking starts [s].
+    pub start: f64,
+    pub frame: Frame,
+}
+
+impl Drive {
+    /// No shaking, plain gravity g.
+    pub fn gravity(g: f64) -> Self {
+        Self {
+            gravity: g,
+            amplitude: 0.0,
+            omega: 0.0,
+            start: 0.0,
+            frame: Frame::Container,
+        }
+    }
+
+    fn phase(&self, t: f64) -> Option<f64> {
+        (t > self.start && self.amplitude != 0.0).then_some(self.omega * (t - self.start))
+    }
+
+    /// z component of the acceleration field acting on grains at time t:
+    /// container frame -g + A w^2 sin(w (t - t_s)); lab frame -g.
+    pub fn g_eff(&self, t: f64) -> f64 {
+        match (self.frame, self.phase(t)) {
+            (Frame::Container, Some(p)) => {
+                -self.gravity + self.amplitude * self.omega * self.omega * p.sin()
+            }
+            _ => -self.gravity,
+        }
+    }
+
+    /// Wall displacement z_w(t) = A sin(w (t - t_s)) (lab frame; 0 in the container frame).
+    pub fn wall_z(&self, t: f64) -> f64 {
+        match (self.frame, self.phase(t)) {
+            (Frame::Lab, Some(p)) => self.amplitude * p.sin(),
+            _ => 0.0,
+        }
+    }
+
+    /// Wall velocity dz_w/dt = A w cos(w (t - t_s)) (lab frame; 0 in the container frame).
+    pub fn wall_vz(&self, t: f64) -> f64 {
+        match (self.frame, self.phase(t)) {
+            (Frame::Lab, Some(p)) => self.amplitude * self.omega * p.cos(),
+            _ => 0.0,
+        }
+    }
+
+    /// Displacement of the container relative to its rest position in the lab, as written
+    /// to the series (`z_wall`): A sin(w (t - t_s)) in both frames.
+    pub fn container_z(&self, t: f64) -> f64 {
+        self.phase(t).map_or(0.0, |p| self.amplitude * p.sin())
+    }
+}
+
+/// The blade: a rigid rectangular plate centred on the axis, rotating only about z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BladeParams {
+    /// Tip-to-tip span along its own x axis [m].
+    pub length: f64,
+    /// Thickness along its own y axis [m].
+    pub thickness: f64,
+    /// Vertical extent [m].
+    pub height: f64,
+    /// Height of its lower edge in the container frame [m].
+    pub bottom: f64,
+    /// Moment of inertia about z [kg m^2].
+    pub inertia: f64,
+}
+
+/// Limits that stop a run (guard rails).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Guards {
+    /// Largest overlap allowed, as a fraction of the grain diameter.
+    pub max_overlap_fraction: f64,
+    /// How far outside the container a grain centre may go before the run stops [m]
+    /// (measured beyond the side wall, below the floor and above the lid).
+    pub escape_margin: f64,
+}
+
+impl Default for Guards {
+    fn default() -> Self {
+        Self {
+            max_overlap_fraction: 0.05,
+            escape_margin: 0.0,
+        }
+    }
+}
+
+/// Everything a simulation needs besides the grains themselves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    /// Time step [s].
+    pub dt: f64,
+    /// Grain-grain contact law.
+    pub pair: ContactLaw,
+    /// Grain-wall (and grain-blade) contact law.
+    pub wall: ContactLaw,
+    /// Torque lever arm of wall contacts: R - `wall_lever_overlap` * delta. 0.5 = LIGGGHTS
+    /// (contact point as for pairs), 0 = LAMMPS `fix wall/gran` (full radius). Pair contacts
+    /// always use R_i - delta/2 (the contact point; conserves angular momentum exactly).
+    pub wall_lever_overlap: f64,
+    pub container: Container,
+    pub drive: Drive,
+    pub blade: Option<BladeParams>,
+    /// Verlet skin [m]: lists hold pairs closer than 2 R_max + skin and are rebuilt when a grain
+    /// has moved more than skin / 2 since the last build.
+    pub skin: f64,
+    /// Worker threads (results do not depend on it).
+    pub threads: usize,
+    pub guards: Guards,
+}

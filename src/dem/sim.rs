@@ -1,0 +1,416 @@
+//! The simulation: grains, walls, blade and the ordered stages of one step
+//! (integrate -> neighbour check -> pair forces -> per-grain reduction with walls, blade and
+//! gravity -> final kick -> guards).
+
+use super::blade::{self, BladeState};
+use super::contact::{self, Geometry};
+use super::counters::Counters;
+use super::integrate;
+use super::neighbor::Neighbor;
+use super::params::Params;
+use super::state::State;
+use super::vec3::{add, cross, scale, sub, V3};
+use super::walls::{self, Face, MAX_FACES};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DemError {
+    #[error("step {step} (t = {time:.6e} s): grain {grain} at ({x:.6e}, {y:.6e}, {z:.6e}) m: {reason}", x = position[0], y = position[1], z = position[2])]
+    Guard {
+        step: u64,
+        time: f64,
+        grain: u64,
+        position: V3,
+        reason: String,
+    },
+    #[error("invalid DEM setup: {0}")]
+    Setup(String),
+}
+
+/// Force output of one pair slot.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairOut {
+    /// Force on i (j gets -f).
+    pub f: V3,
+    pub ti: V3,
+    pub tj: V3,
+    /// Overlap (0 when not touching).
+    pub delta: f64,
+}
+
+/// A running native DEM simulation.
+pub struct Simulation {
+    pub params: Params,
+    pub state: State,
+    pub nbr: Neighbor,
+    pub faces: Vec<Face>,
+    /// Wall contact history, `MAX_FACES` slots per grain.
+    pub wall_hist: Vec<V3>,
+    pub blade: Option<BladeState>,
+    /// Blade contact history, one slot per grain.
+    pub blade_hist: Vec<V3>,
+    /// Steps done; the time is t0 + step dt.
+    pub step: u64,
+    pub t0: f64,
+    pub counters: Counters,
+    pair_out: Vec<PairOut>,
+    grain_scratch: Vec<(f64, f64)>,
+    pool: std::sync::Arc<rayon::ThreadPool>,
+}
+
+impl Simulation {
+    /// Set up a simulation at time `t0` and compute the initial forces (no history update, as
+    /// LAMMPS's setup).
+    pub fn new(params: Params, state: State, t0: f64) -> Result<Self, DemError> {
+        if params.dt.is_nan() || params.dt <= 0.0 || params.skin.is_nan() || params.skin <= 0.0 {
+            return Err(DemError::Setup(format!(
+                "dt = {} and skin = {} must be positive",
+                params.dt, params.skin
+            )));
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(params.threads.max(1))
+            .build()
+            .map_err(|e| DemError::Setup(e.to_string()))?;
+        let pool = std::sync::Arc::new(pool);
+        let n = state.len();
+        let faces = walls::faces(&params.container);
+        let blade = params.blade.map(|_| BladeState::default());
+        let mut sim = Self {
+            nbr: Neighbor::new(params.skin, state.max_radius()),
+            faces,
+            wall_hist: vec![[0.0; 3]; n * MAX_FACES],
+            blade,
+            blade_hist: vec![[0.0; 3]; n],
+            step: 0,
+            t0,
+            counters: Counters::default(),
+            pair_out: Vec::new(),
+            grain_scratch: vec![(0.0, 0.0); n],
+            pool,
+            params,
+            state,
+        };
+        sim.nbr.rebuild(&sim.state.x);
+        sim.compute_forces(false);
+        Ok(sim)
+    }
+
+    /// Current time [s].
+    pub fn time(&self) -> f64 {
+        self.t0 + self.step as f64 * self.params.dt
+    }
+
+    /// Recompute forces for the current state without updating histories (after restoring a
+    /// checkpoint the stored forces are used instead; this is for setups).
+    pub fn setup_forces(&mut self) {
+        self.compute_forces(false);
+    }
+
+    /// Advance `n` steps.
+    pub fn run(&mut self, n: u64) -> Result<(), DemError> {
+        let pool = self.pool.clone();
+        pool.install(|| {
+            for _ in 0..n {
+                self.advance_inner()?;
+            }
+            Ok(())
+        })
+    }
+
+    /// One velocity-Verlet step.
+    pub fn advance(&mut self) -> Result<(), DemError> {
+        self.run(1)
+    }
+
+    fn advance_inner(&mut self) -> Result<(), DemError> {
+        let dt = self.params.dt;
+        let mut t = Instant::now();
+        integrate::initial(&mut self.state, dt);
+        if let Some(b) = self.blade.as_mut() {
+            let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
+            b.omega += 0.5 * dt * b.torque / inertia;
+            b.theta += dt * b.omega;
+        }
+        self.step += 1;
+        Counters::lap(&mut self.counters.integrate, &mut t);
+        if self.nbr.needs_rebuild(&self.state.x) {
+            self.nbr.rebuild(&self.state.x);
+        }
+        Counters::lap(&mut self.counters.neighbor, &mut t);
+        self.compute_forces_timed(true, &mut t);
+        integrate::final_kick(&mut self.state, dt);
+        if let Some(b) = self.blade.as_mut() {
+            let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
+            b.omega += 0.5 * dt * b.torque / inertia;
+        }
+        Counters::lap(&mut self.counters.integrate, &mut t);
+        let r = self.check_guards();
+        Counters::lap(&mut self.counters.guards, &mut t);
+        self.counters.steps += 1;
+        r
+    }
+
+    fn compute_forces(&mut self, update: bool) {
+        let mut t = Instant::now();
+        let pool = self.pool.clone();
+        pool.install(|| self.compute_forces_timed(update, &mut t));
+    }
+
+    fn compute_forces_timed(&mut self, update: bool, t: &mut Instant) {
+        let p = &self.params;
+        let dt = p.dt;
+        let time = self.time();
+        let s = &self.state;
+        // ---- pair forces, one slot per listed pair
+        self.pair_out
+            .resize(self.nbr.pairs.len(), PairOut::default());
+        let law = p.pair;
+        self.nbr
+            .pairs
+            .par_iter()
+            .zip(self.nbr.hist.par_iter_mut())
+            .zip(self.pair_out.par_iter_mut())
+            .with_min_len(256)
+            .for_each(|((pr, xi), out)| {
+                let (i, j) = (pr[0] as usize, pr[1] as usize);
+                let d = sub(s.x[i], s.x[j]);
+                let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let (ri, rj) = (s.radius[i], s.radius[j]);
+                let radsum = ri + rj;
+                if rsq >= radsum * radsum {
+                    *xi = [0.0; 3];
+                    *out = PairOut::default();
+                    return;
+                }
+                let r = rsq.sqrt();
+                let n = scale(d, 1.0 / r);
+                let delta = radsum - r;
+                let (mi, mj) = (s.mass[i], s.mass[j]);
+                let g = Geometry {
+                    n,
+                    delta,
+                    r_eff: ri * rj / radsum,
+                    m_eff: mi * mj / (mi + mj),
+                };
+                let vr = sub(s.v[i], s.v[j]);
+                let wr = add(scale(s.omega[i], ri), scale(s.omega[j], rj));
+                let cf = contact::evaluate(&law, &g, vr, wr, xi, dt, update);
+                *out = PairOut {
+                    f: cf.force,
+                    ti: contact::torque(n, cf.tangential, ri - 0.5 * delta),
+                    tj: contact::torque(n, cf.tangential, rj - 0.5 * delta),
+                    delta,
+                };
+            });
+        Counters::lap(&mut self.counters.pairs, t);
+        // ---- per grain: sum pair slots in fixed order, walls, blade, gravity
+        let wall_law = p.wall;
+        let lever_c = p.wall_lever_overlap;
+        let zw = p.drive.wall_z(time);
+        let vw = [0.0, 0.0, p.drive.wall_vz(time)];
+        let geff = p.drive.g_eff(time);
+        let faces = &self.faces;
+        let pair_out = &self.pair_out;
+        let csr_start = &self.nbr.csr_start;
+        let csr = &self.nbr.csr;
+        let blade = self.blade.map(|b| (b, p.blade.expect("blade params")));
+        let State {
+            x,
+            v,
+            omega,
+            radius,
+            mass,
+            f: forces,
+            torque: torques,
+            ..
+        } = &mut self.state;
+        let (x, v, omega, radius, mass) = (&*x, &*v, &*omega, &*radius, &*mass);
+        (
+            forces.par_iter_mut(),
+            torques.par_iter_mut(),
+            self.wall_hist.par_chunks_mut(MAX_FACES),
+            self.blade_hist.par_iter_mut(),
+            self.grain_scratch.par_iter_mut(),
+        )
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, (f, tq, wh, bh, scratch))| {
+                let mut fi = [0.0; 3];
+                let mut ti = [0.0; 3];
+                for &e in &csr[csr_start[i] as usize..csr_start[i + 1] as usize] {
+                    let o = &pair_out[(e >> 1) as usize];
+                    if e & 1 == 0 {
+                        fi = add(fi, o.f);
+                        ti = add(ti, o.ti);
+                    } else {
+                        fi = sub(fi, o.f);
+                        ti = add(ti, o.tj);
+                    }
+                }
+                let (ri, mi) = (radius[i], mass[i]);
+                let pc = [x[i][0], x[i][1], x[i][2] - zw];
+                let vr = sub(v[i], vw);
+                let wr = scale(omega[i], ri);
+                let mut wall_max: f64 = 0.0;
+                for (k, face) in faces.iter().enumerate() {
+                    match face.hit(pc, ri) {
+                        Some((n, delta)) => {
+                            let g = Geometry {
+                                n,
+                                delta,
+                                r_eff: ri,
+                                m_eff: mi,
+                            };
+                            let cf =
+                                contact::evaluate(&wall_law, &g, vr, wr, &mut wh[k], dt, update);
+                            fi = add(fi, cf.force);
+                            ti = add(ti, contact::torque(n, cf.tangential, ri - lever_c * delta));
+                            wall_max = wall_max.max(delta);
+                        }
+                        None => wh[k] = [0.0; 3],
+                    }
+                }
+                let mut btz = 0.0;
+                if let Some((b, bp)) = blade {
+                    match blade::hit(&bp, b.theta, zw, x[i], ri) {
+                        Some((q, n, delta)) => {
+                            let vb = add(vw, cross([0.0, 0.0, b.omega], [q[0], q[1], 0.0]));
+                            let g = Geometry {
+                                n,
+                                delta,
+                                r_eff: ri,
+                                m_eff: mi,
+                            };
+                            let cf =
+                                contact::evaluate(&wall_law, &g, sub(v[i], vb), wr, bh, dt, update);
+                            fi = add(fi, cf.force);
+                            ti = add(ti, contact::torque(n, cf.tangential, ri - lever_c * delta));
+                            btz = -(q[0] * cf.force[1] - q[1] * cf.force[0]);
+                            wall_max = wall_max.max(delta);
+                        }
+                        None => *bh = [0.0; 3],
+                    }
+                }
+                fi[2] += mi * geff;
+                *f = fi;
+                *tq = ti;
+                *scratch = (wall_max, btz);
+            });
+        if let Some(b) = self.blade.as_mut() {
+            b.torque = self.grain_scratch.iter().map(|s| s.1).sum();
+        }
+        Counters::lap(&mut self.counters.grains, t);
+    }
+
+    /// Guard rails: overlap beyond the allowed fraction of the diameter, a non-finite
+    /// position or velocity, a grain outside the container.
+    fn check_guards(&self) -> Result<(), DemError> {
+        let s = &self.state;
+        let p = &self.params;
+        let lim = p.guards.max_overlap_fraction * 2.0 * s.max_radius();
+        let fail = |i: usize, reason: String| DemError::Guard {
+            step: self.step,
+            time: self.time(),
+            grain: s.id[i],
+            position: s.x[i],
+            reason,
+        };
+        let pmax = self
+            .pair_out
+            .par_iter()
+            .map(|o| o.delta)
+            .reduce(|| 0.0, f64::max);
+        if pmax > lim {
+            let k = self
+                .pair_out
+                .iter()
+                .position(|o| o.delta == pmax)
+                .unwrap_or(0);
+            let pr = self.nbr.pairs[k];
+            return Err(fail(
+                pr[0] as usize,
+                format!(
+                    "overlap {:.3e} m with grain {} exceeds {:.3e} m",
+                    pmax, s.id[pr[1] as usize], lim
+                ),
+            ));
+        }
+        let wmax = self
+            .grain_scratch
+            .par_iter()
+            .map(|g| g.0)
+            .reduce(|| 0.0, f64::max);
+        if wmax > lim {
+            let i = self
+                .grain_scratch
+                .iter()
+                .position(|g| g.0 == wmax)
+                .unwrap_or(0);
+            return Err(fail(
+                i,
+                format!("wall overlap {:.3e} m exceeds {:.3e} m", wmax, lim),
+            ));
+        }
+        let c = &p.container;
+        let zw = p.drive.wall_z(self.time());
+        let m = p.guards.escape_margin;
+        let bad = s.x.par_iter().zip(s.v.par_iter()).position_first(|(x, v)| {
+            if !(x.iter().chain(v.iter()).all(|a| a.is_finite())) {
+                return true;
+            }
+            let rho = x[0].hypot(x[1]);
+            let z = x[2] - zw;
+            (c.side_and_lid && (rho > c.radius + m || z > c.height + m))
+                || (c.has_floor && z < c.floor_at(rho) - m)
+        });
+        if let Some(i) = bad {
+            let x = s.x[i];
+            let reason = if x.iter().chain(s.v[i].iter()).all(|a| a.is_finite()) {
+                "left the container".to_string()
+            } else {
+                "non-finite position or velocity".to_string()
+            };
+            return Err(fail(i, reason));
+        }
+        Ok(())
+    }
+
+    /// Total angular momentum about the origin: sum m r x v + I w [kg m^2/s].
+    pub fn angular_momentum(&self) -> V3 {
+        let s = &self.state;
+        let mut l = [0.0; 3];
+        for i in 0..s.len() {
+            let orb = scale(cross(s.x[i], s.v[i]), s.mass[i]);
+            let spin = scale(
+                s.omega[i],
+                super::state::INERTIA_SPHERE * s.mass[i] * s.radius[i] * s.radius[i],
+            );
+            l = add(l, add(orb, spin));
+        }
+        l
+    }
+
+    /// Kinetic energy, translational plus rotational [J].
+    pub fn kinetic_energy(&self) -> f64 {
+        let s = &self.state;
+        (0..s.len())
+            .map(|i| {
+                let v2 = s.v[i].iter().map(|a| a * a).sum::<f64>();
+                let w2 = s.omega[i].iter().map(|a| a * a).sum::<f64>();
+                0.5 * s.mass[i] * v2
+                    + 0.5 * super::state::INERTIA_SPHERE * s.mass[i] * s.radius[i].powi(2) * w2
+            })
+            .sum()
+    }
+
+    /// Replace internal buffers after a checkpoint restore (pair slots sized to the list).
+    pub(crate) fn resize_scratch(&mut self) {
+        self.pair_out
+            .resize(self.nbr.pairs.len(), PairOut::default());
+        self.grain_scratch.resize(self.state.len(), (0.0, 0.0));
+    }
+}

@@ -1,0 +1,119 @@
+//! Grain state as structure-of-arrays: one array per quantity (positions, velocities, spins,
+//! forces, torques, radii, masses), indexed by grain; grain ids are kept separately so that
+//! grains can be reordered without changing what is written out.
+
+use super::params::{BladeParams, Container};
+use super::vec3::V3;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Moment of inertia factor of a solid sphere: I = 0.4 m R^2 (as LAMMPS `fix nve/sphere`).
+pub const INERTIA_SPHERE: f64 = 0.4;
+
+/// The grains.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct State {
+    /// Ids written to dumps (1-based, as LAMMPS).
+    pub id: Vec<u64>,
+    pub x: Vec<V3>,
+    pub v: Vec<V3>,
+    /// Angular velocity [rad/s].
+    pub omega: Vec<V3>,
+    pub f: Vec<V3>,
+    pub torque: Vec<V3>,
+    pub radius: Vec<f64>,
+    pub mass: Vec<f64>,
+}
+
+impl State {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Add one grain (id = index + 1) at rest.
+    pub fn push(&mut self, x: V3, v: V3, omega: V3, radius: f64, density: f64) {
+        self.id.push(self.x.len() as u64 + 1);
+        self.x.push(x);
+        self.v.push(v);
+        self.omega.push(omega);
+        self.f.push([0.0; 3]);
+        self.torque.push([0.0; 3]);
+        self.radius.push(radius);
+        self.mass
+            .push(density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
+    }
+
+    /// Largest radius (0 when empty).
+    pub fn max_radius(&self) -> f64 {
+        self.radius.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// N grains of radius `radius` at rest on a random subset (seeded) of the sites of a simple
+    /// cubic lattice of spacing 1.05 d inside the container: r <= R - 0.6 d, z >= floor top + d,
+    /// centres at least d below the lid, outside the blade's slot (enlarged by d). Grains never
+    /// overlap each other or a wall. Fails when fewer sites than N fit.
+    pub fn lattice_in_container(
+        c: &Container,
+        blade: Option<&BladeParams>,
+        n: usize,
+        radius: f64,
+        density: f64,
+        seed: u64,
+    ) -> Result<State, String> {
+        let d = 2.0 * radius;
+        let a = 1.05 * d;
+        let r_ins = c.radius - 0.6 * d;
+        let z0 = c.floor_top() + d;
+        let z_max = c.height - d;
+        let m = (r_ins / a).floor() as i64 + 1;
+        let in_blade = |p: V3| {
+            blade.is_some_and(|b| {
+                p[0].abs() < b.length / 2.0 + d
+                    && p[1].abs() < b.thickness / 2.0 + d
+                    && p[2] > b.bottom - d
+                    && p[2] < b.bottom + b.height + d
+            })
+        };
+        let mut sites = Vec::new();
+        let mut layer = 0i64;
+        while sites.len() < n + n / 3 + 1 {
+            let z = z0 + layer as f64 * a;
+            if z > z_max {
+                break;
+            }
+            for i in -m..=m {
+                for j in -m..=m {
+                    let p = [(i as f64 + 0.5) * a, (j as f64 + 0.5) * a, z];
+                    if p[0].hypot(p[1]) <= r_ins && !in_blade(p) {
+                        sites.push(p);
+                    }
+                }
+            }
+            layer += 1;
+        }
+        if sites.len() < n {
+            return Err(format!(
+                "only {} insertion sites fit in the container (radius {} m, lid {} m) for {} grains of diameter {} m",
+                sites.len(),
+                c.radius,
+                c.height,
+                n,
+                d
+            ));
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut idx: Vec<usize> = (0..sites.len()).collect();
+        idx.shuffle(&mut rng);
+        let mut chosen: Vec<usize> = idx[..n].to_vec();
+        chosen.sort_unstable();
+        let mut s = State::default();
+        for k in chosen {
+            s.push(sites[k], [0.0; 3], [0.0; 3], radius, density);
+        }
+        Ok(s)
+    }
+}

@@ -1,0 +1,83 @@
+//! Conical floor truncated by a flat cap, as surfaces of revolution about z. In the meridian
+//! half-plane (rho, z) the floor is the cap segment and the slope line; a grain touches a face
+//! when its centre projects onto it, and (raised centre only) the convex ridge circle where the
+//! two meet when it projects onto neither. In the funnel the cap and slope meet in a concave
+//! valley, where a grain may touch both faces at once (two contacts).
+//!
+//! Raised centre (`up`): cap z = h for rho <= r_cap, slope z = h - s (rho - r_cap), s = h/R.
+//! Funnel (`down`): cap z = 0 for rho <= r_cap, slope z = s (rho - r_cap).
+//! The slope extends beyond the side wall, so its outer rim never matters.
+
+use crate::dem::vec3::V3;
+
+/// Which part of the cone floor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    Cap,
+    Slope,
+    /// The ridge circle rho = r_cap, z = h (raised centre only).
+    Ridge,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cone {
+    /// Apex height h above the rim (up) or depth below it (down) [m].
+    pub h: f64,
+    /// Cap radius [m].
+    pub cap: f64,
+    /// Container radius R [m] (sets the slope s = h/R).
+    pub radius: f64,
+    pub up: bool,
+}
+
+impl Cone {
+    /// Normal towards the grain and overlap of `part`, when the grain touches it.
+    #[inline(always)]
+    pub fn hit(&self, part: Part, p: V3, r: f64) -> Option<(V3, f64)> {
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let (ex, ey) = if rho > 0.0 {
+            (p[0] / rho, p[1] / rho)
+        } else {
+            (1.0, 0.0)
+        };
+        let s = self.h / self.radius;
+        let c = 1.0 / (1.0 + s * s).sqrt();
+        let zc = if self.up { self.h } else { 0.0 };
+        let meridian =
+            |nr: f64, nz: f64, d: f64| (d < r).then_some(([nr * ex, nr * ey, nz], r - d));
+        match part {
+            Part::Cap => {
+                if rho > self.cap {
+                    return None;
+                }
+                meridian(0.0, 1.0, p[2] - zc)
+            }
+            Part::Slope => {
+                // slope normal in the meridian plane (n_rho, n_z), pointing into the container
+                let nr = if self.up { s * c } else { -s * c };
+                let d = (rho - self.cap) * nr + (p[2] - zc) * c;
+                let foot = rho - d * nr;
+                if foot < self.cap {
+                    return None;
+                }
+                meridian(nr, c, d)
+            }
+            Part::Ridge => {
+                if !self.up || rho <= self.cap {
+                    return None;
+                }
+                let nr = s * c;
+                let d_slope = (rho - self.cap) * nr + (p[2] - zc) * c;
+                if rho - d_slope * nr >= self.cap {
+                    return None;
+                }
+                let (dr, dz) = (rho - self.cap, p[2] - zc);
+                let d = dr.hypot(dz);
+                if d >= r || d == 0.0 {
+                    return None;
+                }
+                Some(([dr / d * ex, dr / d * ey, dz / d], r - d))
+            }
+        }
+    }
+}

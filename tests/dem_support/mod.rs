@@ -1,0 +1,81 @@
+//! Shared setup of the DEM tests: small systems of 4 mm steel-like spheres.
+#![allow(dead_code)]
+
+use shaker::dem::contact::damping::Damping;
+use shaker::dem::{ContactLaw, Container, Drive, Guards, Params, Simulation, State};
+
+pub const R: f64 = 0.002;
+pub const RHO: f64 = 7850.0;
+pub const E: f64 = 2e9;
+pub const NU: f64 = 0.3;
+
+pub fn params(dt: f64, mu: f64, damping: Damping, container: Container, drive: Drive) -> Params {
+    Params {
+        dt,
+        pair: ContactLaw::pair(E, NU, mu, damping),
+        wall: ContactLaw::rigid_wall(E, NU, mu, damping),
+        wall_lever_overlap: 0.5,
+        container,
+        drive,
+        blade: None,
+        skin: 4e-4,
+        threads: 1,
+        guards: Guards {
+            max_overlap_fraction: 0.2,
+            escape_margin: 0.01,
+        },
+    }
+}
+
+pub fn sim(p: Params, grains: &[([f64; 3], [f64; 3], [f64; 3])]) -> Simulation {
+    let mut s = State::default();
+    for (x, v, w) in grains {
+        s.push(*x, *v, *w, R, RHO);
+    }
+    Simulation::new(p, s, 0.0).expect("setup")
+}
+
+pub fn mass() -> f64 {
+    RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3)
+}
+
+/// Run until grains 0 and 1 have touched and separated again; returns the maximum overlap.
+pub fn collide_pair(s: &mut Simulation, max_steps: u64) -> f64 {
+    let mut touched = false;
+    let mut dmax: f64 = 0.0;
+    for _ in 0..max_steps {
+        s.advance().expect("step");
+        let x = &s.state.x;
+        let d = ((x[0][0] - x[1][0]).powi(2)
+            + (x[0][1] - x[1][1]).powi(2)
+            + (x[0][2] - x[1][2]).powi(2))
+        .sqrt();
+        let delta = 2.0 * R - d;
+        if delta > 0.0 {
+            touched = true;
+            dmax = dmax.max(delta);
+        } else if touched {
+            s.advance().expect("step");
+            return dmax;
+        }
+    }
+    panic!("no complete collision in {max_steps} steps");
+}
+
+/// Run a grain against the walls until it has touched one and left again; max overlap.
+pub fn bounce(s: &mut Simulation, max_steps: u64) -> f64 {
+    let mut touched = false;
+    let mut dmax: f64 = 0.0;
+    for _ in 0..max_steps {
+        s.advance().expect("step");
+        let delta = R - s.state.x[0][2];
+        if delta > 0.0 {
+            touched = true;
+            dmax = dmax.max(delta);
+        } else if touched {
+            s.advance().expect("step");
+            return dmax;
+        }
+    }
+    panic!("no complete bounce in {max_steps} steps");
+}
