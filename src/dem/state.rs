@@ -5,6 +5,7 @@
 use super::params::{BladeParams, Container};
 use super::vec3::V3;
 use rand::seq::SliceRandom;
+use rand::Rng;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -52,16 +53,19 @@ impl State {
         self.radius.iter().copied().fold(0.0, f64::max)
     }
 
-    /// N grains of radius `radius` at rest on a random subset (seeded) of the sites of a simple
+    /// N grains of radius `radius` on a random subset (seeded) of the sites of a simple
     /// cubic lattice of spacing 1.05 d inside the container: r <= R - 0.6 d, z >= floor top + d,
     /// centres at least d below the lid, outside the blade's slot (enlarged by d). Grains never
-    /// overlap each other or a wall. Fails when fewer sites than N fit.
+    /// overlap each other or a wall. Each velocity component is uniform in
+    /// [-`v_max`, `v_max`] (seeded; breaks the symmetry of the lattice), spins are zero.
+    /// Fails when fewer sites than N fit.
     pub fn lattice_in_container(
         c: &Container,
         blade: Option<&BladeParams>,
         n: usize,
         radius: f64,
         density: f64,
+        v_max: f64,
         seed: u64,
     ) -> Result<State, String> {
         let d = 2.0 * radius;
@@ -112,7 +116,8 @@ impl State {
         chosen.sort_unstable();
         let mut s = State::default();
         for k in chosen {
-            s.push(sites[k], [0.0; 3], [0.0; 3], radius, density);
+            let v = [0, 1, 2].map(|_| v_max * (2.0 * rng.random::<f64>() - 1.0));
+            s.push(sites[k], v, [0.0; 3], radius, density);
         }
         Ok(s)
     }

@@ -4,6 +4,8 @@
 //! provenance naming the engine and its version.
 
 use crate::config::{EngineKind, Engines, LoadedWorkflow, Point};
+
+pub mod native;
 use std::path::{Path, PathBuf};
 
 /// File name of an engine's series output inside a point directory.
@@ -41,5 +43,8 @@ pub trait Engine {
 /// The engine of a kind, configured with the binaries of `[engines]`.
 pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn Engine>> {
     let _ = engines;
+    if kind == EngineKind::Native {
+        return Ok(Box::new(native::Native));
+    }
     anyhow::bail!("the {} engine is not available in this build yet", kind.name())
 }

@@ -1,0 +1,409 @@
+//! The native engine: translates a configuration point into `dem` parameters, inserts the
+//! grains, settles them under gravity for `run.settle_time`, shakes for `run.run_time` and
+//! samples on the fly, every `run.output_interval`:
+//! /series/omega (paper's Omega), /series/omega_i (sum L_z / sum r^2), /series/blade (blade
+//! angular velocity, with a blade) and /series/z_wall (container displacement
+//! A sin(w (t - t_s)), both frames), written to `series.h5` atomically.
+//!
+//! Optional outputs: LAMMPS-format text dumps (`dump.native.txt`, every `run.dump_interval`
+//! after settling) and checkpoints (`checkpoint.dem`, every `run.restart_interval`) from which
+//! `RunOptions::resume` continues bit for bit (the dump file is cut back to the checkpoint).
+//!
+//! Conventions (documented choices):
+//! - tsuji damping is given the alpha whose measured restitution is `grains.restitution`
+//!   (PITFALLS item 4); `restitution` damping uses LIGGGHTS's beta(e); `viscoelastic` uses
+//!   `grains.viscoelastic_eta`;
+//! - walls and blade: rigid, same material, E* = E/(1 - nu^2), 8G* = 4E/((2-nu)(1+nu)),
+//!   torque lever R - delta/2 (LIGGGHTS; LAMMPS walls use R);
+//! - shaking starts at t_s = settle_time with phase 0: g_eff = -g + A w^2 sin(w (t - t_s))
+//!   (container frame) or z_w = A sin(w (t - t_s)) (lab frame; blade axle moves with the walls);
+//! - Verlet skin 0.1 d; guard rails: overlap > 10 % of d, NaN, a grain centre more than d
+//!   outside the container.
+
+use super::{Engine, RunOptions, RunOutput, SERIES_FILE};
+use crate::config::{
+    Damping as CfgDamping, Frame as CfgFrame, LoadedWorkflow, Orientation, Point, G,
+};
+use crate::dem::contact::damping::Damping;
+use crate::dem::{
+    self, BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation,
+    State,
+};
+use crate::store::{write_series, AtomicFile, Provenance, SeriesMeta};
+use anyhow::{bail, Context};
+use std::io::{IsTerminal, Write};
+use std::path::Path;
+
+/// Checkpoint file name inside a point directory.
+pub const CHECKPOINT_FILE: &str = "checkpoint.dem";
+/// Dump file name inside a point directory.
+pub const DUMP_FILE: &str = "dump.native.txt";
+
+/// The native DEM engine.
+#[derive(Debug, Clone, Default)]
+pub struct Native;
+
+/// `dem` parameters of a point.
+pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
+    let cfg = &point.config;
+    let g = &cfg.system.grains;
+    let c = &cfg.system.container;
+    let d = point.derived();
+    let damping = match g.damping {
+        CfgDamping::Tsuji => Damping::tsuji_for_restitution(g.restitution),
+        CfgDamping::Restitution => Damping::restitution(g.restitution),
+        CfgDamping::Viscoelastic => Damping::Viscoelastic {
+            eta0: g.viscoelastic_eta.context(
+                "system.grains.viscoelastic_eta is required with damping = \"viscoelastic\"",
+            )?,
+        },
+    };
+    let floor = match c.orientation {
+        Orientation::Up => Floor::Up {
+            h: c.cone_apex_height,
+            cap: c.cap_radius,
+        },
+        Orientation::Down => Floor::Down {
+            h: c.cone_apex_height,
+            cap: c.cap_radius,
+        },
+        Orientation::Flat => Floor::Flat,
+    };
+    let blade = if cfg.system.blade.enabled {
+        let b = &cfg.system.blade;
+        Some(BladeParams {
+            length: b.length,
+            thickness: b.thickness,
+            height: b.height,
+            bottom: d.floor_top + b.clearance,
+            inertia: d.blade_inertia.context("blade enabled without inertia")?,
+        })
+    } else {
+        None
+    };
+    Ok(Params {
+        dt: d.timestep,
+        pair: ContactLaw::pair(g.young_modulus, g.poisson_ratio, g.friction, damping),
+        wall: ContactLaw::rigid_wall(
+            g.young_modulus,
+            g.poisson_ratio,
+            g.wall_friction.unwrap_or(g.friction),
+            damping,
+        ),
+        wall_lever_overlap: 0.5,
+        container: Container {
+            radius: c.radius,
+            height: c.height,
+            floor,
+            side_and_lid: true,
+            has_floor: true,
+        },
+        drive: Drive {
+            gravity: G,
+            amplitude: d.amplitude,
+            omega: d.omega_drive,
+            start: cfg.run.settle_time,
+            frame: match cfg.drive.frame {
+                CfgFrame::Container => Frame::Container,
+                CfgFrame::Lab => Frame::Lab,
+            },
+        },
+        blade,
+        skin: 0.1 * g.diameter,
+        threads: cfg.run.mpi_ranks.max(1) as usize,
+        guards: Guards {
+            max_overlap_fraction: 0.1,
+            escape_margin: g.diameter,
+        },
+    })
+}
+
+/// Largest initial velocity component of inserted grains [m/s] (as the reference decks).
+pub const INSERT_SPEED: f64 = 0.05;
+
+/// The inserted (unsettled) grains of a point: a seeded random subset of lattice sites with
+/// small random velocities.
+pub fn initial_state(point: &Point, params: &Params) -> anyhow::Result<State> {
+    let g = &point.config.system.grains;
+    State::lattice_in_container(
+        &params.container,
+        params.blade.as_ref(),
+        point.config.run.n_grains as usize,
+        g.diameter / 2.0,
+        g.density,
+        INSERT_SPEED,
+        point.seed,
+    )
+    .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))
+}
+
+/// Step counts of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Schedule {
+    pub settle_steps: u64,
+    pub sample_every: u64,
+    pub n_samples: u64,
+    pub dump_every: Option<u64>,
+    pub checkpoint_every: Option<u64>,
+}
+
+impl Schedule {
+    pub fn of(point: &Point, dt: f64) -> anyhow::Result<Self> {
+        let r = &point.config.run;
+        let steps = |t: f64, what: &str| -> anyhow::Result<u64> {
+            let n = (t / dt).round();
+            if n.is_nan() || n < 1.0 {
+                bail!("run.{what} = {t} s is shorter than the time step {dt} s");
+            }
+            Ok(n as u64)
+        };
+        let sample_every = steps(r.output_interval, "output_interval")?;
+        Ok(Self {
+            settle_steps: (r.settle_time / dt).round().max(0.0) as u64,
+            sample_every,
+            n_samples: ((r.run_time / dt).round() as u64 / sample_every).max(1),
+            dump_every: r
+                .dump_interval
+                .map(|t| steps(t, "dump_interval"))
+                .transpose()?,
+            checkpoint_every: r
+                .restart_interval
+                .map(|t| steps(t, "restart_interval"))
+                .transpose()?,
+        })
+    }
+    /// Step of sample j.
+    pub fn sample_step(&self, j: u64) -> u64 {
+        self.settle_steps + j * self.sample_every
+    }
+    pub fn last_step(&self) -> u64 {
+        self.sample_step(self.n_samples - 1)
+    }
+}
+
+/// On-the-fly series.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Samples {
+    pub omega: Vec<f64>,
+    pub omega_i: Vec<f64>,
+    pub blade: Vec<f64>,
+    pub z_wall: Vec<f64>,
+}
+
+impl Samples {
+    fn take(&mut self, sim: &Simulation) {
+        let s = &sim.state;
+        let n = s.len();
+        // reuse no buffers here: sampling is every >= 1 step and O(N)
+        let (mut x, mut y, mut vx, mut vy) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        for i in 0..n {
+            x.push(s.x[i][0]);
+            y.push(s.x[i][1]);
+            vx.push(s.v[i][0]);
+            vy.push(s.v[i][1]);
+        }
+        self.omega
+            .push(crate::series::omega_paper(&x, &y, &vx, &vy));
+        self.omega_i
+            .push(crate::series::omega_inertia(&x, &y, &vx, &vy));
+        if let Some(b) = sim.blade {
+            self.blade.push(b.omega);
+        }
+        self.z_wall.push(sim.params.drive.container_z(sim.time()));
+    }
+}
+
+fn dump_bounds(p: &Params, zw: f64) -> [[f64; 2]; 3] {
+    let r = p.container.radius;
+    [
+        [-r, r],
+        [-r, r],
+        [-r.min(0.05) + zw, p.container.height + zw],
+    ]
+}
+
+/// Run a point in `dir` (created if needed); returns the samples and the simulation.
+pub fn run_point(
+    point: &Point,
+    dir: &Path,
+    opts: &RunOptions,
+    tag: &str,
+) -> anyhow::Result<(Samples, Simulation)> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let params = dem_params(point)?;
+    let sched = Schedule::of(point, params.dt)?;
+    let state = initial_state(point, &params)?;
+    let mut sim = Simulation::new(params, state, 0.0)
+        .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
+    let ck_path = dir.join(CHECKPOINT_FILE);
+    let dump_path = dir.join(DUMP_FILE);
+    let mut samples = Samples::default();
+    let mut dump_len = 0u64;
+    if opts.resume && ck_path.exists() {
+        let extra = dem::checkpoint::load(&ck_path, &mut sim, tag).map_err(anyhow::Error::msg)?;
+        let [o, oi, b, z, dl] = <[Vec<f64>; 5]>::try_from(extra)
+            .map_err(|_| anyhow::anyhow!("{}: unexpected sections", ck_path.display()))?;
+        samples = Samples {
+            omega: o,
+            omega_i: oi,
+            blade: b,
+            z_wall: z,
+        };
+        dump_len = dl.first().copied().unwrap_or(0.0) as u64;
+    }
+    let mut dump = match sched.dump_every {
+        Some(_) => {
+            let f = std::fs::OpenOptions::new()
+                .create(true)
+                .append(false)
+                .write(true)
+                .truncate(false)
+                .open(&dump_path)
+                .with_context(|| format!("opening {}", dump_path.display()))?;
+            f.set_len(dump_len)
+                .with_context(|| format!("truncating {}", dump_path.display()))?;
+            let mut w = std::io::BufWriter::new(f);
+            std::io::Seek::seek(&mut w, std::io::SeekFrom::Start(dump_len))?;
+            Some(w)
+        }
+        None => None,
+    };
+    let last = sched.last_step();
+    let bar = (opts.progress && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(last);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:40}] {pos}/{len} steps ({per_sec}, eta {eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b.set_prefix(point.id.clone());
+        b
+    });
+    let on_step = |step: u64, every: Option<u64>| {
+        every.is_some_and(|e| step >= sched.settle_steps && (step - sched.settle_steps) % e == 0)
+    };
+    // sample (and dump) the state the loop is at before it advances
+    loop {
+        let step = sim.step;
+        if on_step(step, Some(sched.sample_every))
+            && samples.omega.len() as u64 == (step - sched.settle_steps) / sched.sample_every
+        {
+            samples.take(&sim);
+        }
+        if let (Some(w), true) = (dump.as_mut(), on_step(step, sched.dump_every)) {
+            let zw = sim.params.drive.wall_z(sim.time());
+            dem::dump::write_snapshot(w, step, &sim.state, dump_bounds(&sim.params, zw))
+                .with_context(|| format!("writing {}", dump_path.display()))?;
+        }
+        if step >= last {
+            break;
+        }
+        if let Some(e) = sched.checkpoint_every {
+            if step > 0 && step % e == 0 {
+                if let Some(w) = dump.as_mut() {
+                    w.flush()?;
+                    dump_len = w.get_ref().metadata()?.len();
+                }
+                let extra: [&[f64]; 5] = [
+                    &samples.omega,
+                    &samples.omega_i,
+                    &samples.blade,
+                    &samples.z_wall,
+                    &[dump_len as f64],
+                ];
+                dem::checkpoint::save(&ck_path, &sim, tag, &extra)
+                    .with_context(|| format!("writing {}", ck_path.display()))?;
+            }
+        }
+        sim.advance()
+            .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
+        if let Some(b) = &bar {
+            if sim.step % 1000 == 0 {
+                b.set_position(sim.step);
+            }
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if let Some(mut w) = dump {
+        w.flush()?;
+    }
+    Ok((samples, sim))
+}
+
+/// Checkpoint tag of a point: its configuration hash (a checkpoint of another configuration is
+/// refused).
+pub fn checkpoint_tag(point: &Point) -> String {
+    point.config_hash()
+}
+
+/// Write `series.h5` for the samples of a point.
+pub fn write_output(
+    workflow: &LoadedWorkflow,
+    point: &Point,
+    dir: &Path,
+    s: &Samples,
+    version: &str,
+) -> anyhow::Result<RunOutput> {
+    let r = &point.config.run;
+    let target = dir.join(SERIES_FILE);
+    let prov = Provenance::now()
+        .with_engine("native", version)
+        .with_seed(point.seed)
+        .with_hashes(&workflow.hash(), &point.config_hash());
+    let out = AtomicFile::create(&target, &prov)?;
+    let meta = |units: &str| SeriesMeta {
+        dt: r.output_interval,
+        t0: r.settle_time,
+        units: units.into(),
+        source: "native".into(),
+        n_grains: r.n_grains,
+    };
+    let f = out.file();
+    write_series(f, "omega", &s.omega, &meta("rad/s"))
+        .with_context(|| format!("writing {}", target.display()))?;
+    write_series(f, "omega_i", &s.omega_i, &meta("rad/s"))
+        .with_context(|| format!("writing {}", target.display()))?;
+    if !s.blade.is_empty() {
+        write_series(f, "blade", &s.blade, &meta("rad/s"))
+            .with_context(|| format!("writing {}", target.display()))?;
+    }
+    write_series(f, "z_wall", &s.z_wall, &meta("m"))
+        .with_context(|| format!("writing {}", target.display()))?;
+    let path = out.commit()?;
+    Ok(RunOutput {
+        series_file: path,
+        engine: "native".into(),
+        engine_version: version.into(),
+    })
+}
+
+impl Engine for Native {
+    fn name(&self) -> &'static str {
+        "native"
+    }
+    fn version(&self) -> anyhow::Result<String> {
+        Ok(format!("shaker-dem {}", env!("CARGO_PKG_VERSION")))
+    }
+    fn run(
+        &self,
+        workflow: &LoadedWorkflow,
+        point: &Point,
+        dir: &Path,
+        opts: &RunOptions,
+    ) -> anyhow::Result<RunOutput> {
+        let (samples, sim) = run_point(point, dir, opts, &checkpoint_tag(point))?;
+        let out = write_output(workflow, point, dir, &samples, &self.version()?)?;
+        let timing = dir.join("native_timing.txt");
+        std::fs::write(&timing, sim.counters.report())
+            .with_context(|| format!("writing {}", timing.display()))?;
+        Ok(out)
+    }
+}

@@ -1,0 +1,157 @@
+//! The native engine end to end on a small bed (from workflows/ci.toml, shortened): series
+//! written, the same seed gives bitwise-identical output, 1 and 2 threads agree bitwise, and a
+//! run resumed from a checkpoint equals the uninterrupted run.
+
+use shaker::config::{self, LoadedWorkflow, Point};
+use shaker::dem::{checkpoint, Simulation};
+use shaker::engine::native::{self, Native};
+use shaker::engine::{Engine, RunOptions};
+use std::path::Path;
+
+fn workflow(dir: &Path, extra_run: &str) -> LoadedWorkflow {
+    let src =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("workflows/ci.toml"))
+            .expect("ci.toml");
+    // shorten: keep the [run] table's keys we override out of the copy
+    let mut out = String::new();
+    let mut in_run = false;
+    for line in src.lines() {
+        if line.starts_with('[') {
+            in_run = line.trim() == "[run]";
+            out += line;
+            out += "\n";
+            if in_run {
+                out += extra_run;
+                out += "\n";
+            }
+            continue;
+        }
+        let key = line.split('=').next().unwrap_or("").trim();
+        if in_run
+            && [
+                "settle_time",
+                "run_time",
+                "n_grains",
+                "restart_interval",
+                "mpi_ranks",
+                "dump_interval",
+            ]
+            .contains(&key)
+        {
+            continue;
+        }
+        if line.trim_start().starts_with("gamma") {
+            out += "gamma = 40.0\n";
+            continue;
+        }
+        out += line;
+        out += "\n";
+    }
+    let path = dir.join("wf.toml");
+    std::fs::write(&path, out).expect("write");
+    config::load(&path).expect("valid workflow")
+}
+
+fn point(w: &LoadedWorkflow) -> Point {
+    w.points().expect("points").remove(0)
+}
+
+const RUN: &str = "n_grains = 120\nsettle_time = 0.01\nrun_time = 0.004\n";
+
+#[test]
+fn same_seed_same_bits_and_threads_do_not_matter() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let w1 = workflow(
+        dir.path(),
+        &format!("{RUN}mpi_ranks = 1\ndump_interval = 0.002"),
+    );
+    let p1 = point(&w1);
+    let out = Native
+        .run(&w1, &p1, &dir.path().join("a"), &RunOptions::default())
+        .expect("run a");
+    let a = shaker::store::read_series(&out.series_file, "omega").expect("omega");
+    assert_eq!(a.values.len(), 40);
+    assert!(a.values.iter().all(|v| v.is_finite()));
+    assert!(a.values.iter().any(|v| *v != 0.0), "bed did not move");
+    let zw = shaker::store::read_series(&out.series_file, "z_wall").expect("z_wall");
+    let amp = p1.derived().amplitude;
+    assert!(zw.values.iter().all(|z| z.abs() <= amp * (1.0 + 1e-12)));
+    // the dump is LAMMPS text: header and one line per grain per snapshot (t_s, t_s + 2 ms, t_s + 4 ms)
+    let dump = std::fs::read_to_string(dir.path().join("a").join(native::DUMP_FILE)).expect("dump");
+    assert_eq!(dump.matches("ITEM: TIMESTEP").count(), 2);
+    assert!(dump.contains("ITEM: ATOMS id type radius x y z vx vy vz"));
+    // same seed again, and with 2 threads
+    let (s1, _) =
+        native::run_point(&p1, &dir.path().join("b"), &RunOptions::default(), "t").expect("run b");
+    let w2 = workflow(dir.path(), &format!("{RUN}mpi_ranks = 2"));
+    let p2 = point(&w2);
+    let (s2, _) =
+        native::run_point(&p2, &dir.path().join("c"), &RunOptions::default(), "t").expect("run c");
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&a.values), bits(&s1.omega));
+    assert_eq!(bits(&s1.omega), bits(&s2.omega), "1 and 2 threads differ");
+    assert_eq!(bits(&s1.omega_i), bits(&s2.omega_i));
+}
+
+#[test]
+fn resumed_run_equals_uninterrupted_run() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let w = workflow(dir.path(), &format!("{RUN}restart_interval = 0.003"));
+    let p = point(&w);
+    let tag = native::checkpoint_tag(&p);
+    let full_dir = dir.path().join("full");
+    let (full, full_sim) =
+        native::run_point(&p, &full_dir, &RunOptions::default(), &tag).expect("full run");
+    // the run left checkpoints behind (the last at 0.012 s); resuming from it must reproduce
+    // the end state and every sample bit for bit
+    assert!(full_dir.join(native::CHECKPOINT_FILE).exists());
+    let (resumed, res_sim) = native::run_point(
+        &p,
+        &full_dir,
+        &RunOptions {
+            resume: true,
+            progress: false,
+        },
+        &tag,
+    )
+    .expect("resumed run");
+    assert_eq!(full, resumed);
+    assert_eq!(full_sim.state, res_sim.state);
+    assert_eq!(full_sim.nbr.hist, res_sim.nbr.hist);
+    // and the checkpoint refuses another configuration
+    let mut sim2 =
+        Simulation::new(full_sim.params.clone(), full_sim.state.clone(), 0.0).expect("sim");
+    let err =
+        checkpoint::load(&full_dir.join(native::CHECKPOINT_FILE), &mut sim2, "other").unwrap_err();
+    assert!(err.contains("another configuration"), "{err}");
+}
+
+#[test]
+fn interrupted_library_run_resumes_bit_for_bit() {
+    // a grain bed mid-flight: checkpoint at an arbitrary step, restore into a fresh simulation
+    let dir = tempfile::tempdir().expect("tmp");
+    let w = workflow(dir.path(), RUN);
+    let p = point(&w);
+    let params = native::dem_params(&p).expect("params");
+    let state = native::initial_state(&p, &params).expect("state");
+    let mut a = Simulation::new(params.clone(), state.clone(), 0.0).expect("a");
+    a.run(3_337).expect("run");
+    let ck = dir.path().join("ck.dem");
+    checkpoint::save(&ck, &a, "x", &[&[1.5, 2.5]]).expect("save");
+    a.run(2_000).expect("run");
+    let mut b = Simulation::new(params, state, 0.0).expect("b");
+    let extra = checkpoint::load(&ck, &mut b, "x").expect("load");
+    assert_eq!(extra, vec![vec![1.5, 2.5]]);
+    assert_eq!(b.step, 3_337);
+    b.run(2_000).expect("run");
+    assert_eq!(a.state, b.state);
+    assert_eq!(a.nbr.pairs, b.nbr.pairs);
+    assert_eq!(a.nbr.hist, b.nbr.hist);
+    assert_eq!(a.wall_hist, b.wall_hist);
+    // a corrupted checkpoint is refused with the file named
+    let mut bytes = std::fs::read(&ck).expect("read");
+    bytes[100] ^= 1;
+    std::fs::write(&ck, bytes).expect("write");
+    let err = checkpoint::load(&ck, &mut b, "x").unwrap_err();
+    assert!(err.contains("ck.dem") && err.contains("checksum"), "{err}");
+}
