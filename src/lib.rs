@@ -13,3 +13,4 @@ pub mod workflow;
 pub mod spectra;
 pub mod langevin;
 pub mod fit;
+pub mod dem;
