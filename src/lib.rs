@@ -9,3 +9,4 @@ pub mod store;
 pub mod cli;
 pub mod engine;
 pub mod series;
+pub mod dump;
