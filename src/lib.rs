@@ -10,3 +10,4 @@ pub mod cli;
 pub mod engine;
 pub mod series;
 pub mod dump;
+pub mod deck;

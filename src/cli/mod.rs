@@ -2,6 +2,8 @@
 //! `run` function, which calls into the library.
 
 mod config;
+mod deck;
+mod series;
 mod inspect;
 
 use clap::{Parser, Subcommand};
@@ -22,6 +24,10 @@ pub enum Command {
     Config(config::ConfigCmd),
     /// List the groups, datasets and attributes of an HDF5 file.
     Inspect(inspect::Args),
+    /// Write the LAMMPS deck of one sweep point.
+    Deck(deck::Args),
+    /// Omega(t) and Omega_I(t) from LAMMPS/LIGGGHTS dumps into an HDF5 series file.
+    Series(series::Args),
 }
 
 /// Run a parsed command line.
@@ -29,5 +35,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Config(c) => config::run(c),
         Command::Inspect(a) => inspect::run(a),
+        Command::Deck(a) => deck::run(a),
+        Command::Series(a) => series::run(a),
     }
 }

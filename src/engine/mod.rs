@@ -3,6 +3,8 @@
 //! holding at least /series/omega and /series/omega_i (and /series/blade with a blade), with
 //! provenance naming the engine and its version.
 
+pub mod lammps;
+
 use crate::config::{EngineKind, Engines, LoadedWorkflow, Point};
 use std::path::{Path, PathBuf};
 
@@ -40,6 +42,9 @@ pub trait Engine {
 
 /// The engine of a kind, configured with the binaries of `[engines]`.
 pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn Engine>> {
+    if kind == EngineKind::Lammps {
+        return Ok(Box::new(lammps::Lammps::new(engines)));
+    }
     let _ = engines;
     anyhow::bail!("the {} engine is not available in this build yet", kind.name())
 }

@@ -1,0 +1,195 @@
+//! `shaker series DUMP... -o FILE.h5 [--axis X,Y] [--dt S]`: Omega(t) and Omega_I(t)
+//! (physics.md section 2, `crate::series`) from LAMMPS or LIGGGHTS dumps (text, .gz or binary)
+//! with positions and velocities. The sampling step is the snapshot spacing in steps times the
+//! time step: given with `--dt`, else from the dumps' `TIME` fields, else from the log
+//! (`--log`, or `log.lammps` / `log.liggghts` beside the first dump).
+
+use crate::dump::{self, Snapshot};
+use crate::store::{write_series, AtomicFile, Provenance, SeriesMeta};
+use anyhow::{bail, Context};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Dump files, in time order (segments of a resumed run may overlap: repeated steps are
+    /// taken from the first file that has them).
+    #[arg(required = true)]
+    pub dumps: Vec<PathBuf>,
+    /// Output HDF5 file.
+    #[arg(short = 'o', long)]
+    pub output: PathBuf,
+    /// Position of the rotation axis in the x-y plane, `X,Y` [m].
+    #[arg(long, value_parser = parse_axis, default_value = "0,0")]
+    pub axis: (f64, f64),
+    /// MD time step [s] (otherwise read from the dumps' TIME fields or the log).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// LAMMPS log to read the time step from.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Column names of binary dumps without them in the header (LIGGGHTS), comma-separated,
+    /// e.g. `id,type,x,y,z,vx,vy,vz`.
+    #[arg(long, value_delimiter = ',')]
+    pub columns: Option<Vec<String>>,
+}
+
+fn parse_axis(s: &str) -> Result<(f64, f64), String> {
+    let (x, y) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected X,Y, got {s:?}"))?;
+    let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}"));
+    Ok((p(x)?, p(y)?))
+}
+
+/// Omega and Omega_I of one snapshot about the axis (x0, y0).
+pub fn snapshot_omegas(s: &Snapshot, axis: (f64, f64)) -> anyhow::Result<(f64, f64)> {
+    let need = |v: Option<Vec<f64>>, what: &str| {
+        v.with_context(|| {
+            format!(
+                "step {}: no {what} column (columns: {})",
+                s.timestep,
+                s.columns.join(" ")
+            )
+        })
+    };
+    let x: Vec<f64> = need(s.coordinate(0), "x")?
+        .into_iter()
+        .map(|v| v - axis.0)
+        .collect();
+    let y: Vec<f64> = need(s.coordinate(1), "y")?
+        .into_iter()
+        .map(|v| v - axis.1)
+        .collect();
+    let vx = need(s.column("vx"), "vx")?;
+    let vy = need(s.column("vy"), "vy")?;
+    Ok((
+        crate::series::omega_paper(&x, &y, &vx, &vy),
+        crate::series::omega_inertia(&x, &y, &vx, &vy),
+    ))
+}
+
+/// Read the dumps in order, warning about damaged files (their complete snapshots are kept)
+/// and dropping repeated steps.
+pub fn read_dumps(files: &[PathBuf], columns: Option<&[String]>) -> anyhow::Result<Vec<Snapshot>> {
+    let mut all: Vec<Snapshot> = vec![];
+    for f in files {
+        let p = dump::read_file(f, columns);
+        if let Some(e) = &p.error {
+            if p.snapshots.is_empty() {
+                bail!("{e}");
+            }
+            eprintln!("warning: {e}");
+        }
+        for s in p.snapshots {
+            if all.last().is_none_or(|l| s.timestep > l.timestep) {
+                all.push(s);
+            }
+        }
+    }
+    if all.is_empty() {
+        bail!(
+            "no snapshot in {}",
+            files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(all)
+}
+
+fn timestep_from_log(log: &Path) -> anyhow::Result<Option<(f64, Option<String>)>> {
+    let bytes =
+        std::fs::read(log).with_context(|| format!("cannot read the log {}", log.display()))?;
+    let info = dump::read_log(&bytes);
+    Ok(info.timestep.map(|t| (t, info.version)))
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let snaps = read_dumps(&a.dumps, a.columns.as_deref())?;
+    let step = if snaps.len() > 1 {
+        snaps[1].timestep - snaps[0].timestep
+    } else {
+        1
+    };
+    for w in snaps.windows(2) {
+        if w[1].timestep - w[0].timestep != step {
+            bail!(
+                "snapshots are not evenly spaced: step {} follows {} (spacing {step} before)",
+                w[1].timestep,
+                w[0].timestep
+            );
+        }
+    }
+    let mut version = String::new();
+    let md_dt = if let Some(dt) = a.dt {
+        dt
+    } else if let (Some(t0), Some(t1)) = (snaps[0].time, snaps.get(1).and_then(|s| s.time)) {
+        (t1 - t0) / step as f64
+    } else {
+        let dir = a.dumps[0].parent().unwrap_or(Path::new("."));
+        let logs = match &a.log {
+            Some(l) => vec![l.clone()],
+            None => vec![dir.join("log.lammps"), dir.join("log.liggghts")],
+        };
+        let mut found = None;
+        for l in logs.iter().filter(|l| a.log.is_some() || l.exists()) {
+            found = timestep_from_log(l)?;
+            if found.is_some() {
+                break;
+            }
+        }
+        match found {
+            Some((dt, v)) => {
+                version = v.unwrap_or_default();
+                dt
+            }
+            None => bail!(
+                "no time step: give --dt S or --log FILE (no `timestep` in {})",
+                logs.iter()
+                    .map(|l| l.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
+    };
+    if !(md_dt.is_finite() && md_dt > 0.0) {
+        bail!("the time step {md_dt} is not a positive number");
+    }
+    let mut om = Vec::with_capacity(snaps.len());
+    let mut omi = Vec::with_capacity(snaps.len());
+    for s in &snaps {
+        let (a1, a2) = snapshot_omegas(s, a.axis)?;
+        om.push(a1);
+        omi.push(a2);
+    }
+    let n_grains = snaps[0].natoms() as u64;
+    let source = a
+        .dumps
+        .iter()
+        .map(|f| f.display().to_string())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let meta = SeriesMeta {
+        dt: step as f64 * md_dt,
+        t0: snaps[0].time.unwrap_or(snaps[0].timestep as f64 * md_dt),
+        units: "rad/s".into(),
+        source,
+        n_grains,
+    };
+    let out = AtomicFile::create(&a.output, &Provenance::now().with_engine("dump", &version))?;
+    write_series(out.file(), "omega", &om, &meta)
+        .with_context(|| format!("writing {}", a.output.display()))?;
+    write_series(out.file(), "omega_i", &omi, &meta)
+        .with_context(|| format!("writing {}", a.output.display()))?;
+    let path = out.commit()?;
+    println!(
+        "{}: /series/omega and /series/omega_i, {} samples, dt = {:e} s, {} grains",
+        path.display(),
+        om.len(),
+        meta.dt,
+        n_grains
+    );
+    Ok(())
+}
