@@ -1,0 +1,50 @@
+//! A generated deck runs to completion in the real `lmp`; the on-the-fly Omega and Omega_I
+//! equal the ones computed from the binary dump of the same steps.
+
+mod lammps_util;
+
+use shaker::dump;
+use shaker::series::{omega_inertia, omega_paper};
+use shaker::store::{read_series, Provenance};
+
+#[test]
+fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{}settle_time = 0.03\nrun_time = 0.01\noutput_interval = 2e-4\ndump_interval = 2e-4\n",
+        lammps_util::BASE
+    );
+    let (w, points) = lammps_util::workflow(tmp.path(), &text);
+    let dir = tmp.path().join("p");
+    let out = lammps_util::run(&w, &points[0], &dir, false).unwrap_or_else(|e| panic!("{e:#}"));
+    assert_eq!(out.engine, "lammps");
+    assert!(out.engine_version.contains("2021") || out.engine_version.contains("20"), "{}", out.engine_version);
+
+    let om = read_series(&out.series_file, "omega").unwrap();
+    let omi = read_series(&out.series_file, "omega_i").unwrap();
+    // 0.01 s at 2e-4 s: 50 samples, starting one interval after the settling
+    assert_eq!(om.values.len(), 50);
+    assert!((om.meta.dt - 2e-4).abs() < 1e-15);
+    assert!((om.meta.t0 - 0.0302).abs() < 1e-12, "{}", om.meta.t0);
+    assert_eq!(om.meta.n_grains, 150);
+    let f = hdf5::File::open(&out.series_file).unwrap();
+    let prov = Provenance::read(&f).unwrap();
+    assert_eq!(prov.engine, "lammps");
+    assert_eq!(prov.engine_version, out.engine_version);
+
+    let snaps = dump::read_file(&dir.join("dump.0.bin"), None).into_result().unwrap();
+    let mut compared = 0;
+    for s in snaps.iter().filter(|s| s.timestep > 30_000) {
+        assert_eq!(s.natoms(), 150);
+        let (x, y) = (s.column("x").unwrap(), s.column("y").unwrap());
+        let (vx, vy) = (s.column("vx").unwrap(), s.column("vy").unwrap());
+        let k = ((s.timestep - 30_000) / 200 - 1) as usize;
+        let (a, b) = (omega_paper(&x, &y, &vx, &vy), om.values[k]);
+        assert!(b.abs() > 1e-6, "the bed does not rotate at all: Omega = {b}");
+        assert!((a - b).abs() <= 1e-9 * b.abs(), "step {}: dump {a} vs on-the-fly {b}", s.timestep);
+        let (a, b) = (omega_inertia(&x, &y, &vx, &vy), omi.values[k]);
+        assert!((a - b).abs() <= 1e-9 * b.abs(), "step {}: dump {a} vs on-the-fly {b}", s.timestep);
+        compared += 1;
+    }
+    assert_eq!(compared, 50);
+}
