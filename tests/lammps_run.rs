@@ -18,7 +18,11 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
     let dir = tmp.path().join("p");
     let out = lammps_util::run(&w, &points[0], &dir, false).unwrap_or_else(|e| panic!("{e:#}"));
     assert_eq!(out.engine, "lammps");
-    assert!(out.engine_version.contains("2021") || out.engine_version.contains("20"), "{}", out.engine_version);
+    assert!(
+        out.engine_version.contains("2021") || out.engine_version.contains("20"),
+        "{}",
+        out.engine_version
+    );
 
     let om = read_series(&out.series_file, "omega").unwrap();
     let omi = read_series(&out.series_file, "omega_i").unwrap();
@@ -32,7 +36,9 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
     assert_eq!(prov.engine, "lammps");
     assert_eq!(prov.engine_version, out.engine_version);
 
-    let snaps = dump::read_file(&dir.join("dump.0.bin"), None).into_result().unwrap();
+    let snaps = dump::read_file(&dir.join("dump.0.bin"), None)
+        .into_result()
+        .unwrap();
     let mut compared = 0;
     for s in snaps.iter().filter(|s| s.timestep > 30_000) {
         assert_eq!(s.natoms(), 150);
@@ -40,10 +46,21 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
         let (vx, vy) = (s.column("vx").unwrap(), s.column("vy").unwrap());
         let k = ((s.timestep - 30_000) / 200 - 1) as usize;
         let (a, b) = (omega_paper(&x, &y, &vx, &vy), om.values[k]);
-        assert!(b.abs() > 1e-6, "the bed does not rotate at all: Omega = {b}");
-        assert!((a - b).abs() <= 1e-9 * b.abs(), "step {}: dump {a} vs on-the-fly {b}", s.timestep);
+        assert!(
+            b.abs() > 1e-6,
+            "the bed does not rotate at all: Omega = {b}"
+        );
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs(),
+            "step {}: dump {a} vs on-the-fly {b}",
+            s.timestep
+        );
         let (a, b) = (omega_inertia(&x, &y, &vx, &vy), omi.values[k]);
-        assert!((a - b).abs() <= 1e-9 * b.abs(), "step {}: dump {a} vs on-the-fly {b}", s.timestep);
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs(),
+            "step {}: dump {a} vs on-the-fly {b}",
+            s.timestep
+        );
         compared += 1;
     }
     assert_eq!(compared, 50);

@@ -36,9 +36,22 @@ pub fn workflow(dir: &Path, text: &str) -> (LoadedWorkflow, Vec<Point>) {
 }
 
 /// Run the LAMMPS engine on `point` in `dir`.
-pub fn run(w: &LoadedWorkflow, point: &Point, dir: &Path, resume: bool) -> anyhow::Result<RunOutput> {
+pub fn run(
+    w: &LoadedWorkflow,
+    point: &Point,
+    dir: &Path,
+    resume: bool,
+) -> anyhow::Result<RunOutput> {
     let e = Lammps::new(&w.workflow.engines);
-    e.run(w, point, dir, &RunOptions { progress: false, resume })
+    e.run(
+        w,
+        point,
+        dir,
+        &RunOptions {
+            progress: false,
+            resume,
+        },
+    )
 }
 
 /// Run `lmp` on a deck text in `dir`, returning the log text.
