@@ -385,14 +385,16 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     // independent of the MPI split, `mom yes rot yes` removes total momentum and angular momentum
     let v_rms: f64 = 0.05;
     let temp = crate::config::grain_mass(g) * v_rms * v_rms / (3.0 * BOLTZ_SI);
-    let _ = writeln!(s, "group       grains type 1");
-    let _ = writeln!(
-        s,
-        "velocity    grains create {} {} dist uniform loop geom mom yes rot yes    # rms speed {} m/s",
-        num(temp),
-        p.seed,
-        num(v_rms)
-    );
+    if cfg.run.n_grains >= 3 {
+        let _ = writeln!(s, "group       grains type 1");
+        let _ = writeln!(
+            s,
+            "velocity    grains create {} {} dist uniform loop geom mom yes rot yes    # rms speed {} m/s",
+            num(temp),
+            p.seed,
+            num(v_rms)
+        );
+    }
     let _ = writeln!(s, "include     {MODEL}");
     runs(&mut s, &p, 0);
     Ok(Deck {
@@ -627,6 +629,10 @@ fn model(point: &Point, p: &Plan, opts: &Options) -> String {
             s,
             "dump        dbin grains custom {n} dump.${{seg}}.bin id type x y z vx vy vz"
         );
+        if p.blade.is_some() {
+            s.push_str("# the blade's spheres: positions, velocities and angular velocities\n");
+            let _ = writeln!(s, "dump        dblade blade custom {n} blade.${{seg}}.bin id x y z vx vy vz omegax omegay omegaz");
+        }
         if opts.text_dump {
             s.push_str("# text dump: %.10g, not the default 6 digits (PITFALLS)\n");
             let _ = writeln!(

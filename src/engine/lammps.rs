@@ -102,7 +102,12 @@ fn clear_outputs(dir: &Path) -> Result<()> {
 
 /// The file:line of the deck where `command` (LAMMPS's `Last command:`) appears.
 fn deck_line(dir: &Path, command: &str) -> Option<String> {
-    let want: Vec<&str> = command.split('#').next().unwrap_or("").split_whitespace().collect();
+    let want: Vec<&str> = command
+        .split('#')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect();
     for f in [RESUME, MAIN, MODEL] {
         let Ok(text) = std::fs::read_to_string(dir.join(f)) else {
             continue;
