@@ -503,9 +503,15 @@ fn model(point: &Point, p: &Plan, opts: &Options) -> String {
         "# drive after t_s = {ts} s (physics.md section 1): A = {a} m, w = {w} rad/s"
     );
     let _ = writeln!(s, "# PITFALLS item 5: not fix wall/gran wiggle (it moves as A (1 - cos w t)); z_w = A sin(w (t - t_s))");
+    // simulated time from the step: `time` restarts at 0 after read_restart in this version
     let _ = writeln!(
         s,
-        "variable    zw equal \"(time > {ts}) * {a} * sin({w} * (time - {ts}))\""
+        "variable    t equal \"step * {}\"    # simulated time (read_restart resets `time`)",
+        num(p.dt)
+    );
+    let _ = writeln!(
+        s,
+        "variable    zw equal \"(v_t > {ts}) * {a} * sin({w} * (v_t - {ts}))\""
     );
     let lab = p.frame == Frame::Lab;
     if lab {
@@ -520,7 +526,7 @@ fn model(point: &Point, p: &Plan, opts: &Options) -> String {
         s.push_str("# given as a magnitude along -z that changes sign (PITFALLS: exact for a free grain)\n");
         let _ = writeln!(
             s,
-            "variable    geff equal \"{} - (time > {ts}) * {} * sin({w} * (time - {ts}))\"",
+            "variable    geff equal \"{} - (v_t > {ts}) * {} * sin({w} * (v_t - {ts}))\"",
             num(G),
             num(p.amplitude * p.omega * p.omega)
         );
