@@ -93,7 +93,10 @@ pub fn read_ave_time(bytes: &[u8]) -> AveTime {
                 fail(
                     &mut out,
                     off,
-                    format!("not a row of numbers: {:?}", &t[..t.len().min(40)]),
+                    format!(
+                        "not a row of numbers: {:?}",
+                        t.chars().take(40).collect::<String>()
+                    ),
                 );
                 break;
             }

@@ -1,0 +1,217 @@
+//! The dump readers never panic, keep every complete snapshot of a truncated file and name the
+//! byte offset and snapshot where they stopped: exhaustive truncations and random corruption of
+//! text, gzip and binary (new and old header) dumps, and random bytes.
+
+use rand::{Rng, SeedableRng};
+use shaker::dump::{read_ave_time, read_bytes, read_log};
+
+const COLS: [&str; 5] = ["id", "type", "x", "vx", "vy"];
+
+fn values(snap: usize, n: usize) -> Vec<f64> {
+    (0..n)
+        .flat_map(|i| {
+            [
+                (i + 1) as f64,
+                1.0,
+                0.1 * i as f64 + snap as f64 * 1e-3,
+                -0.25 * i as f64,
+                1.5e-7 * (i + snap) as f64,
+            ]
+        })
+        .collect()
+}
+
+/// A text dump of `ns` snapshots of `n` atoms and the end offset of each snapshot.
+fn text_dump(ns: usize, n: usize) -> (Vec<u8>, Vec<usize>) {
+    let mut out = String::new();
+    let mut ends = vec![];
+    for s in 0..ns {
+        out.push_str(&format!("ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS ff ff ff\n-1 1\n-1 1\n0 2\nITEM: ATOMS {}\n", 100 * s, COLS.join(" ")));
+        for row in values(s, n).chunks(5) {
+            let line: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+            out.push_str(&line.join(" "));
+            out.push_str(" \n"); // LIGGGHTS's trailing space
+        }
+        ends.push(out.len());
+    }
+    (out.into_bytes(), ends)
+}
+
+/// A binary dump (new header with magic and columns when `new`, else the old header).
+fn binary_dump(ns: usize, n: usize, new: bool) -> (Vec<u8>, Vec<usize>) {
+    let mut b = vec![];
+    let mut ends = vec![];
+    for s in 0..ns {
+        if new {
+            b.extend((-10i64).to_ne_bytes());
+            b.extend(b"DUMPCUSTOM");
+            b.extend(1i32.to_ne_bytes());
+            b.extend(2i32.to_ne_bytes());
+        }
+        b.extend((100 * s as i64).to_ne_bytes());
+        b.extend((n as i64).to_ne_bytes());
+        b.extend(0i32.to_ne_bytes());
+        for _ in 0..6 {
+            b.extend(1i32.to_ne_bytes());
+        }
+        for v in [-1.0f64, 1.0, -1.0, 1.0, 0.0, 2.0] {
+            b.extend(v.to_ne_bytes());
+        }
+        b.extend(5i32.to_ne_bytes());
+        if new {
+            b.extend(0i32.to_ne_bytes());
+            b.push(0);
+            let cols = COLS.join(" ");
+            b.extend((cols.len() as i32).to_ne_bytes());
+            b.extend(cols.as_bytes());
+        }
+        // two chunks, as two MPI ranks write them
+        let v = values(s, n);
+        let half = (n / 2) * 5;
+        b.extend(2i32.to_ne_bytes());
+        for part in [&v[..half], &v[half..]] {
+            b.extend((part.len() as i32).to_ne_bytes());
+            for x in part {
+                b.extend(x.to_ne_bytes());
+            }
+        }
+        ends.push(b.len());
+    }
+    (b, ends)
+}
+
+fn gz(bytes: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    e.write_all(bytes).unwrap();
+    e.finish().unwrap()
+}
+
+fn cols() -> Vec<String> {
+    COLS.iter().map(|s| s.to_string()).collect()
+}
+
+fn check_truncations(bytes: &[u8], ends: &[usize], columns: Option<&[String]>) {
+    let full = read_bytes(bytes, columns);
+    assert!(full.error.is_none(), "{:?}", full.error);
+    assert_eq!(full.snapshots.len(), ends.len());
+    for (k, s) in full.snapshots.iter().enumerate() {
+        assert_eq!(s.timestep, 100 * k as u64);
+        assert_eq!(s.columns, cols());
+        assert_eq!(s.data, values(k, s.natoms()), "snapshot {k}");
+    }
+    for len in 0..bytes.len() {
+        let p = read_bytes(&bytes[..len], columns);
+        let complete = ends.iter().filter(|&&e| e <= len).count();
+        assert_eq!(p.snapshots.len(), complete, "cut at {len}");
+        assert_eq!(p.snapshots[..], full.snapshots[..complete], "cut at {len}");
+        let at_boundary = len == 0 || ends.contains(&len);
+        match &p.error {
+            None => assert!(
+                at_boundary,
+                "cut at {len} inside snapshot {complete} not reported"
+            ),
+            Some(e) => {
+                assert!(!at_boundary, "cut at {len} on a boundary reported: {e}");
+                assert_eq!(e.snapshot, complete);
+                assert!(
+                    e.offset as usize <= len,
+                    "offset {} past the cut {len}",
+                    e.offset
+                );
+                assert!(e.to_string().contains(&format!("byte {}", e.offset)));
+            }
+        }
+    }
+}
+
+#[test]
+fn text_dump_truncated_anywhere_keeps_the_complete_snapshots() {
+    let (b, ends) = text_dump(3, 4);
+    check_truncations(&b, &ends, None);
+}
+
+#[test]
+fn binary_dumps_truncated_anywhere_keep_the_complete_snapshots() {
+    let (b, ends) = binary_dump(3, 4, true);
+    check_truncations(&b, &ends, None);
+    let (b, ends) = binary_dump(3, 4, false);
+    let c = cols();
+    check_truncations(&b, &ends, Some(&c));
+    // without names the old header gives c1..c5
+    let p = read_bytes(&b, None);
+    assert_eq!(p.snapshots[0].columns, ["c1", "c2", "c3", "c4", "c5"]);
+}
+
+#[test]
+fn gzip_text_dump_truncated_keeps_a_prefix() {
+    let (b, _) = text_dump(20, 50);
+    let full = read_bytes(&b, None).snapshots;
+    let z = gz(&b);
+    assert_eq!(read_bytes(&z, None).snapshots, full);
+    for len in (0..z.len()).step_by(7) {
+        let p = read_bytes(&z[..len], None);
+        assert!(
+            p.error.is_some() || len == 0,
+            "cut gzip at {len} not reported"
+        );
+        assert_eq!(p.snapshots[..], full[..p.snapshots.len()]);
+    }
+}
+
+#[test]
+fn random_corruption_and_random_bytes_never_panic() {
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+    let inputs = [
+        text_dump(3, 6).0,
+        binary_dump(3, 6, true).0,
+        binary_dump(3, 6, false).0,
+        gz(&text_dump(3, 6).0),
+    ];
+    for (k, base) in inputs.iter().enumerate() {
+        for _ in 0..3000 {
+            let mut b = base.clone();
+            for _ in 0..rng.random_range(1..6) {
+                let i = rng.random_range(0..b.len());
+                b[i] = rng.random();
+            }
+            let len = rng.random_range(0..=b.len());
+            let p = read_bytes(&b[..len], None);
+            // (offsets in gzip input count decompressed bytes)
+            if let (Some(e), true) = (&p.error, k < 3) {
+                assert!(e.offset as usize <= len);
+            }
+            let _ = read_log(&b[..len]);
+            let _ = read_ave_time(&b[..len]);
+        }
+    }
+    for _ in 0..3000 {
+        let n = rng.random_range(0..400);
+        let mut b: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+        if rng.random_bool(0.3) {
+            b.splice(0..0, b"ITEM: TIMESTEP\n".iter().copied());
+        }
+        if rng.random_bool(0.3) {
+            b.splice(
+                0..0,
+                (-10i64).to_ne_bytes().into_iter().chain(*b"DUMPCUSTOM"),
+            );
+        }
+        let _ = read_bytes(&b, None);
+        let _ = read_log(&b);
+        let _ = read_ave_time(&b);
+    }
+}
+
+#[test]
+fn huge_announced_sizes_are_errors_not_allocations() {
+    let (mut b, _) = binary_dump(1, 4, true);
+    // natoms field of the new header: after 8 + 10 + 4 + 4 + 8 bytes
+    b[34..42].copy_from_slice(&(i64::MAX / 16).to_ne_bytes());
+    let p = read_bytes(&b, None);
+    assert!(p.snapshots.is_empty());
+    assert!(p.error.unwrap().message.contains("file ends"));
+    let t = b"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n99999999999999\nITEM: BOX BOUNDS ff ff ff\n0 1\n0 1\n0 1\nITEM: ATOMS x\n1\n";
+    let p = read_bytes(t, None);
+    assert!(p.snapshots.is_empty() && p.error.is_some());
+}
