@@ -12,14 +12,14 @@ region box block -0.02 0.02 -0.02 0.02 -0.02 0.02 units box\ncreate_box 1 box\n"
 
 fn last_row(log: &str, cols: usize) -> Vec<f64> {
     log.lines()
-        .filter_map(|l| {
+        .rev()
+        .find_map(|l| {
             let v: Vec<f64> = l
                 .split_whitespace()
                 .filter_map(|t| t.parse().ok())
                 .collect();
             (v.len() == cols && l.split_whitespace().count() == cols).then_some(v)
         })
-        .last()
         .expect("a thermo row")
 }
 

@@ -7,7 +7,10 @@ mod lammps_util;
 #[test]
 fn too_large_time_step_is_reported_with_the_lammps_message_and_deck_line() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = format!("{}settle_time = 0.05\nrun_time = 0.01\noutput_interval = 1e-3\n", lammps_util::BASE);
+    let text = format!(
+        "{}settle_time = 0.05\nrun_time = 0.01\noutput_interval = 1e-3\n",
+        lammps_util::BASE
+    );
     let (w, points) = lammps_util::workflow(tmp.path(), &text);
     let mut p = points[0].clone();
     // the validated point has dt = 1e-6; 2e-4 s is longer than the whole contact (~5e-5 s)
@@ -18,7 +21,10 @@ fn too_large_time_step_is_reported_with_the_lammps_message_and_deck_line() {
     assert!(msg.contains("LAMMPS failed"), "{msg}");
     assert!(msg.contains("ERROR") || msg.contains("NaN"), "{msg}");
     assert!(msg.contains("Lost atoms") || msg.contains("NaN"), "{msg}");
-    assert!(msg.contains("in.shaker:") && msg.contains("run"), "no deck line in: {msg}");
+    assert!(
+        msg.contains("in.shaker:") && msg.contains("run"),
+        "no deck line in: {msg}"
+    );
     assert!(!dir.join("series.h5").exists());
 }
 
@@ -33,5 +39,8 @@ fn missing_binary_is_a_clear_error() {
     std::env::remove_var("SHAKER_LMP");
     let err = lammps_util::run(&w, &points[0], &tmp.path().join("p"), false).expect_err("no lmp");
     let msg = format!("{err:#}");
-    assert!(msg.contains("/nonexistent/lmp") && msg.contains("SHAKER_LMP"), "{msg}");
+    assert!(
+        msg.contains("/nonexistent/lmp") && msg.contains("SHAKER_LMP"),
+        "{msg}"
+    );
 }

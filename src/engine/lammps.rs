@@ -269,7 +269,7 @@ impl Lammps {
         let mut screen: String = tail.into_iter().collect::<Vec<_>>().join("\n");
         let err = err_thread.join().unwrap_or_default();
         if !err.trim().is_empty() {
-            screen.push_str("\n");
+            screen.push('\n');
             screen.push_str(err.trim());
         }
         if let Some(why) = diagnose(dir, &dir.join(log), status.code(), &screen) {
@@ -404,8 +404,7 @@ impl Engine for Lammps {
         let restart = if opts.resume {
             restart_steps(dir)
                 .into_iter()
-                .filter(|&s| s < plan.total_steps)
-                .next_back()
+                .rfind(|&s| s < plan.total_steps)
         } else {
             None
         };
