@@ -6,11 +6,13 @@
 
 pub mod cli;
 pub mod config;
+pub mod deck;
+pub mod dem;
+pub mod dump;
 pub mod engine;
+pub mod fit;
+pub mod langevin;
 pub mod series;
+pub mod spectra;
 pub mod store;
 pub mod workflow;
-pub mod spectra;
-pub mod langevin;
-pub mod fit;
-pub mod dem;

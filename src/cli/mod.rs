@@ -2,6 +2,8 @@
 //! `run` function, which calls into the library.
 
 mod config;
+mod deck;
+mod series;
 mod inspect;
 mod make;
 mod run;
@@ -35,6 +37,10 @@ pub enum Command {
     Run(run::Args),
     /// Welch PSD and MSD of Theta of /series/NAME, written into the same file.
     Spectra(spectra::Args),
+    /// Write the LAMMPS deck of one sweep point.
+    Deck(deck::Args),
+    /// Omega(t) and Omega_I(t) from LAMMPS/LIGGGHTS dumps into an HDF5 series file.
+    Series(series::Args),
 }
 
 /// Run a parsed command line.
@@ -47,5 +53,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Clean(a) => make::clean(a),
         Command::Run(a) => run::run(a),
         Command::Spectra(a) => spectra::run(a),
+        Command::Deck(a) => deck::run(a),
+        Command::Series(a) => series::run(a),
     }
 }

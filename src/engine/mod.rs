@@ -3,6 +3,8 @@
 //! holding at least /series/omega and /series/omega_i (and /series/blade with a blade), with
 //! provenance naming the engine and its version.
 
+pub mod lammps;
+
 use crate::config::{EngineKind, Engines, LoadedWorkflow, Point};
 
 pub mod native;
@@ -48,9 +50,9 @@ pub trait Engine {
 
 /// The engine of a kind, configured with the binaries of `[engines]`.
 pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn Engine>> {
-    let _ = engines;
-    if kind == EngineKind::Native {
-        return Ok(Box::new(native::Native));
+    match kind {
+        EngineKind::Native => Ok(Box::new(native::Native)),
+        EngineKind::Lammps => Ok(Box::new(lammps::Lammps::new(engines))),
+        EngineKind::Liggghts => anyhow::bail!("the liggghts engine is not available in this build yet"),
     }
-    anyhow::bail!("the {} engine is not available in this build yet", kind.name())
 }
