@@ -4,6 +4,7 @@
 //! The library behind the `shaker` binary; modules follow the data flow of
 //! `shared/spec/architecture.md`.
 
+pub mod audit;
 pub mod cli;
 pub mod config;
 pub mod engine;

@@ -2,6 +2,7 @@
 //! `run` function, which calls into the library.
 
 mod config;
+mod engine;
 mod inspect;
 mod make;
 mod run;
@@ -32,6 +33,9 @@ pub enum Command {
     Clean(make::CleanArgs),
     /// Run the engine for the points of a workflow.
     Run(run::Args),
+    /// Build the patched LAMMPS, or audit an engine's contact physics.
+    #[command(subcommand)]
+    Engine(engine::EngineCmd),
 }
 
 /// Run a parsed command line.
@@ -43,5 +47,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Status(a) => make::status(a),
         Command::Clean(a) => make::clean(a),
         Command::Run(a) => run::run(a),
+        Command::Engine(c) => engine::run(c),
     }
 }

@@ -3,6 +3,8 @@
 //! holding at least /series/omega and /series/omega_i (and /series/blade with a blade), with
 //! provenance naming the engine and its version.
 
+pub mod patched;
+
 use crate::config::{EngineKind, Engines, LoadedWorkflow, Point};
 use std::path::{Path, PathBuf};
 
