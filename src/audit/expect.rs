@@ -82,10 +82,22 @@ impl NormalModel {
     }
 }
 
-/// Restitution of a head-on collision: integrate m* delta'' = -F(delta, delta') from delta = 0,
-/// delta' = `v0` with RK4 (2e5 steps per contact time) until delta returns to zero;
-/// e = -delta'(end) / v0.
-pub fn restitution(model: NormalModel, m_eff: f64, v0: f64) -> f64 {
+/// Integrals over one normal contact, from the contact ODE.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactIntegrals {
+    /// Restitution e = -delta'(end) / delta'(0).
+    pub restitution: f64,
+    /// Integral of |F_n| dt (the friction impulse per unit friction coefficient in sliding).
+    pub impulse: f64,
+    /// Integral of delta |F_n| dt.
+    pub delta_impulse: f64,
+    /// Largest overlap.
+    pub peak_overlap: f64,
+}
+
+/// Integrate m* delta'' = -F(delta, delta') from delta = 0, delta' = `v0` with RK4 (2e5 steps
+/// per contact time) until delta returns to zero.
+pub fn contact_integrals(model: NormalModel, m_eff: f64, v0: f64) -> ContactIntegrals {
     // time scale: undamped contact time of the model at this speed
     let tc = match model {
         NormalModel::Hooke { k, .. } => PI * (m_eff / k).sqrt(),
@@ -97,26 +109,71 @@ pub fn restitution(model: NormalModel, m_eff: f64, v0: f64) -> f64 {
     let h = tc / 200_000.0;
     let acc = |d: f64, v: f64| -model.force(d, v, m_eff) / m_eff;
     let (mut d, mut v) = (0.0f64, v0);
+    let (mut imp, mut dimp, mut peak) = (0.0, 0.0, 0.0f64);
     let mut t = 0.0;
-    loop {
+    while t < 100.0 * tc {
         let (k1d, k1v) = (v, acc(d, v));
         let (k2d, k2v) = (v + 0.5 * h * k1v, acc(d + 0.5 * h * k1d, v + 0.5 * h * k1v));
         let (k3d, k3v) = (v + 0.5 * h * k2v, acc(d + 0.5 * h * k2d, v + 0.5 * h * k2v));
         let (k4d, k4v) = (v + h * k3v, acc(d + h * k3d, v + h * k3v));
         let nd = d + h / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d);
         let nv = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-        t += h;
+        // Simpson's rule for the integrals over the step
+        let f = |d: f64, v: f64| model.force(d.max(0.0), v, m_eff).abs();
+        let (md, mv) = (0.5 * (d + nd), 0.5 * (v + nv));
         if nd < 0.0 {
-            // linear interpolation of the exit velocity at delta = 0
-            let f = d / (d - nd);
-            return -(v + f * (nv - v)) / v0;
+            // exit inside this step: linear interpolation to delta = 0
+            let frac = d / (d - nd);
+            let hs = frac * h;
+            let ve = v + frac * (nv - v);
+            let (md, mv) = (0.5 * d, 0.5 * (v + ve));
+            imp += hs / 6.0 * (f(d, v) + 4.0 * f(md, mv) + f(0.0, ve));
+            dimp += hs / 6.0 * (d * f(d, v) + 4.0 * md * f(md, mv));
+            return ContactIntegrals {
+                restitution: -ve / v0,
+                impulse: imp,
+                delta_impulse: dimp,
+                peak_overlap: peak,
+            };
         }
+        imp += h / 6.0 * (f(d, v) + 4.0 * f(md, mv) + f(nd, nv));
+        dimp += h / 6.0 * (d * f(d, v) + 4.0 * md * f(md, mv) + nd * f(nd, nv));
         d = nd;
         v = nv;
-        if t > 100.0 * tc {
-            return f64::NAN;
-        }
+        peak = peak.max(d);
+        t += h;
     }
+    ContactIntegrals {
+        restitution: f64::NAN,
+        impulse: imp,
+        delta_impulse: dimp,
+        peak_overlap: peak,
+    }
+}
+
+/// Restitution of a head-on collision: [`contact_integrals`]'s e.
+pub fn restitution(model: NormalModel, m_eff: f64, v0: f64) -> f64 {
+    contact_integrals(model, m_eff, v0).restitution
+}
+
+/// Spin after an oblique impact on a wall in full sliding, with the friction torque applied at
+/// `R - delta/2` from the centre (the contact point):
+/// omega = (mu / I) (R int |F_n| dt - (1/2) int delta |F_n| dt), I = (2/5) m R^2.
+/// With the lever arm R the second term is absent.
+pub fn sliding_spin(
+    c: &ContactIntegrals,
+    mu: f64,
+    m: f64,
+    radius: f64,
+    half_overlap_lever: bool,
+) -> f64 {
+    let i = 0.4 * m * radius * radius;
+    let lever = if half_overlap_lever {
+        radius * c.impulse - 0.5 * c.delta_impulse
+    } else {
+        radius * c.impulse
+    };
+    mu * lever / i
 }
 
 /// Analytic restitution of the linear spring-dashpot delta'' + gamma delta' + (k/m*) delta = 0:

@@ -4,7 +4,7 @@ use super::deck::{num, run_deck, Deck};
 use super::expect::{self, NormalModel};
 use super::{
     angmom_change, Check, Material, Oblique, ANGMOM_TOL, MEANING_ANGMOM, MEANING_MOVING_WALL,
-    MEANING_RESTITUTION, MEANING_WALL_MODULUS,
+    MEANING_RESTITUTION, MEANING_WALL_LEVER, MEANING_WALL_MODULUS,
 };
 use anyhow::Result;
 use std::path::Path;
@@ -225,6 +225,77 @@ pub fn wall_deck(m: &Material, z0: f64, moving: bool) -> Deck {
     d
 }
 
+/// Soft modulus of the sliding wall impact [Pa]: overlaps of a few % of R make the lever arm
+/// R - delta/2 measurably different from R.
+pub const SLIDE_E: f64 = 2.0e7;
+/// Friction coefficient, tangential and normal speed of the sliding wall impact.
+pub const SLIDE_MU: f64 = 0.1;
+pub const SLIDE_VT: f64 = 1.0;
+pub const SLIDE_VN: f64 = 0.5;
+
+/// An oblique impact on a static plane wall in full sliding (`tangential linear_nohistory` with
+/// a large damping, so |F_t| = mu |F_n| throughout); thermo prints the spin `v_wy`.
+pub fn slide_deck(m: &Material) -> Deck {
+    let soft = Material {
+        young: SLIDE_E,
+        friction: SLIDE_MU,
+        ..*m
+    };
+    let mut d = Deck::default();
+    header(&mut d, &soft, &[[0.0, 0.0, soft.radius() + 1.0e-4]]);
+    set_state(&mut d, 1, [SLIDE_VT, 0.0, -SLIDE_VN], [0.0; 3]);
+    for l in pair_lines(PairStyle::Granular, &soft) {
+        d.line(l);
+    }
+    d.line("fix 1 all nve/sphere")
+        .line("region floor plane 0 0 0 0 0 1 side in units box")
+        .line(format!(
+            "fix w all wall/gran/region granular hertz/material {} {} {} tangential linear_nohistory 1000.0 {} damping tsuji region floor",
+            num(soft.young),
+            num(soft.restitution),
+            num(soft.poisson),
+            num(soft.friction)
+        ))
+        .line("compute wy all property/atom omegay")
+        .line("variable wy equal c_wy[1]")
+        .line("variable z1 equal z[1]")
+        .line("timestep 2e-7")
+        .line("thermo_style custom step v_wy v_z1")
+        .line("thermo_modify format float %.17g")
+        .line("thermo 100")
+        .line("run 6000");
+    d
+}
+
+/// The sliding-impact check: spin after the impact against the contact-point lever arm.
+pub(crate) fn slide_check(t: &super::thermo::Thermo, m: &Material) -> Result<Check> {
+    let soft_e_star = expect::effective_modulus(SLIDE_E, m.poisson);
+    let c = expect::contact_integrals(
+        NormalModel::HertzTsuji {
+            e_star: soft_e_star,
+            r_eff: m.radius(),
+            e_in: m.restitution,
+        },
+        m.mass(),
+        SLIDE_VN,
+    );
+    let want = expect::sliding_spin(&c, SLIDE_MU, m.mass(), m.radius(), true);
+    let at_r = expect::sliding_spin(&c, SLIDE_MU, m.mass(), m.radius(), false);
+    let wy = t.series("v_wy")?;
+    let z = t.series("v_z1")?;
+    let n = wy.len();
+    let mut ch = Check::new("wall/torque-lever-arm", wy[n - 1], want, 2e-3 * want, "rad/s")
+        .meaning(MEANING_WALL_LEVER)
+        .detail(format!(
+            "spin after a sliding impact (mu = {SLIDE_MU}, E = {SLIDE_E:e}); lever R would give {at_r:.5} rad/s"
+        ));
+    if z[n - 1] <= m.radius() {
+        ch.pass = false;
+        ch.detail = "the sphere did not leave the wall within the deck".into();
+    }
+    Ok(ch)
+}
+
 /// Angular momentum check of one style from its thermo block.
 pub(crate) fn angmom_check(name: String, t: &super::thermo::Thermo, d: f64) -> Result<Check> {
     let l: Vec<Vec<f64>> = ["c_L[1]", "c_L[2]", "c_L[3]"]
@@ -350,6 +421,10 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
             m.restitution
         )),
     );
+
+    // friction torque lever arm at a wall
+    let t = run_deck(bin, dir, "wall_slide", &slide_deck(m))?;
+    out.push(slide_check(&t, m)?);
 
     // moving region wall: belt
     let t = run_deck(

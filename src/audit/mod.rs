@@ -10,6 +10,8 @@
 //!   gravity against the Hertz value with E* = E / (2 (1 - nu^2)).
 //! - `restitution/<model>`: head-on restitution against the value of the damping model's own
 //!   contact ODE (the input e is shown; Tsuji's polynomial does not return it exactly).
+//! - `wall/torque-lever-arm`: spin of a sphere after an oblique impact on a plane wall in full
+//!   sliding against omega = (mu / I) int (R - delta/2) |F_n| dt from the contact ODE.
 //! - `wall/moving-region`: a sphere at rest dropped on a plane region that moves sideways at V
 //!   must reach rolling at 2 V / 7; a wall whose velocity is not seen leaves it at rest.
 
@@ -205,6 +207,7 @@ pub const ANGMOM_TOL: f64 = 1.0e-9;
 
 pub(crate) const MEANING_ANGMOM: &str = "tangential torque not applied at the contact point: each contact creates or destroys angular momentum (-delta n x F_t), biasing grain spins and the collective rotation Omega";
 pub(crate) const MEANING_WALL_MODULUS: &str = "the wall's Hertz stiffness differs from the grain-grain value for the same material: wrong wall overlap, contact time and restitution at the floor and side wall";
+pub(crate) const MEANING_WALL_LEVER: &str = "the wall friction torque is applied at R instead of the contact point R - delta/2: grains spin up too fast on the floor and side wall, biasing Omega";
 pub(crate) const MEANING_RESTITUTION: &str = "the damping model does not give its documented restitution: energy input from the vibrated floor and the granular temperature are off";
 pub(crate) const MEANING_MOVING_WALL: &str = "the wall velocity of a moving region is not seen by friction/damping: the shaken floor does not drive grains tangentially (PITFALLS 2)";
 
