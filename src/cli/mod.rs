@@ -4,6 +4,7 @@
 mod config;
 mod deck;
 mod series;
+mod engine;
 mod inspect;
 mod make;
 mod run;
@@ -41,6 +42,9 @@ pub enum Command {
     Deck(deck::Args),
     /// Omega(t) and Omega_I(t) from LAMMPS/LIGGGHTS dumps into an HDF5 series file.
     Series(series::Args),
+    /// Build the patched LAMMPS, or audit an engine's contact physics.
+    #[command(subcommand)]
+    Engine(engine::EngineCmd),
 }
 
 /// Run a parsed command line.
@@ -55,5 +59,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Spectra(a) => spectra::run(a),
         Command::Deck(a) => deck::run(a),
         Command::Series(a) => series::run(a),
+        Command::Engine(c) => engine::run(c),
     }
 }

@@ -4,10 +4,10 @@
 //! provenance naming the engine and its version.
 
 pub mod lammps;
+pub mod native;
+pub mod patched;
 
 use crate::config::{EngineKind, Engines, LoadedWorkflow, Point};
-
-pub mod native;
 use std::path::{Path, PathBuf};
 
 /// File name of an engine's series output inside a point directory.
