@@ -3,11 +3,11 @@
 
 mod config;
 mod deck;
-mod series;
 mod engine;
 mod inspect;
 mod make;
 mod run;
+mod series;
 mod spectra;
 
 use clap::{Parser, Subcommand};

@@ -53,6 +53,8 @@ pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn E
     match kind {
         EngineKind::Native => Ok(Box::new(native::Native)),
         EngineKind::Lammps => Ok(Box::new(lammps::Lammps::new(engines))),
-        EngineKind::Liggghts => anyhow::bail!("the liggghts engine is not available in this build yet"),
+        EngineKind::Liggghts => {
+            anyhow::bail!("the liggghts engine is not available in this build yet")
+        }
     }
 }
