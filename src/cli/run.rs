@@ -41,6 +41,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             a.workflow.display()
         );
     }
+    let n_points = points.len();
     for p in points {
         let mut p = p.clone();
         if let Some(k) = kind {
@@ -48,7 +49,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         let eng = engine::for_kind(p.config.run.engine, &ws.workflow.workflow.engines)?;
         let dir = match &a.out {
-            Some(o) if ws.points.len() > 1 => o.join(&p.id),
+            Some(o) if n_points > 1 => o.join(&p.id),
             Some(o) => o.clone(),
             None => ws.point_dir(&p).join("run"),
         };

@@ -19,9 +19,9 @@ fn attr_lines(loc: &Location, indent: &str, out: &mut String) -> hdf5::Result<()
             | TypeDescriptor::FixedUnicode(_) => {
                 format!("{:?}", read_attr_str(loc, &n)?.unwrap_or_default())
             }
-            TypeDescriptor::Integer(_) | TypeDescriptor::Unsigned(_) | TypeDescriptor::Float(_)
-                if a.size() == 1 =>
-            {
+            TypeDescriptor::Integer(_) if a.size() == 1 => format!("{}", a.read_raw::<i64>()?[0]),
+            TypeDescriptor::Unsigned(_) if a.size() == 1 => format!("{}", a.read_raw::<u64>()?[0]),
+            TypeDescriptor::Float(_) if a.size() == 1 => {
                 format!("{}", read_attr_f64(loc, &n)?.unwrap_or(f64::NAN))
             }
             other => format!("<{other:?} {:?}>", a.shape()),
@@ -60,6 +60,9 @@ fn walk(g: &hdf5::Group, path: &str, depth: usize, out: &mut String) -> hdf5::Re
 
 /// Text listing of an HDF5 file.
 pub fn inspect(path: &Path) -> Result<String> {
+    if !path.is_file() {
+        return Err(super::StoreError::Layout("no such file".into(), path.display().to_string()));
+    }
     let file = hdf5::File::open(path).ctx(path, || "open".into())?;
     let mut out = String::new();
     let _ = writeln!(out, "{}", path.display());
