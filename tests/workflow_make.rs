@@ -1,0 +1,168 @@
+//! `shaker make` end to end on the native engine: nothing reruns twice, an edit reruns exactly
+//! what depends on it, a kill -9 mid-run resumes to the same outputs, -k keeps going.
+
+use shaker::store;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// A tiny bed: 30 grains, 12 ms shaken, series every 0.1 ms.
+fn workflow(dir: &Path, gammas: &str, run_extra: &str, tail: &str) -> PathBuf {
+    let path = dir.join("wf.toml");
+    let text = format!(
+        "[workflow]\nname = \"t\"\nworkspace = \"ws\"\n\
+         [system.container]\nradius = 0.012\nheight = 0.05\ncone_apex_height = 0.002\ncap_radius = 0.003\n\
+         [drive]\ngamma = [{gammas}]\n\
+         [run]\nn_grains = 30\nsettle_time = 0.004\nrun_time = 0.012\noutput_interval = 1e-4\nseed = 11\n{run_extra}\n\
+         [analysis]\nseries = [\"omega\", \"omega_i\"]\nnperseg = 32\nlog_bins = 8\ntau_f = [0.001]\n\
+         [fit]\nmodels = [\"ou\"]\n{tail}\n"
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `shaker CMD [FLAGS...] WORKFLOW [TARGETS...]`: flags start with `-`, the rest are targets.
+fn shaker(args: &[&str], wf: &Path) -> Output {
+    let (flags, targets): (Vec<&str>, Vec<&str>) =
+        args[1..].iter().partition(|a| a.starts_with('-'));
+    Command::new(env!("CARGO_BIN_EXE_shaker"))
+        .arg(args[0])
+        .args(flags)
+        .arg(wf)
+        .args(targets)
+        .output()
+        .unwrap()
+}
+
+fn ok(out: Output) -> String {
+    let s =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{s}");
+    s
+}
+
+fn omega(ws: &Path, id: &str) -> Vec<f64> {
+    store::read_series(&ws.join("points").join(id).join("run/series.h5"), "omega")
+        .unwrap()
+        .values
+}
+
+#[test]
+fn make_twice_runs_nothing_and_edits_rerun_exactly_their_targets() {
+    let dir = tempfile::tempdir().unwrap();
+    let wf = workflow(dir.path(), "20.0, 40.0", "", "");
+    let first = ok(shaker(&["make", "run"], &wf));
+    assert!(first.contains("ran 4 target(s), 0 failed"), "{first}");
+    let second = ok(shaker(&["make", "run"], &wf));
+    assert!(second.contains("nothing to do"), "{second}");
+    let before = omega(&dir.path().join("ws"), "gamma-20");
+    // one Gamma edited: only that point runs
+    let wf = workflow(dir.path(), "20.0, 45.0", "", "");
+    let dry = ok(shaker(&["make", "-n", "run"], &wf));
+    assert_eq!(
+        dry.lines().filter(|l| l.starts_with("would run")).count(),
+        2,
+        "{dry}"
+    );
+    assert!(
+        dry.contains("would run gamma-45 deck: never built"),
+        "{dry}"
+    );
+    assert!(dry.contains("would run gamma-45 run: never built"), "{dry}");
+    ok(shaker(&["make", "run"], &wf));
+    assert_eq!(
+        omega(&dir.path().join("ws"), "gamma-20"),
+        before,
+        "untouched point kept its output"
+    );
+    // the status table shows both points done up to run
+    let st = ok(shaker(&["status"], &wf));
+    assert!(
+        st.lines()
+            .any(|l| l.starts_with("gamma-45") && l.contains("done         done")),
+        "{st}"
+    );
+}
+
+#[test]
+fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
+    let extra = "restart_interval = 0.002";
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("ref");
+    let killed = dir.path().join("killed");
+    std::fs::create_dir_all(&reference).unwrap();
+    std::fs::create_dir_all(&killed).unwrap();
+    // long enough (100k steps) to be killed mid-run, after the first checkpoints
+    let lengthen = |wf: PathBuf| {
+        let t = std::fs::read_to_string(&wf)
+            .unwrap()
+            .replace("run_time = 0.012", "run_time = 0.1");
+        std::fs::write(&wf, t).unwrap();
+        wf
+    };
+    let wf_ref = lengthen(workflow(&reference, "30.0", extra, ""));
+    ok(shaker(&["make", "run"], &wf_ref));
+    let wf = lengthen(workflow(&killed, "30.0", extra, ""));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shaker"))
+        .arg("make")
+        .arg(&wf)
+        .arg("run")
+        .spawn()
+        .unwrap();
+    let marker = killed.join("ws/points/gamma-30/.state/run.running");
+    let checkpoint = killed.join("ws/points/gamma-30/run/checkpoint.dem");
+    let t0 = std::time::Instant::now();
+    while !(marker.exists() && checkpoint.exists()) && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let series = killed.join("ws/points/gamma-30/run/series.h5");
+    assert!(!series.exists(), "the run was killed before it finished");
+    let status = ok(shaker(&["status"], &wf));
+    assert!(status.contains("interrupted"), "{status}");
+    let resumed = ok(shaker(&["make", "run"], &wf));
+    assert!(resumed.contains("ran"), "{resumed}");
+    assert_eq!(
+        omega(&killed.join("ws"), "gamma-30"),
+        omega(&reference.join("ws"), "gamma-30")
+    );
+    let a = store::read_series(&series, "omega_i").unwrap().values;
+    let b = store::read_series(
+        &reference.join("ws/points/gamma-30/run/series.h5"),
+        "omega_i",
+    )
+    .unwrap()
+    .values;
+    assert_eq!(a, b);
+}
+
+#[test]
+fn keep_going_past_a_failed_point() {
+    let dir = tempfile::tempdir().unwrap();
+    // the lammps point fails (no such binary); the native point completes with -k
+    let wf = workflow(dir.path(), "20.0", "", "[sweep]\naxes = { \"run.engine\" = [\"native\", \"lammps\"] }\n[engines]\nlammps = \"/nonexistent/lmp\"");
+    let out = Command::new(env!("CARGO_BIN_EXE_shaker"))
+        .args(["make", "-k"])
+        .arg(&wf)
+        .arg("run")
+        .env_remove("SHAKER_LMP")
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{text}");
+    assert!(text.contains("FAILED gamma-20_engine-lammps run"), "{text}");
+    assert!(
+        dir.path()
+            .join("ws/points/gamma-20_engine-native/run/series.h5")
+            .exists(),
+        "{text}"
+    );
+    let st = ok(shaker(&["status"], &wf));
+    let row = st
+        .lines()
+        .find(|l| l.starts_with("gamma-20_engine-lammps"))
+        .unwrap();
+    assert!(row.contains("failed"), "{st}");
+    assert!(row.contains("run: "), "the first error line is shown: {st}");
+}
