@@ -61,7 +61,10 @@ fn walk(g: &hdf5::Group, path: &str, depth: usize, out: &mut String) -> hdf5::Re
 /// Text listing of an HDF5 file.
 pub fn inspect(path: &Path) -> Result<String> {
     if !path.is_file() {
-        return Err(super::StoreError::Layout("no such file".into(), path.display().to_string()));
+        return Err(super::StoreError::Layout(
+            "no such file".into(),
+            path.display().to_string(),
+        ));
     }
     let file = hdf5::File::open(path).ctx(path, || "open".into())?;
     let mut out = String::new();

@@ -79,7 +79,10 @@ pub fn write_series(
 
 fn open_series(path: &Path, name: &str) -> Result<(hdf5::Dataset, SeriesMeta)> {
     if !path.is_file() {
-        return Err(StoreError::Layout("no such file".into(), path.display().to_string()));
+        return Err(StoreError::Layout(
+            "no such file".into(),
+            path.display().to_string(),
+        ));
     }
     let file = hdf5::File::open(path).ctx(path, || "open".into())?;
     let ds = file.dataset(&format!("series/{name}")).map_err(|_| {
