@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 CARGO ?= cargo
 APT_PKGS := build-essential pkg-config libhdf5-dev hdf5-tools
-TEST_PKGS := lammps liggghts openmpi-bin
+TEST_PKGS := lammps lammps-examples liggghts openmpi-bin
 PY_PKGS := numpy scipy h5py
 
 .PHONY: all build deps deps-test demo test lint bench clean
