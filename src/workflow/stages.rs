@@ -27,7 +27,8 @@ pub fn run(
     }
 }
 
-/// `point.toml`: the resolved configuration of the point, with its id, seed and hashes.
+/// `point.toml`: the resolved configuration of the point, with its id, seed and hashes; for
+/// LAMMPS points also the deck in `deck/`.
 fn deck(ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
     let text = format!(
         "# shaker point {}\n# seed {}\n# config hash {}\n# workflow {} (hash {})\n{}",
@@ -38,6 +39,11 @@ fn deck(ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
         ws.workflow.hash(),
         p.to_toml()
     );
+    // The engine's input deck beside it, for the user to read or run by hand (the engine
+    // renders the same deck again in its run directory).
+    if p.config.run.engine == crate::config::EngineKind::Lammps {
+        crate::deck::lammps::render(p, &crate::deck::lammps::Options::default())?.write_to(&dir.join("deck"))?;
+    }
     write_atomic(&dir.join("point.toml"), text.as_bytes())?;
     Ok(())
 }
