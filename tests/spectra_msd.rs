@@ -67,25 +67,29 @@ fn blocked_and_streamed_msd_equal_the_direct_sum() {
 
 #[test]
 fn fft_autocorrelation_equals_the_direct_sum() {
+    // FFT rounding is ~ eps x (total energy) on each lag *sum*, so the sums
+    // (n - m) C(m) are compared with sum x^2 as the scale (1e-13 ~ 500 eps).
     let x = ou(0.01, 1.0, 1e-3, 20_000, 6);
+    let n = x.len();
+    let energy: f64 = x.iter().map(|v| v * v).sum();
+    let max_err = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .enumerate()
+            .map(|(m, (a, b))| (a - b).abs() * (n - m) as f64 / energy)
+            .fold(0.0, f64::max)
+    };
     for l in [19_999usize, 500] {
         let d = autocorrelation_direct(&x, l);
-        let f = autocorrelation_fft(&x, l);
-        let scale = d[0];
-        let e = f
-            .iter()
-            .zip(&d)
-            .map(|(a, b)| (a - b).abs() / scale)
-            .fold(0.0, f64::max);
-        assert!(e < 1e-12, "max_lag {l}: {e}");
+        let e = max_err(&autocorrelation_fft(&x, l), &d);
+        assert!(e < 1e-13, "max_lag {l}: {e}");
     }
     let mut s = LagStream::autocorrelation(500, 0);
     for c in x.chunks(3333) {
         s.push(c);
     }
-    let st = s.finish();
-    let d = autocorrelation_direct(&x, 500);
-    assert!(st.iter().zip(&d).all(|(a, b)| (a - b).abs() < 1e-12 * d[0]));
+    let e = max_err(&s.finish(), &autocorrelation_direct(&x, 500));
+    assert!(e < 1e-13, "streamed: {e}");
 }
 
 #[test]

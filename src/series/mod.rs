@@ -41,6 +41,14 @@ pub fn omega_inertia(x: &[f64], y: &[f64], vx: &[f64], vy: &[f64]) -> f64 {
     }
 }
 
+/// Errors of the series helpers.
+#[derive(Debug, thiserror::Error)]
+pub enum SeriesError {
+    /// A window or step that does not fit the series.
+    #[error("moving average: {0}")]
+    Window(String),
+}
+
 /// Which snapshot estimator of the collective angular velocity to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OmegaEstimator {
@@ -106,22 +114,22 @@ pub fn theta(omega: &[f64], dt: f64) -> Vec<f64> {
 /// (so tau_f is used as m dt) and the integral is the trapezoid rule of [`theta`]:
 /// Omega_s,k = (Theta_{k+m} - Theta_k) / (m dt), k = 0 .. n - m - 1 (n - m values; the last
 /// windows would reach past the end of the series). Errors when m < 1 or m >= n.
-pub fn moving_average_forward(omega: &[f64], dt: f64, tau_f: f64) -> Result<Vec<f64>, String> {
+pub fn moving_average_forward(omega: &[f64], dt: f64, tau_f: f64) -> Result<Vec<f64>, SeriesError> {
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(format!("dt = {dt} is not a positive step"));
+        return Err(SeriesError::Window(format!("dt = {dt} is not a positive step")));
     }
     let m = (tau_f / dt).round();
     if m.is_nan() || m < 1.0 {
-        return Err(format!(
+        return Err(SeriesError::Window(format!(
             "tau_f = {tau_f} s is shorter than one step dt = {dt} s"
-        ));
+        )));
     }
     let m = m as usize;
     if m >= omega.len() {
-        return Err(format!(
+        return Err(SeriesError::Window(format!(
             "tau_f = {tau_f} s ({m} steps) is not shorter than the series ({} samples)",
             omega.len()
-        ));
+        )));
     }
     // Window sums kept exactly: add the new trapezoid panel, drop the old one. Recomputed from
     // scratch every 2^16 steps so rounding cannot drift on 10^8-sample series.

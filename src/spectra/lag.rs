@@ -8,10 +8,10 @@
 //! `BlockCorrelator::add_block`), so the terms that cancel in
 //! sum (x_{k+m} - x_k)^2 = sum x_{k+m}^2 + sum x_k^2 - 2 sum x_k x_{k+m} stay of the size of the
 //! local diffusive excursion of the walk, not of its drift or distance from the origin. With L >= n - 1 there is
-//! one block and one forward transform (|X|^2). Memory of a call, besides the input: about
-//! 16 N + 24 (B + L) bytes (8 N more when there are several blocks); N ~ 4 L when L is given
-//! (a few MB for L = 10^5), and for the full MSD of n samples N = 2^ceil(log2(2n - 1)):
-//! 6.7 GB at n = 10^8 (N = 2^28). The streaming [`LagStream`] keeps one block in memory.
+//! one block. Memory of a call, besides the input: 16 N bytes (24 N when there are several
+//! blocks); N ~ 4 L when L is given (a few MB for L = 10^5), and for the full MSD of n samples
+//! N is the smallest even 2^a 3^b 5^c >= 2n - 1: about 3.2 GB at n = 10^8 (N = 2.0e8). The streaming [`LagStream`] adds
+//! its buffer of B + L samples.
 
 use num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
@@ -21,43 +21,95 @@ use std::sync::Arc;
 /// and the local excursion, hence the rounding error, small).
 const MIN_FFT: usize = 1 << 14;
 
-/// Plans and buffers of the blocked correlator; allocates nothing per block.
+/// Smallest even number >= m of the form 2^a 3^b 5^c (a >= 1): sizes rustfft transforms fast.
+fn smooth_even_size(m: usize) -> usize {
+    let m = m.max(2);
+    let mut best = m.next_power_of_two();
+    let mut p5 = 1usize;
+    while p5 < 2 * m {
+        let mut p35 = p5;
+        while p35 < 2 * m {
+            let mut v = 2 * p35;
+            while v < m {
+                v *= 2;
+            }
+            best = best.min(v);
+            p35 *= 3;
+        }
+        p5 *= 5;
+    }
+    best
+}
+
+/// The straight line removed from a block before its transforms: z_i = x_i - x0 - b i - c.
+#[derive(Debug, Clone, Copy)]
+struct Line {
+    x0: f64,
+    b: f64,
+    c: f64,
+}
+
+impl Line {
+    const ZERO: Line = Line {
+        x0: 0.0,
+        b: 0.0,
+        c: 0.0,
+    };
+
+    /// Chord through the end points of `ext`, then its mean.
+    fn chord(ext: &[f64]) -> Self {
+        let len = ext.len();
+        let x0 = ext[0];
+        let b = if len > 1 {
+            (ext[len - 1] - x0) / (len - 1) as f64
+        } else {
+            0.0
+        };
+        let l = Line { x0, b, c: 0.0 };
+        let c = (0..len).map(|i| l.z(ext, i)).sum::<f64>() / len as f64;
+        Line { c, ..l }
+    }
+
+    #[inline]
+    fn z(&self, ext: &[f64], i: usize) -> f64 {
+        ext[i] - self.x0 - self.b * i as f64 - self.c
+    }
+}
+
+/// Plans and buffers of the blocked correlator; allocates nothing per block. Buffers: one real
+/// array of N and one (two for cross blocks) half spectrum of N/2 + 1 complex numbers.
 struct BlockCorrelator {
     max_lag: usize,
     n_fft: usize,
     fwd: Arc<dyn RealToComplex<f64>>,
-    inv: Arc<dyn ComplexToReal<f64>>,
+    /// Planned on the first block that is shorter than its extension.
+    inv: Option<Arc<dyn ComplexToReal<f64>>>,
     real: Vec<f64>,
     fa: Vec<Complex<f64>>,
     fb: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
-    prefix: Vec<(f64, f64)>,
-    shifted: Vec<f64>,
 }
 
 impl BlockCorrelator {
     /// For lags 0..=max_lag of a series of n samples (n only bounds the FFT size).
     fn new(max_lag: usize, n: usize) -> Self {
         let want = (4 * (max_lag + 1)).max(MIN_FFT).next_power_of_two();
-        let n_fft = want
-            .min((n + max_lag).max(2).next_power_of_two())
-            .max((2 * max_lag + 1).next_power_of_two())
-            .max(2);
-        let mut planner = RealFftPlanner::<f64>::new();
-        let fwd = planner.plan_fft_forward(n_fft);
-        let inv = planner.plan_fft_inverse(n_fft);
-        let scratch_len = fwd.get_scratch_len().max(inv.get_scratch_len());
+        let mut n_fft = want.max((2 * max_lag + 1).next_power_of_two());
+        if n_fft >= n + max_lag {
+            // one block: the smallest even 5-smooth size holding the series and its lags
+            // (up to ~40 % less work than the next power of two)
+            n_fft = smooth_even_size(n + max_lag);
+        }
+        let fwd = RealFftPlanner::<f64>::new().plan_fft_forward(n_fft);
         Self {
             max_lag,
             n_fft,
             real: fwd.make_input_vec(),
             fa: fwd.make_output_vec(),
             fb: Vec::new(),
-            scratch: vec![Complex::default(); scratch_len],
-            prefix: Vec::new(),
-            shifted: Vec::new(),
+            scratch: fwd.make_scratch_vec(),
+            inv: None,
             fwd,
-            inv,
         }
     }
 
@@ -66,44 +118,66 @@ impl BlockCorrelator {
         self.n_fft - self.max_lag
     }
 
-    /// r[m] = sum_{k < a_len, k + m < ext.len()} y_k y_{k+m} for m = 0 ..= max_lag, into
-    /// `self.real[..=max_lag]`, where y = `self.shifted` (ext.len() <= a_len + max_lag).
-    fn correlate(&mut self, a_len: usize) {
-        let len = self.shifted.len();
-        debug_assert!(len <= a_len + self.max_lag && a_len + self.max_lag <= self.n_fft);
-        let load = |real: &mut [f64], y: &[f64]| {
-            real[..y.len()].copy_from_slice(y);
-            real[y.len()..].fill(0.0);
+    /// r[m] = sum_{k < a_len, k + m < ext.len()} z_k z_{k+m} for m = 0 ..= max_lag, left in
+    /// `self.fa[m].re`, where z = `line` removed from ext (ext.len() <= a_len + max_lag).
+    /// When the block is its own extension the autocorrelation is |Z|^2 transformed back by a
+    /// second forward transform (|Z|^2 is real and even), so no inverse plan is needed.
+    fn correlate(&mut self, ext: &[f64], a_len: usize, line: &Line) {
+        let (len, n) = (ext.len(), self.n_fft);
+        debug_assert!(len <= a_len + self.max_lag && a_len + self.max_lag <= n);
+        let load = |real: &mut [f64], upto: usize| {
+            for (i, v) in real[..upto].iter_mut().enumerate() {
+                *v = line.z(ext, i);
+            }
+            real[upto..].fill(0.0);
         };
-        load(&mut self.real, &self.shifted[..a_len]);
+        load(&mut self.real, a_len);
         self.fwd
             .process_with_scratch(&mut self.real, &mut self.fa, &mut self.scratch)
             .expect("plan lengths");
+        let scale = 1.0 / n as f64;
         if a_len == len {
-            for c in self.fa.iter_mut() {
-                *c = Complex::new(c.norm_sqr(), 0.0);
+            let half = n / 2;
+            for k in 0..=half {
+                let p = self.fa[k].norm_sqr();
+                self.real[k] = p;
+                if k > 0 && k < half {
+                    self.real[n - k] = p;
+                }
             }
-        } else {
-            if self.fb.len() != self.fa.len() {
-                self.fb = self.fwd.make_output_vec();
-            }
-            load(&mut self.real, &self.shifted);
             self.fwd
-                .process_with_scratch(&mut self.real, &mut self.fb, &mut self.scratch)
+                .process_with_scratch(&mut self.real, &mut self.fa, &mut self.scratch)
                 .expect("plan lengths");
-            for (a, b) in self.fa.iter_mut().zip(&self.fb) {
-                *a = a.conj() * b;
+            for c in self.fa[..=self.max_lag].iter_mut() {
+                c.re *= scale;
             }
+            return;
+        }
+        if self.fb.len() != self.fa.len() {
+            self.fb = self.fwd.make_output_vec();
+        }
+        load(&mut self.real, len);
+        self.fwd
+            .process_with_scratch(&mut self.real, &mut self.fb, &mut self.scratch)
+            .expect("plan lengths");
+        for (a, b) in self.fa.iter_mut().zip(&self.fb) {
+            *a = a.conj() * b;
         }
         let last = self.fa.len() - 1;
         self.fa[0].im = 0.0;
         self.fa[last].im = 0.0;
-        self.inv
-            .process_with_scratch(&mut self.fa, &mut self.real, &mut self.scratch)
+        let inv = self
+            .inv
+            .get_or_insert_with(|| RealFftPlanner::<f64>::new().plan_fft_inverse(n))
+            .clone();
+        if self.scratch.len() < inv.get_scratch_len() {
+            self.scratch
+                .resize(inv.get_scratch_len(), Complex::default());
+        }
+        inv.process_with_scratch(&mut self.fa, &mut self.real, &mut self.scratch)
             .expect("plan lengths");
-        let scale = 1.0 / self.n_fft as f64;
-        for v in self.real[..=self.max_lag].iter_mut() {
-            *v *= scale;
+        for (c, r) in self.fa[..=self.max_lag].iter_mut().zip(&self.real) {
+            c.re = r * scale;
         }
     }
 
@@ -114,49 +188,59 @@ impl BlockCorrelator {
     /// chord through its end points and c the mean of the rest. Increments change by a known
     /// amount, z_{k+m} - z_k = x_{k+m} - x_k - b m, so
     /// sum (x_{k+m} - x_k)^2 = sum (z_{k+m} - z_k)^2 + 2 b m sum (z_{k+m} - z_k) + b^2 m^2 k_max,
-    /// the last sums by prefix sums, exactly; the FFT then only sees the diffusive excursion
-    /// of the block, not its drift, which keeps the cancellation error at ~ eps N.
+    /// with sum (z_{k+m} - z_k)^2 = P(k_max) + P(k_max + m) - P(m) - 2 r(m) and
+    /// sum (z_{k+m} - z_k) = Z(k_max + m) - Z(m) - Z(k_max), P and Z the running sums of z^2 and z,
+    /// k_max = min(a_len, len - m). The FFT then only sees the diffusive excursion of the block,
+    /// not its drift, which keeps the cancellation error at ~ eps N.
     fn add_block(&mut self, ext: &[f64], a_len: usize, msd: bool, sums: &mut [f64]) {
         let len = ext.len();
-        self.shifted.clear();
         let top = self.max_lag.min(len - 1);
+        let line = if msd { Line::chord(ext) } else { Line::ZERO };
+        self.correlate(ext, a_len, &line);
         if !msd {
-            self.shifted.extend_from_slice(ext);
-            self.correlate(a_len);
-            for (s, r) in sums[..=top].iter_mut().zip(&self.real) {
-                *s += r;
+            for (s, r) in sums[..=top].iter_mut().zip(&self.fa) {
+                *s += r.re;
             }
             return;
         }
-        let b = if len > 1 {
-            (ext[len - 1] - ext[0]) / (len - 1) as f64
-        } else {
-            0.0
-        };
-        self.shifted.extend(
-            ext.iter()
-                .enumerate()
-                .map(|(i, v)| v - ext[0] - b * i as f64),
-        );
-        let c = self.shifted.iter().sum::<f64>() / len as f64;
-        self.shifted.iter_mut().for_each(|v| *v -= c);
-        self.correlate(a_len);
-        // prefix sums of z^2 and z, interleaved
-        self.prefix.clear();
-        self.prefix.push((0.0, 0.0));
-        let (mut s2, mut s1) = (0.0, 0.0);
-        for z in &self.shifted {
-            s2 += z * z;
-            s1 += z;
-            self.prefix.push((s2, s1));
+        let z = |i: usize| line.z(ext, i);
+        // totals P(a_len), Z(a_len), P(len), Z(len)
+        let (mut pa, mut za) = (0.0, 0.0);
+        for i in 0..a_len {
+            let v = z(i);
+            pa += v * v;
+            za += v;
         }
-        let p = &self.prefix;
-        for m in 1..=top {
-            let kmax = a_len.min(len - m);
-            let sq = p[kmax].0 + (p[kmax + m].0 - p[m].0) - 2.0 * self.real[m];
-            let dsum = (p[kmax + m].1 - p[m].1) - p[kmax].1;
-            let bm = b * m as f64;
-            sums[m] += sq + 2.0 * bm * dsum + bm * bm * kmax as f64;
+        let (mut ptot, mut ztot) = (pa, za);
+        for i in a_len..len {
+            let v = z(i);
+            ptot += v * v;
+            ztot += v;
+        }
+        // running: P(m), Z(m) forward; P(a_len + m), Z(a_len + m) forward; suffix sums of the
+        // last m samples (for P(len - m) = P(len) - suffix)
+        let (mut pm, mut zm) = (0.0, 0.0);
+        let (mut pam, mut zam) = (pa, za);
+        let (mut ps, mut zs) = (0.0, 0.0);
+        for (m, s) in sums.iter_mut().enumerate().take(top + 1).skip(1) {
+            let v = z(m - 1);
+            pm += v * v;
+            zm += v;
+            let v = z(len - m);
+            ps += v * v;
+            zs += v;
+            let (pk, zk, pkm, zkm, kmax) = if m <= len - a_len {
+                let v = z(a_len + m - 1);
+                pam += v * v;
+                zam += v;
+                (pa, za, pam, zam, a_len)
+            } else {
+                (ptot - ps, ztot - zs, ptot, ztot, len - m)
+            };
+            let sq = pk + (pkm - pm) - 2.0 * self.fa[m].re;
+            let dsum = (zkm - zm) - zk;
+            let bm = line.b * m as f64;
+            *s += sq + 2.0 * bm * dsum + bm * bm * kmax as f64;
         }
     }
 }
@@ -293,4 +377,28 @@ pub fn autocorrelation_direct(x: &[f64], max_lag: usize) -> Vec<f64> {
         .take_while(|_| n > 0)
         .map(|m| (0..n - m).map(|k| x[k] * x[k + m]).sum::<f64>() / (n - m) as f64)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::smooth_even_size;
+
+    #[test]
+    fn smooth_sizes() {
+        assert_eq!(smooth_even_size(20_000_000), 20_000_000);
+        assert_eq!(smooth_even_size(1001), 1024);
+        assert_eq!(smooth_even_size(7), 8);
+        assert_eq!(smooth_even_size(11), 12);
+        assert_eq!(smooth_even_size(199_999_999), 200_000_000);
+        for m in 2..2000 {
+            let s = smooth_even_size(m);
+            let mut r = s / 2;
+            for p in [2, 3, 5] {
+                while r % p == 0 {
+                    r /= p;
+                }
+            }
+            assert!(s >= m && s % 2 == 0 && r == 1, "{m} -> {s}");
+        }
+    }
 }
