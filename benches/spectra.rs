@@ -9,8 +9,8 @@
 //! Per size n: an OU series (tau = 10 dt) and its Theta. Rust runs on one thread. Timed:
 //! Welch (Hann, nperseg 2^14, 50 % overlap) in memory; the streaming Welch reading the HDF5
 //! series in chunks, in a child process whose peak resident memory (VmHWM) is reported; the
-//! MSD of Theta at all lags (one FFT, as numpy does) and up to a max lag of 10^5 (blocked,
-//! and streamed in a child process with its peak memory). When `python3` with numpy and
+//! MSD of Theta at all lags (one FFT as numpy does, plus the fine level of small lags) and
+//! up to a max lag of 10^5 (blocked, and streamed in a child process with its peak memory). When `python3` with numpy and
 //! scipy is present, the same data go to scipy.signal.welch (same parameters) and to the
 //! usual numpy FFT MSD (rfft to a power of two >= 2n, |F|^2, irfft, cumsum terms), with
 //! OMP/MKL/OpenBLAS threads set to 1; ratios are python time / Rust time, and the results are
@@ -300,7 +300,7 @@ fn run_size(n: usize, dir: &Path, python: bool) -> anyhow::Result<()> {
     println!("  Welch + MSD(L=1e5) streamed          {t_analyse}   peak RSS {rss_analyse:7.1} MB (whole process)");
     println!("  MSD of Theta up to lag 1e5 (blocked) {t_lag}   max rel. deviation from the direct sum at lags {CHECK_LAGS:?}: {:.1e}", msd_dev(&msd_l, &direct));
     match &full {
-        Some((t, dev)) => println!("  MSD of Theta, all lags (one FFT)     {t}   (~{full_mb:.0} MB of buffers), deviation {dev:.1e}"),
+        Some((t, dev)) => println!("  MSD of Theta, all lags (+ fine lvl)  {t}   (~{full_mb:.0} MB of buffers), deviation {dev:.1e}"),
         None => println!("  MSD of Theta, all lags: skipped (needs ~{full_mb:.0} MB, {} MB available)", mem_available_mb()),
     }
     if !python {

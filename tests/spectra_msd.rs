@@ -123,3 +123,30 @@ fn msd_of_theta_for_an_ou_omega_matches_the_closed_form() {
         );
     }
 }
+
+#[test]
+fn msd_of_a_smooth_theta_is_accurate_at_small_lags() {
+    // Theta of an OU Omega with tau = 10 dt: MSD(1 step) ~ q dt^2 = 1e-6 while Theta wanders by
+    // ~ sqrt(2 q tau T) ~ 1.6: one FFT of the whole series would lose ~7 digits at lag 1; the
+    // fine level keeps the small lags exact to 1e-10 (all lags, blocked and streamed).
+    let (dt, n) = (1e-3, 1usize << 17);
+    let th = theta(&ou(0.01, 1.0, dt, n, 9), dt);
+    let lags = [1usize, 2, 5, 10, 100, 1000, 1024, 1025, 5000, 30_000];
+    let direct: Vec<f64> = lags
+        .iter()
+        .map(|&m| (0..n - m).map(|k| (th[k + m] - th[k]).powi(2)).sum::<f64>() / (n - m) as f64)
+        .collect();
+    let check = |msd: &[f64], what: &str| {
+        for (&m, d) in lags.iter().zip(&direct) {
+            let e = (msd[m] / d - 1.0).abs();
+            assert!(e < 1e-10, "{what}: lag {m}: relative error {e:.1e}");
+        }
+    };
+    check(&msd_fft(&th, n - 1), "all lags");
+    check(&msd_fft(&th, 40_000), "max lag 40000");
+    let mut s = LagStream::msd(40_000, 0);
+    for c in th.chunks(10_000) {
+        s.push(c);
+    }
+    check(&s.finish(), "streamed");
+}

@@ -7,11 +7,18 @@
 //! their own chord and mean, with the change of the increments added back exactly (see
 //! `BlockCorrelator::add_block`), so the terms that cancel in
 //! sum (x_{k+m} - x_k)^2 = sum x_{k+m}^2 + sum x_k^2 - 2 sum x_k x_{k+m} stay of the size of the
-//! local diffusive excursion of the walk, not of its drift or distance from the origin. With L >= n - 1 there is
-//! one block. Memory of a call, besides the input: 16 N bytes (24 N when there are several
-//! blocks); N ~ 4 L when L is given (a few MB for L = 10^5), and for the full MSD of n samples
-//! N is the smallest even 2^a 3^b 5^c >= 2n - 1: about 3.2 GB at n = 10^8 (N = 2.0e8). The streaming [`LagStream`] adds
-//! its buffer of B + L samples.
+//! local diffusive excursion of the walk, not of its drift or distance from the origin. The
+//! rounding error of a lag sum is then ~ eps sqrt(N) (excursion over N samples)^2 per term, so
+//! the relative error at lag m scales as eps sqrt(N) E_N / MSD(m): largest at small lags of a
+//! smooth Theta. For the MSD with L > 4096 the lags <= 1024 are therefore taken from a second
+//! pass with small blocks (N = 2^14); e.g. Theta of an OU Omega with tau = 10 dt over 10^7
+//! samples: ~1e-12 at lag 1 instead of ~1e-6 from one FFT of the whole series (which numpy's
+//! usual FFT MSD also shows). With L >= n - 1 the main pass is one block.
+//!
+//! Memory of a call, besides the input: 16 N bytes (24 N when there are several blocks);
+//! N ~ 4 L when L is given (a few MB for L = 10^5), and for the full MSD of n samples N is the
+//! smallest even 2^a 3^b 5^c >= 2n - 1: about 3.2 GB at n = 10^8 (N = 2.0e8). The streaming
+//! [`LagStream`] adds its buffer of B + L samples.
 
 use num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
@@ -255,6 +262,8 @@ enum Kind {
 /// Streaming lag sums: push a series in chunks; memory O(max_lag + block), independent of n.
 pub struct LagStream {
     corr: BlockCorrelator,
+    /// The fine level of the MSD (lags <= FINE_LAGS from small blocks).
+    fine: Option<Box<LagStream>>,
     kind: Kind,
     buf: Vec<f64>,
     sums: Vec<f64>,
@@ -275,7 +284,10 @@ impl LagStream {
 
     fn new(max_lag: usize, n_hint: usize, kind: Kind) -> Self {
         let corr = BlockCorrelator::new(max_lag, n_hint.max(max_lag + 1));
+        let fine = (kind == Kind::Msd && max_lag > 4 * FINE_LAGS)
+            .then(|| Box::new(Self::new(FINE_LAGS, n_hint, kind)));
         Self {
+            fine,
             buf: Vec::with_capacity(corr.n_fft),
             sums: vec![0.0; max_lag + 1],
             corr,
@@ -286,6 +298,9 @@ impl LagStream {
 
     /// Append samples.
     pub fn push(&mut self, x: &[f64]) {
+        if let Some(f) = self.fine.as_mut() {
+            f.push(x);
+        }
         self.n += x.len();
         let (b, l) = (self.corr.block(), self.corr.max_lag);
         let mut rest = x;
@@ -314,14 +329,33 @@ impl LagStream {
         if self.n == 0 {
             return vec![];
         }
-        (0..=top)
+        let mut out: Vec<f64> = (0..=top)
             .map(|m| self.sums[m] / (self.n - m) as f64)
-            .collect()
+            .collect();
+        if let Some(f) = self.fine.take() {
+            let fine = f.finish();
+            out[..fine.len()].copy_from_slice(&fine);
+        }
+        out
     }
 }
 
-/// Run the blocked lag sum over an in-memory series.
+/// Largest lag of the fine level of the MSD.
+const FINE_LAGS: usize = 1024;
+
+/// Run the blocked lag sum over an in-memory series; for the MSD with max_lag > 4 FINE_LAGS the
+/// lags <= FINE_LAGS come from a second, fine level of small blocks (see the module doc).
 fn lag_sums(x: &[f64], max_lag: usize, kind: Kind) -> Vec<f64> {
+    let mut out = lag_sums_level(x, max_lag, kind);
+    if kind == Kind::Msd && out.len() > 4 * FINE_LAGS + 1 {
+        let fine = lag_sums_level(x, FINE_LAGS, kind);
+        out[..fine.len()].copy_from_slice(&fine);
+    }
+    out
+}
+
+/// One level of [`lag_sums`].
+fn lag_sums_level(x: &[f64], max_lag: usize, kind: Kind) -> Vec<f64> {
     let n = x.len();
     if n == 0 {
         return vec![];
