@@ -67,25 +67,29 @@ fn blocked_and_streamed_msd_equal_the_direct_sum() {
 
 #[test]
 fn fft_autocorrelation_equals_the_direct_sum() {
+    // FFT rounding is ~ eps x (total energy) on each lag *sum*, so the sums
+    // (n - m) C(m) are compared with sum x^2 as the scale (1e-13 ~ 500 eps).
     let x = ou(0.01, 1.0, 1e-3, 20_000, 6);
+    let n = x.len();
+    let energy: f64 = x.iter().map(|v| v * v).sum();
+    let max_err = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .enumerate()
+            .map(|(m, (a, b))| (a - b).abs() * (n - m) as f64 / energy)
+            .fold(0.0, f64::max)
+    };
     for l in [19_999usize, 500] {
         let d = autocorrelation_direct(&x, l);
-        let f = autocorrelation_fft(&x, l);
-        let scale = d[0];
-        let e = f
-            .iter()
-            .zip(&d)
-            .map(|(a, b)| (a - b).abs() / scale)
-            .fold(0.0, f64::max);
-        assert!(e < 1e-12, "max_lag {l}: {e}");
+        let e = max_err(&autocorrelation_fft(&x, l), &d);
+        assert!(e < 1e-13, "max_lag {l}: {e}");
     }
     let mut s = LagStream::autocorrelation(500, 0);
     for c in x.chunks(3333) {
         s.push(c);
     }
-    let st = s.finish();
-    let d = autocorrelation_direct(&x, 500);
-    assert!(st.iter().zip(&d).all(|(a, b)| (a - b).abs() < 1e-12 * d[0]));
+    let e = max_err(&s.finish(), &autocorrelation_direct(&x, 500));
+    assert!(e < 1e-13, "streamed: {e}");
 }
 
 #[test]
@@ -118,4 +122,31 @@ fn msd_of_theta_for_an_ou_omega_matches_the_closed_form() {
             "t = {t}: the test has no power (se {se}, value {exact})"
         );
     }
+}
+
+#[test]
+fn msd_of_a_smooth_theta_is_accurate_at_small_lags() {
+    // Theta of an OU Omega with tau = 10 dt: MSD(1 step) ~ q dt^2 = 1e-6 while Theta wanders by
+    // ~ sqrt(2 q tau T) ~ 1.6: one FFT of the whole series would lose ~7 digits at lag 1; the
+    // fine level keeps the small lags exact to 1e-10 (all lags, blocked and streamed).
+    let (dt, n) = (1e-3, 1usize << 17);
+    let th = theta(&ou(0.01, 1.0, dt, n, 9), dt);
+    let lags = [1usize, 2, 5, 10, 100, 1000, 1024, 1025, 5000, 30_000];
+    let direct: Vec<f64> = lags
+        .iter()
+        .map(|&m| (0..n - m).map(|k| (th[k + m] - th[k]).powi(2)).sum::<f64>() / (n - m) as f64)
+        .collect();
+    let check = |msd: &[f64], what: &str| {
+        for (&m, d) in lags.iter().zip(&direct) {
+            let e = (msd[m] / d - 1.0).abs();
+            assert!(e < 1e-10, "{what}: lag {m}: relative error {e:.1e}");
+        }
+    };
+    check(&msd_fft(&th, n - 1), "all lags");
+    check(&msd_fft(&th, 40_000), "max lag 40000");
+    let mut s = LagStream::msd(40_000, 0);
+    for c in th.chunks(10_000) {
+        s.push(c);
+    }
+    check(&s.finish(), "streamed");
 }
