@@ -4,6 +4,8 @@
 mod config;
 mod inspect;
 mod spectra;
+mod simulate;
+mod fit;
 
 use clap::{Parser, Subcommand};
 
@@ -25,6 +27,10 @@ pub enum Command {
     Inspect(inspect::Args),
     /// Welch PSD and MSD of Theta of /series/NAME, written into the same file.
     Spectra(spectra::Args),
+    /// Exact simulation of a Langevin model (ou, two-ou, tracer3, itinerant, baldovin).
+    Simulate(simulate::Args),
+    /// Fit a Langevin model to the spectrum of /series/NAME; writes /fits/NAME/MODEL.
+    Fit(fit::Args),
 }
 
 /// Run a parsed command line.
@@ -33,5 +39,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Config(c) => config::run(c),
         Command::Inspect(a) => inspect::run(a),
         Command::Spectra(a) => spectra::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Fit(a) => fit::run(a),
     }
 }

@@ -34,7 +34,11 @@ impl SpectrumData {
             )));
         }
         for i in 0..self.f.len() {
-            if !self.f[i].is_finite() || !self.s[i].is_finite() || !(self.dof[i].is_finite() && self.dof[i] > 0.0) {
+            let ok = self.f[i].is_finite()
+                && self.s[i].is_finite()
+                && self.dof[i].is_finite()
+                && self.dof[i] > 0.0;
+            if !ok {
                 return Err(FitError::Data(format!(
                     "ordinate {i}: f = {}, S = {}, dof = {} (finite values and dof > 0 needed)",
                     self.f[i], self.s[i], self.dof[i]
@@ -45,7 +49,12 @@ impl SpectrumData {
     }
 
     /// Keep `fmin <= f <= fmax`, `f > 0`, `S > 0`, outside every `[lo, hi]` of `exclude`.
-    pub fn select(&self, fmin: Option<f64>, fmax: Option<f64>, exclude: &[(f64, f64)]) -> SpectrumData {
+    pub fn select(
+        &self,
+        fmin: Option<f64>,
+        fmax: Option<f64>,
+        exclude: &[(f64, f64)],
+    ) -> SpectrumData {
         let keep = |i: usize| {
             let f = self.f[i];
             f > 0.0
@@ -99,6 +108,31 @@ impl SpectrumData {
         }
         variance *= 4.0 * std::f64::consts::PI;
         let coarse = self.compress(5.0);
-        SpectrumScales { fmin: self.f[0], fmax: self.f[n - 1], variance, f: coarse.f, s: coarse.s }
+        SpectrumScales {
+            fmin: self.f[0],
+            fmax: self.f[n - 1],
+            variance,
+            f: coarse.f,
+            s: coarse.s,
+        }
+    }
+}
+
+impl From<&crate::spectra::Spectrum> for SpectrumData {
+    fn from(s: &crate::spectra::Spectrum) -> Self {
+        Self {
+            f: s.f.clone(),
+            s: s.s.clone(),
+            dof: s.dof.clone(),
+        }
+    }
+}
+
+impl SpectrumData {
+    /// The raw periodogram of a series at step `dt` (boxcar window, mean removed, paper
+    /// convention, [`crate::spectra::periodogram`]): what the Whittle fit with the sampled
+    /// spectrum expects.
+    pub fn periodogram(x: &[f64], dt: f64) -> Self {
+        (&crate::spectra::periodogram(x, dt, &crate::spectra::PeriodogramOpts::raw())).into()
     }
 }

@@ -37,7 +37,9 @@ pub enum FitError {
     Data(String),
     #[error("model {model}: {msg}")]
     Param { model: String, msg: String },
-    #[error("model {model}: no valid starting point for these data (band {fmin:.3e}..{fmax:.3e} Hz)")]
+    #[error(
+        "model {model}: no valid starting point for these data (band {fmin:.3e}..{fmax:.3e} Hz)"
+    )]
     NoStart { model: String, fmin: f64, fmax: f64 },
 }
 
@@ -108,7 +110,7 @@ impl Default for FitOptions {
             exclude: vec![],
             fixed: vec![],
             sampling: None,
-            bins_per_decade: Some(100.0),
+            bins_per_decade: Some(50.0),
             n_starts: 4,
             msd: None,
         }
@@ -155,17 +157,27 @@ impl FitResult {
 }
 
 /// Fit `model` to the spectrum `data`.
-pub fn fit(model: &dyn Model, data: &SpectrumData, opts: &FitOptions) -> Result<FitResult, FitError> {
+pub fn fit(
+    model: &dyn Model,
+    data: &SpectrumData,
+    opts: &FitOptions,
+) -> Result<FitResult, FitError> {
     data.validate()?;
     let info = model.params();
     let names: Vec<String> = info.iter().map(|i| i.name.to_string()).collect();
     let mut base = vec![f64::NAN; info.len()];
     let mut fixed = vec![false; info.len()];
-    let defaults = model.default_fixed().iter().map(|(n, v)| (n.to_string(), *v));
+    let defaults = model
+        .default_fixed()
+        .iter()
+        .map(|(n, v)| (n.to_string(), *v));
     for (name, v) in defaults.chain(opts.fixed.iter().cloned()) {
         let i = model.param_index(&name).ok_or_else(|| FitError::Param {
             model: model.name().into(),
-            msg: format!("no parameter `{name}` to fix (parameters: {})", names.join(" ")),
+            msg: format!(
+                "no parameter `{name}` to fix (parameters: {})",
+                names.join(" ")
+            ),
         })?;
         base[i] = v;
         fixed[i] = true;
@@ -185,29 +197,64 @@ pub fn fit(model: &dyn Model, data: &SpectrumData, opts: &FitOptions) -> Result<
         None => sel.clone(),
     };
     let scales = fitted.scales();
-    let problem = Problem::new(model, &fitted, base, free.clone(), opts.objective, opts.sampling, opts.msd.as_ref());
+    let problem = Problem::new(
+        model,
+        &fitted,
+        base.clone(),
+        free.clone(),
+        opts.objective,
+        opts.sampling,
+        opts.msd.as_ref(),
+    );
+    // exploration on a coarser compression (10 bins per decade: the same optimum to within
+    // the binning bias, a few times cheaper), refinement on the fitted data
+    let coarse_data = sel.compress(10.0);
+    let coarse = Problem::new(
+        model,
+        &coarse_data,
+        base,
+        free.clone(),
+        opts.objective,
+        opts.sampling,
+        opts.msd.as_ref(),
+    );
 
-    let starts = start::starts(&problem, &scales, opts.n_starts.max(1));
+    let starts = start::starts(&coarse, &scales, opts.n_starts.max(1));
     if starts.is_empty() {
-        return Err(FitError::NoStart { model: model.name().into(), fmin: scales.fmin, fmax: scales.fmax });
+        return Err(FitError::NoStart {
+            model: model.name().into(),
+            fmin: scales.fmin,
+            fmax: scales.fmax,
+        });
     }
     let k = free.len();
+    // Nelder-Mead from every start on the coarse data; the best result is refined on the
+    // fitted data and restarted once with a fresh, smaller simplex (against a collapsed one)
     let mut best: Option<optimize::Local> = None;
     for s in &starts {
-        let x0 = problem.to_x(s);
-        let mut r = optimize::nelder_mead(&problem, &x0, 0.5, 400 * k as u64);
-        // a restart from the result with a fresh simplex guards against a collapsed one
-        let r2 = optimize::nelder_mead(&problem, &r.x, 0.1, 200 * k as u64);
-        if r2.cost <= r.cost {
-            r = optimize::Local { converged: r2.converged, ..r2 };
-        }
+        let r = optimize::nelder_mead(&coarse, &coarse.to_x(s), 0.5, 300 * k as u64);
         if best.as_ref().is_none_or(|b| r.cost < b.cost) {
             best = Some(r);
         }
     }
-    let nm = best.expect("at least one start");
+    let x0 = best.expect("at least one start").x;
+    let mut nm = optimize::Local {
+        cost: problem.cost(&x0),
+        x: x0,
+        converged: false,
+    };
+    for step in [0.2, 0.05] {
+        let r = optimize::nelder_mead(&problem, &nm.x, step, 300 * k as u64);
+        if r.cost <= nm.cost {
+            nm = r;
+        }
+    }
     let polished = optimize::lbfgs(&problem, &nm.x, 200);
-    let (x, cost) = if polished.cost < nm.cost { (polished.x, polished.cost) } else { (nm.x.clone(), nm.cost) };
+    let (x, cost) = if polished.cost < nm.cost {
+        (polished.x, polished.cost)
+    } else {
+        (nm.x.clone(), nm.cost)
+    };
     let converged = nm.converged || polished.converged;
 
     let mut params = problem.full(&x);
@@ -221,10 +268,16 @@ pub fn fit(model: &dyn Model, data: &SpectrumData, opts: &FitOptions) -> Result<
     let n_eff = fitted.n_effective();
     let n_pts = fitted.f.len();
     let (aic, bic) = match opts.objective {
-        Objective::Whittle => (2.0 * cost + 2.0 * k as f64, 2.0 * cost + k as f64 * n_eff.ln()),
+        Objective::Whittle => (
+            2.0 * cost + 2.0 * k as f64,
+            2.0 * cost + k as f64 * n_eff.ln(),
+        ),
         Objective::LogLsq => {
             let n = n_pts as f64;
-            (n * (cost / n).ln() + 2.0 * k as f64, n * (cost / n).ln() + k as f64 * n.ln())
+            (
+                n * (cost / n).ln() + 2.0 * k as f64,
+                n * (cost / n).ln() + k as f64 * n.ln(),
+            )
         }
     };
     let nfull = info.len();
@@ -256,7 +309,8 @@ pub fn fit(model: &dyn Model, data: &SpectrumData, opts: &FitOptions) -> Result<
         n_effective: n_eff,
         n_free: k,
         sampling: opts.sampling,
-        n_evals: problem.evals.load(std::sync::atomic::Ordering::Relaxed),
+        n_evals: problem.evals.load(std::sync::atomic::Ordering::Relaxed)
+            + coarse.evals.load(std::sync::atomic::Ordering::Relaxed),
         converged,
         warnings,
     })

@@ -51,10 +51,26 @@ impl<'a> Problem<'a> {
                 .s
                 .iter()
                 .zip(&data.dof)
-                .map(|(s, nu)| (s.ln() - (digamma(nu / 2.0) - (nu / 2.0).ln()), 1.0 / trigamma(nu / 2.0)))
+                .map(|(s, nu)| {
+                    (
+                        s.ln() - (digamma(nu / 2.0) - (nu / 2.0).ln()),
+                        1.0 / trigamma(nu / 2.0),
+                    )
+                })
                 .unzip(),
         };
-        Self { model, data, base, free, objective, sampling, msd, lsq_target, lsq_weight, evals: AtomicU64::new(0) }
+        Self {
+            model,
+            data,
+            base,
+            free,
+            objective,
+            sampling,
+            msd,
+            lsq_target,
+            lsq_weight,
+            evals: AtomicU64::new(0),
+        }
     }
 
     /// Full parameters from the free log-parameters.
@@ -83,18 +99,22 @@ impl<'a> Problem<'a> {
     /// Objective at full parameters `p`.
     pub fn cost_full(&self, p: &[f64]) -> f64 {
         self.evals.fetch_add(1, Ordering::Relaxed);
-        let Some(m) = self.predict(p) else { return PENALTY };
+        let Some(m) = self.predict(p) else {
+            return PENALTY;
+        };
         let d = self.data;
         let mut c = match self.objective {
-            Objective::Whittle => {
-                (0..m.len()).map(|i| 0.5 * d.dof[i] * (m[i].ln() + d.s[i] / m[i])).sum::<f64>()
-            }
-            Objective::LogLsq => {
-                (0..m.len()).map(|i| self.lsq_weight[i] * (self.lsq_target[i] - m[i].ln()).powi(2)).sum::<f64>()
-            }
+            Objective::Whittle => (0..m.len())
+                .map(|i| 0.5 * d.dof[i] * (m[i].ln() + d.s[i] / m[i]))
+                .sum::<f64>(),
+            Objective::LogLsq => (0..m.len())
+                .map(|i| self.lsq_weight[i] * (self.lsq_target[i] - m[i].ln()).powi(2))
+                .sum::<f64>(),
         };
         if let Some(msd) = self.msd {
-            let Ok(sde) = self.model.build(p) else { return PENALTY };
+            let Ok(sde) = self.model.build(p) else {
+                return PENALTY;
+            };
             let obs = self.model.observable();
             for (t, v) in msd.lag.iter().zip(&msd.msd) {
                 let mm = sde.msd(obs, *t);

@@ -3,7 +3,9 @@
 //! argmin intends.
 
 use super::objective::{Problem, PENALTY};
-use argmin::core::{CostFunction, Error, Executor, Gradient, State, TerminationReason, TerminationStatus};
+use argmin::core::{
+    CostFunction, Error, Executor, Gradient, State, TerminationReason, TerminationStatus,
+};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::quasinewton::LBFGS;
@@ -44,8 +46,13 @@ pub fn nelder_mead(p: &Problem, x0: &[f64], step: f64, max_iters: u64) -> Local 
         v[i] += step;
         simplex.push(v);
     }
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-9).expect("valid tolerance");
-    match Executor::new(Wrap(p), solver).configure(|s| s.max_iters(max_iters)).run() {
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-9)
+        .expect("valid tolerance");
+    match Executor::new(Wrap(p), solver)
+        .configure(|s| s.max_iters(max_iters))
+        .run()
+    {
         Ok(res) => {
             let st = res.state();
             let converged = matches!(
@@ -53,9 +60,17 @@ pub fn nelder_mead(p: &Problem, x0: &[f64], step: f64, max_iters: u64) -> Local 
                 TerminationStatus::Terminated(TerminationReason::SolverConverged)
             );
             let x = st.get_best_param().cloned().unwrap_or_else(|| x0.to_vec());
-            Local { cost: p.cost(&x), x, converged }
+            Local {
+                cost: p.cost(&x),
+                x,
+                converged,
+            }
         }
-        Err(_) => Local { x: x0.to_vec(), cost: p.cost(x0), converged: false },
+        Err(_) => Local {
+            x: x0.to_vec(),
+            cost: p.cost(x0),
+            converged: false,
+        },
     }
 }
 
@@ -63,15 +78,25 @@ pub fn nelder_mead(p: &Problem, x0: &[f64], step: f64, max_iters: u64) -> Local 
 /// result is not better.
 pub fn lbfgs(p: &Problem, x0: &[f64], max_iters: u64) -> Local {
     let c0 = p.cost(x0);
-    let start = Local { x: x0.to_vec(), cost: c0, converged: false };
+    let start = Local {
+        x: x0.to_vec(),
+        cost: c0,
+        converged: false,
+    };
     if c0 >= PENALTY {
         return start;
     }
     let ls = MoreThuenteLineSearch::new();
-    let Ok(solver) = LBFGS::new(ls, 8).with_tolerance_cost(1e-13).and_then(|s| s.with_tolerance_grad(1e-7)) else {
+    let Ok(solver) = LBFGS::new(ls, 8)
+        .with_tolerance_cost(1e-13)
+        .and_then(|s| s.with_tolerance_grad(1e-7))
+    else {
         return start;
     };
-    match Executor::new(Wrap(p), solver).configure(|s| s.param(x0.to_vec()).max_iters(max_iters)).run() {
+    match Executor::new(Wrap(p), solver)
+        .configure(|s| s.param(x0.to_vec()).max_iters(max_iters))
+        .run()
+    {
         Ok(res) => {
             let st = res.state();
             let converged = !matches!(
@@ -79,7 +104,11 @@ pub fn lbfgs(p: &Problem, x0: &[f64], max_iters: u64) -> Local {
                 TerminationStatus::Terminated(TerminationReason::MaxItersReached)
             );
             match st.get_best_param() {
-                Some(x) if p.cost(x) < c0 => Local { cost: p.cost(x), x: x.clone(), converged },
+                Some(x) if p.cost(x) < c0 => Local {
+                    cost: p.cost(x),
+                    x: x.clone(),
+                    converged,
+                },
                 _ => Local { converged, ..start },
             }
         }

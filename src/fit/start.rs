@@ -12,7 +12,12 @@ use nalgebra::{DMatrix, DVector};
 pub fn starts(p: &Problem, scales: &SpectrumScales, n: usize) -> Vec<Vec<f64>> {
     let model = p.model;
     let info = model.params();
-    let free_amp: Vec<usize> = p.free.iter().copied().filter(|&i| info[i].kind == ParamKind::Amplitude).collect();
+    let free_amp: Vec<usize> = p
+        .free
+        .iter()
+        .copied()
+        .filter(|&i| info[i].kind == ParamKind::Amplitude)
+        .collect();
     let mut cands: Vec<(f64, Vec<f64>)> = vec![];
     for mut v in model.start_grid(scales) {
         // fixed values win over the grid
@@ -21,11 +26,16 @@ pub fn starts(p: &Problem, scales: &SpectrumScales, n: usize) -> Vec<Vec<f64>> {
                 *x = p.base[i];
             }
         }
-        if v.iter().enumerate().any(|(i, x)| p.free.contains(&i) && !(x.is_finite() && *x > 0.0)) {
+        if v.iter()
+            .enumerate()
+            .any(|(i, x)| p.free.contains(&i) && !(x.is_finite() && *x > 0.0))
+        {
             continue;
         }
         if !free_amp.is_empty() {
-            let Some(a) = amplitudes(model, &v, &free_amp, scales) else { continue };
+            let Some(a) = amplitudes(model, &v, &free_amp, scales) else {
+                continue;
+            };
             for (k, &i) in free_amp.iter().enumerate() {
                 v[i] = a[k];
             }
@@ -39,7 +49,9 @@ pub fn starts(p: &Problem, scales: &SpectrumScales, n: usize) -> Vec<Vec<f64>> {
     // keep distinct starts: skip one whose rates all lie within 30% of a kept one
     let mut out: Vec<Vec<f64>> = vec![];
     for (_, v) in cands {
-        let close = out.iter().any(|o| o.iter().zip(&v).all(|(a, b)| (a / b).ln().abs() < 0.26));
+        let close = out
+            .iter()
+            .any(|o| o.iter().zip(&v).all(|(a, b)| (a / b).ln().abs() < 0.26));
         if !close {
             out.push(v);
         }
@@ -53,7 +65,12 @@ pub fn starts(p: &Problem, scales: &SpectrumScales, n: usize) -> Vec<Vec<f64>> {
 /// Non-negative least squares of `sum_k a_k S_k(f) + S_fixed(f) ~ S_data(f)` in relative
 /// residuals over the smoothed data, by enumerating the active sets (<= 3 unknowns here).
 /// Zero solutions are lifted to 1e-3 of the largest, so that a log-space search can start.
-fn amplitudes(model: &dyn Model, v: &[f64], free_amp: &[usize], s: &SpectrumScales) -> Option<Vec<f64>> {
+fn amplitudes(
+    model: &dyn Model,
+    v: &[f64],
+    free_amp: &[usize],
+    s: &SpectrumScales,
+) -> Option<Vec<f64>> {
     let basis = |which: Option<usize>| -> Option<Vec<f64>> {
         let mut q = v.to_vec();
         for &i in free_amp {
@@ -64,7 +81,10 @@ fn amplitudes(model: &dyn Model, v: &[f64], free_amp: &[usize], s: &SpectrumScal
         Some(s.f.iter().map(|&f| ev.eval(f)).collect())
     };
     let offset = basis(None)?;
-    let cols: Vec<Vec<f64>> = free_amp.iter().map(|&i| basis(Some(i))).collect::<Option<_>>()?;
+    let cols: Vec<Vec<f64>> = free_amp
+        .iter()
+        .map(|&i| basis(Some(i)))
+        .collect::<Option<_>>()?;
     let m = s.f.len();
     let k = cols.len();
     let target: Vec<f64> = (0..m).map(|r| 1.0 - offset[r] / s.s[r]).collect();
@@ -74,7 +94,13 @@ fn amplitudes(model: &dyn Model, v: &[f64], free_amp: &[usize], s: &SpectrumScal
         let a = DMatrix::from_fn(m, act.len(), |r, c| cols[act[c]][r] / s.s[r]);
         let b = DVector::from_vec(target.clone());
         let ata = a.transpose() * &a;
-        let Some(sol) = ata.clone().cholesky().map(|ch| ch.solve(&(a.transpose() * &b))) else { continue };
+        let Some(sol) = ata
+            .clone()
+            .cholesky()
+            .map(|ch| ch.solve(&(a.transpose() * &b)))
+        else {
+            continue;
+        };
         if sol.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
             continue;
         }

@@ -12,7 +12,7 @@ use num_complex::Complex64;
 use std::f64::consts::PI;
 
 /// Largest state dimension handled without heap allocation.
-pub const MAXN: usize = 8;
+pub const MAXN: usize = 4;
 
 /// Precomputed data to evaluate the spectrum of `c^T X` quickly; build with
 /// [`LinearSde::evaluator`].
@@ -124,10 +124,15 @@ impl SpectrumEvaluator {
                 c,
                 csc,
             } => {
-                let th = w * dt;
-                let z = Complex64::from_polar(1.0, -th);
-                // 1 - z = 2 sin^2(th/2) + i sin(th), without cancellation at small th
-                let one_minus_z = Complex64::new(2.0 * (0.5 * th).sin().powi(2), th.sin());
+                let (sn, cs) = (w * dt).sin_cos();
+                let z = Complex64::new(cs, -sn);
+                // 1 - z = (1 - cos) + i sin, with 1 - cos = sin^2 / (1 + cos) where it cancels
+                let omc = if cs > 0.0 {
+                    sn * sn / (1.0 + cs)
+                } else {
+                    1.0 - cs
+                };
+                let one_minus_z = Complex64::new(omc, sn);
                 for k in 0..n * n {
                     mat[k] = -z * phi[k];
                 }

@@ -1,0 +1,251 @@
+//! `shaker fit FILE.h5 --model NAME`: fit a named Langevin model to the spectrum of
+//! /series/NAME and write /fits/NAME/MODEL into the same file (atomically).
+//!
+//! Spectrum: the raw periodogram ([`crate::spectra::periodogram`], boxcar, mean removed,
+//! 2 dof per ordinate) fitted by Whittle against the spectrum of the SAMPLED process (aliasing
+//! included) unless `--continuous`; with `--objective log-lsq` the periodogram is first
+//! log-binned ([`crate::spectra::log_bin`], the paper's practice).
+
+use super::simulate::{model_by_name, parse_assignments};
+use crate::fit::{fit, FitOptions, FitResult, Objective, SpectrumData};
+use crate::spectra::{log_bin, periodogram, PeriodogramOpts};
+use crate::store::{
+    ensure_group, read_series, write_attr_f64, write_attr_str, write_attr_u64, write_f64_dataset,
+    AtomicFile, Provenance,
+};
+use anyhow::{bail, Context};
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// HDF5 file holding /series/NAME (with its `dt` attribute [s]); the fit is added to it.
+    pub file: PathBuf,
+    /// Model: ou, two-ou, tracer3, itinerant, baldovin.
+    #[arg(long)]
+    pub model: String,
+    /// Series to fit.
+    #[arg(long, default_value = "omega")]
+    pub series: String,
+    /// Lowest frequency fitted [Hz].
+    #[arg(long)]
+    pub fmin: Option<f64>,
+    /// Highest frequency fitted [Hz].
+    #[arg(long)]
+    pub fmax: Option<f64>,
+    /// Exclude a band LO:HI [Hz] (repeat), e.g. the driving peak.
+    #[arg(long, value_name = "LO:HI")]
+    pub exclude: Vec<String>,
+    /// Hold a parameter fixed, NAME=VALUE (repeat), e.g. q=0.62.
+    #[arg(long, value_name = "NAME=VALUE")]
+    pub fix: Vec<String>,
+    /// Objective: whittle (periodogram) or log-lsq (log-binned periodogram).
+    #[arg(long, default_value = "whittle")]
+    pub objective: Objective,
+    /// Log bins of the spectrum for log-lsq [bins in all].
+    #[arg(long, default_value_t = 200)]
+    pub log_bins: usize,
+    /// Fit the continuous-time spectrum S(f) instead of the sampled one (no aliasing).
+    #[arg(long)]
+    pub continuous: bool,
+    /// Print one JSON object (params, stderr, objective, aic, bic, ...) instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_band(s: &str) -> anyhow::Result<(f64, f64)> {
+    let (lo, hi) = s
+        .split_once(':')
+        .ok_or_else(|| anyhow::anyhow!("--exclude `{s}`: expected LO:HI in Hz"))?;
+    let lo: f64 = lo
+        .trim()
+        .parse()
+        .with_context(|| format!("--exclude `{s}`: `{lo}` is not a number"))?;
+    let hi: f64 = hi
+        .trim()
+        .parse()
+        .with_context(|| format!("--exclude `{s}`: `{hi}` is not a number"))?;
+    if lo.is_nan() || hi.is_nan() || lo >= hi {
+        bail!("--exclude `{s}`: LO must be below HI");
+    }
+    Ok((lo, hi))
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let path = &a.file;
+    if !path.is_file() {
+        bail!("{}: no such file", path.display());
+    }
+    let model = model_by_name(&a.model)?;
+    let fixed = parse_assignments(model.as_ref(), &a.fix, "--fix")?;
+    let exclude = a
+        .exclude
+        .iter()
+        .map(|s| parse_band(s))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let series = read_series(path, &a.series)?;
+    let dt = series.meta.dt;
+    if series.values.len() < 16 {
+        bail!(
+            "{}: /series/{} has {} samples, too few to fit",
+            path.display(),
+            a.series,
+            series.values.len()
+        );
+    }
+    if let Some(i) = series.values.iter().position(|v| !v.is_finite()) {
+        bail!(
+            "{}: /series/{} sample {i} is {}",
+            path.display(),
+            a.series,
+            series.values[i]
+        );
+    }
+    let raw = periodogram(&series.values, dt, &PeriodogramOpts::raw());
+    let (data, bins): (SpectrumData, Option<f64>) = match a.objective {
+        Objective::Whittle => ((&raw).into(), Some(50.0)),
+        Objective::LogLsq => ((&log_bin(&raw, a.log_bins)).into(), None),
+    };
+    let opts = FitOptions {
+        objective: a.objective,
+        fmin: a.fmin,
+        fmax: a.fmax,
+        exclude: exclude.clone(),
+        fixed,
+        sampling: (!a.continuous).then_some(dt),
+        bins_per_decade: bins,
+        ..Default::default()
+    };
+    let r = fit(model.as_ref(), &data, &opts)
+        .with_context(|| format!("{}: /series/{}", path.display(), a.series))?;
+    write_fit(path, &a.series, &r, &exclude)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&json(&r, &a.series))?);
+    } else {
+        print!("{}", table(&r, &a.series, model.params()));
+    }
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(())
+}
+
+fn json(r: &FitResult, series: &str) -> serde_json::Value {
+    let map = |v: &[f64]| -> serde_json::Map<String, serde_json::Value> {
+        r.names
+            .iter()
+            .zip(v)
+            .map(|(n, x)| (n.clone(), serde_json::json!(x)))
+            .collect()
+    };
+    serde_json::json!({
+        "model": r.model,
+        "series": series,
+        "params": map(&r.params),
+        "stderr": map(&r.stderr),
+        "fixed": r.names.iter().zip(&r.fixed).filter(|(_, f)| **f).map(|(n, _)| n.clone()).collect::<Vec<_>>(),
+        "objective": r.objective,
+        "objective_kind": r.objective_kind,
+        "aic": r.aic,
+        "bic": r.bic,
+        "fmin": r.fmin,
+        "fmax": r.fmax,
+        "n_points": r.n_points,
+        "n_effective": r.n_effective,
+        "sampling_dt": r.sampling,
+        "converged": r.converged,
+        "warnings": r.warnings,
+    })
+}
+
+fn table(r: &FitResult, series: &str, info: &[crate::langevin::ParamInfo]) -> String {
+    let mut s = format!(
+        "model {} fitted to /series/{series} ({} objective)\n",
+        r.model, r.objective_kind
+    );
+    s += &format!(
+        "{:<8} {:>13} {:>12}  {}\n",
+        "param", "value", "stderr", "units"
+    );
+    for (i, p) in info.iter().enumerate() {
+        let se = if r.fixed[i] {
+            "fixed".to_string()
+        } else {
+            format!("{:.4e}", r.stderr[i])
+        };
+        s += &format!(
+            "{:<8} {:>13.5e} {:>12}  {}\n",
+            p.name, r.params[i], se, p.units
+        );
+    }
+    s += &format!(
+        "band {:.4e} .. {:.4e} Hz, {} points ({:.0} ordinates), {} free parameters, {}\n",
+        r.fmin,
+        r.fmax,
+        r.n_points,
+        r.n_effective,
+        r.n_free,
+        match r.sampling {
+            Some(dt) => format!("sampled-process spectrum (dt = {dt} s)"),
+            None => "continuous spectrum".into(),
+        }
+    );
+    s += &format!(
+        "objective {:.6e}  AIC {:.6e}  BIC {:.6e}\n",
+        r.objective, r.aic, r.bic
+    );
+    s
+}
+
+/// Write /fits/SERIES/MODEL: datasets params, stderr, covariance (k x k, row-major, attribute
+/// `shape`), frequency_range [fmin, fmax]; attributes names, fixed, objective, objective_kind,
+/// aic, bic, fmin, fmax, n_points, n_effective, sampling_dt, excluded, converged.
+fn write_fit(
+    path: &std::path::Path,
+    series: &str,
+    r: &FitResult,
+    exclude: &[(f64, f64)],
+) -> anyhow::Result<()> {
+    // keep the file's provenance (engine, seed, hashes); record this command and time
+    let old = hdf5::File::open(path)
+        .and_then(|f| Provenance::read(&f))
+        .with_context(|| format!("{}: reading provenance", path.display()))?;
+    let now = Provenance::now();
+    let prov = Provenance {
+        command: now.command,
+        created: now.created,
+        shaker_version: now.shaker_version,
+        ..old
+    };
+    let out = AtomicFile::update(path, &prov)?;
+    let ctx = || format!("{}: writing /fits/{series}/{}", path.display(), r.model);
+    let g = ensure_group(out.file(), &format!("fits/{series}/{}", r.model)).with_context(ctx)?;
+    write_f64_dataset(&g, "params", &r.params).with_context(ctx)?;
+    write_f64_dataset(&g, "stderr", &r.stderr).with_context(ctx)?;
+    let cov: Vec<f64> = r.covariance.iter().flatten().copied().collect();
+    let ds = write_f64_dataset(&g, "covariance", &cov).with_context(ctx)?;
+    write_attr_str(&ds, "shape", &format!("{0}x{0}", r.params.len())).with_context(ctx)?;
+    write_f64_dataset(&g, "frequency_range", &[r.fmin, r.fmax]).with_context(ctx)?;
+    write_attr_str(&g, "names", &r.names.join(" ")).with_context(ctx)?;
+    let fixed: Vec<&str> = r
+        .names
+        .iter()
+        .zip(&r.fixed)
+        .filter(|(_, f)| **f)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    write_attr_str(&g, "fixed", &fixed.join(" ")).with_context(ctx)?;
+    write_attr_str(&g, "objective_kind", &r.objective_kind.to_string()).with_context(ctx)?;
+    write_attr_f64(&g, "objective", r.objective).with_context(ctx)?;
+    write_attr_f64(&g, "aic", r.aic).with_context(ctx)?;
+    write_attr_f64(&g, "bic", r.bic).with_context(ctx)?;
+    write_attr_f64(&g, "fmin", r.fmin).with_context(ctx)?;
+    write_attr_f64(&g, "fmax", r.fmax).with_context(ctx)?;
+    write_attr_u64(&g, "n_points", r.n_points as u64).with_context(ctx)?;
+    write_attr_f64(&g, "n_effective", r.n_effective).with_context(ctx)?;
+    write_attr_f64(&g, "sampling_dt", r.sampling.unwrap_or(0.0)).with_context(ctx)?;
+    let ex: Vec<String> = exclude.iter().map(|(a, b)| format!("{a}:{b}")).collect();
+    write_attr_str(&g, "excluded", &ex.join(" ")).with_context(ctx)?;
+    write_attr_u64(&g, "converged", r.converged as u64).with_context(ctx)?;
+    out.commit()?;
+    Ok(())
+}
