@@ -9,6 +9,8 @@ mod make;
 mod run;
 mod series;
 mod spectra;
+mod simulate;
+mod fit;
 
 use clap::{Parser, Subcommand};
 
@@ -45,6 +47,10 @@ pub enum Command {
     /// Build the patched LAMMPS, or audit an engine's contact physics.
     #[command(subcommand)]
     Engine(engine::EngineCmd),
+    /// Exact simulation of a Langevin model (ou, two-ou, tracer3, itinerant, baldovin).
+    Simulate(simulate::Args),
+    /// Fit a Langevin model to the spectrum of /series/NAME; writes /fits/NAME/MODEL.
+    Fit(fit::Args),
 }
 
 /// Run a parsed command line.
@@ -60,5 +66,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Deck(a) => deck::run(a),
         Command::Series(a) => series::run(a),
         Command::Engine(c) => engine::run(c),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Fit(a) => fit::run(a),
     }
 }
