@@ -1,6 +1,7 @@
 //! Subcommands of the `shaker` binary: one file each, holding its clap arguments and its
 //! `run` function, which calls into the library.
 
+mod bench;
 mod config;
 mod inspect;
 
@@ -22,6 +23,9 @@ pub enum Command {
     Config(config::ConfigCmd),
     /// List the groups, datasets and attributes of an HDF5 file.
     Inspect(inspect::Args),
+    /// Benchmarks (`bench dem`: native DEM against LAMMPS).
+    #[command(subcommand)]
+    Bench(bench::BenchCmd),
 }
 
 /// Run a parsed command line.
@@ -29,5 +33,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Config(c) => config::run(c),
         Command::Inspect(a) => inspect::run(a),
+        Command::Bench(c) => bench::run(c),
     }
 }

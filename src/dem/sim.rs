@@ -56,7 +56,9 @@ pub struct Simulation {
     pub t0: f64,
     pub counters: Counters,
     pair_out: Vec<PairOut>,
-    grain_scratch: Vec<(f64, f64)>,
+    /// Per grain: largest overlap (pairs, walls, blade), blade torque contribution, and
+    /// whether its position or velocity is non-finite or it left the container.
+    grain_scratch: Vec<(f64, f64, bool)>,
     pool: std::sync::Arc<rayon::ThreadPool>,
 }
 
@@ -88,7 +90,7 @@ impl Simulation {
             t0,
             counters: Counters::default(),
             pair_out: Vec::new(),
-            grain_scratch: vec![(0.0, 0.0); n],
+            grain_scratch: vec![(0.0, 0.0, false); n],
             pool,
             params,
             state,
@@ -213,6 +215,8 @@ impl Simulation {
         let vw = [0.0, 0.0, p.drive.wall_vz(time)];
         let geff = p.drive.g_eff(time);
         let faces = &self.faces;
+        let container = p.container;
+        let margin = p.guards.escape_margin;
         let pair_out = &self.pair_out;
         let csr_start = &self.nbr.csr_start;
         let csr = &self.nbr.csr;
@@ -241,8 +245,10 @@ impl Simulation {
             .for_each(|(i, (f, tq, wh, bh, scratch))| {
                 let mut fi = [0.0; 3];
                 let mut ti = [0.0; 3];
+                let mut dmax: f64 = 0.0;
                 for &e in &csr[csr_start[i] as usize..csr_start[i + 1] as usize] {
                     let o = &pair_out[(e >> 1) as usize];
+                    dmax = dmax.max(o.delta);
                     if e & 1 == 0 {
                         fi = add(fi, o.f);
                         ti = add(ti, o.ti);
@@ -255,7 +261,13 @@ impl Simulation {
                 let pc = [x[i][0], x[i][1], x[i][2] - zw];
                 let vr = sub(v[i], vw);
                 let wr = scale(omega[i], ri);
-                let mut wall_max: f64 = 0.0;
+                let mut wall_max = dmax;
+                let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
+                let finite = x[i].iter().chain(v[i].iter()).all(|a| a.is_finite());
+                let outside = (container.side_and_lid
+                    && (rho2 > (container.radius + margin).powi(2)
+                        || pc[2] > container.height + margin))
+                    || (container.has_floor && pc[2] < container.floor_at(rho2.sqrt()) - margin);
                 for (k, face) in faces.iter().enumerate() {
                     match face.hit(pc, ri) {
                         Some((n, delta)) => {
@@ -298,7 +310,7 @@ impl Simulation {
                 fi[2] += mi * geff;
                 *f = fi;
                 *tq = ti;
-                *scratch = (wall_max, btz);
+                *scratch = (wall_max, btz, !finite || outside);
             });
         if let Some(b) = self.blade.as_mut() {
             b.torque = self.grain_scratch.iter().map(|s| s.1).sum();
@@ -306,77 +318,33 @@ impl Simulation {
         Counters::lap(&mut self.counters.grains, t);
     }
 
-    /// Guard rails: overlap beyond the allowed fraction of the diameter, a non-finite
-    /// position or velocity, a grain outside the container.
+    /// Guard rails, from the per-grain flags of the force pass: overlap beyond the allowed
+    /// fraction of the diameter, a non-finite position or velocity, a grain outside the
+    /// container (by more than the escape margin). Reports the first grain in index order.
     fn check_guards(&self) -> Result<(), DemError> {
         let s = &self.state;
-        let p = &self.params;
-        let lim = p.guards.max_overlap_fraction * 2.0 * s.max_radius();
-        let fail = |i: usize, reason: String| DemError::Guard {
+        let lim = self.params.guards.max_overlap_fraction * 2.0 * s.max_radius();
+        let Some(i) = self.grain_scratch.iter().position(|g| g.0 > lim || g.2) else {
+            return Ok(());
+        };
+        let x = s.x[i];
+        let reason = if !x.iter().chain(s.v[i].iter()).all(|a| a.is_finite()) {
+            "non-finite position or velocity".to_string()
+        } else if self.grain_scratch[i].2 {
+            "left the container".to_string()
+        } else {
+            format!(
+                "overlap {:.3e} m exceeds {:.3e} m",
+                self.grain_scratch[i].0, lim
+            )
+        };
+        Err(DemError::Guard {
             step: self.step,
             time: self.time(),
             grain: s.id[i],
-            position: s.x[i],
+            position: x,
             reason,
-        };
-        let pmax = self
-            .pair_out
-            .par_iter()
-            .map(|o| o.delta)
-            .reduce(|| 0.0, f64::max);
-        if pmax > lim {
-            let k = self
-                .pair_out
-                .iter()
-                .position(|o| o.delta == pmax)
-                .unwrap_or(0);
-            let pr = self.nbr.pairs[k];
-            return Err(fail(
-                pr[0] as usize,
-                format!(
-                    "overlap {:.3e} m with grain {} exceeds {:.3e} m",
-                    pmax, s.id[pr[1] as usize], lim
-                ),
-            ));
-        }
-        let wmax = self
-            .grain_scratch
-            .par_iter()
-            .map(|g| g.0)
-            .reduce(|| 0.0, f64::max);
-        if wmax > lim {
-            let i = self
-                .grain_scratch
-                .iter()
-                .position(|g| g.0 == wmax)
-                .unwrap_or(0);
-            return Err(fail(
-                i,
-                format!("wall overlap {:.3e} m exceeds {:.3e} m", wmax, lim),
-            ));
-        }
-        let c = &p.container;
-        let zw = p.drive.wall_z(self.time());
-        let m = p.guards.escape_margin;
-        let bad = s.x.par_iter().zip(s.v.par_iter()).position_first(|(x, v)| {
-            if !(x.iter().chain(v.iter()).all(|a| a.is_finite())) {
-                return true;
-            }
-            let rho = x[0].hypot(x[1]);
-            let z = x[2] - zw;
-            (c.side_and_lid && (rho > c.radius + m || z > c.height + m))
-                || (c.has_floor && z < c.floor_at(rho) - m)
-        });
-        if let Some(i) = bad {
-            let x = s.x[i];
-            let reason = if x.iter().chain(s.v[i].iter()).all(|a| a.is_finite()) {
-                "left the container".to_string()
-            } else {
-                "non-finite position or velocity".to_string()
-            };
-            return Err(fail(i, reason));
-        }
-        Ok(())
+        })
     }
 
     /// Total angular momentum about the origin: sum m r x v + I w [kg m^2/s].
@@ -411,6 +379,7 @@ impl Simulation {
     pub(crate) fn resize_scratch(&mut self) {
         self.pair_out
             .resize(self.nbr.pairs.len(), PairOut::default());
-        self.grain_scratch.resize(self.state.len(), (0.0, 0.0));
+        self.grain_scratch
+            .resize(self.state.len(), (0.0, 0.0, false));
     }
 }

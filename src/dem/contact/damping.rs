@@ -82,7 +82,8 @@ pub fn liggghts_beta(e: f64) -> f64 {
 pub fn restitution_of_alpha(alpha: f64) -> f64 {
     let f = |u: f64, w: f64| -> f64 {
         let up = u.max(0.0);
-        -up.powf(1.5) - alpha * up.powf(0.25) * w
+        let sq = up.sqrt();
+        -up * sq - alpha * sq.sqrt() * w
     };
     let h = 2e-5;
     let (mut u, mut w) = (0.0f64, 1.0f64);

@@ -28,20 +28,41 @@ pub struct Cone {
     /// Container radius R [m] (sets the slope s = h/R).
     pub radius: f64,
     pub up: bool,
+    /// Slope s = h/R and c = 1/sqrt(1 + s^2).
+    s: f64,
+    c: f64,
+    /// Highest floor point inside the cylinder.
+    top: f64,
 }
 
 impl Cone {
+    pub fn new(h: f64, cap: f64, radius: f64, up: bool) -> Self {
+        let s = h / radius;
+        let top = if up { h } else { s * (radius - cap) };
+        Self {
+            h,
+            cap,
+            radius,
+            up,
+            s,
+            c: 1.0 / (1.0 + s * s).sqrt(),
+            top,
+        }
+    }
+
     /// Normal towards the grain and overlap of `part`, when the grain touches it.
     #[inline(always)]
     pub fn hit(&self, part: Part, p: V3, r: f64) -> Option<(V3, f64)> {
+        if p[2] >= self.top + r {
+            return None;
+        }
         let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
         let (ex, ey) = if rho > 0.0 {
             (p[0] / rho, p[1] / rho)
         } else {
             (1.0, 0.0)
         };
-        let s = self.h / self.radius;
-        let c = 1.0 / (1.0 + s * s).sqrt();
+        let (s, c) = (self.s, self.c);
         let zc = if self.up { self.h } else { 0.0 };
         let meridian =
             |nr: f64, nz: f64, d: f64| (d < r).then_some(([nr * ex, nr * ey, nz], r - d));

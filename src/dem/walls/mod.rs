@@ -42,12 +42,7 @@ pub fn faces(c: &Container) -> Vec<Face> {
             Floor::Flat => f.push(Face::Plane(plane::Plane { z0: 0.0, up: true })),
             Floor::Up { h, cap } | Floor::Down { h, cap } => {
                 let up = matches!(c.floor, Floor::Up { .. });
-                let cone = cone::Cone {
-                    h,
-                    cap,
-                    radius: c.radius,
-                    up,
-                };
+                let cone = cone::Cone::new(h, cap, c.radius, up);
                 f.push(Face::Cone(cone, cone::Part::Cap));
                 f.push(Face::Cone(cone, cone::Part::Slope));
                 if up {
