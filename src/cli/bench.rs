@@ -129,11 +129,10 @@ pub fn read_lammps_data(path: &Path) -> anyhow::Result<State> {
             .collect::<Result<_, _>>()
             .map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), ln + 1))?;
         match section {
-            "atoms" if f.len() >= 7 => {
-                if f[1] == 1.0 {
-                    atoms.insert(f[0] as u64, [f[2], f[3], f[4], f[5], f[6]]);
-                }
+            "atoms" if f.len() >= 7 && f[1] == 1.0 => {
+                atoms.insert(f[0] as u64, [f[2], f[3], f[4], f[5], f[6]]);
             }
+            "atoms" if f.len() >= 7 => {}
             "vel" if f.len() >= 7 => {
                 vels.insert(f[0] as u64, [f[1], f[2], f[3], f[4], f[5], f[6]]);
             }
@@ -275,8 +274,7 @@ fn lammps_case(
     }
     let loop_line = log
         .lines()
-        .filter(|l| l.starts_with("Loop time of"))
-        .next_back()
+        .rfind(|l| l.starts_with("Loop time of"))
         .context("no `Loop time` line in the LAMMPS log")?;
     let w: Vec<&str> = loop_line.split_whitespace().collect();
     let secs: f64 = w
@@ -285,13 +283,13 @@ fn lammps_case(
         .context("bad Loop time line")?;
     let mem = log
         .lines()
-        .filter(|l| l.contains("Per MPI rank memory allocation"))
-        .next_back()
+        .rfind(|l| l.contains("Per MPI rank memory allocation"))
         .and_then(|l| {
             l.split('=')
                 .nth(1)?
                 .split_whitespace()
-                .last()?
+                .rev()
+                .nth(1)?
                 .parse::<f64>()
                 .ok()
         });
