@@ -3,7 +3,8 @@
 //! contact point is the point of the box closest to the grain centre, the normal points from
 //! it to the centre, and the contact law is the wall's (rigid, m* = m_i, R* = R_i). The blade
 //! velocity at the contact point q is w z x q (plus the wall velocity in the lab frame); the
-//! reaction on the blade gives the torque tau_z = sum (q x (-F))_z, integrated with the same
+//! reaction on the blade gives the torque tau_z = sum (q x (-F))_z, and the grain's torque lever
+//! is |x - q| = R - delta, so grains and blade exchange L_z exactly; integrated with the same
 //! velocity-Verlet half kicks as the grains.
 
 use super::params::BladeParams;

@@ -300,7 +300,9 @@ impl Simulation {
                             let cf =
                                 contact::evaluate(&wall_law, &g, sub(v[i], vb), wr, bh, dt, update);
                             fi = add(fi, cf.force);
-                            ti = add(ti, contact::torque(n, cf.tangential, ri - lever_c * delta));
+                            // lever R - delta: the contact point q on the rigid blade, where the
+                            // reaction acts, so L_z of grains + blade is conserved exactly
+                            ti = add(ti, contact::torque(n, cf.tangential, ri - delta));
                             btz = -(q[0] * cf.force[1] - q[1] * cf.force[0]);
                             wall_max = wall_max.max(delta);
                         }
