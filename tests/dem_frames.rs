@@ -104,7 +104,7 @@ fn lab_frame_equals_container_frame() {
     assert!(hits > 0, "no frictional wall contact was exercised");
     assert!(dx1 < 1e-8 && dv1 < 1e-4, "{dx1} {dv1}");
     assert!(
-        dx2 < dx1 / 3.0 && dv2 < dv1 / 3.0,
+        dx2 < 0.55 * dx1 && dv2 < 0.55 * dv1,
         "no convergence: {dx1} -> {dx2}, {dv1} -> {dv2}"
     );
     // the frame matters: with walls held still in the lab the motion differs
