@@ -1,6 +1,7 @@
 //! Subcommands of the `shaker` binary: one file each, holding its clap arguments and its
 //! `run` function, which calls into the library.
 
+mod bench;
 mod config;
 mod deck;
 mod engine;
@@ -51,6 +52,9 @@ pub enum Command {
     Simulate(simulate::Args),
     /// Fit a Langevin model to the spectrum of /series/NAME; writes /fits/NAME/MODEL.
     Fit(fit::Args),
+    /// Benchmarks (`bench dem`: native DEM against LAMMPS).
+    #[command(subcommand)]
+    Bench(bench::BenchCmd),
 }
 
 /// Run a parsed command line.
@@ -68,5 +72,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Engine(c) => engine::run(c),
         Command::Simulate(a) => simulate::run(a),
         Command::Fit(a) => fit::run(a),
+        Command::Bench(c) => bench::run(c),
     }
 }
