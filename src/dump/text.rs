@@ -44,13 +44,110 @@ impl<'a> Lines<'a> {
 }
 
 /// Parse one number token (ASCII) as f64; `nan`, `-nan`, `inf` as LAMMPS prints them.
+/// Decimal tokens of at most 19 significant digits whose value is m 10^k with m < 2^53 and
+/// |k| <= 22 take Clinger's exact fast path (one correctly rounded multiplication or division
+/// of exact doubles, so the result is the same as `str::parse`); anything else goes to
+/// `str::parse`.
 pub(crate) fn parse_f64(tok: &[u8]) -> Option<f64> {
+    fast_f64(tok).or_else(|| slow_f64(tok))
+}
+
+fn slow_f64(tok: &[u8]) -> Option<f64> {
     let s = std::str::from_utf8(tok).ok()?;
     match s.parse::<f64>() {
         Ok(v) => Some(v),
         Err(_) if s.eq_ignore_ascii_case("-nan") => Some(f64::NAN),
         Err(_) => None,
     }
+}
+
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+#[inline]
+fn fast_f64(tok: &[u8]) -> Option<f64> {
+    let mut i = 0;
+    let n = tok.len();
+    let neg = match tok.first() {
+        Some(b'-') => {
+            i = 1;
+            true
+        }
+        Some(b'+') => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    let mut m: u64 = 0;
+    let mut sig = 0u32; // significant digits taken into m
+    let mut exp: i32 = 0;
+    let mut digits = 0u32;
+    while i < n && tok[i].is_ascii_digit() {
+        let d = (tok[i] - b'0') as u64;
+        if m > 0 || d > 0 {
+            sig += 1;
+        }
+        m = m.wrapping_mul(10).wrapping_add(d);
+        digits += 1;
+        i += 1;
+    }
+    if i < n && tok[i] == b'.' {
+        i += 1;
+        while i < n && tok[i].is_ascii_digit() {
+            let d = (tok[i] - b'0') as u64;
+            if m > 0 || d > 0 {
+                sig += 1;
+            }
+            m = m.wrapping_mul(10).wrapping_add(d);
+            exp -= 1;
+            digits += 1;
+            i += 1;
+        }
+    }
+    if digits == 0 || sig > 19 {
+        return None;
+    }
+    if i < n && (tok[i] == b'e' || tok[i] == b'E') {
+        i += 1;
+        let eneg = match tok.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        let mut e: i32 = 0;
+        while i < n && tok[i].is_ascii_digit() && i - start < 6 {
+            e = e * 10 + (tok[i] - b'0') as i32;
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        exp += if eneg { -e } else { e };
+    }
+    if i != n || m >= 1 << 53 {
+        return None;
+    }
+    let v = m as f64;
+    let v = if exp == 0 {
+        v
+    } else if (1..=22).contains(&exp) {
+        v * POW10[exp as usize]
+    } else if (-22..0).contains(&exp) {
+        v / POW10[(-exp) as usize]
+    } else {
+        return None;
+    };
+    Some(if neg { -v } else { v })
 }
 
 fn show(tok: &[u8]) -> String {
@@ -86,35 +183,56 @@ fn one_number<T: std::str::FromStr>(lines: &mut Lines, what: &str) -> Result<T, 
         .ok_or_else(|| (off, format!("{what}: cannot read {}", show(t))))
 }
 
-/// Parse `nrows` rows of `ncols` numbers each into `out`.
+/// Parse `nrows` rows of `ncols` numbers each into `out`: one pass over the bytes, tokens
+/// split at spaces and tabs, each row ended by a newline.
 fn rows(lines: &mut Lines, nrows: usize, ncols: usize, out: &mut Vec<f64>) -> Result<(), Fail> {
+    let b = lines.bytes;
+    let mut i = lines.pos;
     for r in 0..nrows {
-        let (line, off) = lines.next_line().map_err(|o| {
-            (
-                o,
-                format!("file ends in the atom rows ({r} of {nrows} complete)"),
-            )
-        })?;
-        let before = out.len();
-        for tok in words(line) {
-            if out.len() - before == ncols {
+        let off = i;
+        let mut k = 0;
+        loop {
+            while i < b.len() && matches!(b[i], b' ' | b'\t' | b'\r') {
+                i += 1;
+            }
+            if i >= b.len() {
+                return Err((
+                    off,
+                    format!("file ends in the atom rows ({r} of {nrows} complete)"),
+                ));
+            }
+            if b[i] == b'\n' {
+                i += 1;
+                break;
+            }
+            let start = i;
+            while i < b.len() && !matches!(b[i], b' ' | b'\t' | b'\r' | b'\n') {
+                i += 1;
+            }
+            if i >= b.len() {
+                return Err((
+                    off,
+                    format!("file ends in the atom rows ({r} of {nrows} complete)"),
+                ));
+            }
+            let tok = &b[start..i];
+            if k == ncols {
                 return Err((off, format!("atom row {r} has more than {ncols} values")));
             }
             match parse_f64(tok) {
                 Some(v) => out.push(v),
                 None => return Err((off, format!("atom row {r}: not a number: {}", show(tok)))),
             }
+            k += 1;
         }
-        if out.len() - before != ncols {
+        if k != ncols {
             return Err((
                 off,
-                format!(
-                    "atom row {r} has {} values, the header names {ncols}",
-                    out.len() - before
-                ),
+                format!("atom row {r} has {k} values, the header names {ncols}"),
             ));
         }
     }
+    lines.pos = i;
     Ok(())
 }
 
@@ -198,4 +316,64 @@ pub fn read_text(bytes: &[u8]) -> Partial {
         }
     }
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_path_equals_std_parse() {
+        let toks = [
+            "0",
+            "-0",
+            "1",
+            "+2.5",
+            "0.1",
+            "-0.25",
+            "1.5e-7",
+            "3.141592654e+00",
+            "6.02214076E23",
+            "9.999999999e-300",
+            "1e22",
+            "1e23",
+            "12345678901234567890",
+            "0.000000000123456789",
+            ".5",
+            "5.",
+            "-1.0000000000000002",
+            "4.9e-324",
+            "1.7976931348623157e308",
+        ];
+        for t in toks {
+            let want: f64 = t.parse().unwrap();
+            let got = parse_f64(t.as_bytes()).unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "{t}");
+        }
+        for bad in [
+            "", ".", "-", "e5", "1e", "1.2.3", "1e+", "0x10", "1,5", "--1",
+        ] {
+            assert_eq!(
+                parse_f64(bad.as_bytes()).map(|v| v.to_bits()),
+                bad.parse::<f64>().ok().map(|v| v.to_bits()),
+                "{bad:?}"
+            );
+        }
+        assert!(parse_f64(b"-nan").unwrap().is_nan() && parse_f64(b"inf").unwrap().is_infinite());
+        // random decimal strings as %.10g writes them
+        let mut x = 0.123456789f64;
+        for _ in 0..20000 {
+            x = (x * 7919.0 + 0.5).fract();
+            for v in [x, -x * 1e-5, x * 1e7, x * 1e-200] {
+                for t in [format!("{v:.9e}"), format!("{v}"), format!("{v:.4}")] {
+                    let want: f64 = t.parse().unwrap();
+                    assert_eq!(
+                        parse_f64(t.as_bytes()).unwrap().to_bits(),
+                        want.to_bits(),
+                        "{t}"
+                    );
+                }
+            }
+        }
+    }
 }
