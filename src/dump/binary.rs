@@ -198,10 +198,14 @@ fn snapshot(c: &mut Cursor, given: Option<&[String]>) -> Result<Snapshot, Fail> 
             ));
         }
         let raw = c.take(n * 8, "the atom values")?;
-        data.extend(
-            raw.chunks_exact(8)
-                .map(|b| f64::from_ne_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])),
-        );
+        // a plain indexed loop into spare capacity: the compiler turns it into a copy
+        let start = data.len();
+        data.resize(start + n, 0.0);
+        for (d, b) in data[start..].iter_mut().zip(raw.chunks_exact(8)) {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(b);
+            *d = f64::from_ne_bytes(w);
+        }
     }
     if data.len() != total {
         return Err((
