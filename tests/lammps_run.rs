@@ -16,7 +16,12 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
     );
     let (w, points) = lammps_util::workflow(tmp.path(), &text);
     let dir = tmp.path().join("p");
-    let out = lammps_util::run(&w, &points[0], &dir, false).unwrap_or_else(|e| panic!("{e:#}"));
+    let engine = shaker::engine::lammps::Lammps {
+        deck: shaker::deck::lammps::Options { text_dump: true },
+        ..shaker::engine::lammps::Lammps::new(&w.workflow.engines)
+    };
+    let out = shaker::engine::Engine::run(&engine, &w, &points[0], &dir, &Default::default())
+        .unwrap_or_else(|e| panic!("{e:#}"));
     assert_eq!(out.engine, "lammps");
     assert!(
         out.engine_version.contains("2021") || out.engine_version.contains("20"),
@@ -64,4 +69,50 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
         compared += 1;
     }
     assert_eq!(compared, 50);
+
+    // the text dump (%.10g) holds the same snapshots to 10 significant digits
+    let text = dump::read_file(&dir.join("dump.0.txt"), None)
+        .into_result()
+        .unwrap();
+    assert_eq!(text.len(), snaps.len());
+    for (t, b) in text.iter().zip(&snaps) {
+        let sort = |s: &dump::Snapshot| {
+            let mut rows: Vec<Vec<f64>> = s.data.chunks_exact(8).map(|r| r.to_vec()).collect();
+            rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
+            rows
+        };
+        for (rt, rb) in sort(t).iter().zip(&sort(b)) {
+            for (x, y) in rt.iter().zip(rb) {
+                assert!(
+                    (x - y).abs() <= 5e-10 * y.abs(),
+                    "step {}: {x} vs {y}",
+                    t.timestep
+                );
+            }
+        }
+    }
+
+    // `shaker series` on the binary dump, time step read from the log: same Omega
+    let h5 = tmp.path().join("from_dump.h5");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+        .arg("series")
+        .arg(dir.join("dump.0.bin"))
+        .arg("--log")
+        .arg(dir.join("log.0.lammps"))
+        .arg("-o")
+        .arg(&h5)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let fd = read_series(&h5, "omega").unwrap();
+    assert!((fd.meta.dt - 2e-4).abs() < 1e-15 && fd.meta.t0 == 0.0);
+    let skip = ((om.meta.t0 - fd.meta.t0) / fd.meta.dt).round() as usize;
+    assert_eq!(fd.values.len(), skip + om.values.len());
+    for (a, b) in fd.values[skip..].iter().zip(&om.values) {
+        assert!((a - b).abs() <= 1e-9 * b.abs());
+    }
 }
