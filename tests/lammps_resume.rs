@@ -52,9 +52,11 @@ fn resumed_run_continues_the_uninterrupted_one() {
         resumed.values[..=at_restart],
         reference.values[..=at_restart]
     );
-    // the next sample continues it closely; LAMMPS's continuation from a restart is not
-    // bit-exact here (measured 3e-4 relative after 100 steps), and the granular dynamics
-    // amplifies the difference later on
+    // the next sample continues it closely. LAMMPS's continuation is not bit-exact with
+    // velocity-dependent contact forces: after read_restart, `run` recomputes the forces of the
+    // restart step with the full-step velocities where the uninterrupted run used the half-step
+    // ones (checked by hand: with no damping and no friction the resumed run matches to every
+    // printed digit). Measured: 3e-4 relative after 100 steps, amplified later by the dynamics.
     let (a, b) = (
         resumed.values[at_restart + 1],
         reference.values[at_restart + 1],
