@@ -99,26 +99,36 @@ fn main() {
             })
             .fold(f64::INFINITY, f64::min)
     };
-    let t_text = best(&|| shaker::dump::read_file(&text, None).snapshots.len());
-    let rust_mbs = mb(&text) / t_text;
-    println!("text dump {:.1} MB: shaker {:.0} MB/s", mb(&text), rust_mbs);
+    // the machine may be shared: alternate the two readers over several rounds, keep the best
     let script = dir.path().join("np_reader.py");
     std::fs::write(&script, NUMPY_READER).unwrap();
-    let np: Option<f64> = (0..3)
-        .filter_map(|_| {
-            let o = std::process::Command::new("python3")
-                .arg(&script)
-                .arg(&text)
-                .output()
-                .ok()?;
-            String::from_utf8_lossy(&o.stdout)
-                .split_whitespace()
-                .next()?
-                .parse()
-                .ok()
-        })
-        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.min(v))));
-    match np {
+    let numpy_once = || -> Option<f64> {
+        let o = std::process::Command::new("python3")
+            .arg(&script)
+            .arg(&text)
+            .output()
+            .ok()?;
+        String::from_utf8_lossy(&o.stdout)
+            .split_whitespace()
+            .next()?
+            .parse()
+            .ok()
+    };
+    let (mut t_text, mut t_np) = (f64::INFINITY, None::<f64>);
+    for _ in 0..5 {
+        t_text = t_text.min(best(&|| {
+            shaker::dump::read_file(&text, None).snapshots.len()
+        }));
+        if let Some(t) = numpy_once() {
+            t_np = Some(t_np.map_or(t, |m| m.min(t)));
+        }
+    }
+    println!(
+        "text dump {:.1} MB: shaker {:.0} MB/s",
+        mb(&text),
+        mb(&text) / t_text
+    );
+    match t_np {
         Some(t_np) => println!(
             "numpy reader {:.0} MB/s; ratio shaker/numpy = {:.1}x",
             mb(&text) / t_np,

@@ -45,6 +45,17 @@ impl Snapshot {
         }
     }
 
+    /// Sort the rows by the `id` column (dumps list atoms in any order unless
+    /// `dump_modify sort id`); does nothing without an `id` column.
+    pub fn sort_by_id(&mut self) {
+        let (Some(j), nc) = (self.column_index("id"), self.columns.len()) else {
+            return;
+        };
+        let mut rows: Vec<&[f64]> = self.data.chunks_exact(nc).collect();
+        rows.sort_by(|a, b| a[j].total_cmp(&b[j]));
+        self.data = rows.concat();
+    }
+
     /// Index of a column by name.
     pub fn column_index(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c == name)

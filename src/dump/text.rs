@@ -48,10 +48,12 @@ impl<'a> Lines<'a> {
 /// |k| <= 22 take Clinger's exact fast path (one correctly rounded multiplication or division
 /// of exact doubles, so the result is the same as `str::parse`); anything else goes to
 /// `str::parse`.
+#[inline]
 pub(crate) fn parse_f64(tok: &[u8]) -> Option<f64> {
     fast_f64(tok).or_else(|| slow_f64(tok))
 }
 
+#[cold]
 fn slow_f64(tok: &[u8]) -> Option<f64> {
     let s = std::str::from_utf8(tok).ok()?;
     match s.parse::<f64>() {
