@@ -142,4 +142,29 @@ fn liggghts_text_and_old_binary_dumps_agree_and_feed_shaker_series() {
     );
     assert_eq!(om.values[5], shaker::series::omega_paper(&x, &y, &vx, &vy));
     assert!(om.values[5] != 0.0);
+
+    // a truncated copy: the complete snapshots are used, the warning names offset and snapshot
+    let bytes = std::fs::read(tmp.path().join("dump.bin")).unwrap();
+    let cut = tmp.path().join("cut.bin");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let out2 = tmp.path().join("cut.h5");
+    let st = Command::new(env!("CARGO_BIN_EXE_shaker"))
+        .arg("series")
+        .arg(&cut)
+        .args(["--columns", "id,type,x,y,z,vx,vy,vz", "--dt", "1e-5", "-o"])
+        .arg(&out2)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let warn = String::from_utf8_lossy(&st.stderr);
+    assert!(
+        warn.contains("cut.bin: byte ") && warn.contains("snapshot 15"),
+        "{warn}"
+    );
+    let part = shaker::store::read_series(&out2, "omega").unwrap();
+    assert_eq!(part.values[..], om.values[..15]);
 }

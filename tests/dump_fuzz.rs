@@ -3,7 +3,7 @@
 //! text, gzip and binary (new and old header) dumps, and random bytes.
 
 use rand::{Rng, SeedableRng};
-use shaker::dump::{read_ave_time, read_bytes, read_log};
+use shaker::dump::{read_ave_time, read_bytes, read_log, DumpError, Snapshot, Snapshots};
 
 const COLS: [&str; 5] = ["id", "type", "x", "vx", "vy"];
 
@@ -91,6 +91,23 @@ fn cols() -> Vec<String> {
     COLS.iter().map(|s| s.to_string()).collect()
 }
 
+/// Everything a stream reader yields over `bytes` read `chunk` bytes at a time.
+fn stream(
+    bytes: &[u8],
+    columns: Option<&[String]>,
+    chunk: usize,
+) -> (Vec<Snapshot>, Option<DumpError>) {
+    let mut snaps = vec![];
+    let mut err = None;
+    for r in Snapshots::new(bytes, columns.map(|c| c.to_vec()), chunk) {
+        match r {
+            Ok(s) => snaps.push(s),
+            Err(e) => err = Some(e),
+        }
+    }
+    (snaps, err)
+}
+
 fn check_truncations(bytes: &[u8], ends: &[usize], columns: Option<&[String]>) {
     let full = read_bytes(bytes, columns);
     assert!(full.error.is_none(), "{:?}", full.error);
@@ -105,6 +122,12 @@ fn check_truncations(bytes: &[u8], ends: &[usize], columns: Option<&[String]>) {
         let complete = ends.iter().filter(|&&e| e <= len).count();
         assert_eq!(p.snapshots.len(), complete, "cut at {len}");
         assert_eq!(p.snapshots[..], full.snapshots[..complete], "cut at {len}");
+        // the stream reader gives the same snapshots and the same error, whatever its chunk
+        for chunk in [1, 7, 4096] {
+            let (snaps, err) = stream(&bytes[..len], columns, chunk);
+            assert_eq!(snaps, p.snapshots, "stream, cut at {len}, chunk {chunk}");
+            assert_eq!(err, p.error, "stream, cut at {len}, chunk {chunk}");
+        }
         let at_boundary = len == 0 || ends.contains(&len);
         match &p.error {
             None => assert!(
@@ -156,6 +179,11 @@ fn gzip_text_dump_truncated_keeps_a_prefix() {
             "cut gzip at {len} not reported"
         );
         assert_eq!(p.snapshots[..], full[..p.snapshots.len()]);
+        let dec = flate2::read::MultiGzDecoder::new(&z[..len]);
+        let snaps: Vec<Snapshot> = Snapshots::new(dec, None, 100)
+            .map_while(|r| r.ok())
+            .collect();
+        assert_eq!(snaps, p.snapshots, "gzip stream cut at {len}");
     }
 }
 

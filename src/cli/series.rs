@@ -68,25 +68,42 @@ pub fn snapshot_omegas(s: &Snapshot, axis: (f64, f64)) -> anyhow::Result<(f64, f
     ))
 }
 
-/// Read the dumps in order, warning about damaged files (their complete snapshots are kept)
-/// and dropping repeated steps.
-pub fn read_dumps(files: &[PathBuf], columns: Option<&[String]>) -> anyhow::Result<Vec<Snapshot>> {
-    let mut all: Vec<Snapshot> = vec![];
+/// Omega and Omega_I of every snapshot of the dumps, in order, read one snapshot at a time:
+/// (steps, times when the dumps carry them, Omega, Omega_I, atoms in the first snapshot).
+/// Damaged files give a warning (their complete snapshots are kept); repeated steps (overlapping
+/// segments of a resumed run) are taken from the first file that has them.
+#[allow(clippy::type_complexity)]
+pub fn omegas_of_dumps(
+    files: &[PathBuf],
+    columns: Option<&[String]>,
+    axis: (f64, f64),
+) -> anyhow::Result<(Vec<u64>, Vec<Option<f64>>, Vec<f64>, Vec<f64>, usize)> {
+    let (mut steps, mut times, mut om, mut omi) = (vec![], vec![], vec![], vec![]);
+    let mut natoms = 0;
     for f in files {
-        let p = dump::read_file(f, columns);
-        if let Some(e) = &p.error {
-            if p.snapshots.is_empty() {
-                bail!("{e}");
+        for (kept, r) in dump::open(f, columns.map(|c| c.to_vec()))?.enumerate() {
+            let s = match r {
+                Ok(s) => s,
+                Err(e) if kept == 0 => bail!("{e}"),
+                Err(e) => {
+                    eprintln!("warning: {e}");
+                    break;
+                }
+            };
+            if steps.last().is_some_and(|&l| s.timestep <= l) {
+                continue;
             }
-            eprintln!("warning: {e}");
-        }
-        for s in p.snapshots {
-            if all.last().is_none_or(|l| s.timestep > l.timestep) {
-                all.push(s);
+            if steps.is_empty() {
+                natoms = s.natoms();
             }
+            let (a, b) = snapshot_omegas(&s, axis)?;
+            steps.push(s.timestep);
+            times.push(s.time);
+            om.push(a);
+            omi.push(b);
         }
     }
-    if all.is_empty() {
+    if steps.is_empty() {
         bail!(
             "no snapshot in {}",
             files
@@ -96,7 +113,7 @@ pub fn read_dumps(files: &[PathBuf], columns: Option<&[String]>) -> anyhow::Resu
                 .join(", ")
         );
     }
-    Ok(all)
+    Ok((steps, times, om, omi, natoms))
 }
 
 fn timestep_from_log(log: &Path) -> anyhow::Result<Option<(f64, Option<String>)>> {
@@ -107,25 +124,25 @@ fn timestep_from_log(log: &Path) -> anyhow::Result<Option<(f64, Option<String>)>
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let snaps = read_dumps(&a.dumps, a.columns.as_deref())?;
-    let step = if snaps.len() > 1 {
-        snaps[1].timestep - snaps[0].timestep
+    let (steps, times, om, omi, natoms) = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis)?;
+    let step = if steps.len() > 1 {
+        steps[1] - steps[0]
     } else {
         1
     };
-    for w in snaps.windows(2) {
-        if w[1].timestep - w[0].timestep != step {
+    for w in steps.windows(2) {
+        if w[1] - w[0] != step {
             bail!(
                 "snapshots are not evenly spaced: step {} follows {} (spacing {step} before)",
-                w[1].timestep,
-                w[0].timestep
+                w[1],
+                w[0]
             );
         }
     }
     let mut version = String::new();
     let md_dt = if let Some(dt) = a.dt {
         dt
-    } else if let (Some(t0), Some(t1)) = (snaps[0].time, snaps.get(1).and_then(|s| s.time)) {
+    } else if let (Some(t0), Some(t1)) = (times[0], times.get(1).copied().flatten()) {
         (t1 - t0) / step as f64
     } else {
         let dir = a.dumps[0].parent().unwrap_or(Path::new("."));
@@ -157,14 +174,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if !(md_dt.is_finite() && md_dt > 0.0) {
         bail!("the time step {md_dt} is not a positive number");
     }
-    let mut om = Vec::with_capacity(snaps.len());
-    let mut omi = Vec::with_capacity(snaps.len());
-    for s in &snaps {
-        let (a1, a2) = snapshot_omegas(s, a.axis)?;
-        om.push(a1);
-        omi.push(a2);
-    }
-    let n_grains = snaps[0].natoms() as u64;
+    let n_grains = natoms as u64;
     let source = a
         .dumps
         .iter()
@@ -173,7 +183,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .join(" ");
     let meta = SeriesMeta {
         dt: step as f64 * md_dt,
-        t0: snaps[0].time.unwrap_or(snaps[0].timestep as f64 * md_dt),
+        t0: times[0].unwrap_or(steps[0] as f64 * md_dt),
         units: "rad/s".into(),
         source,
         n_grains,

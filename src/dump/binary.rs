@@ -241,3 +241,17 @@ pub fn read_binary(bytes: &[u8], columns: Option<&[String]>) -> Partial {
     }
     p
 }
+
+/// Parse one snapshot at the start of `bytes`: the snapshot and the bytes it used, `Ok(None)`
+/// on empty input, or the offset and reason of the failure.
+pub(crate) fn parse_one(
+    bytes: &[u8],
+    columns: Option<&[String]>,
+) -> Result<Option<(Snapshot, usize)>, (usize, String)> {
+    if bytes.is_empty() {
+        return Ok(None);
+    }
+    let mut c = Cursor { b: bytes, pos: 0 };
+    let s = snapshot(&mut c, columns)?;
+    Ok(Some((s, c.pos)))
+}

@@ -9,11 +9,13 @@
 mod avetime;
 mod binary;
 mod log;
+mod stream;
 mod text;
 
 pub use avetime::{read_ave_time, AveTime};
 pub use binary::read_binary;
 pub use log::{read_log, LogInfo, ThermoSection};
+pub use stream::{open, Snapshots};
 pub use text::read_text;
 
 use std::fmt;

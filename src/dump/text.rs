@@ -320,6 +320,17 @@ pub fn read_text(bytes: &[u8]) -> Partial {
     p
 }
 
+/// Parse one snapshot at the start of `bytes`: the snapshot and the bytes it used, `Ok(None)`
+/// when only whitespace is left, or the offset and reason of the failure.
+pub(crate) fn parse_one(bytes: &[u8]) -> Result<Option<(Snapshot, usize)>, (usize, String)> {
+    let mut lines = Lines::new(bytes);
+    if lines.at_end() {
+        return Ok(None);
+    }
+    let s = snapshot(&mut lines)?;
+    Ok(Some((s, lines.pos)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
