@@ -9,11 +9,13 @@
 mod avetime;
 mod binary;
 mod log;
+mod stream;
 mod text;
 
 pub use avetime::{read_ave_time, AveTime};
 pub use binary::read_binary;
 pub use log::{read_log, LogInfo, ThermoSection};
+pub use stream::{open, Snapshots};
 pub use text::read_text;
 
 use std::fmt;
@@ -43,6 +45,17 @@ impl Snapshot {
         } else {
             self.data.len() / self.columns.len()
         }
+    }
+
+    /// Sort the rows by the `id` column (dumps list atoms in any order unless
+    /// `dump_modify sort id`); does nothing without an `id` column.
+    pub fn sort_by_id(&mut self) {
+        let (Some(j), nc) = (self.column_index("id"), self.columns.len()) else {
+            return;
+        };
+        let mut rows: Vec<&[f64]> = self.data.chunks_exact(nc).collect();
+        rows.sort_by(|a, b| a[j].total_cmp(&b[j]));
+        self.data = rows.concat();
     }
 
     /// Index of a column by name.
