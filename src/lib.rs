@@ -7,6 +7,7 @@
 pub mod audit;
 pub mod cli;
 pub mod config;
+pub mod dem;
 pub mod engine;
 pub mod series;
 pub mod store;
