@@ -19,6 +19,7 @@ pub mod deck;
 pub mod expect;
 pub mod lammps;
 pub mod liggghts;
+pub mod native;
 pub mod thermo;
 
 use anyhow::{bail, Context, Result};
@@ -78,6 +79,8 @@ pub enum Target {
     Lammps(PathBuf),
     /// A LIGGGHTS binary.
     Liggghts(PathBuf),
+    /// The native DEM (`crate::dem`), in-process.
+    Native,
 }
 
 impl Target {
@@ -98,9 +101,7 @@ impl Target {
             ))?),
             "patched" => Target::Lammps(crate::engine::patched::resolve_lammps_binary("patched")?),
             "liggghts" => Target::Liggghts(PathBuf::from(env("SHAKER_LIGGGHTS", "liggghts"))),
-            "native" => bail!(
-                "the native DEM audit is not in this build (crate::dem has not been merged here)"
-            ),
+            "native" => Target::Native,
             p => {
                 let path = PathBuf::from(p);
                 if !path.is_file() {
@@ -125,6 +126,7 @@ impl Target {
         match self {
             Target::Lammps(p) => format!("LAMMPS {}", p.display()),
             Target::Liggghts(p) => format!("LIGGGHTS {}", p.display()),
+            Target::Native => "native DEM (crate::dem)".into(),
         }
     }
 }
@@ -259,6 +261,7 @@ pub fn run(target: &Target, dir: &Path) -> Result<Vec<Check>> {
     match target {
         Target::Lammps(bin) => lammps::audit(bin, dir, &m),
         Target::Liggghts(bin) => liggghts::audit(bin, dir, &m),
+        Target::Native => native::audit(&m),
     }
 }
 
