@@ -15,5 +15,8 @@ pub mod fit;
 pub mod langevin;
 pub mod series;
 pub mod spectra;
+pub mod dem;
+pub mod engine;
+pub mod series;
 pub mod store;
 pub mod workflow;
