@@ -15,8 +15,5 @@ pub mod fit;
 pub mod langevin;
 pub mod series;
 pub mod spectra;
-pub mod dem;
-pub mod engine;
-pub mod series;
 pub mod store;
 pub mod workflow;
