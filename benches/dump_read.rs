@@ -7,7 +7,7 @@ use std::time::Instant;
 
 const NUMPY_READER: &str = r#"
 import sys, time, numpy as np
-t = time.perf_counter()
+t = time.perf_counter(); c = time.process_time()
 with open(sys.argv[1], 'rb') as f:
     lines = f.read().split(b'\n')
 i, total = 0, 0
@@ -15,7 +15,7 @@ while i < len(lines) and lines[i].startswith(b'ITEM: TIMESTEP'):
     n = int(lines[i + 3]); cols = lines[i + 8].split()[2:]
     a = np.array(b' '.join(lines[i + 9:i + 9 + n]).split(), dtype=np.float64).reshape(n, len(cols))
     total += a.shape[0]; i += 9 + n
-print(time.perf_counter() - t, total)
+print(time.perf_counter() - t, time.process_time() - c, total)
 "#;
 
 fn main() {
@@ -114,6 +114,18 @@ fn main() {
             .parse()
             .ok()
     };
+    let numpy_cpu = || -> Option<f64> {
+        let o = std::process::Command::new("python3")
+            .arg(&script)
+            .arg(&text)
+            .output()
+            .ok()?;
+        String::from_utf8_lossy(&o.stdout)
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()
+    };
     let (mut t_text, mut t_np) = (f64::INFINITY, None::<f64>);
     for _ in 0..5 {
         t_text = t_text.min(best(&|| {
@@ -124,22 +136,74 @@ fn main() {
         }
     }
     println!(
-        "text dump {:.1} MB: shaker {:.0} MB/s",
+        "text dump {:.1} MB: shaker {:.0} MB/s (wall clock, best of 15)",
         mb(&text),
         mb(&text) / t_text
     );
     match t_np {
         Some(t_np) => println!(
-            "numpy reader {:.0} MB/s; ratio shaker/numpy = {:.1}x",
+            "numpy reader {:.0} MB/s (wall clock, best of 5); ratio shaker/numpy = {:.1}x",
             mb(&text) / t_np,
             t_np / t_text
         ),
         None => println!("numpy reader unavailable (python3 with numpy needed)"),
     }
+    // CPU time, less sensitive to a loaded machine: this process's utime + stime
+    // (/proc/self/stat, clock ticks) over 10 reads, against numpy's time.process_time()
+    let cpu_ticks = || -> Option<f64> {
+        let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+        let rest = stat.rsplit_once(')')?.1;
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        Some(f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?)
+    };
+    if let Some(c0) = cpu_ticks() {
+        let reps = 10;
+        // like the numpy reader, each snapshot is dropped after parsing
+        for _ in 0..reps {
+            let it = shaker::dump::open(&text, None).expect("open");
+            assert_eq!(it.map_while(|r| r.ok()).count(), ns);
+        }
+        let cpu = (cpu_ticks().unwrap_or(c0) - c0) / 100.0 / reps as f64; // USER_HZ = 100
+        let np: Vec<f64> = (0..3).filter_map(|_| numpy_cpu()).collect();
+        if let (true, Some(np_cpu)) = (cpu > 0.0, np.iter().copied().reduce(f64::min)) {
+            println!(
+                "CPU time per read: shaker {:.3} s ({:.0} MB/s), numpy {:.3} s ({:.0} MB/s); ratio = {:.1}x",
+                cpu,
+                mb(&text) / cpu,
+                np_cpu,
+                mb(&text) / np_cpu,
+                np_cpu / cpu
+            );
+        }
+    }
     let t_bin = best(&|| shaker::dump::read_file(&bin, None).snapshots.len());
     let t_raw = best(&|| std::fs::read(&bin).map(|v| v.len()).unwrap_or(0));
+    let t_buf = best(&|| {
+        use std::io::Read;
+        let mut f = std::fs::File::open(&bin).expect("open");
+        let mut buf = vec![0u8; 1 << 20];
+        let mut total = 0;
+        while let Ok(n) = f.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            total += n;
+        }
+        total
+    });
+    let t_stream = best(&|| {
+        shaker::dump::open(&bin, None)
+            .map(|it| it.map_while(|r| r.ok()).count())
+            .unwrap_or(0)
+    });
     println!(
-        "binary dump {:.1} MB: shaker {:.0} MB/s, plain read {:.0} MB/s; ratio = {:.2}",
+        "binary dump, streaming (one snapshot in memory): {:.0} MB/s; plain read with a 1 MiB buffer {:.0} MB/s; ratio = {:.2}",
+        mb(&bin) / t_stream,
+        mb(&bin) / t_buf,
+        t_buf / t_stream
+    );
+    println!(
+        "binary dump {:.1} MB, all snapshots kept (read_file): shaker {:.0} MB/s, plain std::fs::read {:.0} MB/s; ratio = {:.2}",
         mb(&bin),
         mb(&bin) / t_bin,
         mb(&bin) / t_raw,

@@ -198,19 +198,21 @@ pub fn read_bytes(bytes: &[u8], columns: Option<&[String]>) -> Partial {
     }
 }
 
-/// Read a dump file of any format; errors carry the file name. An unreadable file gives a
-/// `Partial` with no snapshots and the I/O error.
+/// Read a dump file of any format; errors carry the file name. Reads through [`open`] (one
+/// buffer of about a snapshot, no copy of the whole file). An unreadable file gives a `Partial`
+/// with no snapshots and the I/O error.
 pub fn read_file(path: &Path, columns: Option<&[String]>) -> Partial {
-    let mut p = match std::fs::read(path) {
-        Ok(bytes) => read_bytes(&bytes, columns),
-        Err(e) => {
-            let mut p = Partial::default();
-            p.fail(0, format!("cannot read: {e}"));
-            p
+    let mut p = Partial::default();
+    match open(path, columns.map(|c| c.to_vec())) {
+        Ok(it) => {
+            for r in it {
+                match r {
+                    Ok(s) => p.snapshots.push(s),
+                    Err(e) => p.error = Some(e),
+                }
+            }
         }
-    };
-    if let Some(e) = &mut p.error {
-        e.file = Some(path.to_path_buf());
+        Err(e) => p.error = Some(e),
     }
     p
 }

@@ -68,6 +68,27 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
+/// Whether the 8 bytes of `v` (little-endian) are all ASCII digits.
+#[inline]
+fn is_8digits(v: u64) -> bool {
+    let a = v.wrapping_add(0x4646_4646_4646_4646);
+    let b = v.wrapping_sub(0x3030_3030_3030_3030);
+    (a | b) & 0x8080_8080_8080_8080 == 0
+}
+
+/// The value of 8 ASCII digits (first digit in the lowest byte).
+#[inline]
+fn parse_8digits(mut v: u64) -> u64 {
+    const MASK: u64 = 0x0000_00FF_0000_00FF;
+    const MUL1: u64 = 0x000F_4240_0000_0064;
+    const MUL2: u64 = 0x0000_2710_0000_0001;
+    v = v.wrapping_sub(0x3030_3030_3030_3030);
+    v = v.wrapping_mul(10).wrapping_add(v >> 8);
+    let v1 = (v & MASK).wrapping_mul(MUL1);
+    let v2 = ((v >> 16) & MASK).wrapping_mul(MUL2);
+    ((v1.wrapping_add(v2) >> 32) as u32) as u64
+}
+
 #[inline]
 fn fast_f64(tok: &[u8]) -> Option<f64> {
     let mut i = 0;
@@ -84,32 +105,44 @@ fn fast_f64(tok: &[u8]) -> Option<f64> {
         _ => false,
     };
     let mut m: u64 = 0;
-    let mut sig = 0u32; // significant digits taken into m
     let mut exp: i32 = 0;
-    let mut digits = 0u32;
-    while i < n && tok[i].is_ascii_digit() {
-        let d = (tok[i] - b'0') as u64;
-        if m > 0 || d > 0 {
-            sig += 1;
+    let int_start = i;
+    while i < n {
+        let d = tok[i].wrapping_sub(b'0');
+        if d > 9 {
+            break;
         }
-        m = m.wrapping_mul(10).wrapping_add(d);
-        digits += 1;
+        m = m.wrapping_mul(10).wrapping_add(d as u64);
         i += 1;
     }
+    let mut digits = i - int_start;
     if i < n && tok[i] == b'.' {
         i += 1;
-        while i < n && tok[i].is_ascii_digit() {
-            let d = (tok[i] - b'0') as u64;
-            if m > 0 || d > 0 {
-                sig += 1;
+        let frac_start = i;
+        // eight digits at a time (SWAR, as in core's dec2flt)
+        while i + 8 <= n {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(&tok[i..i + 8]);
+            let v = u64::from_le_bytes(w);
+            if !is_8digits(v) {
+                break;
             }
-            m = m.wrapping_mul(10).wrapping_add(d);
-            exp -= 1;
-            digits += 1;
+            m = m.wrapping_mul(100_000_000).wrapping_add(parse_8digits(v));
+            i += 8;
+        }
+        while i < n {
+            let d = tok[i].wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            m = m.wrapping_mul(10).wrapping_add(d as u64);
             i += 1;
         }
+        exp = -((i - frac_start) as i32);
+        digits += i - frac_start;
     }
-    if digits == 0 || sig > 19 {
+    // at most 19 digits: m < 10^19 did not overflow
+    if digits == 0 || digits > 19 {
         return None;
     }
     if i < n && (tok[i] == b'e' || tok[i] == b'E') {
