@@ -18,6 +18,7 @@ fn too_large_time_step_is_reported_with_the_lammps_message_and_deck_line() {
     let dir = tmp.path().join("p");
     let err = lammps_util::run(&w, &p, &dir, false).expect_err("the run must fail");
     let msg = format!("{err:#}");
+    eprintln!("{msg}");
     assert!(msg.contains("LAMMPS failed"), "{msg}");
     assert!(msg.contains("ERROR") || msg.contains("NaN"), "{msg}");
     assert!(msg.contains("Lost atoms") || msg.contains("NaN"), "{msg}");

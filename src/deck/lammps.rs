@@ -14,7 +14,16 @@
 //! lab frame z_w(t) = A sin(w (t - t_s)) for t > t_s; container frame g_eff(t) = -g + A w^2
 //! sin(w (t - t_s)), and the grains get the velocity -A w at t_s (the lab wall starts at speed
 //! +A w), so z_lab = z_container + z_w(t) and v_lab = v_container + A w cos(w (t - t_s)) hold
-//! exactly in both modes from t_s on.
+//! exactly in both modes from t_s on. Time in the drive is `step * dt` (read_restart resets
+//! LAMMPS's `time`).
+//!
+//! Blade mount (physics.md section 1): in both frames the blade's axle is static in the deck's
+//! coordinates, so in the container frame it moves with the container (lid mount) and in the
+//! lab frame it is fixed in the lab (the schema's clearance then includes A).
+//!
+//! Continuation: `write_restart` keeps the contact histories, but LAMMPS recomputes the forces
+//! of the restart step with full-step velocities, so a resumed run with velocity-dependent
+//! damping continues the uninterrupted one closely, not bit for bit (tests/lammps_resume.rs).
 
 use super::restitution;
 use super::{num, Deck};
