@@ -68,6 +68,29 @@ fn decks_are_deterministic_and_apply_every_pitfall_workaround() {
         .map(|l| l.split('#').next().unwrap_or(""))
         .collect::<Vec<_>>()
         .join("\n");
+    // for a patched lmp (walls already mix like pairs) E itself goes to the walls
+    let patched = lammps::Options {
+        patched_walls: true,
+        ..Default::default()
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, points) = lammps_util::workflow(
+        tmp.path(),
+        &format!(
+            "{}settle_time = 0.01\nrun_time = 0.01\noutput_interval = 1e-4\n",
+            lammps_util::BASE
+        ),
+    );
+    let pm = &lammps::render(&points[0], &patched).unwrap().files[1].1;
+    let pw: Vec<&str> = pm
+        .lines()
+        .filter(|l| l.contains("wall/gran/region"))
+        .collect();
+    assert_eq!(pw.len(), 2);
+    assert!(pw
+        .iter()
+        .all(|w| w.contains("hertz/material 2e9 ")
+            && w.contains(&format!("mindlin {} ", num(plan.kt)))));
     assert!(!code.contains("wiggle") && !code.contains("mindlin NULL") && !code.contains("shell"));
     // the numbers parse back to the plan's values exactly
     let dt: f64 = model

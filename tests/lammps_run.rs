@@ -17,7 +17,10 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
     let (w, points) = lammps_util::workflow(tmp.path(), &text);
     let dir = tmp.path().join("p");
     let engine = shaker::engine::lammps::Lammps {
-        deck: shaker::deck::lammps::Options { text_dump: true },
+        deck: shaker::deck::lammps::Options {
+            text_dump: true,
+            ..Default::default()
+        },
         ..shaker::engine::lammps::Lammps::new(&w.workflow.engines)
     };
     let out = shaker::engine::Engine::run(&engine, &w, &points[0], &dir, &Default::default())

@@ -18,6 +18,10 @@ pub struct Args {
     /// Also write text dumps (%.10g) beside the binary ones.
     #[arg(long)]
     pub text_dump: bool,
+    /// The deck is for a patched lmp (`shaker engine build --patched`): no wall-modulus
+    /// workaround (PITFALLS item 1). Implied by `lammps = "patched"` in `[engines]`.
+    #[arg(long)]
+    pub patched: bool,
 }
 
 /// Whether `point` matches one selector (`id` or `key=value`).
@@ -91,6 +95,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &point,
         &crate::deck::lammps::Options {
             text_dump: a.text_dump,
+            patched_walls: a.patched || w.workflow.engines.lammps == "patched",
         },
     )?;
     deck.write_to(&dir)?;

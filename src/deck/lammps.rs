@@ -47,6 +47,10 @@ pub const RESUME: &str = "in.resume";
 pub struct Options {
     /// Also write text dumps (`%.10g`) beside the binary ones.
     pub text_dump: bool,
+    /// The `lmp` that runs the deck carries `patches/0003-fix-wall-gran-material-mixing`
+    /// (`shaker engine build --patched`): its walls already use E / (2 (1 - nu^2)), so E itself
+    /// is passed instead of the stock build's workaround E / (1 + nu) (PITFALLS item 1).
+    pub patched_walls: bool,
 }
 
 /// The blade as the deck builds it: a single row of fused spheres in the x-z plane.
@@ -80,7 +84,8 @@ pub struct Plan {
     pub frame: Frame,
     /// Tsuji input (or the viscoelastic eta_n0) of `pair_coeff`.
     pub damping_coeff: f64,
-    /// Young modulus passed to the walls: E / (1 + nu) (PITFALLS item 1).
+    /// Young modulus passed to the walls of the stock build: E / (1 + nu) (PITFALLS item 1);
+    /// a patched build gets E ([`Options::patched_walls`]).
     pub wall_modulus: f64,
     /// Tangential stiffness coefficient 8 G* = 2 E / ((2 - nu)(1 + nu)) passed to pair and walls
     /// (PITFALLS item 4b).
@@ -586,14 +591,16 @@ fn model(point: &Point, p: &Plan, opts: &Options) -> String {
             );
         }
     }
-    let _ = writeln!(s, "# PITFALLS item 1: fix wall/gran hertz/material uses E* = E / (2 (1 - nu)); passing E / (1 + nu) = {}", num(p.wall_modulus));
-    s.push_str("# gives the wall E* = E / (2 (1 - nu^2)), the grain-grain value (a wall of the grains' material)\n");
-    let wmodel = contact(
-        point,
-        p,
-        p.wall_modulus,
-        g.wall_friction.unwrap_or(g.friction),
-    );
+    let wall_e = if opts.patched_walls {
+        s.push_str("# PITFALLS item 1: this lmp is patched (0003-fix-wall-gran-material-mixing): its walls use\n");
+        s.push_str("# E* = E / (2 (1 - nu^2)), the grain-grain value, so E is passed unchanged\n");
+        g.young_modulus
+    } else {
+        let _ = writeln!(s, "# PITFALLS item 1: fix wall/gran hertz/material uses E* = E / (2 (1 - nu)); passing E / (1 + nu) = {}", num(p.wall_modulus));
+        s.push_str("# gives the wall E* = E / (2 (1 - nu^2)), the grain-grain value (a wall of the grains' material)\n");
+        p.wall_modulus
+    };
+    let wmodel = contact(point, p, wall_e, g.wall_friction.unwrap_or(g.friction));
     let _ = writeln!(
         s,
         "fix         wside grains wall/gran/region granular {wmodel} region side"

@@ -29,11 +29,18 @@ pub struct Lammps {
 }
 
 impl Lammps {
+    /// The engine of `[engines]`. `lammps = "patched"` marks the deck for the patched build
+    /// ([`Options::patched_walls`]); the caller then sets `lmp` to that build's binary (the
+    /// patched build's registry resolves it) before running.
     pub fn new(engines: &Engines) -> Self {
+        let lmp = std::env::var("SHAKER_LMP").unwrap_or_else(|_| engines.lammps.clone());
         Self {
-            lmp: std::env::var("SHAKER_LMP").unwrap_or_else(|_| engines.lammps.clone()),
+            deck: Options {
+                patched_walls: lmp == "patched",
+                ..Options::default()
+            },
+            lmp,
             mpirun: std::env::var("SHAKER_MPIRUN").unwrap_or_else(|_| engines.mpirun.clone()),
-            deck: Options::default(),
         }
     }
 }
@@ -371,6 +378,9 @@ impl Engine for Lammps {
 
     /// The version `lmp -h` prints, e.g. `29 Sep 2021 - Update 2`.
     fn version(&self) -> Result<String> {
+        if self.lmp == "patched" {
+            bail!("[engines] lammps = \"patched\": resolve the registered patched build to its binary first (`shaker engine build --patched` registers it)");
+        }
         let out = Command::new(&self.lmp)
             .arg("-h")
             .stdin(Stdio::null())
@@ -401,6 +411,9 @@ impl Engine for Lammps {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let plan = deck::plan(point)?;
         let ranks = point.config.run.mpi_ranks.max(1);
+        if ranks > 1 && self.deck.patched_walls {
+            bail!("run.mpi_ranks = {ranks}: the patched LAMMPS build is serial (no MPI); set run.mpi_ranks = 1");
+        }
         let restart = if opts.resume {
             restart_steps(dir)
                 .into_iter()
