@@ -7,12 +7,8 @@
 //! log-binned ([`crate::spectra::log_bin`], the paper's practice).
 
 use super::simulate::{model_by_name, parse_assignments};
-use crate::fit::{fit, FitOptions, FitResult, Objective, SpectrumData};
-use crate::spectra::{log_bin, periodogram, PeriodogramOpts};
-use crate::store::{
-    ensure_group, read_series, write_attr_f64, write_attr_str, write_attr_u64, write_f64_dataset,
-    AtomicFile, Provenance,
-};
+use crate::fit::{fit, spectrum_for, write_fit, FitOptions, FitResult, Objective};
+use crate::store::{read_series, AtomicFile, Provenance};
 use anyhow::{bail, Context};
 use std::path::PathBuf;
 
@@ -100,11 +96,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             series.values[i]
         );
     }
-    let raw = periodogram(&series.values, dt, &PeriodogramOpts::raw());
-    let (data, bins): (SpectrumData, Option<f64>) = match a.objective {
-        Objective::Whittle => ((&raw).into(), Some(50.0)),
-        Objective::LogLsq => ((&log_bin(&raw, a.log_bins)).into(), None),
-    };
+    let (data, bins) = spectrum_for(&series.values, dt, a.objective, a.log_bins);
     let opts = FitOptions {
         objective: a.objective,
         fmin: a.fmin,
@@ -117,7 +109,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     let r = fit(model.as_ref(), &data, &opts)
         .with_context(|| format!("{}: /series/{}", path.display(), a.series))?;
-    write_fit(path, &a.series, &r, &exclude)?;
+    // keep the file's provenance (engine, seed, hashes); record this command and time
+    let old = hdf5::File::open(path)
+        .and_then(|f| Provenance::read(&f))
+        .with_context(|| format!("{}: reading provenance", path.display()))?;
+    let now = Provenance::now();
+    let prov = Provenance { command: now.command, created: now.created, shaker_version: now.shaker_version, ..old };
+    let out = AtomicFile::update(path, &prov)?;
+    write_fit(out.file(), path, &a.series, &r, &exclude)?;
+    out.commit()?;
     if a.json {
         println!("{}", serde_json::to_string(&json(&r, &a.series))?);
     } else {
@@ -196,56 +196,3 @@ fn table(r: &FitResult, series: &str, info: &[crate::langevin::ParamInfo]) -> St
     s
 }
 
-/// Write /fits/SERIES/MODEL: datasets params, stderr, covariance (k x k, row-major, attribute
-/// `shape`), frequency_range [fmin, fmax]; attributes names, fixed, objective, objective_kind,
-/// aic, bic, fmin, fmax, n_points, n_effective, sampling_dt, excluded, converged.
-fn write_fit(
-    path: &std::path::Path,
-    series: &str,
-    r: &FitResult,
-    exclude: &[(f64, f64)],
-) -> anyhow::Result<()> {
-    // keep the file's provenance (engine, seed, hashes); record this command and time
-    let old = hdf5::File::open(path)
-        .and_then(|f| Provenance::read(&f))
-        .with_context(|| format!("{}: reading provenance", path.display()))?;
-    let now = Provenance::now();
-    let prov = Provenance {
-        command: now.command,
-        created: now.created,
-        shaker_version: now.shaker_version,
-        ..old
-    };
-    let out = AtomicFile::update(path, &prov)?;
-    let ctx = || format!("{}: writing /fits/{series}/{}", path.display(), r.model);
-    let g = ensure_group(out.file(), &format!("fits/{series}/{}", r.model)).with_context(ctx)?;
-    write_f64_dataset(&g, "params", &r.params).with_context(ctx)?;
-    write_f64_dataset(&g, "stderr", &r.stderr).with_context(ctx)?;
-    let cov: Vec<f64> = r.covariance.iter().flatten().copied().collect();
-    let ds = write_f64_dataset(&g, "covariance", &cov).with_context(ctx)?;
-    write_attr_str(&ds, "shape", &format!("{0}x{0}", r.params.len())).with_context(ctx)?;
-    write_f64_dataset(&g, "frequency_range", &[r.fmin, r.fmax]).with_context(ctx)?;
-    write_attr_str(&g, "names", &r.names.join(" ")).with_context(ctx)?;
-    let fixed: Vec<&str> = r
-        .names
-        .iter()
-        .zip(&r.fixed)
-        .filter(|(_, f)| **f)
-        .map(|(n, _)| n.as_str())
-        .collect();
-    write_attr_str(&g, "fixed", &fixed.join(" ")).with_context(ctx)?;
-    write_attr_str(&g, "objective_kind", &r.objective_kind.to_string()).with_context(ctx)?;
-    write_attr_f64(&g, "objective", r.objective).with_context(ctx)?;
-    write_attr_f64(&g, "aic", r.aic).with_context(ctx)?;
-    write_attr_f64(&g, "bic", r.bic).with_context(ctx)?;
-    write_attr_f64(&g, "fmin", r.fmin).with_context(ctx)?;
-    write_attr_f64(&g, "fmax", r.fmax).with_context(ctx)?;
-    write_attr_u64(&g, "n_points", r.n_points as u64).with_context(ctx)?;
-    write_attr_f64(&g, "n_effective", r.n_effective).with_context(ctx)?;
-    write_attr_f64(&g, "sampling_dt", r.sampling.unwrap_or(0.0)).with_context(ctx)?;
-    let ex: Vec<String> = exclude.iter().map(|(a, b)| format!("{a}:{b}")).collect();
-    write_attr_str(&g, "excluded", &ex.join(" ")).with_context(ctx)?;
-    write_attr_u64(&g, "converged", r.converged as u64).with_context(ctx)?;
-    out.commit()?;
-    Ok(())
-}

@@ -2,8 +2,8 @@
 //! written back into the same file (atomically) as /spectra/NAME/{f,S,dof} and
 //! /msd/NAME/{lag,msd}.
 
-use crate::spectra::{self, log_bin_correlated, AnalysisOpts, Detrend, WelchOpts, Window};
-use crate::store::{self, AtomicFile, Provenance, CHUNK};
+use crate::spectra::{self, Detrend, Request, WelchOpts, Window};
+use crate::store::{self, AtomicFile, Provenance};
 use anyhow::Context;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -61,12 +61,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Some(l) => Some(l.min(n.saturating_sub(1))),
         None => Some(DEFAULT_MAX_LAG.min(n.saturating_sub(1))),
     };
-    let opts = AnalysisOpts {
-        welch,
-        max_lag,
-        chunk: CHUNK,
-    };
-
     let bar = std::io::stderr().is_terminal().then(|| {
         let b = indicatif::ProgressBar::new(n as u64);
         b.set_style(
@@ -76,24 +70,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         b.set_message(format!("spectra {}", a.series));
         b
     });
-    let res = spectra::analyse_hdf5(path, &a.series, &opts, |done, _| {
-        if let Some(b) = &bar {
-            b.set_position(done as u64);
-        }
-    })?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
-    let spec = if a.log_bins > 0 {
-        log_bin_correlated(
-            &res.spectrum,
-            a.log_bins,
-            &welch.ordinate_correlation(res.n_segments),
-        )
-    } else {
-        res.spectrum.clone()
-    };
-
     // Keep the provenance of the run that made the series; record this command and time.
     let prov = {
         let f = hdf5::File::open(path).with_context(|| format!("{}: open", path.display()))?;
@@ -108,76 +84,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
     };
     let out = AtomicFile::update(path, &prov)?;
-    let ctx = |what: &str| format!("{}: writing {what}", path.display());
     let name = &a.series;
-    {
-        let g = store::ensure_group(out.file(), &format!("spectra/{name}"))
-            .with_context(|| ctx("/spectra"))?;
-        store::write_f64_dataset(&g, "f", &spec.f).with_context(|| ctx("f"))?;
-        store::write_f64_dataset(&g, "S", &spec.s).with_context(|| ctx("S"))?;
-        store::write_f64_dataset(&g, "dof", &spec.dof).with_context(|| ctx("dof"))?;
-        let attrs = || -> hdf5::Result<()> {
-            store::write_attr_str(&g, "convention", "S(f) = |dt sum_n w_n x_n exp(-2 pi i f n dt)|^2 / (2 pi dt sum_n w_n^2) (paper Eq. 3); S = P_onesided / (4 pi) for 0 < f < f_Nyquist")?;
-            store::write_attr_str(
-                &g,
-                "method",
-                if a.log_bins > 0 {
-                    "welch+log_bin"
-                } else {
-                    "welch"
-                },
-            )?;
-            store::write_attr_str(&g, "window", a.window.name())?;
-            store::write_attr_str(&g, "detrend", a.detrend.name())?;
-            store::write_attr_u64(&g, "nperseg", nperseg as u64)?;
-            store::write_attr_u64(&g, "noverlap", welch.noverlap as u64)?;
-            store::write_attr_u64(&g, "n_segments", res.n_segments as u64)?;
-            store::write_attr_u64(&g, "log_bins", a.log_bins as u64)?;
-            store::write_attr_u64(&g, "n_samples", n as u64)?;
-            store::write_attr_f64(&g, "dt", res.meta.dt)?;
-            store::write_attr_str(&g, "units_f", "Hz")?;
-            store::write_attr_str(
-                &g,
-                "units_S",
-                &format!(
-                    "({})^2 s",
-                    if res.meta.units.is_empty() {
-                        "x"
-                    } else {
-                        &res.meta.units
-                    }
-                ),
-            )?;
-            store::write_attr_str(&g, "dof_rule", "Welch equivalent dof 2K/(1 + 2 sum_j (1 - j/K) rho_j^2) per ordinate (half at 0 and Nyquist), summed over a log bin and divided by the neighbour-correlation inflation of the window")
-        };
-        attrs().with_context(|| ctx("/spectra attributes"))?;
-    }
-    if let Some(l) = max_lag {
-        let g =
-            store::ensure_group(out.file(), &format!("msd/{name}")).with_context(|| ctx("/msd"))?;
-        let lag: Vec<f64> = (0..res.msd.len()).map(|m| m as f64 * res.meta.dt).collect();
-        store::write_f64_dataset(&g, "lag", &lag).with_context(|| ctx("lag"))?;
-        store::write_f64_dataset(&g, "msd", &res.msd).with_context(|| ctx("msd"))?;
-        let attrs = || -> hdf5::Result<()> {
-            store::write_attr_str(&g, "definition", "<[Theta(t'+t) - Theta(t')]^2>_t', time average over all n - m pairs; Theta by the trapezoid rule, Theta_0 = 0")?;
-            store::write_attr_str(&g, "method", "blocked FFT (equal to the O(n^2) sum)")?;
-            store::write_attr_u64(&g, "max_lag", l as u64)?;
-            store::write_attr_f64(&g, "dt", res.meta.dt)?;
-            store::write_attr_str(&g, "units_lag", "s")
-        };
-        attrs().with_context(|| ctx("/msd attributes"))?;
+    let req = Request { welch, log_bins: a.log_bins, max_lag };
+    let w = spectra::analyse_into(path, name, &req, out.file(), |done, _| {
+        if let Some(b) = &bar {
+            b.set_position(done as u64);
+        }
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
     }
     out.commit()?;
     eprintln!(
         "{}: /spectra/{name} ({} ordinates, {} segments of {nperseg}){}",
         path.display(),
-        spec.len(),
-        res.n_segments,
-        if max_lag.is_some() {
-            format!(", /msd/{name} ({} lags)", res.msd.len())
-        } else {
-            String::new()
-        }
+        w.spectrum.len(),
+        w.n_segments,
+        if max_lag.is_some() { format!(", /msd/{name} ({} lags)", w.n_lags) } else { String::new() }
     );
     Ok(())
 }

@@ -30,7 +30,9 @@ pub struct Derived {
     pub grain_mass: f64,
     /// Pair effective modulus E* = E / (2 (1 - nu^2)) [Pa].
     pub effective_modulus: f64,
-    /// Wall effective modulus (rigid wall, same material): E / (1 - nu^2) [Pa].
+    /// Wall effective modulus: the container is of the grains' material, so a wall contact is one
+    /// with a sphere of infinite radius of that material, E* = E / (2 (1 - nu^2)) [Pa] (what the
+    /// unpatched LAMMPS walls get wrong, PITFALLS item 1).
     pub wall_effective_modulus: f64,
     /// Hertz contact time t_c = 2.87 (m*^2 / (R* E*^2 v))^(1/5) of two grains at `impact_speed` [s].
     pub contact_time: f64,
@@ -127,7 +129,7 @@ impl Derived {
             impact_speed,
             grain_mass: grain_mass(g),
             effective_modulus: g.young_modulus / (2.0 * (1.0 - g.poisson_ratio.powi(2))),
-            wall_effective_modulus: g.young_modulus / (1.0 - g.poisson_ratio.powi(2)),
+            wall_effective_modulus: g.young_modulus / (2.0 * (1.0 - g.poisson_ratio.powi(2))),
             contact_time,
             recommended_timestep,
             max_timestep: contact_time / STEPS_PER_CONTACT_MIN,

@@ -84,7 +84,10 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
     Ok(Params {
         dt: d.timestep,
         pair: ContactLaw::pair(g.young_modulus, g.poisson_ratio, g.friction, damping),
-        wall: ContactLaw::rigid_wall(
+        // The container is steel like the grains: a wall contact is a contact with a sphere of
+        // the same material and infinite radius and mass, E* = E / (2 (1 - nu^2)) and the pair's
+        // Mindlin 8 G*, as LAMMPS's pair style mixes them (and its patched walls, PITFALLS 1, 4b).
+        wall: ContactLaw::pair(
             g.young_modulus,
             g.poisson_ratio,
             g.wall_friction.unwrap_or(g.friction),

@@ -18,6 +18,7 @@
 //! number of free parameters.
 
 pub mod data;
+mod output;
 pub mod objective;
 pub mod optimize;
 mod special;
@@ -25,6 +26,7 @@ pub mod start;
 pub mod uncertainty;
 
 pub use data::SpectrumData;
+pub use output::{spectrum_for, write_fit};
 
 use crate::langevin::Model;
 use objective::Problem;

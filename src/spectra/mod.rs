@@ -9,12 +9,14 @@
 
 mod lag;
 mod logbin;
+mod output;
 mod psd;
 mod stream;
 mod window;
 
 pub use lag::{autocorrelation_direct, autocorrelation_fft, msd_direct, msd_fft, LagStream};
 pub use logbin::{log_bin, log_bin_correlated};
+pub use output::{analyse_into, Request, Written};
 pub use psd::{
     periodogram, welch, Detrend, PeriodogramOpts, SegmentAverager, WelchOpts, WelchStream,
 };

@@ -4,6 +4,10 @@ use super::plan::{Stage, Workspace};
 use super::stamp::write_atomic;
 use crate::config::Point;
 use crate::engine::{self, RunOptions};
+use crate::spectra::{self, Detrend, Request, WelchOpts, Window};
+use crate::store::{self, AtomicFile, Provenance};
+use crate::{fit, series};
+use anyhow::Context;
 use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -67,12 +71,133 @@ fn run_engine(
     Ok(())
 }
 
-fn spectra(_ws: &Workspace, _p: &Point, _dir: &Path) -> anyhow::Result<()> {
-    anyhow::bail!("the spectra stage needs the spectra module")
+/// Names of the configured series this point has (`blade` only with a blade).
+fn analysed_series(p: &Point) -> Vec<String> {
+    let blade = p.config.system.blade.enabled;
+    p.config.analysis.series.iter().filter(|s| blade || s.as_str() != "blade").cloned().collect()
 }
 
-fn fit(_ws: &Workspace, _p: &Point, _dir: &Path) -> anyhow::Result<()> {
-    anyhow::bail!("the fit stage needs the fit module")
+/// Provenance of a stage's output: the run's (engine, version, seed, hashes), this command and time.
+fn provenance_from(series_file: &Path) -> anyhow::Result<Provenance> {
+    let f = hdf5::File::open(series_file).with_context(|| format!("{}: open", series_file.display()))?;
+    let old = Provenance::read(&f).with_context(|| format!("{}: provenance", series_file.display()))?;
+    let now = Provenance::now();
+    Ok(Provenance { shaker_version: now.shaker_version, command: now.command, created: now.created, ..old })
+}
+
+/// `analysis.h5`: for each analysed series its copy under /series, the Welch spectrum
+/// (log-binned, paper convention) under /spectra/NAME, the MSD of Theta under /msd/NAME, and
+/// for each filter window tau_f the MSD of the integral of Omega_s under /msd/NAME_s<tau_f>
+/// (the paper's Figs. 3b, 4).
+fn spectra(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
+    let input = dir.join("run").join(engine::SERIES_FILE);
+    let a = &p.config.analysis;
+    let out = AtomicFile::create(&dir.join("analysis.h5"), &provenance_from(&input)?)?;
+    for name in analysed_series(p) {
+        let series = store::read_series(&input, &name)?;
+        let n = series.values.len();
+        store::write_series(out.file(), &name, &series.values, &series.meta)
+            .with_context(|| format!("{}: /series/{name}", out.target().display()))?;
+        let nperseg = (a.nperseg as usize).min(n);
+        let welch = WelchOpts {
+            nperseg,
+            noverlap: ((nperseg as f64 * a.overlap) as usize).min(nperseg.saturating_sub(1)),
+            window: match a.window {
+                crate::config::Window::Hann => Window::Hann,
+                crate::config::Window::Boxcar => Window::Boxcar,
+            },
+            detrend: Detrend::Mean,
+        };
+        let max_lag = Some(n.saturating_sub(1).min(1 << 20));
+        let req = Request { welch, log_bins: a.log_bins as usize, max_lag };
+        spectra::analyse_into(&input, &name, &req, out.file(), |_, _| {})?;
+        for &tau in &a.tau_f {
+            let Ok(smooth) = series::moving_average_forward(&series.values, series.meta.dt, tau) else {
+                continue; // a window longer than the run: nothing to filter
+            };
+            let theta = series::theta(&smooth, series.meta.dt);
+            let msd = spectra::msd_fft(&theta, theta.len().saturating_sub(1).min(1 << 20));
+            let g = store::ensure_group(out.file(), &format!("msd/{name}_s{tau}"))?;
+            let lag: Vec<f64> = (0..msd.len()).map(|m| m as f64 * series.meta.dt).collect();
+            store::write_f64_dataset(&g, "lag", &lag)?;
+            store::write_f64_dataset(&g, "msd", &msd)?;
+            store::write_attr_f64(&g, "tau_f", tau)?;
+            store::write_attr_str(&g, "definition", "MSD of the integral of the forward moving average Omega_s (window tau_f)")?;
+        }
+    }
+    out.commit()?;
+    Ok(())
+}
+
+/// `fits.h5` (/fits/SERIES/MODEL) and `fits.json`: every configured model fitted to every
+/// analysed series, on the periodogram of the series (Whittle against the sampled-process
+/// spectrum, or log least squares on the log-binned periodogram). With `fix_variance`, a model
+/// parameter named `q` is held at the measured variance of the series (the paper's practice for
+/// the tracer model).
+fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
+    let input = dir.join("analysis.h5");
+    let f = &p.config.fit;
+    let objective = match f.objective {
+        crate::config::Objective::Whittle => fit::Objective::Whittle,
+        crate::config::Objective::LogLsq => fit::Objective::LogLsq,
+    };
+    let exclude: Vec<(f64, f64)> = f.exclude.iter().map(|b| (b[0], b[1])).collect();
+    let out = AtomicFile::create(&dir.join("fits.h5"), &provenance_from(&input)?)?;
+    let mut records = Vec::new();
+    for name in analysed_series(p) {
+        let series = store::read_series(&input, &name)?;
+        let dt = series.meta.dt;
+        let (data, bins) = fit::spectrum_for(&series.values, dt, objective, p.config.analysis.log_bins as usize);
+        for model_name in &f.models {
+            let model = crate::langevin::by_name(model_name)
+                .ok_or_else(|| anyhow::anyhow!("unknown model `{model_name}`"))?;
+            let mut fixed = Vec::new();
+            if f.fix_variance && model.param_index("q").is_some() {
+                let n = series.values.len() as f64;
+                let mean = series.values.iter().sum::<f64>() / n;
+                let var = series.values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+                fixed.push(("q".to_string(), var));
+            }
+            let opts = fit::FitOptions {
+                objective,
+                fmin: (f.fmin > 0.0).then_some(f.fmin),
+                fmax: f.fmax,
+                exclude: exclude.clone(),
+                fixed,
+                sampling: Some(dt),
+                bins_per_decade: bins,
+                ..Default::default()
+            };
+            let r = fit::fit(model.as_ref(), &data, &opts)
+                .with_context(|| format!("point {}: fitting {model_name} to /series/{name}", p.id))?;
+            fit::write_fit(out.file(), out.target(), &name, &r, &exclude)?;
+            let by_name = |v: &[f64]| -> BTreeMap<String, f64> { r.names.iter().cloned().zip(v.iter().copied()).collect() };
+            let stderr: BTreeMap<String, Option<f64>> = r
+                .names
+                .iter()
+                .zip(&r.stderr)
+                .zip(&r.fixed)
+                .filter(|(_, fx)| !**fx)
+                .map(|((n, e), _)| (n.clone(), e.is_finite().then_some(*e)))
+                .collect();
+            records.push(FitRecord {
+                series: name.clone(),
+                model: r.model.clone(),
+                params: by_name(&r.params),
+                stderr,
+                objective: r.objective_kind.to_string(),
+                objective_value: r.objective,
+                aic: r.aic,
+                bic: r.bic,
+                fmin: r.fmin,
+                fmax: r.fmax,
+            });
+        }
+    }
+    out.commit()?;
+    let json = PointFits { point: p.id.clone(), gamma: p.gamma, seed: p.seed, fits: records };
+    write_atomic(&dir.join("fits.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    Ok(())
 }
 
 /// One fitted model of one series at one point, as stored in `fits.json`.
@@ -82,8 +207,9 @@ pub struct FitRecord {
     pub model: String,
     /// Parameter name -> value (names as in physics.md: tau1, q1, tau2, q2, tau, q, alpha...).
     pub params: BTreeMap<String, f64>,
-    /// Parameter name -> standard error (absent for a held parameter).
-    pub stderr: BTreeMap<String, f64>,
+    /// Parameter name -> standard error (absent for a held parameter; `null` in JSON when the
+    /// Hessian gave none, i.e. the likelihood is flat or not convex there).
+    pub stderr: BTreeMap<String, Option<f64>>,
     /// Objective name (`whittle`, `log-lsq`) and its value at the optimum.
     pub objective: String,
     pub objective_value: f64,
@@ -150,7 +276,8 @@ fn report(ws: &Workspace, dir: &Path) -> anyhow::Result<()> {
             for n in &names {
                 let v = f.params.get(*n).copied().unwrap_or(f64::NAN);
                 match f.stderr.get(*n) {
-                    Some(e) => md.push_str(&format!(" {v:.3e} ± {e:.1e} |")),
+                    Some(Some(e)) => md.push_str(&format!(" {v:.3e} ± {e:.1e} |")),
+                    Some(None) => md.push_str(&format!(" {v:.3e} ± n/a |")),
                     None => md.push_str(&format!(" {v:.3e} (held) |")),
                 }
             }
