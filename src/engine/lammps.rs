@@ -30,8 +30,8 @@ pub struct Lammps {
 
 impl Lammps {
     /// The engine of `[engines]`. `lammps = "patched"` marks the deck for the patched build
-    /// ([`Options::patched_walls`]); the caller then sets `lmp` to that build's binary (the
-    /// patched build's registry resolves it) before running.
+    /// ([`Options::patched_walls`]) and runs the binary that `shaker engine build --patched`
+    /// registered. `SHAKER_MPIRUN=srun` (scheduler jobs) launches ranks with `srun -n K`.
     pub fn new(engines: &Engines) -> Self {
         let lmp = std::env::var("SHAKER_LMP").unwrap_or_else(|_| engines.lammps.clone());
         Self {
@@ -195,20 +195,26 @@ pub fn diagnose(dir: &Path, log: &Path, status: Option<i32>, screen_tail: &str) 
 }
 
 impl Lammps {
+    /// The binary to run: `patched` resolves to the registered patched build.
+    fn binary(&self) -> Result<std::path::PathBuf> {
+        super::patched::resolve_lammps_binary(&self.lmp)
+    }
+
     /// The command line that runs `input` in `dir` writing `log`.
-    fn command(&self, ranks: u32, input: &str, log: &str) -> Command {
+    fn command(&self, ranks: u32, input: &str, log: &str) -> Result<Command> {
+        let lmp = self.binary()?;
         let mut c;
         if ranks > 1 {
             c = Command::new(&self.mpirun);
-            if is_root() {
+            if is_root() && self.mpirun != "srun" {
                 c.arg("--allow-run-as-root");
             }
-            c.arg("-np").arg(ranks.to_string()).arg(&self.lmp);
+            c.arg(if self.mpirun == "srun" { "-n" } else { "-np" }).arg(ranks.to_string()).arg(&lmp);
         } else {
-            c = Command::new(&self.lmp);
+            c = Command::new(&lmp);
         }
         c.arg("-in").arg(input).arg("-log").arg(log);
-        c
+        Ok(c)
     }
 
     /// Run `lmp` on `input` in `dir`, following its thermo output.
@@ -221,7 +227,7 @@ impl Lammps {
         log: &str,
         opts: &RunOptions,
     ) -> Result<()> {
-        let mut cmd = self.command(ranks, input, log);
+        let mut cmd = self.command(ranks, input, log)?;
         cmd.current_dir(dir)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -378,10 +384,7 @@ impl Engine for Lammps {
 
     /// The version `lmp -h` prints, e.g. `29 Sep 2021 - Update 2`.
     fn version(&self) -> Result<String> {
-        if self.lmp == "patched" {
-            bail!("[engines] lammps = \"patched\": resolve the registered patched build to its binary first (`shaker engine build --patched` registers it)");
-        }
-        let out = Command::new(&self.lmp)
+        let out = Command::new(self.binary()?)
             .arg("-h")
             .stdin(Stdio::null())
             .output()
