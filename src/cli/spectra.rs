@@ -30,7 +30,8 @@ pub struct Args {
     /// Merge the spectrum into K logarithmic frequency bins (0 keeps every ordinate).
     #[arg(long, default_value_t = 0)]
     pub log_bins: usize,
-    /// Largest MSD lag [samples] (default min(n - 1, 2^20)); 0 skips the MSD.
+    /// Largest MSD lag [samples] (default min(n - 1, 2^20)); 0 skips the MSD. The MSD streams
+    /// in blocks: memory ~ 250 bytes per lag (266 MB peak at 2^20, 19 MB with 0, for 10^8 samples).
     #[arg(long)]
     pub max_lag: Option<usize>,
 }

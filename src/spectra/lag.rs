@@ -100,7 +100,7 @@ struct BlockCorrelator {
 impl BlockCorrelator {
     /// For lags 0..=max_lag of a series of n samples (n only bounds the FFT size).
     fn new(max_lag: usize, n: usize) -> Self {
-        let want = (4 * (max_lag + 1)).max(MIN_FFT).next_power_of_two();
+        let want = (4 * max_lag).max(MIN_FFT).next_power_of_two();
         let mut n_fft = want.max((2 * max_lag + 1).next_power_of_two());
         if n_fft >= n + max_lag {
             // one block: the smallest even 5-smooth size holding the series and its lags
