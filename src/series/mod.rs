@@ -116,7 +116,9 @@ pub fn theta(omega: &[f64], dt: f64) -> Vec<f64> {
 /// windows would reach past the end of the series). Errors when m < 1 or m >= n.
 pub fn moving_average_forward(omega: &[f64], dt: f64, tau_f: f64) -> Result<Vec<f64>, SeriesError> {
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(SeriesError::Window(format!("dt = {dt} is not a positive step")));
+        return Err(SeriesError::Window(format!(
+            "dt = {dt} is not a positive step"
+        )));
     }
     let m = (tau_f / dt).round();
     if m.is_nan() || m < 1.0 {
