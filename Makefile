@@ -24,9 +24,13 @@ deps-test: deps
 build: deps
 	$(CARGO) build --release
 
+# The main job on the native engine: a two-point Gamma sweep, deck -> run -> spectra -> fit ->
+# report, in runs/demo (incremental: a second `make demo` has nothing to do).
 demo: build
 	./target/release/shaker config check workflows/demo.toml
-	./target/release/shaker demo workflows/demo.toml
+	./target/release/shaker make workflows/demo.toml -j 2
+	./target/release/shaker status workflows/demo.toml
+	@echo "report: runs/demo/report/summary.md"
 
 lint: deps
 	$(CARGO) fmt --check
