@@ -68,6 +68,10 @@ pub struct Case {
     pub lammps_steps_per_s: Option<f64>,
     pub lammps_peak_mb_per_rank: Option<f64>,
     pub ratio: Option<f64>,
+    /// Steps per CPU-second (all threads/ranks): less sensitive to other load on the machine.
+    pub native_steps_per_cpu_s: f64,
+    pub lammps_steps_per_cpu_s: Option<f64>,
+    pub cpu_ratio: Option<f64>,
     pub native_profile: String,
 }
 
@@ -174,6 +178,24 @@ fn peak_rss_mb() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
+/// CPU time of this process (user + system, all threads) [s], from /proc/self/stat.
+fn cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // fields after the parenthesised command name; utime and stime are fields 14 and 15
+    let rest = s.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = 100.0; // USER_HZ on Linux
+    match (
+        f.get(11).and_then(|v| v.parse::<f64>().ok()),
+        f.get(12).and_then(|v| v.parse::<f64>().ok()),
+    ) {
+        (Some(u), Some(k)) => (u + k) / tick,
+        _ => f64::NAN,
+    }
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
@@ -184,7 +206,7 @@ fn native_case(
     state: &State,
     cores: usize,
     steps: u64,
-) -> anyhow::Result<(f64, String)> {
+) -> anyhow::Result<(f64, f64, String)> {
     let mut p = native::dem_params(point)?;
     p.threads = cores;
     p.drive.start = 0.0;
@@ -192,14 +214,16 @@ fn native_case(
     sim.run(200).map_err(anyhow::Error::msg)?;
     sim.counters = Default::default();
     let t = Instant::now();
+    let c0 = cpu_seconds();
     sim.run(steps).map_err(anyhow::Error::msg)?;
     let s = steps as f64 / t.elapsed().as_secs_f64();
+    let cpu = steps as f64 / (cpu_seconds() - c0);
     let prof = format!(
         "{} pair-list builds; {}",
         sim.nbr.builds,
         sim.counters.report().replace('\n', "; ")
     );
-    Ok((s, prof))
+    Ok((s, cpu, prof))
 }
 
 /// A scratch directory removed on drop.
@@ -228,7 +252,7 @@ fn lammps_case(
     data: &Path,
     point: &Point,
     cores: usize,
-) -> anyhow::Result<(f64, Option<f64>)> {
+) -> anyhow::Result<(f64, f64, Option<f64>)> {
     let deck_dir = Path::new(&a.lammps_dir);
     let tmp = TmpDir::new()?;
     for e in
@@ -293,7 +317,16 @@ fn lammps_case(
                 .parse::<f64>()
                 .ok()
         });
-    Ok((a.steps as f64 / secs, mem))
+    let cpu_frac = log
+        .lines()
+        .rfind(|l| l.contains("% CPU use"))
+        .and_then(|l| l.split('%').next()?.trim().parse::<f64>().ok())
+        .map_or(f64::NAN, |p| p / 100.0);
+    Ok((
+        a.steps as f64 / secs,
+        a.steps as f64 / (secs * cpu_frac * cores as f64),
+        mem,
+    ))
 }
 
 fn dem(a: DemArgs) -> anyhow::Result<()> {
@@ -316,26 +349,29 @@ fn dem(a: DemArgs) -> anyhow::Result<()> {
     }
     let mut cases = Vec::new();
     for &cores in &a.cores {
-        let mut nat = Vec::new();
+        let (mut nat, mut nat_cpu) = (Vec::new(), Vec::new());
         let mut prof = String::new();
         for _ in 0..a.repeat.max(1) {
-            let (s, p) = native_case(&point, &state, cores, a.steps)?;
+            let (s, c, p) = native_case(&point, &state, cores, a.steps)?;
             nat.push(s);
+            nat_cpu.push(c);
             prof = p;
         }
-        let (lmp, mem) = if a.lammps_dir == "none" {
-            (None, None)
+        let (lmp, lmp_cpu, mem) = if a.lammps_dir == "none" {
+            (None, None, None)
         } else {
-            let mut v = Vec::new();
+            let (mut v, mut vc) = (Vec::new(), Vec::new());
             let mut mem = None;
             for _ in 0..a.repeat.max(1) {
-                let (s, m) = lammps_case(&a, &data, &point, cores)?;
+                let (s, c, m) = lammps_case(&a, &data, &point, cores)?;
                 v.push(s);
+                vc.push(c);
                 mem = m;
             }
-            (Some(median(v)), mem)
+            (Some(median(v)), Some(median(vc)), mem)
         };
         let ns = median(nat);
+        let nc = median(nat_cpu);
         let dt = point.derived().timestep;
         cases.push(Case {
             n_grains: n,
@@ -348,6 +384,9 @@ fn dem(a: DemArgs) -> anyhow::Result<()> {
             lammps_steps_per_s: lmp,
             lammps_peak_mb_per_rank: mem,
             ratio: lmp.map(|l| ns / l),
+            native_steps_per_cpu_s: nc,
+            lammps_steps_per_cpu_s: lmp_cpu,
+            cpu_ratio: lmp_cpu.map(|l| nc / l),
             native_profile: prof,
         });
     }
@@ -379,6 +418,13 @@ fn dem(a: DemArgs) -> anyhow::Result<()> {
                 c.lammps_steps_per_s
                     .map_or("-".into(), |v| format!("{v:.0}")),
                 c.ratio.map_or("-".into(), |v| format!("{v:.2}"))
+            );
+            println!(
+                "        per CPU-second: native {:.0}, lammps {}, ratio {}",
+                c.native_steps_per_cpu_s,
+                c.lammps_steps_per_cpu_s
+                    .map_or("-".into(), |v| format!("{v:.0}")),
+                c.cpu_ratio.map_or("-".into(), |v| format!("{v:.2}"))
             );
             println!(
                 "        native profile ({} cores): {}",
