@@ -155,3 +155,35 @@ fn interrupted_library_run_resumes_bit_for_bit() {
     let err = checkpoint::load(&ck, &mut b, "x").unwrap_err();
     assert!(err.contains("ck.dem") && err.contains("checksum"), "{err}");
 }
+
+#[test]
+fn reordering_grains_changes_storage_not_physics() {
+    // same bed with and without the cell-order re-sort: over a short stretch (before chaos
+    // amplifies rounding differences) every grain, found by id, is where it should be
+    let dir = tempfile::tempdir().expect("tmp");
+    let w = workflow(dir.path(), RUN);
+    let p = point(&w);
+    let params = native::dem_params(&p).expect("params");
+    let state = native::initial_state(&p, &params).expect("state");
+    let mut a = Simulation::new(params.clone(), state.clone(), 0.0).expect("a");
+    let mut plain = params;
+    plain.reorder = false;
+    let mut b = Simulation::new(plain, state, 0.0).expect("b");
+    a.run(6_000).expect("a");
+    b.run(6_000).expect("b");
+    assert!(a.nbr.builds > 2, "no rebuild happened");
+    assert_ne!(a.state.id, b.state.id, "the grains were not reordered");
+    for (ia, &id) in a.state.id.iter().enumerate() {
+        let ib = b.state.id.iter().position(|&x| x == id).expect("id");
+        for k in 0..3 {
+            assert!(
+                (a.state.x[ia][k] - b.state.x[ib][k]).abs() < 1e-12,
+                "grain {id}"
+            );
+            assert!(
+                (a.state.v[ia][k] - b.state.v[ib][k]).abs() < 1e-9,
+                "grain {id}"
+            );
+        }
+    }
+}

@@ -75,6 +75,7 @@ fn vibrated_bed_statistics_match_lammps() {
         blade: None,
         skin: 4e-4,
         threads: 1,
+        reorder: true,
         guards: Guards {
             max_overlap_fraction: 0.1,
             escape_margin: 0.004,

@@ -175,6 +175,59 @@ impl Neighbor {
         }
     }
 
+    /// The permutation (new index -> old index) that sorts grains by their cell of the
+    /// pair-list grid (ties by old index); deterministic.
+    pub fn cell_order(&mut self, x: &[V3]) -> Vec<u32> {
+        let n = x.len();
+        let mut lo = x[0];
+        for p in x {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+            }
+        }
+        let e = self.cutoff;
+        let key = |p: &V3| -> u64 {
+            let c = |a: usize| (((p[a] - lo[a]) / e) as u64).min(0x1f_ffff);
+            (c(2) << 42) | (c(1) << 21) | c(0)
+        };
+        let mut idx: Vec<(u64, u32)> = (0..n).map(|i| (key(&x[i]), i as u32)).collect();
+        idx.sort_unstable();
+        idx.into_iter().map(|(_, i)| i).collect()
+    }
+
+    /// Renumber the stored pair list and reference positions after grains were reordered
+    /// (`inv[old] = new`): pairs are re-oriented to i < j (history negated when flipped) and
+    /// re-sorted, so that the next rebuild carries histories over as usual.
+    pub fn renumber(&mut self, inv: &[u32]) {
+        let mut v: Vec<([u32; 2], V3)> = self
+            .pairs
+            .iter()
+            .zip(self.hist.iter())
+            .map(|(p, h)| {
+                let (a, b) = (inv[p[0] as usize], inv[p[1] as usize]);
+                if a < b {
+                    ([a, b], *h)
+                } else {
+                    ([b, a], [-h[0], -h[1], -h[2]])
+                }
+            })
+            .collect();
+        v.sort_unstable_by_key(|e| e.0);
+        self.pairs.clear();
+        self.hist.clear();
+        for (p, h) in v {
+            self.pairs.push(p);
+            self.hist.push(h);
+        }
+        let mut xr = vec![[0.0; 3]; self.x_ref.len()];
+        for (old, &new) in inv.iter().enumerate() {
+            if old < self.x_ref.len() {
+                xr[new as usize] = self.x_ref[old];
+            }
+        }
+        self.x_ref = xr;
+    }
+
     /// Rebuild only the per-grain index (after restoring a saved pair list).
     pub fn rebuild_csr_only(&mut self, n: usize) {
         self.build_csr(n);

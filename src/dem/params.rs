@@ -245,5 +245,8 @@ pub struct Params {
     pub skin: f64,
     /// Worker threads (results do not depend on it).
     pub threads: usize,
+    /// Re-sort the grains along the cell order of the pair-list grid at every list rebuild
+    /// (memory locality; grain ids are kept, only the storage order changes).
+    pub reorder: bool,
     pub guards: Guards,
 }

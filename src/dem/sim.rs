@@ -139,6 +139,9 @@ impl Simulation {
         self.step += 1;
         Counters::lap(&mut self.counters.integrate, &mut t);
         if self.nbr.needs_rebuild(&self.state.x) {
+            if self.params.reorder {
+                self.reorder();
+            }
             self.nbr.rebuild(&self.state.x);
         }
         Counters::lap(&mut self.counters.neighbor, &mut t);
@@ -232,88 +235,102 @@ impl Simulation {
             ..
         } = &mut self.state;
         let (x, v, omega, radius, mass) = (&*x, &*v, &*omega, &*radius, &*mass);
-        (
-            forces.par_iter_mut(),
-            torques.par_iter_mut(),
-            self.wall_hist.par_chunks_mut(MAX_FACES),
-            self.blade_hist.par_iter_mut(),
-            self.grain_scratch.par_iter_mut(),
-        )
-            .into_par_iter()
-            .enumerate()
-            .with_min_len(256)
-            .for_each(|(i, (f, tq, wh, bh, scratch))| {
-                let mut fi = [0.0; 3];
-                let mut ti = [0.0; 3];
-                let mut dmax: f64 = 0.0;
-                for &e in &csr[csr_start[i] as usize..csr_start[i + 1] as usize] {
-                    let o = &pair_out[(e >> 1) as usize];
-                    dmax = dmax.max(o.delta);
-                    if e & 1 == 0 {
-                        fi = add(fi, o.f);
-                        ti = add(ti, o.ti);
-                    } else {
-                        fi = sub(fi, o.f);
-                        ti = add(ti, o.tj);
-                    }
+        let body = |(i, (f, tq, wh, bh, scratch)): (
+            usize,
+            (&mut V3, &mut V3, &mut [V3], &mut V3, &mut (f64, f64, bool)),
+        )| {
+            let mut fi = [0.0; 3];
+            let mut ti = [0.0; 3];
+            let mut dmax: f64 = 0.0;
+            for &e in &csr[csr_start[i] as usize..csr_start[i + 1] as usize] {
+                let o = &pair_out[(e >> 1) as usize];
+                dmax = dmax.max(o.delta);
+                if e & 1 == 0 {
+                    fi = add(fi, o.f);
+                    ti = add(ti, o.ti);
+                } else {
+                    fi = sub(fi, o.f);
+                    ti = add(ti, o.tj);
                 }
-                let (ri, mi) = (radius[i], mass[i]);
-                let pc = [x[i][0], x[i][1], x[i][2] - zw];
-                let vr = sub(v[i], vw);
-                let wr = scale(omega[i], ri);
-                let mut wall_max = dmax;
-                let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
-                let finite = x[i].iter().chain(v[i].iter()).all(|a| a.is_finite());
-                let outside = (container.side_and_lid
-                    && (rho2 > (container.radius + margin).powi(2)
-                        || pc[2] > container.height + margin))
-                    || (container.has_floor && pc[2] < container.floor_at(rho2.sqrt()) - margin);
-                for (k, face) in faces.iter().enumerate() {
-                    match face.hit(pc, ri) {
-                        Some((n, delta)) => {
-                            let g = Geometry {
-                                n,
-                                delta,
-                                r_eff: ri,
-                                m_eff: mi,
-                            };
-                            let cf =
-                                contact::evaluate(&wall_law, &g, vr, wr, &mut wh[k], dt, update);
-                            fi = add(fi, cf.force);
-                            ti = add(ti, contact::torque(n, cf.tangential, ri - lever_c * delta));
-                            wall_max = wall_max.max(delta);
-                        }
-                        None => wh[k] = [0.0; 3],
+            }
+            let (ri, mi) = (radius[i], mass[i]);
+            let pc = [x[i][0], x[i][1], x[i][2] - zw];
+            let vr = sub(v[i], vw);
+            let wr = scale(omega[i], ri);
+            let mut wall_max = dmax;
+            let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
+            let finite = x[i].iter().chain(v[i].iter()).all(|a| a.is_finite());
+            let outside = (container.side_and_lid
+                && (rho2 > (container.radius + margin).powi(2)
+                    || pc[2] > container.height + margin))
+                || (container.has_floor && pc[2] < container.floor_at(rho2.sqrt()) - margin);
+            for (k, face) in faces.iter().enumerate() {
+                match face.hit(pc, ri) {
+                    Some((n, delta)) => {
+                        let g = Geometry {
+                            n,
+                            delta,
+                            r_eff: ri,
+                            m_eff: mi,
+                        };
+                        let cf = contact::evaluate(&wall_law, &g, vr, wr, &mut wh[k], dt, update);
+                        fi = add(fi, cf.force);
+                        ti = add(ti, contact::torque(n, cf.tangential, ri - lever_c * delta));
+                        wall_max = wall_max.max(delta);
                     }
+                    None => wh[k] = [0.0; 3],
                 }
-                let mut btz = 0.0;
-                if let Some((b, bp)) = blade {
-                    match blade::hit(&bp, b.theta, zw, x[i], ri) {
-                        Some((q, n, delta)) => {
-                            let vb = add(vw, cross([0.0, 0.0, b.omega], [q[0], q[1], 0.0]));
-                            let g = Geometry {
-                                n,
-                                delta,
-                                r_eff: ri,
-                                m_eff: mi,
-                            };
-                            let cf =
-                                contact::evaluate(&wall_law, &g, sub(v[i], vb), wr, bh, dt, update);
-                            fi = add(fi, cf.force);
-                            // lever R - delta: the contact point q on the rigid blade, where the
-                            // reaction acts, so L_z of grains + blade is conserved exactly
-                            ti = add(ti, contact::torque(n, cf.tangential, ri - delta));
-                            btz = -(q[0] * cf.force[1] - q[1] * cf.force[0]);
-                            wall_max = wall_max.max(delta);
-                        }
-                        None => *bh = [0.0; 3],
+            }
+            let mut btz = 0.0;
+            if let Some((b, bp)) = blade {
+                match blade::hit(&bp, b.theta, zw, x[i], ri) {
+                    Some((q, n, delta)) => {
+                        let vb = add(vw, cross([0.0, 0.0, b.omega], [q[0], q[1], 0.0]));
+                        let g = Geometry {
+                            n,
+                            delta,
+                            r_eff: ri,
+                            m_eff: mi,
+                        };
+                        let cf =
+                            contact::evaluate(&wall_law, &g, sub(v[i], vb), wr, bh, dt, update);
+                        fi = add(fi, cf.force);
+                        // lever R - delta: the contact point q on the rigid blade, where the
+                        // reaction acts, so L_z of grains + blade is conserved exactly
+                        ti = add(ti, contact::torque(n, cf.tangential, ri - delta));
+                        btz = -(q[0] * cf.force[1] - q[1] * cf.force[0]);
+                        wall_max = wall_max.max(delta);
                     }
+                    None => *bh = [0.0; 3],
                 }
-                fi[2] += mi * geff;
-                *f = fi;
-                *tq = ti;
-                *scratch = (wall_max, btz, !finite || outside);
-            });
+            }
+            fi[2] += mi * geff;
+            *f = fi;
+            *tq = ti;
+            *scratch = (wall_max, btz, !finite || outside);
+        };
+        if rayon::current_num_threads() > 1 {
+            (
+                forces.par_iter_mut(),
+                torques.par_iter_mut(),
+                self.wall_hist.par_chunks_mut(MAX_FACES),
+                self.blade_hist.par_iter_mut(),
+                self.grain_scratch.par_iter_mut(),
+            )
+                .into_par_iter()
+                .enumerate()
+                .with_min_len(256)
+                .for_each(body);
+        } else {
+            forces
+                .iter_mut()
+                .zip(torques.iter_mut())
+                .zip(self.wall_hist.chunks_mut(MAX_FACES))
+                .zip(self.blade_hist.iter_mut())
+                .zip(self.grain_scratch.iter_mut())
+                .enumerate()
+                .for_each(|(i, ((((f, tq), wh), bh), sc))| body((i, (f, tq, wh, bh, sc))));
+        }
         if let Some(b) = self.blade.as_mut() {
             b.torque = self.grain_scratch.iter().map(|s| s.1).sum();
         }
@@ -347,6 +364,51 @@ impl Simulation {
             position: x,
             reason,
         })
+    }
+
+    /// Sort the grains by the cell (z, y, x order, cells of the pair-list size) they are in,
+    /// keeping their ids, and carry every per-grain array and the pair histories over. Pairs
+    /// whose orientation flips (new i > new j) get their history negated, which is exact: the
+    /// contact law is odd under exchanging the two grains.
+    fn reorder(&mut self) {
+        let n = self.state.len();
+        if n < 2 {
+            return;
+        }
+        let perm = self.nbr.cell_order(&self.state.x);
+        // perm[new] = old
+        let s = &mut self.state;
+        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32], buf: &mut Vec<T>) {
+            buf.clear();
+            buf.extend(perm.iter().map(|&o| v[o as usize]));
+            std::mem::swap(v, buf);
+        }
+        let mut b3: Vec<V3> = Vec::with_capacity(n);
+        apply(&mut s.x, &perm, &mut b3);
+        apply(&mut s.v, &perm, &mut b3);
+        apply(&mut s.omega, &perm, &mut b3);
+        apply(&mut s.f, &perm, &mut b3);
+        apply(&mut s.torque, &perm, &mut b3);
+        apply(&mut self.blade_hist, &perm, &mut b3);
+        let mut b1: Vec<f64> = Vec::with_capacity(n);
+        apply(&mut s.radius, &perm, &mut b1);
+        apply(&mut s.mass, &perm, &mut b1);
+        let mut bid: Vec<u64> = Vec::with_capacity(n);
+        apply(&mut s.id, &perm, &mut bid);
+        let wh: Vec<V3> = perm
+            .iter()
+            .flat_map(|&o| {
+                self.wall_hist[o as usize * MAX_FACES..(o as usize + 1) * MAX_FACES]
+                    .iter()
+                    .copied()
+            })
+            .collect();
+        self.wall_hist = wh;
+        let mut inv = vec![0u32; n];
+        for (new, &old) in perm.iter().enumerate() {
+            inv[old as usize] = new as u32;
+        }
+        self.nbr.renumber(&inv);
     }
 
     /// Total angular momentum about the origin: sum m r x v + I w [kg m^2/s].

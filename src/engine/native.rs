@@ -111,6 +111,7 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
         blade,
         skin: 0.1 * g.diameter,
         threads: cfg.run.mpi_ranks.max(1) as usize,
+        reorder: true,
         guards: Guards {
             max_overlap_fraction: 0.1,
             escape_margin: g.diameter,

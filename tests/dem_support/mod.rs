@@ -20,6 +20,7 @@ pub fn params(dt: f64, mu: f64, damping: Damping, container: Container, drive: D
         blade: None,
         skin: 4e-4,
         threads: 1,
+        reorder: false,
         guards: Guards {
             max_overlap_fraction: 0.2,
             escape_margin: 0.01,
