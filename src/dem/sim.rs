@@ -29,6 +29,16 @@ pub enum DemError {
     Setup(String),
 }
 
+/// Mutable per-grain slots of the force pass: force, torque, wall histories, blade history,
+/// scratch (largest overlap, blade torque, guard flag).
+type GrainSlots<'a> = (
+    &'a mut V3,
+    &'a mut V3,
+    &'a mut [V3],
+    &'a mut V3,
+    &'a mut (f64, f64, bool),
+);
+
 /// Force output of one pair slot.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PairOut {
@@ -235,10 +245,7 @@ impl Simulation {
             ..
         } = &mut self.state;
         let (x, v, omega, radius, mass) = (&*x, &*v, &*omega, &*radius, &*mass);
-        let body = |(i, (f, tq, wh, bh, scratch)): (
-            usize,
-            (&mut V3, &mut V3, &mut [V3], &mut V3, &mut (f64, f64, bool)),
-        )| {
+        let body = |(i, (f, tq, wh, bh, scratch)): (usize, GrainSlots<'_>)| {
             let mut fi = [0.0; 3];
             let mut ti = [0.0; 3];
             let mut dmax: f64 = 0.0;
