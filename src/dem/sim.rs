@@ -44,8 +44,8 @@ type GrainSlots<'a> = (
 pub struct PairOut {
     /// Force on i (j gets -f).
     pub f: V3,
-    pub ti: V3,
-    pub tj: V3,
+    /// Torques on i and on j.
+    pub t: [V3; 2],
     /// Overlap (0 when not touching).
     pub delta: f64,
 }
@@ -215,8 +215,10 @@ impl Simulation {
                 let cf = contact::evaluate(&law, &g, vr, wr, xi, dt, update);
                 *out = PairOut {
                     f: cf.force,
-                    ti: contact::torque(n, cf.tangential, ri - 0.5 * delta),
-                    tj: contact::torque(n, cf.tangential, rj - 0.5 * delta),
+                    t: [
+                        contact::torque(n, cf.tangential, ri - 0.5 * delta),
+                        contact::torque(n, cf.tangential, rj - 0.5 * delta),
+                    ],
                     delta,
                 };
             });
@@ -230,6 +232,7 @@ impl Simulation {
         let faces = &self.faces;
         let container = p.container;
         let margin = p.guards.escape_margin;
+        let floor_top = container.floor_top();
         let pair_out = &self.pair_out;
         let csr_start = &self.nbr.csr_start;
         let csr = &self.nbr.csr;
@@ -252,13 +255,10 @@ impl Simulation {
             for &e in &csr[csr_start[i] as usize..csr_start[i + 1] as usize] {
                 let o = &pair_out[(e >> 1) as usize];
                 dmax = dmax.max(o.delta);
-                if e & 1 == 0 {
-                    fi = add(fi, o.f);
-                    ti = add(ti, o.ti);
-                } else {
-                    fi = sub(fi, o.f);
-                    ti = add(ti, o.tj);
-                }
+                // branch-free: j gets -f (x + (-1) y == x - y exactly) and its own torque
+                let side = (e & 1) as usize;
+                fi = add(fi, scale(o.f, 1.0 - 2.0 * side as f64));
+                ti = add(ti, o.t[side]);
             }
             let (ri, mi) = (radius[i], mass[i]);
             let pc = [x[i][0], x[i][1], x[i][2] - zw];
@@ -270,7 +270,9 @@ impl Simulation {
             let outside = (container.side_and_lid
                 && (rho2 > (container.radius + margin).powi(2)
                     || pc[2] > container.height + margin))
-                || (container.has_floor && pc[2] < container.floor_at(rho2.sqrt()) - margin);
+                || (container.has_floor
+                    && pc[2] < floor_top - margin
+                    && pc[2] < container.floor_at(rho2.sqrt()) - margin);
             for (k, face) in faces.iter().enumerate() {
                 match face.hit(pc, ri) {
                     Some((n, delta)) => {
