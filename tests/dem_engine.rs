@@ -96,7 +96,10 @@ fn same_seed_same_bits_and_threads_do_not_matter() {
 #[test]
 fn resumed_run_equals_uninterrupted_run() {
     let dir = tempfile::tempdir().expect("tmp");
-    let w = workflow(dir.path(), &format!("{RUN}restart_interval = 0.003"));
+    let w = workflow(
+        dir.path(),
+        &format!("{RUN}restart_interval = 0.003\ndump_interval = 0.001"),
+    );
     let p = point(&w);
     let tag = native::checkpoint_tag(&p);
     let full_dir = dir.path().join("full");
@@ -105,6 +108,8 @@ fn resumed_run_equals_uninterrupted_run() {
     // the run left checkpoints behind (the last at 0.012 s); resuming from it must reproduce
     // the end state and every sample bit for bit
     assert!(full_dir.join(native::CHECKPOINT_FILE).exists());
+    let dump_full = std::fs::read_to_string(full_dir.join(native::DUMP_FILE)).expect("dump");
+    assert_eq!(dump_full.matches("ITEM: TIMESTEP").count(), 4);
     let (resumed, res_sim) = native::run_point(
         &p,
         &full_dir,
@@ -116,6 +121,9 @@ fn resumed_run_equals_uninterrupted_run() {
     )
     .expect("resumed run");
     assert_eq!(full, resumed);
+    // the dump was cut back to the checkpoint and continued: the same file
+    let dump_resumed = std::fs::read_to_string(full_dir.join(native::DUMP_FILE)).expect("dump");
+    assert_eq!(dump_full, dump_resumed);
     assert_eq!(full_sim.state, res_sim.state);
     assert_eq!(full_sim.nbr.hist, res_sim.nbr.hist);
     // and the checkpoint refuses another configuration

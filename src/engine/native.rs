@@ -245,6 +245,8 @@ pub fn run_point(
     let dump_path = dir.join(DUMP_FILE);
     let mut samples = Samples::default();
     let mut dump_len = 0u64;
+    // the snapshot of the checkpoint's own step is already in the (cut back) dump file
+    let mut skip_dump_at = None;
     if opts.resume && ck_path.exists() {
         let extra = dem::checkpoint::load(&ck_path, &mut sim, tag).map_err(anyhow::Error::msg)?;
         let [o, oi, b, z, dl] = <[Vec<f64>; 5]>::try_from(extra)
@@ -256,6 +258,7 @@ pub fn run_point(
             z_wall: z,
         };
         dump_len = dl.first().copied().unwrap_or(0.0) as u64;
+        skip_dump_at = Some(sim.step);
     }
     let mut dump = match sched.dump_every {
         Some(_) => {
@@ -297,7 +300,10 @@ pub fn run_point(
         {
             samples.take(&sim);
         }
-        if let (Some(w), true) = (dump.as_mut(), on_step(step, sched.dump_every)) {
+        if let (Some(w), true) = (
+            dump.as_mut(),
+            on_step(step, sched.dump_every) && skip_dump_at != Some(step),
+        ) {
             let zw = sim.params.drive.wall_z(sim.time());
             dem::dump::write_snapshot(w, step, &sim.state, dump_bounds(&sim.params, zw))
                 .with_context(|| format!("writing {}", dump_path.display()))?;
