@@ -1,0 +1,107 @@
+//! Guard rails: a run stops with the step, the grain id and its position when an overlap
+//! exceeds the allowed fraction of the diameter, a value turns non-finite, or a grain leaves
+//! the container.
+
+mod dem_support;
+use dem_support::*;
+use shaker::dem::contact::damping::Damping;
+use shaker::dem::{Container, DemError, Drive, Floor};
+
+#[test]
+fn excessive_overlap_stops_the_run() {
+    // 10 m/s head-on on soft grains: the overlap passes 20 % of d (the helper's limit)
+    let p = params(
+        1e-7,
+        0.3,
+        Damping::restitution(0.9),
+        Container::none(),
+        Drive::gravity(0.0),
+    );
+    let mut s = sim(
+        p,
+        &[
+            ([0.0; 3], [10.0, 0.0, 0.0], [0.0; 3]),
+            ([2.0 * R + 1e-6, 0.0, 0.0], [-10.0, 0.0, 0.0], [0.0; 3]),
+        ],
+    );
+    let err = s.run(100_000).unwrap_err();
+    match &err {
+        DemError::Guard {
+            step,
+            grain,
+            reason,
+            ..
+        } => {
+            assert!(*step > 0 && *step < 100_000);
+            assert!(*grain == 1 || *grain == 2);
+            assert!(reason.contains("overlap"), "{reason}");
+        }
+        other => panic!("{other}"),
+    }
+    let msg = err.to_string();
+    assert!(msg.contains("step") && msg.contains("grain"), "{msg}");
+}
+
+#[test]
+fn grain_leaving_the_container_stops_the_run() {
+    let c = Container {
+        radius: 0.01,
+        height: 0.03,
+        floor: Floor::Flat,
+        side_and_lid: true,
+        has_floor: true,
+    };
+    let p = params(
+        1e-6,
+        0.3,
+        Damping::restitution(0.9),
+        c,
+        Drive::gravity(9.81),
+    );
+    // a grain placed beyond the side wall (escape margin 1 cm in the helper) drifting out
+    let mut s = sim(
+        p,
+        &[
+            ([0.0, 0.0, 0.01], [0.0; 3], [0.0; 3]),
+            ([0.0205, 0.0, 0.01], [1.0, 0.0, 0.0], [0.0; 3]),
+        ],
+    );
+    let err = s.run(10_000).unwrap_err();
+    match err {
+        DemError::Guard {
+            grain,
+            reason,
+            position,
+            ..
+        } => {
+            assert_eq!(grain, 2);
+            assert!(reason.contains("left the container"), "{reason}");
+            assert!(position[0] > 0.02);
+        }
+        other => panic!("{other}"),
+    }
+}
+
+#[test]
+fn non_finite_state_stops_the_run() {
+    let p = params(
+        1e-6,
+        0.3,
+        Damping::restitution(0.9),
+        Container::floor_only(),
+        Drive::gravity(9.81),
+    );
+    let mut s = sim(p, &[([0.0, 0.0, 0.01], [f64::NAN, 0.0, 0.0], [0.0; 3])]);
+    match s.advance().unwrap_err() {
+        DemError::Guard {
+            step,
+            grain,
+            reason,
+            ..
+        } => {
+            assert_eq!((step, grain), (1, 1));
+            assert!(reason.contains("non-finite"), "{reason}");
+        }
+        other => panic!("{other}"),
+    }
+}
