@@ -9,14 +9,15 @@ use shaker::dem::{Container, DemError, Drive, Floor};
 
 #[test]
 fn excessive_overlap_stops_the_run() {
-    // 10 m/s head-on on soft grains: the overlap passes 20 % of d (the helper's limit)
-    let p = params(
+    // 20 m/s head-on on soft grains: the peak overlap would be 7 % of d, above a 5 % limit
+    let mut p = params(
         1e-7,
         0.3,
         Damping::restitution(0.9),
         Container::none(),
         Drive::gravity(0.0),
     );
+    p.guards.max_overlap_fraction = 0.05;
     let mut s = sim(
         p,
         &[
