@@ -53,6 +53,9 @@ pub struct DemArgs {
     /// Workflow whose first point configures the native run (default: built-in reference).
     #[arg(long)]
     pub workflow: Option<PathBuf>,
+    /// Grain counts to run (each needs its data file `data_N<N>_shaken` unless `--data`).
+    #[arg(long, value_delimiter = ',')]
+    pub n_grains: Vec<u64>,
 }
 
 /// One benchmark case.
@@ -334,6 +337,29 @@ fn dem(a: DemArgs) -> anyhow::Result<()> {
         Some(w) => config::load(w)?.points()?.remove(0),
         None => reference_point(),
     };
+    let sizes = if a.n_grains.is_empty() {
+        vec![point.config.run.n_grains]
+    } else {
+        a.n_grains.clone()
+    };
+    let mut cases = Vec::new();
+    for n in sizes {
+        let mut p = point.clone();
+        p.config.run.n_grains = n;
+        cases.extend(dem_cases(&a, &p)?);
+    }
+    if a.json {
+        for c in &cases {
+            println!("{}", serde_json::to_string(c)?);
+        }
+    } else {
+        print_table(&cases);
+    }
+    Ok(())
+}
+
+fn dem_cases(a: &DemArgs, point: &Point) -> anyhow::Result<Vec<Case>> {
+    let point = point.clone();
     let n = point.config.run.n_grains as usize;
     let data = a
         .data
@@ -390,47 +416,44 @@ fn dem(a: DemArgs) -> anyhow::Result<()> {
             native_profile: prof,
         });
     }
-    if a.json {
-        for c in &cases {
-            println!("{}", serde_json::to_string(c)?);
-        }
-    } else {
+    Ok(cases)
+}
+
+fn print_table(cases: &[Case]) {
+    println!(
+        "{:>7} {:>5} {:>12} {:>14} {:>12} {:>10} {:>12} {:>8}",
+        "N",
+        "cores",
+        "native st/s",
+        "particle-st/s",
+        "sim s/wall h",
+        "RSS MB",
+        "lammps st/s",
+        "ratio"
+    );
+    for c in cases {
         println!(
-            "{:>7} {:>5} {:>12} {:>14} {:>12} {:>10} {:>12} {:>8}",
-            "N",
-            "cores",
-            "native st/s",
-            "particle-st/s",
-            "sim s/wall h",
-            "RSS MB",
-            "lammps st/s",
-            "ratio"
+            "{:>7} {:>5} {:>12.0} {:>14.3e} {:>12.2} {:>10.1} {:>12} {:>8}",
+            c.n_grains,
+            c.cores,
+            c.native_steps_per_s,
+            c.native_particle_steps_per_s,
+            c.native_sim_seconds_per_wall_hour,
+            c.native_peak_rss_mb,
+            c.lammps_steps_per_s
+                .map_or("-".into(), |v| format!("{v:.0}")),
+            c.ratio.map_or("-".into(), |v| format!("{v:.2}"))
         );
-        for c in &cases {
-            println!(
-                "{:>7} {:>5} {:>12.0} {:>14.3e} {:>12.2} {:>10.1} {:>12} {:>8}",
-                c.n_grains,
-                c.cores,
-                c.native_steps_per_s,
-                c.native_particle_steps_per_s,
-                c.native_sim_seconds_per_wall_hour,
-                c.native_peak_rss_mb,
-                c.lammps_steps_per_s
-                    .map_or("-".into(), |v| format!("{v:.0}")),
-                c.ratio.map_or("-".into(), |v| format!("{v:.2}"))
-            );
-            println!(
-                "        per CPU-second: native {:.0}, lammps {}, ratio {}",
-                c.native_steps_per_cpu_s,
-                c.lammps_steps_per_cpu_s
-                    .map_or("-".into(), |v| format!("{v:.0}")),
-                c.cpu_ratio.map_or("-".into(), |v| format!("{v:.2}"))
-            );
-            println!(
-                "        native profile ({} cores): {}",
-                c.cores, c.native_profile
-            );
-        }
+        println!(
+            "        per CPU-second: native {:.0}, lammps {}, ratio {}",
+            c.native_steps_per_cpu_s,
+            c.lammps_steps_per_cpu_s
+                .map_or("-".into(), |v| format!("{v:.0}")),
+            c.cpu_ratio.map_or("-".into(), |v| format!("{v:.2}"))
+        );
+        println!(
+            "        native profile ({} cores): {}",
+            c.cores, c.native_profile
+        );
     }
-    Ok(())
 }
