@@ -389,7 +389,7 @@ fn dem_cases(a: &DemArgs, point: &Point) -> anyhow::Result<Vec<Case>> {
             let (mut v, mut vc) = (Vec::new(), Vec::new());
             let mut mem = None;
             for _ in 0..a.repeat.max(1) {
-                let (s, c, m) = lammps_case(&a, &data, &point, cores)?;
+                let (s, c, m) = lammps_case(a, &data, &point, cores)?;
                 v.push(s);
                 vc.push(c);
                 mem = m;
