@@ -6,9 +6,9 @@
 //!   outside it can touch in between.
 //! - On a rebuild the history of each pair that is in both lists is carried over by merging
 //!   the two sorted lists; new pairs start at zero.
-//! - `csr_start`/`csr` list, per grain, the pairs it belongs to (entry = 2 k + 0 when it is
-//!   the pair's i, 2 k + 1 when its j), in pair order: the force reduction sums them in this
-//!   fixed order, so results do not depend on the number of threads.
+//! - A grain's pairs as i are contiguous (`seg_start`); `csr_start`/`csr` list the pairs in
+//!   which it is j, in pair order. The force reduction sums the i-side slots, then the j-side
+//!   ones, in this fixed order, so results do not depend on the number of threads.
 //!
 //! All buffers are kept between builds (no allocation once they have grown).
 
@@ -29,6 +29,9 @@ pub struct Neighbor {
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
     cell_of: Vec<u32>,
+    /// Pairs whose i is grain g: `seg_start[g]..seg_start[g + 1]`.
+    pub seg_start: Vec<u32>,
+    /// Pairs whose j is grain g: `csr[csr_start[g]..csr_start[g + 1]]`, in pair order.
     pub csr_start: Vec<u32>,
     pub csr: Vec<u32>,
     /// Number of builds so far.
@@ -234,26 +237,28 @@ impl Neighbor {
     }
 
     fn build_csr(&mut self, n: usize) {
+        // pairs are sorted by i: grain g's own pairs are seg_start[g]..seg_start[g+1]
+        self.seg_start.clear();
+        self.seg_start.resize(n + 1, 0);
         self.csr_start.clear();
         self.csr_start.resize(n + 1, 0);
         for p in &self.pairs {
-            self.csr_start[p[0] as usize + 1] += 1;
+            self.seg_start[p[0] as usize + 1] += 1;
             self.csr_start[p[1] as usize + 1] += 1;
         }
         for i in 0..n {
+            self.seg_start[i + 1] += self.seg_start[i];
             self.csr_start[i + 1] += self.csr_start[i];
         }
         self.csr.clear();
-        self.csr.resize(2 * self.pairs.len(), 0);
-        // cursor in cell_items' place: reuse cell_of as per-grain fill counter
+        self.csr.resize(self.pairs.len(), 0);
+        // reuse cell_of as the per-grain fill cursor
         self.cell_of.clear();
         self.cell_of.extend_from_slice(&self.csr_start[..n]);
         for (k, p) in self.pairs.iter().enumerate() {
-            for (side, &g) in p.iter().enumerate() {
-                let slot = &mut self.cell_of[g as usize];
-                self.csr[*slot as usize] = 2 * k as u32 + side as u32;
-                *slot += 1;
-            }
+            let slot = &mut self.cell_of[p[1] as usize];
+            self.csr[*slot as usize] = k as u32;
+            *slot += 1;
         }
     }
 }

@@ -235,6 +235,7 @@ impl Simulation {
         let floor_top = container.floor_top();
         let pair_out = &self.pair_out;
         let csr_start = &self.nbr.csr_start;
+        let seg_start = &self.nbr.seg_start;
         let csr = &self.nbr.csr;
         let blade = self.blade.map(|b| (b, p.blade.expect("blade params")));
         let State {
@@ -252,13 +253,17 @@ impl Simulation {
             let mut fi = [0.0; 3];
             let mut ti = [0.0; 3];
             let mut dmax: f64 = 0.0;
-            for &e in &csr[csr_start[i] as usize..csr_start[i + 1] as usize] {
-                let o = &pair_out[(e >> 1) as usize];
+            // own pairs (contiguous, i side), then those where this grain is j
+            for o in &pair_out[seg_start[i] as usize..seg_start[i + 1] as usize] {
                 dmax = dmax.max(o.delta);
-                // branch-free: j gets -f (x + (-1) y == x - y exactly) and its own torque
-                let side = (e & 1) as usize;
-                fi = add(fi, scale(o.f, 1.0 - 2.0 * side as f64));
-                ti = add(ti, o.t[side]);
+                fi = add(fi, o.f);
+                ti = add(ti, o.t[0]);
+            }
+            for &k in &csr[csr_start[i] as usize..csr_start[i + 1] as usize] {
+                let o = &pair_out[k as usize];
+                dmax = dmax.max(o.delta);
+                fi = sub(fi, o.f);
+                ti = add(ti, o.t[1]);
             }
             let (ri, mi) = (radius[i], mass[i]);
             let pc = [x[i][0], x[i][1], x[i][2] - zw];
