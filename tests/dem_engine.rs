@@ -96,7 +96,10 @@ fn same_seed_same_bits_and_threads_do_not_matter() {
 #[test]
 fn resumed_run_equals_uninterrupted_run() {
     let dir = tempfile::tempdir().expect("tmp");
-    let w = workflow(dir.path(), &format!("{RUN}restart_interval = 0.003"));
+    let w = workflow(
+        dir.path(),
+        &format!("{RUN}restart_interval = 0.003\ndump_interval = 0.001"),
+    );
     let p = point(&w);
     let tag = native::checkpoint_tag(&p);
     let full_dir = dir.path().join("full");
@@ -105,6 +108,8 @@ fn resumed_run_equals_uninterrupted_run() {
     // the run left checkpoints behind (the last at 0.012 s); resuming from it must reproduce
     // the end state and every sample bit for bit
     assert!(full_dir.join(native::CHECKPOINT_FILE).exists());
+    let dump_full = std::fs::read_to_string(full_dir.join(native::DUMP_FILE)).expect("dump");
+    assert_eq!(dump_full.matches("ITEM: TIMESTEP").count(), 4);
     let (resumed, res_sim) = native::run_point(
         &p,
         &full_dir,
@@ -116,6 +121,9 @@ fn resumed_run_equals_uninterrupted_run() {
     )
     .expect("resumed run");
     assert_eq!(full, resumed);
+    // the dump was cut back to the checkpoint and continued: the same file
+    let dump_resumed = std::fs::read_to_string(full_dir.join(native::DUMP_FILE)).expect("dump");
+    assert_eq!(dump_full, dump_resumed);
     assert_eq!(full_sim.state, res_sim.state);
     assert_eq!(full_sim.nbr.hist, res_sim.nbr.hist);
     // and the checkpoint refuses another configuration
@@ -154,4 +162,36 @@ fn interrupted_library_run_resumes_bit_for_bit() {
     std::fs::write(&ck, bytes).expect("write");
     let err = checkpoint::load(&ck, &mut b, "x").unwrap_err();
     assert!(err.contains("ck.dem") && err.contains("checksum"), "{err}");
+}
+
+#[test]
+fn reordering_grains_changes_storage_not_physics() {
+    // same bed with and without the cell-order re-sort: over a short stretch (before chaos
+    // amplifies rounding differences) every grain, found by id, is where it should be
+    let dir = tempfile::tempdir().expect("tmp");
+    let w = workflow(dir.path(), RUN);
+    let p = point(&w);
+    let params = native::dem_params(&p).expect("params");
+    let state = native::initial_state(&p, &params).expect("state");
+    let mut a = Simulation::new(params.clone(), state.clone(), 0.0).expect("a");
+    let mut plain = params;
+    plain.reorder = false;
+    let mut b = Simulation::new(plain, state, 0.0).expect("b");
+    a.run(6_000).expect("a");
+    b.run(6_000).expect("b");
+    assert!(a.nbr.builds > 2, "no rebuild happened");
+    assert_ne!(a.state.id, b.state.id, "the grains were not reordered");
+    for (ia, &id) in a.state.id.iter().enumerate() {
+        let ib = b.state.id.iter().position(|&x| x == id).expect("id");
+        for k in 0..3 {
+            assert!(
+                (a.state.x[ia][k] - b.state.x[ib][k]).abs() < 1e-12,
+                "grain {id}"
+            );
+            assert!(
+                (a.state.v[ia][k] - b.state.v[ib][k]).abs() < 1e-9,
+                "grain {id}"
+            );
+        }
+    }
 }
