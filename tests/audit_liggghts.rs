@@ -8,7 +8,7 @@ fn liggghts_passes_every_check() {
     let t = Target::parse("liggghts").unwrap();
     let dir = Workdir::new(None).unwrap();
     let c = audit::run(&t, &dir.path).expect("the audit runs on liggghts");
-    assert_eq!(c.len(), 4);
+    assert_eq!(c.len(), 5);
     for x in &c {
         assert!(x.pass, "{x:?}");
     }

@@ -33,6 +33,9 @@ fn patched_build_is_cached_registered_and_passes_the_audit() {
         "`lammps = \"patched\"` resolves to the build"
     );
 
+    assert!(patched::is_patched(&b.binary));
+    assert!(!patched::is_patched(std::path::Path::new("/usr/bin/lmp")));
+
     let dir = Workdir::new(None).unwrap();
     let c = audit::run(&Target::Lammps(b.binary.clone()), &dir.path).expect("audit");
     assert_eq!(c.len(), 9);

@@ -267,33 +267,31 @@ pub fn slide_deck(m: &Material) -> Deck {
     d
 }
 
-/// The sliding-impact check: spin after the impact against the contact-point lever arm.
-pub(crate) fn slide_check(t: &super::thermo::Thermo, m: &Material) -> Result<Check> {
-    let soft_e_star = expect::effective_modulus(SLIDE_E, m.poisson);
-    let c = expect::contact_integrals(
-        NormalModel::HertzTsuji {
-            e_star: soft_e_star,
-            r_eff: m.radius(),
-            e_in: m.restitution,
-        },
-        m.mass(),
-        SLIDE_VN,
-    );
+/// The sliding-impact check: the spin `spin` after the impact (sphere centre at `z_end` at the
+/// end) against (mu / I) int (R - delta/2) |F_n| dt of the normal contact ODE `model`
+/// (built for E = [`SLIDE_E`] and the wall's R* = R, m* = m).
+pub(crate) fn slide_check(spin: f64, z_end: f64, m: &Material, model: NormalModel) -> Check {
+    let c = expect::contact_integrals(model, m.mass(), SLIDE_VN);
     let want = expect::sliding_spin(&c, SLIDE_MU, m.mass(), m.radius(), true);
     let at_r = expect::sliding_spin(&c, SLIDE_MU, m.mass(), m.radius(), false);
-    let wy = t.series("v_wy")?;
-    let z = t.series("v_z1")?;
-    let n = wy.len();
-    let mut ch = Check::new("wall/torque-lever-arm", wy[n - 1], want, 2e-3 * want, "rad/s")
+    // tolerance 0.5 %: the lever-arm effect here is 2.2 % (delta/2 against R); engines with a
+    // tangential spring (Mindlin / LIGGGHTS history) start each contact with a short stick
+    // phase and differ from the full-sliding integral by up to 0.2 %
+    let mut ch = Check::new("wall/torque-lever-arm", spin, want, 5e-3 * want, "rad/s")
         .meaning(MEANING_WALL_LEVER)
         .detail(format!(
             "spin after a sliding impact (mu = {SLIDE_MU}, E = {SLIDE_E:e}); lever R would give {at_r:.5} rad/s"
         ));
-    if z[n - 1] <= m.radius() {
+    if z_end <= m.radius() {
         ch.pass = false;
         ch.detail = "the sphere did not leave the wall within the deck".into();
     }
-    Ok(ch)
+    ch
+}
+
+/// E* of the sliding impact's soft material.
+pub(crate) fn slide_e_star(m: &Material) -> f64 {
+    expect::effective_modulus(SLIDE_E, m.poisson)
 }
 
 /// Angular momentum check of one style from its thermo block.
@@ -424,7 +422,17 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
 
     // friction torque lever arm at a wall
     let t = run_deck(bin, dir, "wall_slide", &slide_deck(m))?;
-    out.push(slide_check(&t, m)?);
+    let (wy, z) = (t.series("v_wy")?, t.series("v_z1")?);
+    out.push(slide_check(
+        wy[wy.len() - 1],
+        z[z.len() - 1],
+        m,
+        NormalModel::HertzTsuji {
+            e_star: slide_e_star(m),
+            r_eff: m.radius(),
+            e_in: m.restitution,
+        },
+    ));
 
     // moving region wall: belt
     let t = run_deck(

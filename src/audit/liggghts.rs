@@ -4,7 +4,10 @@
 
 use super::deck::{num, run_deck, Deck};
 use super::expect::{self, NormalModel};
-use super::lammps::{angmom_check, measured_restitution, BELT_V, WALL_E};
+use super::lammps::{
+    angmom_check, measured_restitution, slide_check, slide_e_star, BELT_V, SLIDE_E, SLIDE_MU,
+    SLIDE_VN, SLIDE_VT, WALL_E,
+};
 use super::{
     Check, Material, Oblique, MEANING_MOVING_WALL, MEANING_RESTITUTION, MEANING_WALL_MODULUS,
 };
@@ -219,6 +222,48 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
         .meaning(MEANING_WALL_MODULUS)
         .detail("Hertz with E* = E/(2(1-nu^2)) (primitive plane wall)"),
     );
+    // friction torque lever arm: sliding impact on a soft plane wall
+    let soft = Material {
+        young: SLIDE_E,
+        friction: SLIDE_MU,
+        ..*m
+    };
+    write(
+        dir,
+        "data_wall_slide",
+        &data_file(
+            &soft,
+            &[[0.0, 0.0, m.radius() + 1e-4]],
+            &[[SLIDE_VT, 0.0, -SLIDE_VN]],
+            &[[0.0; 3]],
+            [-0.01, -0.01, -0.01],
+            [0.01, 0.01, 0.05],
+        ),
+    )?;
+    let mut d = Deck::default();
+    header(&mut d, &soft, m.restitution, "data_wall_slide");
+    d.line("fix w all wall/gran model hertz tangential history primitive type 1 zplane 0.0")
+        .line("compute wy all property/atom omegay")
+        .line("variable wy equal c_wy[1]")
+        .line("variable z1 equal z[1]")
+        .line("timestep 2e-7")
+        .line("thermo_style custom step v_wy v_z1")
+        .line("thermo_modify format float %.17g norm no")
+        .line("thermo 100")
+        .line("run 6000");
+    let t = run_deck(bin, dir, "wall_slide", &d)?;
+    let (wy, z) = (t.series("v_wy")?, t.series("v_z1")?);
+    out.push(slide_check(
+        wy[wy.len() - 1],
+        z[z.len() - 1],
+        m,
+        NormalModel::HertzLiggghts {
+            e_star: slide_e_star(m),
+            r_eff: m.radius(),
+            e_in: m.restitution,
+        },
+    ));
+
     let t = wall("wall_moving", m.radius() - delta, true)?;
     let u = t.tail_mean("v_vx1", 0.67)?;
     let want = expect::belt_rolling_speed(BELT_V);

@@ -9,10 +9,10 @@
 //! eta v_wall (several weights here) and shifts the overlap by a multiple of itself.
 
 use super::expect::{self, NormalModel};
-use super::lammps::{SLIDE_E, SLIDE_MU, SLIDE_VN, SLIDE_VT, WALL_E};
+use super::lammps::{slide_check, slide_e_star, SLIDE_E, SLIDE_MU, SLIDE_VN, SLIDE_VT, WALL_E};
 use super::{
     angmom_change, Check, Material, Oblique, ANGMOM_TOL, MEANING_ANGMOM, MEANING_MOVING_WALL,
-    MEANING_RESTITUTION, MEANING_WALL_LEVER, MEANING_WALL_MODULUS,
+    MEANING_RESTITUTION, MEANING_WALL_MODULUS,
 };
 use crate::dem::contact::damping::Damping;
 use crate::dem::{ContactLaw, Container, Drive, Frame, Guards, Params, Simulation, State};
@@ -168,33 +168,16 @@ pub fn audit(m: &Material) -> Result<Vec<Check>> {
         &soft,
     )?;
     s.run(6000).context("native DEM run")?;
-    let c = expect::contact_integrals(
+    out.push(slide_check(
+        s.state.omega[0][1],
+        s.state.x[0][2],
+        m,
         NormalModel::HertzTsuji {
-            e_star: soft.e_star(),
+            e_star: slide_e_star(m),
             r_eff: m.radius(),
             e_in: m.restitution,
         },
-        mass,
-        SLIDE_VN,
-    );
-    let want = expect::sliding_spin(&c, SLIDE_MU, mass, m.radius(), true);
-    let at_r = expect::sliding_spin(&c, SLIDE_MU, mass, m.radius(), false);
-    let mut ch = Check::new(
-        "wall/torque-lever-arm",
-        s.state.omega[0][1],
-        want,
-        2e-3 * want,
-        "rad/s",
-    )
-    .meaning(MEANING_WALL_LEVER)
-    .detail(format!(
-        "spin after a sliding impact (mu = {SLIDE_MU}, E = {SLIDE_E:e}); lever R would give {at_r:.5} rad/s"
     ));
-    if s.state.x[0][2] <= m.radius() {
-        ch.pass = false;
-        ch.detail = "the sphere did not leave the wall".into();
-    }
-    out.push(ch);
 
     // moving floor (lab frame), Gamma = 0.5 at 50 Hz
     let w = 2.0 * std::f64::consts::PI * 50.0;

@@ -632,3 +632,20 @@ pub fn resolve_lammps_binary(name: &str) -> Result<PathBuf> {
     }
     Ok(PathBuf::from(name))
 }
+
+/// Whether `binary` is a patched build made by [`build`] (its build directory holds a
+/// `build-info.json` naming it). Deck generators use this to drop the stock-LAMMPS wall
+/// workaround: on a patched binary the wall takes E itself, not E / (1 + nu) (PITFALLS item 1),
+/// and the wall friction torque acts at R - delta/2.
+pub fn is_patched(binary: &Path) -> bool {
+    let Ok(bin) = binary.canonicalize() else {
+        return false;
+    };
+    let Some(bdir) = bin.parent().and_then(Path::parent) else {
+        return false;
+    };
+    matches!(
+        read_info(&bdir.join("build-info.json")),
+        Ok(Some(b)) if b.binary.canonicalize().is_ok_and(|p| p == bin)
+    )
+}
