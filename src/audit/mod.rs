@@ -124,6 +124,9 @@ impl Target {
 
     pub fn label(&self) -> String {
         match self {
+            Target::Lammps(p) if crate::engine::patched::is_patched(p) => {
+                format!("LAMMPS {} (patched build)", p.display())
+            }
             Target::Lammps(p) => format!("LAMMPS {}", p.display()),
             Target::Liggghts(p) => format!("LIGGGHTS {}", p.display()),
             Target::Native => "native DEM (crate::dem)".into(),

@@ -404,11 +404,62 @@ pub fn fetch_source(root: &Path) -> Result<PathBuf> {
     Ok(dsc)
 }
 
-/// Build (or find) the patched LAMMPS and register it.
+/// An exclusive build lock `<root>/build.lock` holding the owner's pid; a lock whose process
+/// is gone is stale and taken over. Released on drop.
+struct BuildLock(PathBuf);
+
+impl BuildLock {
+    fn acquire(root: &Path) -> Result<Self> {
+        let path = root.join("build.lock");
+        let mut waited = false;
+        loop {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    let _ = write!(f, "{}", std::process::id());
+                    return Ok(Self(path));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                    let alive = !pid.trim().is_empty()
+                        && Path::new(&format!("/proc/{}", pid.trim())).exists();
+                    if !alive {
+                        let _ = std::fs::remove_file(&path);
+                        continue;
+                    }
+                    if !waited {
+                        step(&format!(
+                            "waiting for the build of process {} ({})",
+                            pid.trim(),
+                            path.display()
+                        ));
+                        waited = true;
+                    }
+                    std::thread::sleep(std::time::Duration::from_secs(5));
+                }
+                Err(e) => return Err(e).with_context(|| path.display().to_string()),
+            }
+        }
+    }
+}
+
+impl Drop for BuildLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Build (or find) the patched LAMMPS and register it. Concurrent calls on one cache root
+/// wait for each other (`build.lock`); the second finds the first's build.
 pub fn build(opts: &BuildOptions) -> Result<BuiltEngine> {
     check_tools()?;
     let root = &opts.cache_root;
     std::fs::create_dir_all(root).with_context(|| root.display().to_string())?;
+    let _lock = BuildLock::acquire(root)?;
     let patch_files = list_patches(&opts.patches_dir)?;
     let mut patches = Vec::new();
     for p in &patch_files {
