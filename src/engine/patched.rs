@@ -554,6 +554,7 @@ pub fn build(opts: &BuildOptions) -> Result<BuiltEngine> {
     };
     write_json_atomic(&info_path, &b)?;
     register(root, &b)?;
+    prune_other_builds(root, &bdir);
     step(&format!(
         "built {} in {:.0} s",
         b.binary.display(),
@@ -626,6 +627,24 @@ fn compile(build: &Path, jobs: u32, log: &Path, progress: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Remove the build directories of other keys (older source or patches), about 400 MB each.
+fn prune_other_builds(root: &Path, keep: &Path) {
+    let Ok(rd) = std::fs::read_dir(root) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        let is_build = p
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.starts_with("lammps-"));
+        if is_build && p.is_dir() && p != keep {
+            step(&format!("removing the outdated build {}", p.display()));
+            let _ = std::fs::remove_dir_all(&p);
+        }
+    }
 }
 
 /// The percentage of a make progress line `[ 42%] Building ...`.
