@@ -3,7 +3,7 @@
 
 use shaker::engine::patched::{
     build_key, default_patches_dir, list_patches, make_percent, parse_deb822, parse_one_line,
-    pick_mirror, AptSource,
+    patch_body, pick_mirror, AptSource,
 };
 
 const DEB822: &str = "Types: deb
@@ -81,6 +81,11 @@ fn build_key_follows_source_patches_and_order() {
     let mut d2 = dsc.clone();
     d2.push(b'x');
     assert_ne!(k, build_key(&d2, &p), "a changed source");
+    // the header above the diff is documentation: editing it keeps the build
+    let mut p3 = p.clone();
+    p3[0].1 = b"Patch: explained again\n\n--- a\n+++ b\n".to_vec();
+    assert_eq!(k, build_key(&dsc, &p3), "header-only edit");
+    assert_eq!(patch_body(&p3[0].1), b"--- a\n+++ b\n");
     let two = vec![p[0].clone(), ("0002.patch".into(), b"x".to_vec())];
     let rev = vec![two[1].clone(), two[0].clone()];
     assert_ne!(build_key(&dsc, &two), build_key(&dsc, &rev), "patch order");

@@ -242,18 +242,32 @@ pub fn list_patches(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(v)
 }
 
-/// Build key: blake3 over the `.dsc`, each patch (name and bytes) and the CMake options,
-/// first 16 hex digits.
+/// The diff part of a patch file: from its first `--- ` line on (the header before it is
+/// documentation and does not change the build).
+pub fn patch_body(bytes: &[u8]) -> &[u8] {
+    let mut at = 0;
+    for line in bytes.split_inclusive(|b| *b == b'\n') {
+        if line.starts_with(b"--- ") {
+            return &bytes[at..];
+        }
+        at += line.len();
+    }
+    bytes
+}
+
+/// Build key: blake3 over the `.dsc`, each patch (name and diff body, see [`patch_body`]) and
+/// the CMake options, first 16 hex digits.
 pub fn build_key(dsc: &[u8], patches: &[(String, Vec<u8>)]) -> String {
     let mut h = blake3::Hasher::new();
-    h.update(b"shaker-patched-lammps-v1\0");
+    h.update(b"shaker-patched-lammps-v2\0");
     h.update(dsc);
     for (name, bytes) in patches {
+        let body = patch_body(bytes);
         h.update(b"\0patch\0");
         h.update(name.as_bytes());
         h.update(b"\0");
-        h.update(&(bytes.len() as u64).to_le_bytes());
-        h.update(bytes);
+        h.update(&(body.len() as u64).to_le_bytes());
+        h.update(body);
     }
     for o in CMAKE_OPTIONS {
         h.update(b"\0cmake\0");
