@@ -30,6 +30,8 @@ fn params(m: &Material, dt: f64, e: f64, container: Container, drive: Drive) -> 
         blade: None,
         skin: 0.1 * m.diameter,
         threads: 1,
+        // grains are addressed by index below: keep the storage order
+        reorder: false,
         guards: Guards::default(),
     }
 }

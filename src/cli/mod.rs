@@ -1,6 +1,7 @@
 //! Subcommands of the `shaker` binary: one file each, holding its clap arguments and its
 //! `run` function, which calls into the library.
 
+mod bench;
 mod config;
 mod engine;
 mod inspect;
@@ -36,6 +37,9 @@ pub enum Command {
     /// Build the patched LAMMPS, or audit an engine's contact physics.
     #[command(subcommand)]
     Engine(engine::EngineCmd),
+    /// Benchmarks (`bench dem`: native DEM against LAMMPS).
+    #[command(subcommand)]
+    Bench(bench::BenchCmd),
 }
 
 /// Run a parsed command line.
@@ -48,5 +52,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Clean(a) => make::clean(a),
         Command::Run(a) => run::run(a),
         Command::Engine(c) => engine::run(c),
+        Command::Bench(c) => bench::run(c),
     }
 }
