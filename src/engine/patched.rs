@@ -242,18 +242,32 @@ pub fn list_patches(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(v)
 }
 
-/// Build key: blake3 over the `.dsc`, each patch (name and bytes) and the CMake options,
-/// first 16 hex digits.
+/// The diff part of a patch file: from its first `--- ` line on (the header before it is
+/// documentation and does not change the build).
+pub fn patch_body(bytes: &[u8]) -> &[u8] {
+    let mut at = 0;
+    for line in bytes.split_inclusive(|b| *b == b'\n') {
+        if line.starts_with(b"--- ") {
+            return &bytes[at..];
+        }
+        at += line.len();
+    }
+    bytes
+}
+
+/// Build key: blake3 over the `.dsc`, each patch (name and diff body, see [`patch_body`]) and
+/// the CMake options, first 16 hex digits.
 pub fn build_key(dsc: &[u8], patches: &[(String, Vec<u8>)]) -> String {
     let mut h = blake3::Hasher::new();
-    h.update(b"shaker-patched-lammps-v1\0");
+    h.update(b"shaker-patched-lammps-v2\0");
     h.update(dsc);
     for (name, bytes) in patches {
+        let body = patch_body(bytes);
         h.update(b"\0patch\0");
         h.update(name.as_bytes());
         h.update(b"\0");
-        h.update(&(bytes.len() as u64).to_le_bytes());
-        h.update(bytes);
+        h.update(&(body.len() as u64).to_le_bytes());
+        h.update(body);
     }
     for o in CMAKE_OPTIONS {
         h.update(b"\0cmake\0");
@@ -404,11 +418,62 @@ pub fn fetch_source(root: &Path) -> Result<PathBuf> {
     Ok(dsc)
 }
 
-/// Build (or find) the patched LAMMPS and register it.
+/// An exclusive build lock `<root>/build.lock` holding the owner's pid; a lock whose process
+/// is gone is stale and taken over. Released on drop.
+struct BuildLock(PathBuf);
+
+impl BuildLock {
+    fn acquire(root: &Path) -> Result<Self> {
+        let path = root.join("build.lock");
+        let mut waited = false;
+        loop {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    use std::io::Write;
+                    let _ = write!(f, "{}", std::process::id());
+                    return Ok(Self(path));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                    let alive = !pid.trim().is_empty()
+                        && Path::new(&format!("/proc/{}", pid.trim())).exists();
+                    if !alive {
+                        let _ = std::fs::remove_file(&path);
+                        continue;
+                    }
+                    if !waited {
+                        step(&format!(
+                            "waiting for the build of process {} ({})",
+                            pid.trim(),
+                            path.display()
+                        ));
+                        waited = true;
+                    }
+                    std::thread::sleep(std::time::Duration::from_secs(5));
+                }
+                Err(e) => return Err(e).with_context(|| path.display().to_string()),
+            }
+        }
+    }
+}
+
+impl Drop for BuildLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Build (or find) the patched LAMMPS and register it. Concurrent calls on one cache root
+/// wait for each other (`build.lock`); the second finds the first's build.
 pub fn build(opts: &BuildOptions) -> Result<BuiltEngine> {
     check_tools()?;
     let root = &opts.cache_root;
     std::fs::create_dir_all(root).with_context(|| root.display().to_string())?;
+    let _lock = BuildLock::acquire(root)?;
     let patch_files = list_patches(&opts.patches_dir)?;
     let mut patches = Vec::new();
     for p in &patch_files {
@@ -503,6 +568,7 @@ pub fn build(opts: &BuildOptions) -> Result<BuiltEngine> {
     };
     write_json_atomic(&info_path, &b)?;
     register(root, &b)?;
+    prune_other_builds(root, &bdir);
     step(&format!(
         "built {} in {:.0} s",
         b.binary.display(),
@@ -577,6 +643,24 @@ fn compile(build: &Path, jobs: u32, log: &Path, progress: bool) -> Result<()> {
     Ok(())
 }
 
+/// Remove the build directories of other keys (older source or patches), about 400 MB each.
+fn prune_other_builds(root: &Path, keep: &Path) {
+    let Ok(rd) = std::fs::read_dir(root) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let p = e.path();
+        let is_build = p
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.starts_with("lammps-"));
+        if is_build && p.is_dir() && p != keep {
+            step(&format!("removing the outdated build {}", p.display()));
+            let _ = std::fs::remove_dir_all(&p);
+        }
+    }
+}
+
 /// The percentage of a make progress line `[ 42%] Building ...`.
 pub fn make_percent(line: &str) -> Option<u32> {
     let rest = line.trim_start().strip_prefix('[')?;
@@ -631,4 +715,21 @@ pub fn resolve_lammps_binary(name: &str) -> Result<PathBuf> {
         };
     }
     Ok(PathBuf::from(name))
+}
+
+/// Whether `binary` is a patched build made by [`build`] (its build directory holds a
+/// `build-info.json` naming it). Deck generators use this to drop the stock-LAMMPS wall
+/// workaround: on a patched binary the wall takes E itself, not E / (1 + nu) (PITFALLS item 1),
+/// and the wall friction torque acts at R - delta/2.
+pub fn is_patched(binary: &Path) -> bool {
+    let Ok(bin) = binary.canonicalize() else {
+        return false;
+    };
+    let Some(bdir) = bin.parent().and_then(Path::parent) else {
+        return false;
+    };
+    matches!(
+        read_info(&bdir.join("build-info.json")),
+        Ok(Some(b)) if b.binary.canonicalize().is_ok_and(|p| p == bin)
+    )
 }
