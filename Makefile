@@ -2,10 +2,10 @@
 SHELL := /bin/bash
 CARGO ?= cargo
 APT_PKGS := build-essential pkg-config libhdf5-dev hdf5-tools
-TEST_PKGS := lammps lammps-examples liggghts openmpi-bin
+TEST_PKGS := lammps lammps-examples liggghts openmpi-bin cmake dpkg-dev patch xz-utils
 PY_PKGS := numpy scipy h5py
 
-.PHONY: all build deps deps-test demo test lint bench clean
+.PHONY: all build deps deps-test demo test lint bench clean patched-lammps
 
 all: build
 
@@ -36,7 +36,12 @@ lint: deps
 	$(CARGO) fmt --check
 	$(CARGO) clippy --all-targets -- -D warnings
 
-test: deps-test lint
+# LAMMPS from Debian's source with patches/ applied (cached in ~/.cache/shaker; a rebuild is
+# skipped while source and patches are unchanged). The test suite audits it.
+patched-lammps: build deps-test
+	./target/release/shaker engine build --patched
+
+test: deps-test lint patched-lammps
 	$(CARGO) test --release
 
 bench: deps-test
