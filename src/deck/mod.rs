@@ -7,7 +7,9 @@
 //! `lammps` renders LAMMPS decks; LIGGGHTS decks will sit beside it.
 
 pub mod lammps;
+pub mod liggghts;
 pub mod restitution;
+pub mod stl;
 
 use anyhow::Context;
 use std::path::Path;

@@ -205,7 +205,7 @@ impl Lammps {
     }
 
     /// Run `lmp` on `input` in `dir`, following its thermo output.
-    fn launch(
+    pub(crate) fn launch(
         &self,
         plan: &Plan,
         ranks: u32,

@@ -4,6 +4,7 @@
 //! provenance naming the engine and its version.
 
 pub mod lammps;
+pub mod liggghts;
 pub mod native;
 pub mod patched;
 
@@ -53,8 +54,6 @@ pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn E
     match kind {
         EngineKind::Native => Ok(Box::new(native::Native)),
         EngineKind::Lammps => Ok(Box::new(lammps::Lammps::new(engines))),
-        EngineKind::Liggghts => {
-            anyhow::bail!("the liggghts engine is not available in this build yet")
-        }
+        EngineKind::Liggghts => Ok(Box::new(liggghts::Liggghts::new(engines))),
     }
 }

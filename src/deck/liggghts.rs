@@ -1,0 +1,422 @@
+//! LIGGGHTS 3.8.0 decks for the shaken cylinder: the same system as `deck::lammps` from the
+//! same point (its [`lammps::plan`] gives every number: time step, steps, drive, box, insertion
+//! lattice), with LIGGGHTS's own syntax.
+//!
+//! Files of a run directory: `in.shaker` (the deck), `grains.data` (atom_style granular: the
+//! grains on a random subset of the insertion lattice, small random velocities with zero total
+//! momentum and zero L_z), `side.stl`, `floor.stl`, `lid.stl` (walls, `deck::stl`). Outputs:
+//! `series.dat` (fix print: step, Omega, Omega_I, z_w, `%.15g`), `dump.bin` (binary, old
+//! header without magic), optionally `dump.txt`, and `log.liggghts`.
+//!
+//! Physics (physics.md section 5): `pair_style gran model hertz tangential history`: Hertz
+//! normal force k_n = (4/3) E* sqrt(R* delta) with LIGGGHTS's restitution damping
+//! gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), beta = ln e / sqrt(ln^2 e + pi^2),
+//! S_n = 2 E* sqrt(R* delta); tangential spring k_t = 8 G* sqrt(R* delta) with history,
+//! damping gamma_t = -2 sqrt(5/6) beta sqrt(S_t m*), S_t = 8 G* sqrt(R* delta), Coulomb limit
+//! mu |F_n|. The walls are STL meshes of the grains' material (atom type 2 with the grains' E
+//! and nu, so the wall E* = E / (2 (1 - nu^2)) like the LAMMPS deck's corrected walls) and the
+//! wall friction in the type pair (1, 2).
+//!
+//! Restitution: with `damping = "restitution"` the configured e is LIGGGHTS's input (its own
+//! law, as the native `Damping::Restitution`); with `damping = "tsuji"` e is the physical
+//! head-on restitution and the input is the e_in whose LIGGGHTS law restitutes e
+//! ([`input_restitution`], 0.8997 for 0.9). `viscoelastic` has no LIGGGHTS counterpart.
+//!
+//! Drive (physics.md section 1, time origin t_s = end of settling): LIGGGHTS 3.8.0 accepts
+//! `fix gravity v_geff vector 0 0 -1` with an equal-style variable (checked: a free grain
+//! follows v_z = -g t + (Gamma g / w)(1 - cos w t)), so the container frame is the same as in
+//! LAMMPS: static meshes, g_eff(t) = -g + A w^2 sin(w (t - t_s)) and the grains' v_z shifted by
+//! -A w at t_s. The lab frame moves the meshes with `fix move/mesh ... wiggle amplitude 0 0 A
+//! period 2pi/w`, defined after the settling run: LIGGGHTS's wiggle is A sin(w (t - t_def))
+//! from the time t_def the fix is defined (not LAMMPS wall/gran's A (1 - cos w t),
+//! PITFALLS item 5), so defining it at t_s gives z_w = A sin(w (t - t_s)).
+//!
+//! Not available: the blade (LIGGGHTS 3.8.0 has no `fix rigid` torque-only body tested here:
+//! [`render`] refuses a blade) and restarts (a LIGGGHTS run always starts afresh).
+
+use super::lammps::{self, Plan};
+use super::stl::{self, Mesh};
+use super::{num, Deck};
+use crate::config::{Damping, Frame, Point, G};
+use crate::deck::restitution;
+use crate::series::AXIS_R2_MIN;
+use anyhow::{bail, Result};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use std::fmt::Write;
+
+/// Name of the deck.
+pub const MAIN: &str = "in.shaker";
+/// Name of the grains' data file.
+pub const DATA: &str = "grains.data";
+/// Name of the on-the-fly series file.
+pub const SERIES: &str = "series.dat";
+/// Name of the binary dump.
+pub const DUMP_BIN: &str = "dump.bin";
+/// Name of the text dump.
+pub const DUMP_TXT: &str = "dump.txt";
+/// Columns of the dumps (the old binary header does not name them).
+pub const DUMP_COLUMNS: [&str; 8] = ["id", "type", "x", "y", "z", "vx", "vy", "vz"];
+/// Young moduli above this need `hard_particles yes` in SI units.
+pub const SOFT_LIMIT: f64 = 1e9;
+
+/// Deck options that are not part of the physics configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Segments of the circular meshes (`stl::MIN_SEGMENTS..=stl::MAX_SEGMENTS`).
+    pub segments: u32,
+    /// Also write a text dump (`%.10g`).
+    pub text_dump: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            segments: stl::DEFAULT_SEGMENTS,
+            text_dump: false,
+        }
+    }
+}
+
+/// The LIGGGHTS input restitution whose law (alpha = -sqrt(5) beta(e_in)) restitutes `e` in a
+/// head-on Hertz impact (bisection on `restitution::hertz_restitution`).
+pub fn input_restitution(e: f64) -> f64 {
+    if e >= 1.0 {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (1e-6f64, 1.0f64);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if restitution::hertz_restitution(restitution::liggghts_alpha(mid)) < e {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The coefficientRestitution LIGGGHTS is given for the point's damping law.
+pub fn deck_restitution(point: &Point) -> Result<f64> {
+    let g = &point.config.system.grains;
+    match g.damping {
+        Damping::Restitution => Ok(g.restitution),
+        Damping::Tsuji => Ok(input_restitution(g.restitution)),
+        Damping::Viscoelastic => bail!(
+            "system.grains.damping = \"viscoelastic\" has no LIGGGHTS counterpart (use \"restitution\" or \"tsuji\")"
+        ),
+    }
+}
+
+/// Grain positions and velocities of the data file: a random subset (seeded by the point's
+/// seed) of the lattice sites `plan` uses, uniform velocities of rms speed 5 cm/s with the
+/// mean velocity and the rigid rotation Omega_I = sum L_z / sum r^2 removed.
+pub fn grains(point: &Point, p: &Plan) -> Vec<([f64; 3], [f64; 3])> {
+    let a = p.lattice;
+    let n = (p.ins_radius / a).ceil() as i64 + 1;
+    let k0 = ((p.ins_z[0] / a) + 0.5).round() as i64;
+    let k1 = ((p.ins_z[1] / a) - 0.5).round() as i64;
+    let mut sites = vec![];
+    for k in k0..=k1 {
+        for i in -n..n {
+            for j in -n..n {
+                let (x, y) = ((i as f64 + 0.5) * a, (j as f64 + 0.5) * a);
+                if x * x + y * y <= p.ins_radius * p.ins_radius {
+                    sites.push([x, y, k as f64 * a]);
+                }
+            }
+        }
+    }
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(point.seed);
+    sites.shuffle(&mut rng);
+    sites.truncate(point.config.run.n_grains as usize);
+    let v_max = 0.05; // uniform on [-v, v]^3: rms speed v
+    let mut v: Vec<[f64; 3]> = sites
+        .iter()
+        .map(|_| {
+            [
+                rng.random_range(-v_max..v_max),
+                rng.random_range(-v_max..v_max),
+                rng.random_range(-v_max..v_max),
+            ]
+        })
+        .collect();
+    let m = v.len().max(1) as f64;
+    let mean: Vec<f64> = (0..3)
+        .map(|k| v.iter().map(|u| u[k]).sum::<f64>() / m)
+        .collect();
+    for u in &mut v {
+        for k in 0..3 {
+            u[k] -= mean[k];
+        }
+    }
+    let (mut lz, mut r2) = (0.0, 0.0);
+    for (x, u) in sites.iter().zip(&v) {
+        lz += x[0] * u[1] - x[1] * u[0];
+        r2 += x[0] * x[0] + x[1] * x[1];
+    }
+    let om = if r2 > 0.0 { lz / r2 } else { 0.0 };
+    for (x, u) in sites.iter().zip(v.iter_mut()) {
+        u[0] += om * x[1];
+        u[1] -= om * x[0];
+    }
+    sites.into_iter().zip(v).collect()
+}
+
+fn data_file(point: &Point, p: &Plan) -> Result<String> {
+    let g = &point.config.system.grains;
+    let atoms = grains(point, p);
+    if (atoms.len() as u64) < point.config.run.n_grains {
+        bail!(
+            "the insertion lattice holds {} sites, {} grains asked",
+            atoms.len(),
+            point.config.run.n_grains
+        );
+    }
+    let mut s = format!(
+        "shaker {} grains, point {} (seed {})\n\n{} atoms\n2 atom types\n\n",
+        env!("CARGO_PKG_VERSION"),
+        point.id,
+        point.seed,
+        atoms.len()
+    );
+    for (k, ax) in ["x", "y", "z"].iter().enumerate() {
+        let _ = writeln!(s, "{} {} {ax}lo {ax}hi", num(p.box_lo[k]), num(p.box_hi[k]));
+    }
+    s.push_str("\nAtoms\n\n");
+    for (i, (x, _)) in atoms.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{} 1 {} {} {} {} {}",
+            i + 1,
+            num(g.diameter),
+            num(g.density),
+            num(x[0]),
+            num(x[1]),
+            num(x[2])
+        );
+    }
+    s.push_str("\nVelocities\n\n");
+    for (i, (_, v)) in atoms.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{} {} {} {} 0e0 0e0 0e0",
+            i + 1,
+            num(v[0]),
+            num(v[1]),
+            num(v[2])
+        );
+    }
+    Ok(s)
+}
+
+/// The meshes (name, mesh) of the container of `point` with `segments` segments; the side wall
+/// reaches from `p.z_bottom` to the lid.
+pub fn meshes(point: &Point, p: &Plan, segments: u32) -> Result<Vec<(&'static str, Mesh)>> {
+    let c = &point.config.system.container;
+    Ok(vec![
+        (
+            "side",
+            Mesh::cylinder(c.radius, p.z_bottom, c.height, segments)?,
+        ),
+        ("floor", Mesh::floor(c, segments)?),
+        ("lid", Mesh::disc(c.radius, c.height, segments)?),
+    ])
+}
+
+/// The fresh-start deck, the data file and the meshes.
+pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
+    let cfg = &point.config;
+    if cfg.system.blade.enabled {
+        bail!(
+            "system.blade: the LIGGGHTS deck has no blade (use engine = \"lammps\" or \"native\")"
+        );
+    }
+    let p = lammps::plan(point)?;
+    let g = &cfg.system.grains;
+    let e_in = deck_restitution(point)?;
+    let mu_w = g.wall_friction.unwrap_or(g.friction);
+    let meshes = meshes(point, &p, opts.segments)?;
+    let nfacets: usize = meshes.iter().map(|(_, m)| m.facets.len()).sum();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# shaker {} -- LIGGGHTS 3.8.0 deck",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(
+        s,
+        "# point {} (Gamma = {}), seed {}, config hash {}",
+        point.id,
+        num(point.gamma),
+        point.seed,
+        point.config_hash()
+    );
+    s.push_str("# Generated from typed configuration values only; regenerate with `shaker deck` instead of editing.\n");
+    s.push_str(
+        "# Run with stdout redirected, never `-screen none` (it segfaults while reading a mesh).\n",
+    );
+    s.push_str(
+        "atom_style  granular\n\
+         atom_modify map array\n\
+         boundary    f f f\n\
+         newton      off\n\
+         communicate single vel yes\n\
+         units       si\n",
+    );
+    if g.young_modulus > SOFT_LIMIT {
+        let _ = writeln!(
+            s,
+            "hard_particles yes    # E = {} Pa > 1e9 Pa is refused in SI units without it",
+            num(g.young_modulus)
+        );
+    }
+    s.push_str("processors  * * 1\n");
+    let _ = writeln!(
+        s,
+        "read_data   {DATA}    # type 1 grains; type 2 is the walls' material"
+    );
+    let _ = writeln!(s, "neighbor    {} bin", num(0.1 * g.diameter));
+    s.push_str("neigh_modify delay 0\n");
+    let e = num(g.young_modulus);
+    let nu = num(g.poisson_ratio);
+    let _ = writeln!(
+        s,
+        "fix         m1 all property/global youngsModulus peratomtype {e} {e}"
+    );
+    let _ = writeln!(
+        s,
+        "fix         m2 all property/global poissonsRatio peratomtype {nu} {nu}"
+    );
+    let er = num(e_in);
+    let _ = writeln!(
+        s,
+        "# restitution input {er} (configured e = {}, damping {:?})",
+        num(g.restitution),
+        g.damping
+    );
+    let _ = writeln!(
+        s,
+        "fix         m3 all property/global coefficientRestitution peratomtypepair 2 {er} {er} {er} {er}"
+    );
+    let (mu, mw) = (num(g.friction), num(mu_w));
+    let _ = writeln!(
+        s,
+        "fix         m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mw} {mw} {mw}"
+    );
+    s.push_str("pair_style  gran model hertz tangential history\npair_coeff  * *\n");
+    let _ = writeln!(s, "timestep    {}", num(p.dt));
+    let ts = num(p.settle_time);
+    let (a, w) = (num(p.amplitude), num(p.omega));
+    let _ = writeln!(
+        s,
+        "# drive after t_s = {ts} s (physics.md section 1): A = {a} m, w = {w} rad/s"
+    );
+    let _ = writeln!(s, "variable    t equal \"step * {}\"", num(p.dt));
+    let _ = writeln!(
+        s,
+        "variable    zw equal \"(v_t > {ts}) * {a} * sin({w} * (v_t - {ts}))\""
+    );
+    let lab = p.frame == Frame::Lab;
+    if lab {
+        let _ = writeln!(s, "fix         grav all gravity {} vector 0 0 -1", num(G));
+    } else {
+        s.push_str("# container frame: static walls, g_eff(t) = -g + A w^2 sin(w (t - t_s)) as a magnitude along -z\n");
+        let _ = writeln!(
+            s,
+            "variable    geff equal \"{} - (v_t > {ts}) * {} * sin({w} * (v_t - {ts}))\"",
+            num(G),
+            num(p.amplitude * p.omega * p.omega)
+        );
+        s.push_str("fix         grav all gravity v_geff vector 0 0 -1\n");
+    }
+    let _ = writeln!(
+        s,
+        "# walls: {nfacets} facets, {} segments per circle (radial sag {} m, deck::stl)",
+        opts.segments,
+        num(stl::radial_sag(cfg.system.container.radius, opts.segments))
+    );
+    for (name, _) in &meshes {
+        let _ = writeln!(
+            s,
+            "fix         {name} all mesh/surface file {name}.stl type 2"
+        );
+    }
+    let names: Vec<&str> = meshes.iter().map(|m| m.0).collect();
+    let _ = writeln!(
+        s,
+        "fix         walls all wall/gran model hertz tangential history mesh n_meshes {} meshes {}",
+        names.len(),
+        names.join(" ")
+    );
+    s.push_str("fix         integr all nve/sphere\n");
+    // on-the-fly series, same estimators and axis rule as crate::series
+    let axis = num(AXIS_R2_MIN);
+    s.push_str("# Omega = (1/N) sum (x v_y - y v_x) / r^2, r^2 < AXIS_R2_MIN counts 0 (series::omega_paper)\n");
+    s.push_str("variable    r2 atom x*x+y*y\n");
+    let _ = writeln!(
+        s,
+        "variable    omi atom (x*vy-y*vx)*(v_r2>={axis})/(v_r2+(v_r2<{axis}))"
+    );
+    s.push_str("compute     Om all reduce ave v_omi\nvariable    Om equal c_Om\n");
+    s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
+    s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI all reduce sum v_lzi v_r2\n");
+    s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
+    s.push_str("variable    step equal step\n");
+    s.push_str(
+        "# fix ave/time of LIGGGHTS 3.8.0 has no `format` (6 digits); fix print writes %.15g\n",
+    );
+    let _ = writeln!(
+        s,
+        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}}\" file {SERIES} screen no title \"# step Om OmI zw\"",
+        p.output_every
+    );
+    s.push_str("thermo_style custom step atoms ke c_Om\n");
+    s.push_str("thermo_modify lost error norm no\n");
+    let _ = writeln!(s, "thermo      {}", p.thermo_every);
+    if let Some(n) = p.dump_every {
+        let cols = DUMP_COLUMNS.join(" ");
+        let _ = writeln!(
+            s,
+            "dump        dbin all custom {n} {DUMP_BIN} {cols}    # old binary header, no magic"
+        );
+        if opts.text_dump {
+            let _ = writeln!(s, "dump        dtxt all custom {n} {DUMP_TXT} {cols}");
+            s.push_str("dump_modify dtxt format float %.10g\n");
+        }
+    }
+    let _ = writeln!(
+        s,
+        "run         {}    # settling under plain gravity",
+        p.settle_steps
+    );
+    if lab {
+        let period = num(2.0 * std::f64::consts::PI / p.omega);
+        s.push_str("# lab frame: wiggle is A sin(w (t - t_def)) from its definition, here t_s\n");
+        for name in &names {
+            let _ = writeln!(
+                s,
+                "fix         mv_{name} all move/mesh mesh {name} wiggle amplitude 0 0 {a} period {period}"
+            );
+        }
+    } else {
+        let _ = writeln!(
+            s,
+            "velocity    all set NULL NULL {} sum yes units box    # the lab wall starts at +A w",
+            num(-p.amplitude * p.omega)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "run         {}    # shaking",
+        p.total_steps - p.settle_steps
+    );
+    let mut files = vec![
+        (MAIN.to_string(), s),
+        (DATA.to_string(), data_file(point, &p)?),
+    ];
+    for (name, m) in &meshes {
+        files.push((format!("{name}.stl"), m.to_stl(name)));
+    }
+    Ok(Deck { files })
+}

@@ -1,0 +1,79 @@
+//! A generated LIGGGHTS deck runs to completion in the real `liggghts` (3.8.0); the on-the-fly
+//! Omega and Omega_I (fix print, %.15g) equal the ones computed from the binary dump (old
+//! header without magic) of the same steps to 1e-13 relative.
+
+mod liggghts_util;
+
+use shaker::deck::liggghts::DUMP_COLUMNS;
+use shaker::dump;
+use shaker::series::{omega_inertia, omega_paper};
+use shaker::store::{read_series, Provenance};
+
+#[test]
+fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{}settle_time = 0.03\nrun_time = 0.01\noutput_interval = 2e-4\ndump_interval = 2e-4\n",
+        liggghts_util::BASE
+    );
+    let (w, points) = liggghts_util::workflow(tmp.path(), &text);
+    let dir = tmp.path().join("p");
+    let out = liggghts_util::run(&w, &points[0], &dir, 64).unwrap_or_else(|e| panic!("{e:#}"));
+    assert_eq!(out.engine, "liggghts");
+    assert!(
+        out.engine_version.starts_with("LIGGGHTS-PUBLIC 3.8.0"),
+        "{}",
+        out.engine_version
+    );
+    let f = hdf5::File::open(&out.series_file).unwrap();
+    let prov = Provenance::read(&f).unwrap();
+    assert_eq!(prov.engine, "liggghts");
+    assert_eq!(prov.engine_version, out.engine_version);
+
+    let om = read_series(&out.series_file, "omega").unwrap();
+    let omi = read_series(&out.series_file, "omega_i").unwrap();
+    let zw = read_series(&out.series_file, "wall_z").unwrap();
+    assert_eq!(om.values.len(), 50);
+    assert!((om.meta.dt - 2e-4).abs() < 1e-15);
+    assert!((om.meta.t0 - 0.0302).abs() < 1e-12, "{}", om.meta.t0);
+    assert_eq!(om.meta.n_grains, 150);
+    // z_w = A sin(w (t - t_s)), A = Gamma g / w^2
+    let w_d = 2.0 * std::f64::consts::PI * 200.0;
+    let amp = 40.0 * 9.81 / (w_d * w_d);
+    for (k, z) in zw.values.iter().enumerate() {
+        let t = 2e-4 * (k + 1) as f64;
+        assert!((z - amp * (w_d * t).sin()).abs() < 1e-12 * amp, "{k}: {z}");
+    }
+
+    let cols: Vec<String> = DUMP_COLUMNS.iter().map(|c| c.to_string()).collect();
+    let snaps = dump::read_file(&dir.join("dump.bin"), Some(&cols))
+        .into_result()
+        .unwrap();
+    let mut compared = 0;
+    for s in snaps.iter().filter(|s| s.timestep > 30_000) {
+        assert_eq!(s.natoms(), 150, "grains lost at step {}", s.timestep);
+        let (x, y) = (s.column("x").unwrap(), s.column("y").unwrap());
+        let (vx, vy) = (s.column("vx").unwrap(), s.column("vy").unwrap());
+        let z = s.column("z").unwrap();
+        assert!(z.iter().all(|&z| z > -0.001 && z < 0.06), "grain outside");
+        let k = ((s.timestep - 30_000) / 200 - 1) as usize;
+        let (a, b) = (omega_paper(&x, &y, &vx, &vy), om.values[k]);
+        assert!(
+            b.abs() > 1e-6,
+            "the bed does not rotate at all: Omega = {b}"
+        );
+        assert!(
+            (a - b).abs() <= 1e-13 * b.abs(),
+            "step {}: dump {a} vs on-the-fly {b}",
+            s.timestep
+        );
+        let (a, b) = (omega_inertia(&x, &y, &vx, &vy), omi.values[k]);
+        assert!(
+            (a - b).abs() <= 1e-13 * b.abs(),
+            "step {}: dump {a} vs on-the-fly {b}",
+            s.timestep
+        );
+        compared += 1;
+    }
+    assert_eq!(compared, 50);
+}
