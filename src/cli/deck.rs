@@ -18,6 +18,10 @@ pub struct Args {
     /// Also write text dumps (%.10g) beside the binary ones.
     #[arg(long)]
     pub text_dump: bool,
+    /// LIGGGHTS only: segments per circle of the STL walls (8..=128; fewer are faster and less
+    /// round, see deck::stl).
+    #[arg(long, default_value_t = crate::deck::stl::DEFAULT_SEGMENTS)]
+    pub segments: u32,
 }
 
 /// Whether `point` matches one selector (`id` or `key=value`).
@@ -87,6 +91,20 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let w = config::load(&a.workflow)?;
     let point = select_point(&w, &a.point)?;
     let dir = a.output.unwrap_or_else(|| w.workspace().join(&point.id));
+    if point.config.run.engine == config::EngineKind::Liggghts {
+        let opts = crate::deck::liggghts::Options {
+            text_dump: a.text_dump,
+            segments: a.segments,
+        };
+        let deck = crate::deck::liggghts::render(&point, &opts)?;
+        deck.write_to(&dir)?;
+        println!(
+            "{}: LIGGGHTS deck of point {} written",
+            dir.display(),
+            point.id
+        );
+        return Ok(());
+    }
     let deck = crate::deck::lammps::render(
         &point,
         &crate::deck::lammps::Options {

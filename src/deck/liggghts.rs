@@ -211,14 +211,14 @@ fn data_file(point: &Point, p: &Plan) -> Result<String> {
 }
 
 /// The meshes (name, mesh) of the container of `point` with `segments` segments; the side wall
-/// reaches from `p.z_bottom` to the lid.
-pub fn meshes(point: &Point, p: &Plan, segments: u32) -> Result<Vec<(&'static str, Mesh)>> {
+/// reaches from one grain diameter below the floor's lowest point to the lid (all meshes move
+/// together in the lab frame).
+pub fn meshes(point: &Point, segments: u32) -> Result<Vec<(&'static str, Mesh)>> {
     let c = &point.config.system.container;
+    let z0 = stl::floor_height(c, c.radius).min(stl::floor_height(c, 0.0))
+        - point.config.system.grains.diameter;
     Ok(vec![
-        (
-            "side",
-            Mesh::cylinder(c.radius, p.z_bottom, c.height, segments)?,
-        ),
+        ("side", Mesh::cylinder(c.radius, z0, c.height, segments)?),
         ("floor", Mesh::floor(c, segments)?),
         ("lid", Mesh::disc(c.radius, c.height, segments)?),
     ])
@@ -236,7 +236,7 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     let g = &cfg.system.grains;
     let e_in = deck_restitution(point)?;
     let mu_w = g.wall_friction.unwrap_or(g.friction);
-    let meshes = meshes(point, &p, opts.segments)?;
+    let meshes = meshes(point, opts.segments)?;
     let nfacets: usize = meshes.iter().map(|(_, m)| m.facets.len()).sum();
     let mut s = String::new();
     let _ = writeln!(

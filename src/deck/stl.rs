@@ -99,7 +99,8 @@ impl Mesh {
         Ok(m)
     }
 
-    /// The floor of `c`: the cap (a fan) and the cone in radial bands of about one arc length,
+    /// The floor of `c`: the cap (a fan) and the cone in radial bands of about `RING_ASPECT` arc
+    /// lengths (the cone is ruled along radii, so the bands only bound the facets' aspect),
     /// every vertex exactly on z_f(r) ([`floor_height`]); a flat floor is one disc.
     pub fn floor(c: &Container, n: u32) -> Result<Self> {
         check_segments(n)?;
@@ -108,7 +109,9 @@ impl Mesh {
         }
         let mut m = Self::disc(c.cap_radius, floor_height(c, 0.0), n)?;
         let arc = 2.0 * PI * c.radius / n as f64;
-        let bands = ((c.radius - c.cap_radius) / arc).ceil().max(1.0) as u32;
+        let bands = ((c.radius - c.cap_radius) / (RING_ASPECT * arc))
+            .ceil()
+            .max(1.0) as u32;
         for j in 0..bands {
             let ra = c.cap_radius + (c.radius - c.cap_radius) * j as f64 / bands as f64;
             let rb = c.cap_radius + (c.radius - c.cap_radius) * (j + 1) as f64 / bands as f64;

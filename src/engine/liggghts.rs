@@ -136,7 +136,7 @@ impl Engine for Liggghts {
     /// `LIGGGHTS-PUBLIC 3.8.0, compiled 2022-01-26-19:42:32 by buildd, git commit unknown`.
     fn version(&self) -> Result<String> {
         let out = Command::new(&self.bin)
-            .arg("-h")
+            .args(["-log", "none", "-h"]) // a bare `-h` leaves log.liggghts in the cwd
             .stdin(Stdio::null())
             .output()
             .with_context(|| {
