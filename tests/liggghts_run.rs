@@ -1,6 +1,7 @@
 //! A generated LIGGGHTS deck runs to completion in the real `liggghts` (3.8.0); the on-the-fly
 //! Omega and Omega_I (fix print, %.15g) equal the ones computed from the binary dump (old
-//! header without magic) of the same steps to 1e-13 relative.
+//! header without magic) of the same steps to 1e-13 relative; the text dump (lines ending in a
+//! space) reads back as the binary one to its 10 digits.
 
 mod liggghts_util;
 
@@ -18,7 +19,8 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
     );
     let (w, points) = liggghts_util::workflow(tmp.path(), &text);
     let dir = tmp.path().join("p");
-    let out = liggghts_util::run(&w, &points[0], &dir, 64).unwrap_or_else(|e| panic!("{e:#}"));
+    let out =
+        liggghts_util::run_with(&w, &points[0], &dir, 64, true).unwrap_or_else(|e| panic!("{e:#}"));
     assert_eq!(out.engine, "liggghts");
     assert!(
         out.engine_version.starts_with("LIGGGHTS-PUBLIC 3.8.0"),
@@ -76,4 +78,17 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
         compared += 1;
     }
     assert_eq!(compared, 50);
+
+    // the text dump (%.10g, lines ending in a space) holds the same snapshots
+    let text = dump::read_file(&dir.join("dump.txt"), None)
+        .into_result()
+        .unwrap();
+    assert_eq!(text.len(), snaps.len());
+    for (t, b) in text.iter().zip(&snaps) {
+        assert_eq!(t.timestep, b.timestep);
+        assert_eq!(t.columns, cols);
+        for (u, v) in t.data.iter().zip(&b.data) {
+            assert!((u - v).abs() <= 1e-9 * v.abs().max(1e-3), "{u} vs {v}");
+        }
+    }
 }

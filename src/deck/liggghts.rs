@@ -31,8 +31,11 @@
 //! from the time t_def the fix is defined (not LAMMPS wall/gran's A (1 - cos w t),
 //! PITFALLS item 5), so defining it at t_s gives z_w = A sin(w (t - t_s)).
 //!
-//! Not available: the blade (LIGGGHTS 3.8.0 has no `fix rigid` torque-only body tested here:
-//! [`render`] refuses a blade) and restarts (a LIGGGHTS run always starts afresh).
+//! Blade: the same fused spheres as the LAMMPS deck (`lammps::BladeGeom`, atom type 3, the
+//! grains' material), one `fix rigid single` body with force off and only the z torque on
+//! (LIGGGHTS 3.8.0 accepts the LAMMPS syntax); gravity, integration, walls and Omega act on the
+//! grains (type 1) only, and the blade's omega_z is the fifth column of `series.dat`.
+//! Not available: restarts (a LIGGGHTS run always starts afresh).
 
 use super::lammps::{self, Plan};
 use super::stl::{self, Mesh};
@@ -57,6 +60,12 @@ pub const DUMP_BIN: &str = "dump.bin";
 pub const DUMP_TXT: &str = "dump.txt";
 /// Columns of the dumps (the old binary header does not name them).
 pub const DUMP_COLUMNS: [&str; 8] = ["id", "type", "x", "y", "z", "vx", "vy", "vz"];
+/// Name of the blade's binary dump.
+pub const BLADE_BIN: &str = "blade.bin";
+/// Columns of the blade's dump.
+pub const BLADE_COLUMNS: [&str; 10] = [
+    "id", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
+];
 /// Young moduli above this need `hard_particles yes` in SI units.
 pub const SOFT_LIMIT: f64 = 1e9;
 
@@ -166,6 +175,11 @@ pub fn grains(point: &Point, p: &Plan) -> Vec<([f64; 3], [f64; 3])> {
 fn data_file(point: &Point, p: &Plan) -> Result<String> {
     let g = &point.config.system.grains;
     let atoms = grains(point, p);
+    let blade: Vec<(f64, f64)> = p
+        .blade
+        .as_ref()
+        .map(|b| b.centres.clone())
+        .unwrap_or_default();
     if (atoms.len() as u64) < point.config.run.n_grains {
         bail!(
             "the insertion lattice holds {} sites, {} grains asked",
@@ -174,11 +188,11 @@ fn data_file(point: &Point, p: &Plan) -> Result<String> {
         );
     }
     let mut s = format!(
-        "shaker {} grains, point {} (seed {})\n\n{} atoms\n2 atom types\n\n",
+        "shaker {} grains, point {} (seed {})\n\n{} atoms\n3 atom types\n\n",
         env!("CARGO_PKG_VERSION"),
         point.id,
         point.seed,
-        atoms.len()
+        atoms.len() + blade.len()
     );
     for (k, ax) in ["x", "y", "z"].iter().enumerate() {
         let _ = writeln!(s, "{} {} {ax}lo {ax}hi", num(p.box_lo[k]), num(p.box_hi[k]));
@@ -196,6 +210,22 @@ fn data_file(point: &Point, p: &Plan) -> Result<String> {
             num(x[2])
         );
     }
+    let (bd, brho) = p
+        .blade
+        .as_ref()
+        .map(|b| (b.sphere_diameter, b.density))
+        .unwrap_or_default();
+    for (k, (x, z)) in blade.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{} 3 {} {} {} 0e0 {}",
+            atoms.len() + k + 1,
+            num(bd),
+            num(brho),
+            num(*x),
+            num(*z)
+        );
+    }
     s.push_str("\nVelocities\n\n");
     for (i, (_, v)) in atoms.iter().enumerate() {
         let _ = writeln!(
@@ -206,6 +236,9 @@ fn data_file(point: &Point, p: &Plan) -> Result<String> {
             num(v[1]),
             num(v[2])
         );
+    }
+    for k in 0..blade.len() {
+        let _ = writeln!(s, "{} 0e0 0e0 0e0 0e0 0e0 0e0", atoms.len() + k + 1);
     }
     Ok(s)
 }
@@ -227,11 +260,6 @@ pub fn meshes(point: &Point, segments: u32) -> Result<Vec<(&'static str, Mesh)>>
 /// The fresh-start deck, the data file and the meshes.
 pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     let cfg = &point.config;
-    if cfg.system.blade.enabled {
-        bail!(
-            "system.blade: the LIGGGHTS deck has no blade (use engine = \"lammps\" or \"native\")"
-        );
-    }
     let p = lammps::plan(point)?;
     let g = &cfg.system.grains;
     let e_in = deck_restitution(point)?;
@@ -274,19 +302,23 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     s.push_str("processors  * * 1\n");
     let _ = writeln!(
         s,
-        "read_data   {DATA}    # type 1 grains; type 2 is the walls' material"
+        "read_data   {DATA}    # type 1 grains, type 2 the walls' material, type 3 the blade"
     );
+    s.push_str("group       grains type 1\ngroup       blade type 3\n");
+    if p.blade.is_some() {
+        s.push_str("neigh_modify exclude type 3 3    # the blade's own spheres do not interact\n");
+    }
     let _ = writeln!(s, "neighbor    {} bin", num(0.1 * g.diameter));
     s.push_str("neigh_modify delay 0\n");
     let e = num(g.young_modulus);
     let nu = num(g.poisson_ratio);
     let _ = writeln!(
         s,
-        "fix         m1 all property/global youngsModulus peratomtype {e} {e}"
+        "fix         m1 all property/global youngsModulus peratomtype {e} {e} {e}"
     );
     let _ = writeln!(
         s,
-        "fix         m2 all property/global poissonsRatio peratomtype {nu} {nu}"
+        "fix         m2 all property/global poissonsRatio peratomtype {nu} {nu} {nu}"
     );
     let er = num(e_in);
     let _ = writeln!(
@@ -297,12 +329,12 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     );
     let _ = writeln!(
         s,
-        "fix         m3 all property/global coefficientRestitution peratomtypepair 2 {er} {er} {er} {er}"
+        "fix         m3 all property/global coefficientRestitution peratomtypepair 3 {er} {er} {er} {er} {er} {er} {er} {er} {er}"
     );
     let (mu, mw) = (num(g.friction), num(mu_w));
     let _ = writeln!(
         s,
-        "fix         m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mw} {mw} {mw}"
+        "fix         m4 all property/global coefficientFriction peratomtypepair 3 {mu} {mw} {mu} {mw} {mw} {mw} {mu} {mw} {mu}"
     );
     s.push_str("pair_style  gran model hertz tangential history\npair_coeff  * *\n");
     let _ = writeln!(s, "timestep    {}", num(p.dt));
@@ -319,7 +351,11 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     );
     let lab = p.frame == Frame::Lab;
     if lab {
-        let _ = writeln!(s, "fix         grav all gravity {} vector 0 0 -1", num(G));
+        let _ = writeln!(
+            s,
+            "fix         grav grains gravity {} vector 0 0 -1",
+            num(G)
+        );
     } else {
         s.push_str("# container frame: static walls, g_eff(t) = -g + A w^2 sin(w (t - t_s)) as a magnitude along -z\n");
         let _ = writeln!(
@@ -328,7 +364,7 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
             num(G),
             num(p.amplitude * p.omega * p.omega)
         );
-        s.push_str("fix         grav all gravity v_geff vector 0 0 -1\n");
+        s.push_str("fix         grav grains gravity v_geff vector 0 0 -1\n");
     }
     let _ = writeln!(
         s,
@@ -345,11 +381,27 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     let names: Vec<&str> = meshes.iter().map(|m| m.0).collect();
     let _ = writeln!(
         s,
-        "fix         walls all wall/gran model hertz tangential history mesh n_meshes {} meshes {}",
+        "fix         walls grains wall/gran model hertz tangential history mesh n_meshes {} meshes {}",
         names.len(),
         names.join(" ")
     );
-    s.push_str("fix         integr all nve/sphere\n");
+    s.push_str("fix         integr grains nve/sphere\n");
+    let blade_col = if let Some(b) = &p.blade {
+        let _ = writeln!(
+            s,
+            "# blade: {} fused spheres, one rigid body turning about z only; lower edge {} m",
+            b.centres.len(),
+            num(b.z_bottom)
+        );
+        s.push_str(
+            "fix         rblade blade rigid single force * off off off torque * off off on\n",
+        );
+        s.push_str("compute     bom blade property/atom omegaz\ncompute     bomega blade reduce ave c_bom\n");
+        s.push_str("variable    bomega equal c_bomega\n");
+        (" ${bomega}", " bomega")
+    } else {
+        ("", "")
+    };
     // on-the-fly series, same estimators and axis rule as crate::series
     let axis = num(AXIS_R2_MIN);
     s.push_str("# Omega = (1/N) sum (x v_y - y v_x) / r^2, r^2 < AXIS_R2_MIN counts 0 (series::omega_paper)\n");
@@ -358,9 +410,9 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
         s,
         "variable    omi atom (x*vy-y*vx)*(v_r2>={axis})/(v_r2+(v_r2<{axis}))"
     );
-    s.push_str("compute     Om all reduce ave v_omi\nvariable    Om equal c_Om\n");
+    s.push_str("compute     Om grains reduce ave v_omi\nvariable    Om equal c_Om\n");
     s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
-    s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI all reduce sum v_lzi v_r2\n");
+    s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI grains reduce sum v_lzi v_r2\n");
     s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
     s.push_str("variable    step equal step\n");
     s.push_str(
@@ -368,8 +420,8 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     );
     let _ = writeln!(
         s,
-        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}}\" file {SERIES} screen no title \"# step Om OmI zw\"",
-        p.output_every
+        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}}{}\" file {SERIES} screen no title \"# step Om OmI zw{}\"",
+        p.output_every, blade_col.0, blade_col.1
     );
     s.push_str("thermo_style custom step atoms ke c_Om\n");
     s.push_str("thermo_modify lost error norm no\n");
@@ -378,11 +430,19 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
         let cols = DUMP_COLUMNS.join(" ");
         let _ = writeln!(
             s,
-            "dump        dbin all custom {n} {DUMP_BIN} {cols}    # old binary header, no magic"
+            "dump        dbin grains custom {n} {DUMP_BIN} {cols}    # old binary header, no magic"
         );
+        if p.blade.is_some() {
+            let _ = writeln!(
+                s,
+                "dump        dblade blade custom {n} {BLADE_BIN} {}",
+                BLADE_COLUMNS.join(" ")
+            );
+        }
         if opts.text_dump {
-            let _ = writeln!(s, "dump        dtxt all custom {n} {DUMP_TXT} {cols}");
-            s.push_str("dump_modify dtxt format float %.10g\n");
+            let _ = writeln!(s, "dump        dtxt grains custom {n} {DUMP_TXT} {cols}");
+            // 3.8.0 knows only the whole-line form of `dump_modify format` (not `format float`)
+            s.push_str("dump_modify dtxt format \"%d %d %.10g %.10g %.10g %.10g %.10g %.10g\"\n");
         }
     }
     let _ = writeln!(

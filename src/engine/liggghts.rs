@@ -4,7 +4,7 @@
 //! `run.mpi_ranks` > 1), with the same failure detection (exit status, `ERROR:` lines, lost
 //! atoms, NaN thermo, a log that ends before the run completed, e.g. a silent abort on a mesh).
 //! The fix print file `series.dat` (step, Omega, Omega_I, z_w) becomes `series.h5`:
-//! /series/omega, /series/omega_i, /series/wall_z, sampled every `run.output_interval` over
+//! /series/omega, /series/omega_i, /series/wall_z (and /series/blade with a blade), sampled every `run.output_interval` over
 //! the shaken time, t0 the absolute simulated time of the first sample. Every run starts afresh
 //! (no restarts).
 
@@ -12,7 +12,7 @@ use super::lammps::Lammps;
 use super::{Engine, RunOptions, RunOutput, SERIES_FILE};
 use crate::config::{Engines, LoadedWorkflow, Point};
 use crate::deck::lammps::{plan, Options as LammpsOptions, Plan};
-use crate::deck::liggghts::{self as deck, Options, DUMP_BIN, DUMP_TXT, MAIN, SERIES};
+use crate::deck::liggghts::{self as deck, Options, BLADE_BIN, DUMP_BIN, DUMP_TXT, MAIN, SERIES};
 use crate::store::{write_series, AtomicFile, Provenance, SeriesMeta};
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
@@ -50,9 +50,9 @@ pub fn parse_version(banner: &str) -> Option<String> {
     Some(inner.strip_suffix(')').unwrap_or(inner).trim().to_string())
 }
 
-/// Rows (step, Omega, Omega_I, z_w) of a fix print file; a malformed line is an error naming
-/// the file and line.
-pub fn read_series_dat(path: &Path) -> Result<Vec<[f64; 4]>> {
+/// Rows (step, Omega, Omega_I, z_w[, blade omega]) of a fix print file, `ncols` values each;
+/// a malformed line is an error naming the file and line.
+pub fn read_series_dat(path: &Path, ncols: usize) -> Result<Vec<Vec<f64>>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut rows = vec![];
@@ -66,22 +66,22 @@ pub fn read_series_dat(path: &Path) -> Result<Vec<[f64; 4]>> {
             .map(|w| w.parse::<f64>())
             .collect::<Result<_, _>>()
             .with_context(|| format!("{}:{}: not a number in {l:?}", path.display(), i + 1))?;
-        if v.len() != 4 {
+        if v.len() != ncols {
             bail!(
-                "{}:{}: {} values, 4 expected (step Om OmI zw)",
+                "{}:{}: {} values, {ncols} expected (step Om OmI zw [bomega])",
                 path.display(),
                 i + 1,
                 v.len()
             );
         }
-        rows.push([v[0], v[1], v[2], v[3]]);
+        rows.push(v);
     }
     Ok(rows)
 }
 
 /// Remove the outputs of an earlier run (only the names this engine writes).
 fn clear_outputs(dir: &Path) -> Result<()> {
-    for name in [SERIES, DUMP_BIN, DUMP_TXT, LOG, SERIES_FILE] {
+    for name in [SERIES, DUMP_BIN, DUMP_TXT, BLADE_BIN, LOG, SERIES_FILE] {
         let f = dir.join(name);
         if f.exists() {
             std::fs::remove_file(&f).with_context(|| format!("cannot remove {}", f.display()))?;
@@ -92,7 +92,8 @@ fn clear_outputs(dir: &Path) -> Result<()> {
 
 fn write_series_file(dir: &Path, p: &Plan, prov: &Provenance, n_grains: u64) -> Result<PathBuf> {
     let src = dir.join(SERIES);
-    let rows: Vec<[f64; 4]> = read_series_dat(&src)?
+    let ncols = if p.blade.is_some() { 5 } else { 4 };
+    let rows: Vec<Vec<f64>> = read_series_dat(&src, ncols)?
         .into_iter()
         .filter(|r| r[0] > p.settle_steps as f64)
         .collect();
@@ -112,7 +113,11 @@ fn write_series_file(dir: &Path, p: &Plan, prov: &Provenance, n_grains: u64) -> 
         ("omega", 1, "rad/s", n_grains),
         ("omega_i", 2, "rad/s", n_grains),
         ("wall_z", 3, "m", 0),
+        ("blade", 4, "rad/s", 0),
     ] {
+        if j >= ncols {
+            continue;
+        }
         let v: Vec<f64> = rows.iter().map(|r| r[j]).collect();
         let meta = SeriesMeta {
             dt,
@@ -209,12 +214,15 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let f = d.path().join("s.dat");
         std::fs::write(&f, "# step Om OmI zw\n10 1e-3 2e-3 0\n20 x 1 0\n").unwrap();
-        let e = format!("{:#}", read_series_dat(&f).unwrap_err());
+        let e = format!("{:#}", read_series_dat(&f, 4).unwrap_err());
         assert!(e.contains("s.dat:3"), "{e}");
         std::fs::write(&f, "# step Om OmI zw\n10 1e-3 2e-3 0\n20 1 0\n").unwrap();
-        let e = format!("{:#}", read_series_dat(&f).unwrap_err());
+        let e = format!("{:#}", read_series_dat(&f, 4).unwrap_err());
         assert!(e.contains("s.dat:3") && e.contains("3 values"), "{e}");
         std::fs::write(&f, "# step Om OmI zw\n10 1e-3 2e-3 0\n").unwrap();
-        assert_eq!(read_series_dat(&f).unwrap(), vec![[10.0, 1e-3, 2e-3, 0.0]]);
+        assert_eq!(
+            read_series_dat(&f, 4).unwrap(),
+            vec![vec![10.0, 1e-3, 2e-3, 0.0]]
+        );
     }
 }

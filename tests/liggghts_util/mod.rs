@@ -44,8 +44,20 @@ pub fn run(
     dir: &Path,
     segments: u32,
 ) -> anyhow::Result<RunOutput> {
+    run_with(w, point, dir, segments, false)
+}
+
+/// Run the LIGGGHTS engine, optionally with a text dump beside the binary one.
+pub fn run_with(
+    w: &LoadedWorkflow,
+    point: &Point,
+    dir: &Path,
+    segments: u32,
+    text_dump: bool,
+) -> anyhow::Result<RunOutput> {
     let mut e = Liggghts::new(&w.workflow.engines);
     e.deck.segments = segments;
+    e.deck.text_dump = text_dump;
     e.run(w, point, dir, &RunOptions::default())
 }
 
