@@ -1,0 +1,155 @@
+//! The LIGGGHTS deck as text: determinism, `hard_particles` exactly when E > 1e9, the
+//! restitution input of the tsuji (physical e) convention, refusal of what LIGGGHTS cannot do,
+//! and failure detection through the shared diagnosis (`engine::lammps::diagnose`) on a real
+//! LIGGGHTS error.
+
+mod liggghts_util;
+
+use shaker::deck::liggghts::{input_restitution, render, Options, MAIN};
+use shaker::deck::restitution::{hertz_restitution, liggghts_alpha};
+use std::process::{Command, Stdio};
+
+fn point(extra: &str) -> shaker::config::Point {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{}settle_time = 0.01\nrun_time = 0.01\noutput_interval = 2e-4\n{extra}",
+        liggghts_util::BASE
+    );
+    let (_, p) = liggghts_util::workflow(tmp.path(), &text);
+    p[0].clone()
+}
+
+fn main_text(p: &shaker::config::Point) -> String {
+    let d = render(p, &Options::default()).unwrap();
+    assert_eq!(d.main(), MAIN);
+    d.files[0].1.clone()
+}
+
+#[test]
+fn deck_is_deterministic_and_names_every_file() {
+    let p = point("");
+    let (a, b) = (
+        render(&p, &Options::default()).unwrap(),
+        render(&p, &Options::default()).unwrap(),
+    );
+    assert_eq!(a, b);
+    let names: Vec<&str> = a.files.iter().map(|f| f.0.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "in.shaker",
+            "grains.data",
+            "side.stl",
+            "floor.stl",
+            "lid.stl"
+        ]
+    );
+    let data = &a.files[1].1;
+    assert!(data.contains("\n150 atoms\n3 atom types\n"));
+    // the on-the-fly series has the four columns the engine reads
+    assert!(a.files[0].1.contains("\"${step} ${Om} ${OmI} ${zw}\""));
+}
+
+#[test]
+fn hard_particles_exactly_above_1e9() {
+    assert!(main_text(&point("")).contains("\nhard_particles yes"));
+    let text = liggghts_util::BASE
+        .replace(
+            "damping = \"restitution\"",
+            "damping = \"restitution\"\nyoung_modulus = 5e8",
+        )
+        .replace("timestep = 1e-6", "timestep = 2e-6");
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, p) = liggghts_util::workflow(
+        tmp.path(),
+        &format!("{text}settle_time = 0.01\nrun_time = 0.01\noutput_interval = 2e-4\n"),
+    );
+    assert!(!main_text(&p[0]).contains("hard_particles"));
+}
+
+#[test]
+fn tsuji_convention_gets_the_input_that_restitutes_e() {
+    for e in [0.5, 0.7, 0.9, 0.95] {
+        let e_in = input_restitution(e);
+        let got = hertz_restitution(liggghts_alpha(e_in));
+        assert!(
+            (got - e).abs() < 1e-6,
+            "e = {e}: input {e_in} restitutes {got}"
+        );
+    }
+    // PITFALLS item 4: LIGGGHTS's law given 0.9 restitutes 0.9003, so the input is below 0.9
+    let e_in = input_restitution(0.9);
+    assert!(e_in < 0.9 && e_in > 0.899, "{e_in}");
+    let text = liggghts_util::BASE.replace("damping = \"restitution\"", "damping = \"tsuji\"");
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, p) = liggghts_util::workflow(
+        tmp.path(),
+        &format!("{text}settle_time = 0.01\nrun_time = 0.01\noutput_interval = 2e-4\n"),
+    );
+    let deck = main_text(&p[0]);
+    assert!(
+        deck.contains(&format!(
+            "coefficientRestitution peratomtypepair 3 {e_in:e} "
+        )),
+        "{deck}"
+    );
+}
+
+#[test]
+fn viscoelastic_damping_is_refused() {
+    let text = liggghts_util::BASE.replace(
+        "damping = \"restitution\"",
+        "damping = \"viscoelastic\"\nviscoelastic_eta = 1e4",
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, p) = liggghts_util::workflow(
+        tmp.path(),
+        &format!("{text}settle_time = 0.01\nrun_time = 0.01\noutput_interval = 2e-4\n"),
+    );
+    let e = render(&p[0], &Options::default()).unwrap_err().to_string();
+    assert!(e.contains("viscoelastic") && e.contains("LIGGGHTS"), "{e}");
+    let o = Options {
+        segments: 256,
+        ..Options::default()
+    };
+    let e = render(&point(""), &o).unwrap_err().to_string();
+    assert!(e.contains("256"), "{e}");
+}
+
+#[test]
+fn a_liggghts_error_is_reported_with_its_log_line() {
+    // the deck without `hard_particles yes`: LIGGGHTS refuses E = 2e9 at the material fixes
+    let dir = tempfile::tempdir().unwrap();
+    let mut d = render(
+        &point(""),
+        &Options {
+            segments: 16,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    d.files[0].1 = d.files[0]
+        .1
+        .lines()
+        .filter(|l| !l.starts_with("hard_particles"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    d.write_to(dir.path()).unwrap();
+    let out = Command::new(liggghts_util::bin())
+        .current_dir(dir.path())
+        .args(["-in", MAIN, "-log", "log.liggghts"])
+        .stdin(Stdio::null())
+        .output()
+        .expect("run liggghts");
+    let tail = String::from_utf8_lossy(&out.stdout).to_string();
+    let why = shaker::engine::lammps::diagnose(
+        dir.path(),
+        &dir.path().join("log.liggghts"),
+        out.status.code(),
+        &tail,
+    )
+    .expect("the failure is detected");
+    assert!(why.contains("hard_particles"), "{why}");
+    // LIGGGHTS 3.8.0 prints no `Last command:` for errors raised at setup: the log line is named
+    assert!(why.contains("log.liggghts:"), "no log line in: {why}");
+}
