@@ -65,7 +65,7 @@ fn main() {
                 (l.starts_with("Loop time of") && w.len() > 8)
                     .then(|| (w[3].parse::<f64>().ok(), w[8].parse::<f64>().ok()))
             })
-            .last()
+            .next_back()
             .and_then(|(a, b)| Some((a?, b?)))
             .expect("no Loop time line");
         let rate = steps / t;
