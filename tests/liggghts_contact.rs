@@ -183,9 +183,11 @@ fn single_grain_bounce_matches_liggghts() {
         last[5] > 0.0 && last[2] > R,
         "no rebound in the LIGGGHTS run"
     );
-    // LIGGGHTS's law for e = 0.9 restitutes 0.9003 (PITFALLS item 4): the reduced Hertz ODE
+    // LIGGGHTS's law for e = 0.9 restitutes what the reduced Hertz ODE gives (0.9000004;
+    // measured 0.90002 here, not the 0.9003 PITFALLS item 4 quotes)
     let want = restitution::hertz_restitution(restitution::liggghts_alpha(E_REST));
     let e_meas = last[5] / 0.5;
+    eprintln!("bounce restitution: LIGGGHTS {e_meas}, reduced ODE {want}");
     assert!(
         (e_meas - want).abs() < 1e-4,
         "measured {e_meas}, ODE {want}"

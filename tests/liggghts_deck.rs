@@ -77,9 +77,13 @@ fn tsuji_convention_gets_the_input_that_restitutes_e() {
             "e = {e}: input {e_in} restitutes {got}"
         );
     }
-    // PITFALLS item 4: LIGGGHTS's law given 0.9 restitutes 0.9003, so the input is below 0.9
+    // LIGGGHTS's law given 0.9 restitutes 0.9000004 (reduced ODE), so the input is just below 0.9
     let e_in = input_restitution(0.9);
-    assert!(e_in < 0.9 && e_in > 0.899, "{e_in}");
+    eprintln!(
+        "input for e = 0.9: {e_in}, it restitutes {}",
+        hertz_restitution(liggghts_alpha(e_in))
+    );
+    assert!(e_in < 0.9 && e_in > 0.9 - 1e-5, "{e_in}");
     let text = liggghts_util::BASE.replace("damping = \"restitution\"", "damping = \"tsuji\"");
     let tmp = tempfile::tempdir().unwrap();
     let (_, p) = liggghts_util::workflow(

@@ -20,7 +20,8 @@
 //! Restitution: with `damping = "restitution"` the configured e is LIGGGHTS's input (its own
 //! law, as the native `Damping::Restitution`); with `damping = "tsuji"` e is the physical
 //! head-on restitution and the input is the e_in whose LIGGGHTS law restitutes e
-//! ([`input_restitution`], 0.8997 for 0.9). `viscoelastic` has no LIGGGHTS counterpart.
+//! ([`input_restitution`]: 0.8999996 for 0.9; the reduced Hertz ODE of LIGGGHTS's law gives
+//! 0.9000004 for 0.9, and the real LIGGGHTS bounce 0.90002 at dt = 1e-7). `viscoelastic` has no LIGGGHTS counterpart.
 //!
 //! Drive (physics.md section 1, time origin t_s = end of settling): LIGGGHTS 3.8.0 accepts
 //! `fix gravity v_geff vector 0 0 -1` with an equal-style variable (checked: a free grain
