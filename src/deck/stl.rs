@@ -5,8 +5,11 @@
 //! rotationally symmetric: its distance from the axis varies by
 //! dR = R (1 - cos(pi/n)) ~ pi^2 R / (2 n^2) with period 2 pi / n ([`radial_sag`]). A grain
 //! sliding along the side wall sees an n-fold corrugation; the normal of each flat facet is
-//! radial only at the facet's centre line, so a tangential impulse of order dR / R per contact
-//! can feed the collective rotation Omega (physics.md section 2). For R = 45 mm, n = 128 gives
+//! radial only at the facet's centre line, so a wall impact is deflected off radial by up to
+//! pi/n (the facet's angular half-width) and gives the grain a tangential impulse of up to
+//! sin(pi/n) times the normal one, which can feed the collective rotation Omega (physics.md
+//! section 2); tests/liggghts_mesh.rs measures this deflection in LIGGGHTS (largest |alpha|
+//! 0.96, 0.67, 0.90 pi/n over ~10 impacts for n = 16, 64, 128). For R = 45 mm, n = 128 gives
 //! dR = 13.6 um (0.34 % of a 4 mm grain), n = 64 gives 54 um. The cost of a mesh wall in
 //! LIGGGHTS grows with the facet count (neighbour lists of facets per grain); PITFALLS: a
 //! 256-segment floor aborted silently in LIGGGHTS 3.8.0 while 128 worked, so `MAX_SEGMENTS` is
