@@ -22,6 +22,10 @@ pub struct Args {
     /// workaround (PITFALLS item 1). Implied by `lammps = "patched"` in `[engines]`.
     #[arg(long)]
     pub patched: bool,
+    /// LIGGGHTS only: segments per circle of the STL walls (8..=128; fewer are faster and less
+    /// round, see deck::stl).
+    #[arg(long, default_value_t = crate::deck::stl::DEFAULT_SEGMENTS)]
+    pub segments: u32,
 }
 
 /// Whether `point` matches one selector (`id` or `key=value`).
@@ -90,24 +94,13 @@ pub fn select_point(w: &LoadedWorkflow, selectors: &[String]) -> anyhow::Result<
 pub fn run(a: Args) -> anyhow::Result<()> {
     let w = config::load(&a.workflow)?;
     let point = select_point(&w, &a.point)?;
-    let dir = a.output.unwrap_or_else(|| w.workspace().join(&point.id));
-    let deck = crate::deck::lammps::render(
-        &point,
-        &crate::deck::lammps::Options {
-            text_dump: a.text_dump,
-            patched_walls: a.patched || w.workflow.engines.lammps == "patched",
-        },
-    )?;
+    let dir = a.output.unwrap_or_else(|| w.workspace().join("points").join(&point.id).join("deck"));
+    let opts = crate::deck::DeckOptions { text_dump: a.text_dump, segments: a.segments, patched: a.patched };
+    let Some(deck) = crate::deck::for_point(&point, &w.workflow.engines, &opts)? else {
+        anyhow::bail!("point {} runs on the native engine, which needs no deck (set run.engine)", point.id);
+    };
     deck.write_to(&dir)?;
-    println!(
-        "{}: deck of point {} written ({})",
-        dir.display(),
-        point.id,
-        deck.files
-            .iter()
-            .map(|f| f.0.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let names: Vec<&str> = deck.files.iter().map(|f| f.0.as_str()).collect();
+    println!("{}: {} deck of point {} written ({})", dir.display(), point.config.run.engine.name(), point.id, names.join(", "));
     Ok(())
 }

@@ -4,13 +4,50 @@
 //! file reaches a deck (LAMMPS has a `shell` command). A deck is a pure function of the point
 //! (its configuration and seed), so it is deterministic.
 //!
-//! `lammps` renders LAMMPS decks; LIGGGHTS decks will sit beside it.
+//! `lammps` renders LAMMPS decks, `liggghts` LIGGGHTS decks (with `stl` meshes); [`for_point`]
+//! picks the one of a point's engine.
 
 pub mod lammps;
+pub mod liggghts;
 pub mod restitution;
+pub mod stl;
 
+use crate::config::{EngineKind, Engines, Point};
 use anyhow::Context;
 use std::path::Path;
+
+/// Deck options that are not physics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeckOptions {
+    /// Text dumps (%.10g) beside the binary ones.
+    pub text_dump: bool,
+    /// LIGGGHTS: segments per circle of the STL walls.
+    pub segments: u32,
+    /// LAMMPS: the deck is for the patched build (no wall-modulus workaround); implied by
+    /// `[engines] lammps = "patched"`.
+    pub patched: bool,
+}
+
+impl Default for DeckOptions {
+    fn default() -> Self {
+        Self { text_dump: false, segments: stl::DEFAULT_SEGMENTS, patched: false }
+    }
+}
+
+/// The deck of a point for its engine (`None` for the native engine, which needs none).
+pub fn for_point(point: &Point, engines: &Engines, opts: &DeckOptions) -> anyhow::Result<Option<Deck>> {
+    Ok(match point.config.run.engine {
+        EngineKind::Native => None,
+        EngineKind::Liggghts => Some(liggghts::render(
+            point,
+            &liggghts::Options { text_dump: opts.text_dump, segments: opts.segments },
+        )?),
+        EngineKind::Lammps => Some(lammps::render(
+            point,
+            &lammps::Options { text_dump: opts.text_dump, patched_walls: opts.patched || engines.lammps == "patched" },
+        )?),
+    })
+}
 
 /// A rendered deck: file names (relative to the run directory) and their contents. The first
 /// file is the one to run.

@@ -32,7 +32,7 @@ pub fn run(
 }
 
 /// `point.toml`: the resolved configuration of the point, with its id, seed and hashes; for
-/// LAMMPS points also the deck in `deck/`.
+/// LAMMPS and LIGGGHTS points also the engine's deck in `deck/`.
 fn deck(ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
     let text = format!(
         "# shaker point {}\n# seed {}\n# config hash {}\n# workflow {} (hash {})\n{}",
@@ -45,8 +45,9 @@ fn deck(ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
     );
     // The engine's input deck beside it, for the user to read or run by hand (the engine
     // renders the same deck again in its run directory).
-    if p.config.run.engine == crate::config::EngineKind::Lammps {
-        crate::deck::lammps::render(p, &crate::deck::lammps::Options::default())?.write_to(&dir.join("deck"))?;
+    let opts = crate::deck::DeckOptions::default();
+    if let Some(deck) = crate::deck::for_point(p, &ws.workflow.workflow.engines, &opts)? {
+        deck.write_to(&dir.join("deck"))?;
     }
     write_atomic(&dir.join("point.toml"), text.as_bytes())?;
     Ok(())
