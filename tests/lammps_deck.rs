@@ -173,11 +173,11 @@ fn shaker_deck_selects_points_by_gamma_or_id() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let by_gamma = std::fs::read_to_string(out.join("in.model")).unwrap();
     assert!(by_gamma.contains("Gamma = 3.98e1"));
-    // by id, into the workspace's point directory by default
+    // by id, into the point directory of the workspace (points/ID/deck, as `shaker make` writes it) by default
     let o = run(&["--point", "gamma-39.8"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(
-        std::fs::read_to_string(tmp.path().join("ws/gamma-39.8/in.model")).unwrap(),
+        std::fs::read_to_string(tmp.path().join("ws/points/gamma-39.8/deck/in.model")).unwrap(),
         by_gamma
     );
     // ambiguous and unknown selections are errors naming the points
