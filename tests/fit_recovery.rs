@@ -100,7 +100,9 @@ fn collective_two_ou_table_one() {
     }
 }
 
-/// Tracer, Table I experiment rows (Gamma = 26.8, 30.6, 39.8), all seven parameters free.
+/// Tracer, Table I experiment rows (Gamma = 26.8, 30.6, 39.8), with q held at its value as the
+/// paper does: the omega spectrum (Eq. A7) has six independent coefficients for seven
+/// parameters, so only with one parameter held are the others determined.
 #[test]
 fn tracer_table_one() {
     for (gamma, p) in [
@@ -117,45 +119,59 @@ fn tracer_table_one() {
             [1.11e-01, 2.0e-03, 1.1e+01, 2.5e-03, 4.2e-03, 9.5e-01, 2.1],
         ),
     ] {
-        recover(
+        let opts = FitOptions {
+            fixed: vec![("q".into(), p[5])],
+            ..Default::default()
+        };
+        let r = recover(
             "tracer3",
             &p,
             1e-3,
             1_000_000,
             gamma as u64,
-            FitOptions::default(),
-            &["tau", "q"],
+            opts,
+            &["tau"],
         );
+        assert!(r.warnings.is_empty(), "{:?}", r.warnings);
     }
 }
 
-/// The paper's practice: q held at its value; the valley along (tau1, q1, alpha) that the
-/// free fit leaves open closes, and tau1 is determined far better on the same data.
+/// With all seven tracer parameters free the fit still reaches at least the likelihood of the
+/// truth (it nests the q-fixed fit), and warns that one direction is undetermined.
 #[test]
-fn tracer_with_q_fixed() {
+fn tracer_all_free_warns() {
     let p = [1.09e-01, 1.2e-03, 2.0e+01, 4.7e-03, 3.0e-03, 6.2e-01, 3.7];
-    let opts = FitOptions {
+    let m = by_name("tracer3").unwrap();
+    let y = m
+        .build(&p)
+        .unwrap()
+        .simulate(1e-3, 1_000_000, 5)
+        .unwrap()
+        .remove(0);
+    let data = SpectrumData::periodogram(&y, 1e-3);
+    let free = fit(
+        m.as_ref(),
+        &data,
+        &FitOptions {
+            sampling: Some(1e-3),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let fixed_opts = FitOptions {
+        sampling: Some(1e-3),
         fixed: vec![("q".into(), p[5])],
         ..Default::default()
     };
-    let fixed = recover("tracer3", &p, 1e-3, 1_000_000, 5, opts, &["tau"]);
+    let fixed = fit(m.as_ref(), &data, &fixed_opts).unwrap();
+    assert!(
+        free.warnings.iter().any(|w| w.contains("hold q fixed")),
+        "{:?}",
+        free.warnings
+    );
+    assert!(free.objective <= fixed.objective + 1e-6 * fixed.objective.abs());
     assert_eq!(fixed.get("q").unwrap(), (p[5], 0.0));
     assert_eq!(fixed.n_free, 6);
-    let free = recover(
-        "tracer3",
-        &p,
-        1e-3,
-        1_000_000,
-        5,
-        FitOptions::default(),
-        &["tau"],
-    );
-    let (se_fixed, se_free) = (fixed.log_stderr[0], free.log_stderr[0]);
-    assert!(
-        se_fixed < 0.5 * se_free,
-        "ln tau1 error: q fixed {se_fixed}, q free {se_free}"
-    );
-    assert!(se_fixed < 0.3, "ln tau1 error with q fixed {se_fixed}");
 }
 
 /// Log least squares on a log-binned periodogram recovers an OU, and the band/exclusion

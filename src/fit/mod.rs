@@ -111,7 +111,7 @@ impl Default for FitOptions {
             fixed: vec![],
             sampling: None,
             bins_per_decade: Some(50.0),
-            n_starts: 4,
+            n_starts: 6,
             msd: None,
         }
     }
@@ -155,6 +155,9 @@ impl FitResult {
         Some((self.params[i], self.stderr[i]))
     }
 }
+
+/// Number of coarse optima refined on the fitted data.
+const REFINED: usize = 3;
 
 /// Fit `model` to the spectrum `data`.
 pub fn fit(
@@ -228,27 +231,32 @@ pub fn fit(
         });
     }
     let k = free.len();
-    // Nelder-Mead from every start on the coarse data; the best result is refined on the
-    // fitted data and restarted once with a fresh, smaller simplex (against a collapsed one)
-    let mut best: Option<optimize::Local> = None;
-    for s in &starts {
-        let r = optimize::nelder_mead(&coarse, &coarse.to_x(s), 0.5, 300 * k as u64);
-        if best.as_ref().is_none_or(|b| r.cost < b.cost) {
-            best = Some(r);
+    // Nelder-Mead from every start on the coarse data
+    let mut local: Vec<optimize::Local> = starts
+        .iter()
+        .map(|s| optimize::nelder_mead(&coarse, &coarse.to_x(s), 0.5, 300 * k as u64))
+        .collect();
+    local.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    // the best few are refined on the fitted data (a coarse optimum can sit in the wrong
+    // basin of the fine objective), each restarted once with a fresh, smaller simplex
+    let mut nm: Option<optimize::Local> = None;
+    for l in local.iter().take(REFINED) {
+        let mut r = optimize::Local {
+            cost: problem.cost(&l.x),
+            x: l.x.clone(),
+            converged: false,
+        };
+        for step in [0.2, 0.05] {
+            let t = optimize::nelder_mead(&problem, &r.x, step, 300 * k as u64);
+            if t.cost <= r.cost {
+                r = t;
+            }
+        }
+        if nm.as_ref().is_none_or(|b| r.cost < b.cost) {
+            nm = Some(r);
         }
     }
-    let x0 = best.expect("at least one start").x;
-    let mut nm = optimize::Local {
-        cost: problem.cost(&x0),
-        x: x0,
-        converged: false,
-    };
-    for step in [0.2, 0.05] {
-        let r = optimize::nelder_mead(&problem, &nm.x, step, 300 * k as u64);
-        if r.cost <= nm.cost {
-            nm = r;
-        }
-    }
+    let nm = nm.expect("at least one start");
     let polished = optimize::lbfgs(&problem, &nm.x, 200);
     let (x, cost) = if polished.cost < nm.cost {
         (polished.x, polished.cost)
@@ -264,6 +272,16 @@ pub fn fit(
     let mut warnings = unc.warnings.clone();
     if !converged {
         warnings.push("the optimiser stopped at its iteration limit".into());
+    }
+    if let Some(name) = model
+        .redundant()
+        .filter(|n| model.param_index(n).is_some_and(|i| !fixed[i]))
+    {
+        warnings.push(format!(
+            "with every parameter free the spectrum of model {} does not determine all of them (one \
+             flat direction): hold {name} fixed (the paper holds q at the measured variance of omega)",
+            model.name()
+        ));
     }
     let n_eff = fitted.n_effective();
     let n_pts = fitted.f.len();

@@ -11,7 +11,8 @@ use super::Objective;
 use nalgebra::DMatrix;
 
 pub struct Uncertainty {
-    /// Covariance of the free log-parameters (NaN where it could not be computed).
+    /// Covariance of the free log-parameters (diagonal infinite, off-diagonal NaN, for the
+    /// parameters the data do not determine).
     pub cov: DMatrix<f64>,
     pub warnings: Vec<String>,
 }
@@ -52,16 +53,55 @@ pub fn from_hessian(p: &Problem, x: &[f64], f0: f64) -> Uncertainty {
             2.0 * f0 / (n - k as f64).max(1.0)
         }
     };
-    let cov = match hm.clone().cholesky() {
-        Some(ch) => ch.inverse() * scale,
-        None => {
-            warnings.push(
-                "the Hessian is not positive definite at the optimum (a parameter is not determined by \
-                 these data, or the optimum is on a boundary): standard errors are NaN"
-                    .into(),
-            );
-            DMatrix::from_element(k, k, f64::NAN)
+    // Directions the data do not determine (a parameter run off to 0 or infinity in log space,
+    // e.g. the intensity of a component buried under another) make H singular. They are
+    // removed one at a time (the parameter dominating the softest eigenvector), their
+    // standard error is infinite, and the others are conditional on them.
+    let mut keep: Vec<usize> = (0..k).collect();
+    let mut cov = DMatrix::from_element(k, k, f64::NAN);
+    let mut dropped = vec![];
+    while !keep.is_empty() {
+        let sub = DMatrix::from_fn(keep.len(), keep.len(), |a, b| hm[(keep[a], keep[b])]);
+        let max_diag = sub.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let eig = sub.clone().symmetric_eigen();
+        let (imin, emin) =
+            eig.eigenvalues
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |b, (i, &e)| if e < b.1 { (i, e) } else { b },
+                );
+        if emin > 1e-9 * max_diag {
+            if let Some(ch) = sub.cholesky() {
+                let inv = ch.inverse() * scale;
+                for (a, &i) in keep.iter().enumerate() {
+                    for (b, &j) in keep.iter().enumerate() {
+                        cov[(i, j)] = inv[(a, b)];
+                    }
+                }
+                break;
+            }
         }
-    };
+        let v = eig.eigenvectors.column(imin);
+        let worst = (0..keep.len())
+            .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+            .expect("non-empty");
+        dropped.push(keep.remove(worst));
+    }
+    for &i in &dropped {
+        cov[(i, i)] = f64::INFINITY;
+    }
+    if !dropped.is_empty() {
+        let names: Vec<&str> = dropped
+            .iter()
+            .map(|&i| p.model.params()[p.free[i]].name)
+            .collect();
+        warnings.push(format!(
+            "these data do not determine {} (flat likelihood at the optimum, often a parameter run \
+             off to 0 or infinity): their standard errors are infinite and the others are conditional on them",
+            names.join(", ")
+        ));
+    }
     Uncertainty { cov, warnings }
 }

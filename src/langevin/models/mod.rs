@@ -109,6 +109,12 @@ pub trait Model: Send + Sync {
     fn default_fixed(&self) -> &'static [(&'static str, f64)] {
         &[]
     }
+    /// A parameter the observable's spectrum does not determine when all the others are free
+    /// (the model has more parameters than the spectrum has independent coefficients); the
+    /// fitter warns when it is left free.
+    fn redundant(&self) -> Option<&'static str> {
+        None
+    }
     /// Put fitted parameters in canonical order (e.g. the fast OU first); `fixed` marks the
     /// parameters the fit held, which must not move.
     fn canonical(&self, _p: &mut [f64], _fixed: &[bool]) {}

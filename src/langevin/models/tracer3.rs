@@ -126,6 +126,13 @@ impl Model for Tracer3 {
             + mu2 * mu2 * mu * mu * (al + mu1).powi(2);
         Some(mu / PI * num / den)
     }
+    /// Eq. A7 is `(mu/pi) N(F^2) / D(F^2)` with a monic cubic `D` and a quadratic `N`: six
+    /// coefficients for seven parameters, so one direction is not determined by the spectrum
+    /// (the paper: "the number of independent parameters needed is actually smaller than the
+    /// one used"). The paper holds `q` at the measured variance of omega.
+    fn redundant(&self) -> Option<&'static str> {
+        Some("q")
+    }
     /// `tau < tau1 < tau2` from a log grid of corner frequencies, `alpha tau1` in 0.1..3.
     fn start_grid(&self, s: &SpectrumScales) -> Vec<Vec<f64>> {
         let r = rates(&s.freq_grid(0.1, 3.0, 8));
