@@ -123,15 +123,7 @@ fn tracer_table_one() {
             fixed: vec![("q".into(), p[5])],
             ..Default::default()
         };
-        let r = recover(
-            "tracer3",
-            &p,
-            1e-3,
-            1_000_000,
-            gamma as u64,
-            opts,
-            &["tau"],
-        );
+        let r = recover("tracer3", &p, 1e-3, 1_000_000, gamma as u64, opts, &["tau"]);
         assert!(r.warnings.is_empty(), "{:?}", r.warnings);
     }
 }
