@@ -259,6 +259,15 @@ fn bad_arguments_are_clear_errors() {
         fs,
     ]);
     assert!(ok.status.success());
+    // `--fix q=var` holds q at the measured variance of the series
+    let o = shaker(&["fit", fs, "--model", "ou", "--fix", "q=var", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let y = shaker::store::read_series(&f, "omega").unwrap().values;
+    let m = y.iter().sum::<f64>() / y.len() as f64;
+    let var = y.iter().map(|v| (v - m).powi(2)).sum::<f64>() / y.len() as f64;
+    assert!((j["params"]["q"].as_f64().unwrap() - var).abs() < 1e-12 * var);
+    assert_eq!(j["fixed"][0], "q");
     let e = err(&["fit", fs, "--model", "ou", "--series", "theta"]);
     assert!(
         e.contains("x.h5") && e.contains("/series/theta") && e.contains("omega"),

@@ -35,7 +35,8 @@ pub struct Args {
     /// Exclude a band LO:HI [Hz] (repeat), e.g. the driving peak.
     #[arg(long, value_name = "LO:HI")]
     pub exclude: Vec<String>,
-    /// Hold a parameter fixed, NAME=VALUE (repeat), e.g. q=0.62.
+    /// Hold a parameter fixed, NAME=VALUE (repeat), e.g. q=0.62; `q=var` holds it at the
+    /// measured variance of the series (the paper's practice for the tracer model).
     #[arg(long, value_name = "NAME=VALUE")]
     pub fix: Vec<String>,
     /// Objective: whittle (periodogram) or log-lsq (log-binned periodogram).
@@ -76,7 +77,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         bail!("{}: no such file", path.display());
     }
     let model = model_by_name(&a.model)?;
-    let fixed = parse_assignments(model.as_ref(), &a.fix, "--fix")?;
     let exclude = a
         .exclude
         .iter()
@@ -100,6 +100,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             series.values[i]
         );
     }
+    let n = series.values.len() as f64;
+    let mean = series.values.iter().sum::<f64>() / n;
+    let variance = series
+        .values
+        .iter()
+        .map(|v| (v - mean).powi(2))
+        .sum::<f64>()
+        / n;
+    let fix: Vec<String> = a
+        .fix
+        .iter()
+        .map(|f| match f.split_once('=') {
+            Some((k, v)) if v.trim() == "var" => format!("{k}={variance}"),
+            _ => f.clone(),
+        })
+        .collect();
+    let fixed = parse_assignments(model.as_ref(), &fix, "--fix")?;
     let raw = periodogram(&series.values, dt, &PeriodogramOpts::raw());
     let (data, bins): (SpectrumData, Option<f64>) = match a.objective {
         Objective::Whittle => ((&raw).into(), Some(50.0)),
