@@ -13,6 +13,7 @@ pub mod dump;
 pub mod engine;
 pub mod fit;
 pub mod langevin;
+pub mod report;
 pub mod series;
 pub mod spectra;
 pub mod store;

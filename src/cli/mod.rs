@@ -5,13 +5,14 @@ mod bench;
 mod config;
 mod deck;
 mod engine;
+mod fit;
 mod inspect;
 mod make;
+mod report;
 mod run;
 mod series;
-mod spectra;
 mod simulate;
-mod fit;
+mod spectra;
 
 use clap::{Parser, Subcommand};
 
@@ -55,6 +56,8 @@ pub enum Command {
     /// Benchmarks (`bench dem`: native DEM against LAMMPS).
     #[command(subcommand)]
     Bench(bench::BenchCmd),
+    /// HTML/Markdown report of a built workflow, or (`--validate`) LAMMPS against native DEM.
+    Report(report::Args),
 }
 
 /// Run a parsed command line.
@@ -73,5 +76,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(a) => simulate::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Bench(c) => bench::run(c),
+        Command::Report(a) => report::run(a),
     }
 }

@@ -1,0 +1,54 @@
+//! `shaker report WORKFLOW`: the HTML/Markdown report of a built workflow;
+//! `shaker report --validate WORKFLOW`: LAMMPS against the native DEM (non-zero exit on failure).
+
+use crate::report::validate::{validate, ValidateOptions};
+use crate::workflow::Workspace;
+use std::path::PathBuf;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Workflow file (TOML).
+    pub workflow: PathBuf,
+    /// Validate the engines instead: run the lowest-Gamma point with native and LAMMPS and
+    /// compare contact-level checks and bulk statistics.
+    #[arg(long)]
+    pub validate: bool,
+    /// With --validate: inject a disagreement (stock LAMMPS walls given E instead of E/(1+nu)).
+    #[arg(long, requires = "validate")]
+    pub inject_wall_modulus: bool,
+    /// With --validate: bulk statistics only, no contact-level audit.
+    #[arg(long, requires = "validate")]
+    pub skip_audit: bool,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let ws = Workspace::open(&a.workflow)?;
+    if a.validate {
+        let v = validate(
+            &ws,
+            &ValidateOptions {
+                inject_wall_modulus: a.inject_wall_modulus,
+                skip_audit: a.skip_audit,
+            },
+        )?;
+        print!("{}", crate::audit::table(&v.checks));
+        println!("written: {}, {}", v.markdown.display(), v.json.display());
+        let fails = v.checks.iter().filter(|c| !c.pass).count();
+        anyhow::ensure!(
+            fails == 0,
+            "validation failed: {fails} of {} checks outside tolerance",
+            v.checks.len()
+        );
+        return Ok(());
+    }
+    let t = std::time::Instant::now();
+    let r = crate::report::write_report(&ws, &ws.dir)?;
+    println!(
+        "report of {} point(s) in {:.2} s: {} ({} figures)",
+        r.points.len(),
+        t.elapsed().as_secs_f64(),
+        r.html.display(),
+        r.points.iter().map(|p| p.figures.len()).sum::<usize>() + r.sweep_figures.len()
+    );
+    Ok(())
+}

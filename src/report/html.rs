@@ -1,0 +1,325 @@
+//! HTML (self-contained: PNGs as base64 data URIs) and Markdown (figures linked) of a
+//! [`Report`], from one list of blocks so the two never drift apart.
+
+use super::{Report, PAPER_COLLECTIVE};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// Standard base64 (RFC 4648, with padding).
+pub fn base64(data: &[u8]) -> String {
+    const T: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::with_capacity(data.len().div_ceil(3) * 4);
+    for ch in data.chunks(3) {
+        let b = [ch[0], *ch.get(1).unwrap_or(&0), *ch.get(2).unwrap_or(&0)];
+        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for i in 0..4 {
+            if i <= ch.len() {
+                s.push(T[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+/// A piece of the report.
+enum Block {
+    Heading(usize, String),
+    Para(String),
+    Table(Vec<String>, Vec<Vec<String>>),
+    /// A PNG path (relative to report/ in Markdown, embedded in HTML).
+    Image(std::path::PathBuf),
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+fn num(v: f64) -> String {
+    format!("{v:.3e}")
+}
+
+/// Value with its standard error (`held` when the fit held it, `n/a` without an error).
+fn with_err(v: Option<f64>, e: Option<Option<f64>>) -> String {
+    match (v, e) {
+        (None, _) => "".into(),
+        (Some(v), Some(Some(e))) => format!("{} ± {:.1e}", num(v), e),
+        (Some(v), Some(None)) => format!("{} ± n/a", num(v)),
+        (Some(v), None) => format!("{} (held)", num(v)),
+    }
+}
+
+fn blocks(name: &str, r: &Report) -> Vec<Block> {
+    use Block::*;
+    let mut b = vec![
+        Heading(1, format!("{name}: spectra, MSDs and Langevin fits")),
+        Para(format!(
+            "Made from workflow `{}` (hash {}), shaker {}, {} point(s). Model curves are the spectra of the fitted models sampled at the series' step dt (aliasing included, as in the fit) and their MSDs of Theta.",
+            r.workflow,
+            r.workflow_hash,
+            r.shaker_version,
+            r.points.len()
+        )),
+        Heading(2, "Provenance".into()),
+    ];
+    let mut rows = Vec::new();
+    for p in &r.points {
+        let lengths: Vec<String> = p
+            .run_lengths
+            .iter()
+            .map(|(s, (n, t))| format!("{s}: {n} samples, {t:.4} s"))
+            .collect();
+        rows.push(vec![
+            p.fits.point.clone(),
+            p.fits.gamma.to_string(),
+            format!("{} {}", p.provenance.engine, p.provenance.engine_version),
+            p.provenance.seed.to_string(),
+            lengths.join("; "),
+            p.provenance.config_hash.chars().take(16).collect(),
+            p.provenance.created.clone(),
+        ]);
+    }
+    b.push(Table(
+        [
+            "point",
+            "Gamma",
+            "engine",
+            "seed",
+            "run length",
+            "config hash",
+            "run created",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    ));
+    // Table I of this run: two-OU per series.
+    let mut series: Vec<String> = r
+        .points
+        .iter()
+        .flat_map(|p| p.fits.fits.iter().map(|f| f.series.clone()))
+        .collect();
+    series.sort();
+    series.dedup();
+    let t1 = ["tau1", "q1", "tau2", "q2"];
+    for s in &series {
+        let rows: Vec<Vec<String>> = r
+            .points
+            .iter()
+            .filter_map(|p| {
+                let f = p
+                    .fits
+                    .fits
+                    .iter()
+                    .find(|f| &f.series == s && f.model == "two-ou")?;
+                let mut row = vec![format!("Gamma={} {s} (this run)", p.fits.gamma)];
+                row.extend(
+                    t1.iter()
+                        .map(|n| with_err(f.params.get(*n).copied(), f.stderr.get(*n).cloned())),
+                );
+                Some(row)
+            })
+            .collect();
+        if !rows.is_empty() {
+            b.push(Heading(
+                2,
+                format!("Table I of this run: two-OU fits of {s}"),
+            ));
+            b.push(Table(
+                ["case", "tau_1 [s]", "q_1 [s^-2]", "tau_2 [s]", "q_2 [s^-2]"]
+                    .map(String::from)
+                    .to_vec(),
+                rows,
+            ));
+        }
+    }
+    b.push(Heading(
+        2,
+        "Paper, Table I (collective variable, simulation)".into(),
+    ));
+    b.push(Table(
+        ["case", "tau_1 [s]", "q_1 [s^-2]", "tau_2 [s]", "q_2 [s^-2]"]
+            .map(String::from)
+            .to_vec(),
+        PAPER_COLLECTIVE
+            .iter()
+            .map(|p| {
+                vec![
+                    format!("Gamma={} coll. var. sim.", p.0),
+                    num(p.1),
+                    num(p.2),
+                    num(p.3),
+                    num(p.4),
+                ]
+            })
+            .collect(),
+    ));
+    b.push(Heading(2, "Across the sweep".into()));
+    for f in &r.sweep_figures {
+        b.push(Image(f.clone()));
+    }
+    b.push(Heading(
+        2,
+        "Model comparison (AIC / BIC; lower is better)".into(),
+    ));
+    let mut models: Vec<(String, String)> = r
+        .points
+        .iter()
+        .flat_map(|p| {
+            p.fits
+                .fits
+                .iter()
+                .map(|f| (f.series.clone(), f.model.clone()))
+        })
+        .collect();
+    models.sort();
+    models.dedup();
+    let mut head = vec!["point".to_string(), "Gamma".into()];
+    head.extend(models.iter().map(|(s, m)| format!("{s}/{m} AIC | BIC")));
+    head.push("best (AIC)".into());
+    let rows = r
+        .points
+        .iter()
+        .map(|p| {
+            let mut row = vec![p.fits.point.clone(), p.fits.gamma.to_string()];
+            for (s, m) in &models {
+                row.push(
+                    p.fits
+                        .fits
+                        .iter()
+                        .find(|f| &f.series == s && &f.model == m)
+                        .map(|f| format!("{:.1} / {:.1}", f.aic, f.bic))
+                        .unwrap_or_default(),
+                );
+            }
+            let best: Vec<String> = series
+                .iter()
+                .filter_map(|s| {
+                    p.fits
+                        .fits
+                        .iter()
+                        .filter(|f| &f.series == s)
+                        .min_by(|a, b| a.aic.total_cmp(&b.aic))
+                        .map(|f| format!("{s}: {}", f.model))
+                })
+                .collect();
+            row.push(best.join(", "));
+            row
+        })
+        .collect();
+    b.push(Table(head, rows));
+    b.push(Heading(2, "All fits".into()));
+    let mut rows = Vec::new();
+    for p in &r.points {
+        for f in &p.fits.fits {
+            let params: Vec<String> = f
+                .params
+                .iter()
+                .map(|(n, v)| format!("{n} = {}", with_err(Some(*v), f.stderr.get(n).cloned())))
+                .collect();
+            rows.push(vec![
+                p.fits.point.clone(),
+                f.series.clone(),
+                f.model.clone(),
+                params.join(", "),
+                format!("{} {:.4e}", f.objective, f.objective_value),
+                format!("{:.1}..{:.1}", f.fmin, f.fmax),
+            ]);
+        }
+    }
+    b.push(Table(
+        [
+            "point",
+            "series",
+            "model",
+            "parameters ± s.e.",
+            "objective",
+            "band [Hz]",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    ));
+    for p in &r.points {
+        b.push(Heading(
+            2,
+            format!("Point {} (Gamma = {})", p.fits.point, p.fits.gamma),
+        ));
+        for f in &p.figures {
+            b.push(Image(f.clone()));
+        }
+    }
+    b
+}
+
+/// The HTML page and the Markdown twin. Figures are read from disk for embedding.
+pub fn render(name: &str, r: &Report, out: &Path) -> Result<(String, String)> {
+    let mut html = String::from(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>shaker report</title>\n<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #999;padding:3px 8px;font-size:90%}img{max-width:100%}</style></head><body>\n",
+    );
+    let mut md = String::new();
+    for b in blocks(name, r) {
+        match b {
+            Block::Heading(l, t) => {
+                html += &format!("<h{l}>{}</h{l}>\n", esc(&t));
+                md += &format!("\n{} {t}\n\n", "#".repeat(l));
+            }
+            Block::Para(t) => {
+                html += &format!("<p>{}</p>\n", esc(&t));
+                md += &format!("{t}\n");
+            }
+            Block::Table(head, rows) => {
+                html += "<table><tr>";
+                for h in &head {
+                    html += &format!("<th>{}</th>", esc(h));
+                }
+                html += "</tr>\n";
+                md += &format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len()));
+                for row in rows {
+                    html += "<tr>";
+                    for c in &row {
+                        html += &format!("<td>{}</td>", esc(c));
+                    }
+                    html += "</tr>\n";
+                    md += &format!("| {} |\n", row.join(" | "));
+                }
+                html += "</table>\n";
+            }
+            Block::Image(p) => {
+                let bytes =
+                    std::fs::read(&p).with_context(|| format!("{}: read figure", p.display()))?;
+                let rel = p.strip_prefix(out).unwrap_or(&p).display().to_string();
+                html += &format!(
+                    "<p><img alt=\"{}\" src=\"data:image/png;base64,{}\"></p>\n",
+                    esc(&rel),
+                    base64(&bytes)
+                );
+                md += &format!(
+                    "\n![{rel}]({rel}) ([svg]({}))\n",
+                    Path::new(&rel).with_extension("svg").display()
+                );
+            }
+        }
+    }
+    html += "</body></html>\n";
+    Ok((html, md))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (i, o) in [
+            ("", ""),
+            ("f", "Zg=="),
+            ("fo", "Zm8="),
+            ("foo", "Zm9v"),
+            ("foobar", "Zm9vYmFy"),
+        ] {
+            assert_eq!(super::base64(i.as_bytes()), o);
+        }
+    }
+}
