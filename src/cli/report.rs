@@ -32,6 +32,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             },
         )?;
         print!("{}", crate::audit::table(&v.checks));
+        if !v.informational.is_empty() {
+            println!("\nreported, not gated (stock-build defects the deck does not use or works around):");
+            print!("{}", crate::audit::table(&v.informational));
+        }
         println!("written: {}, {}", v.markdown.display(), v.json.display());
         let fails = v.checks.iter().filter(|c| !c.pass).count();
         anyhow::ensure!(
