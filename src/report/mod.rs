@@ -103,7 +103,10 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
         };
         // The exact seed is the one of fits.json (from the configuration):
         // `store::read_attr_u64` reads through f64, so seeds above 2^53 lose their last digits.
-        let provenance = Provenance { seed: fits.seed, ..provenance };
+        let provenance = Provenance {
+            seed: fits.seed,
+            ..provenance
+        };
         points.push((pdir, fits, provenance));
     }
     points.sort_by(|a, b| {
