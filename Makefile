@@ -3,6 +3,7 @@ SHELL := /bin/bash
 CARGO ?= cargo
 APT_PKGS := build-essential pkg-config libhdf5-dev hdf5-tools
 TEST_PKGS := lammps lammps-examples liggghts openmpi-bin cmake dpkg-dev patch xz-utils
+APT_PKGS += fonts-dejavu-core
 PY_PKGS := numpy scipy h5py
 
 .PHONY: all build deps deps-test demo test lint bench clean patched-lammps

@@ -17,7 +17,7 @@ fn series_round_trip_with_provenance_and_chunks() {
     };
     let prov = Provenance::now()
         .with_engine("native", "0.1.0")
-        .with_seed(99)
+        .with_seed(15144702475731129054)
         .with_hashes("wfhash", "cfghash");
     let f = AtomicFile::create(&path, &prov).unwrap();
     store::write_series(f.file(), "omega", &values, &meta).unwrap();
@@ -29,7 +29,10 @@ fn series_round_trip_with_provenance_and_chunks() {
     let file = hdf5::File::open(&path).unwrap();
     let back = Provenance::read(&file).unwrap();
     assert_eq!(back.engine, "native");
-    assert_eq!(back.seed, 99);
+    assert_eq!(
+        back.seed, 15144702475731129054,
+        "seeds are read back exactly, beyond 2^53"
+    );
     assert_eq!(back.workflow_hash, "wfhash");
     assert_eq!(back.shaker_version, env!("CARGO_PKG_VERSION"));
     drop(file);

@@ -177,24 +177,46 @@ fn full_chain_and_a_fit_band_edit_reruns_only_fits_and_report() {
     for id in ["gamma-20", "gamma-40"] {
         let a = ws.join("points").join(id).join("analysis.h5");
         let listing = store::inspect(&a).unwrap();
-        for g in ["/spectra/omega/S", "/msd/omega/msd", "/spectra/omega_i/f", "/msd/omega_s0.001/msd"] {
+        for g in [
+            "/spectra/omega/S",
+            "/msd/omega/msd",
+            "/spectra/omega_i/f",
+            "/msd/omega_s0.001/msd",
+        ] {
             assert!(listing.contains(g), "{g} missing in {listing}");
         }
-        let fits: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(ws.join("points").join(id).join("fits.json")).unwrap()).unwrap();
-        assert_eq!(fits["fits"].as_array().unwrap().len(), 2, "ou on omega and omega_i");
+        let fits: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(ws.join("points").join(id).join("fits.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            fits["fits"].as_array().unwrap().len(),
+            2,
+            "ou on omega and omega_i"
+        );
         assert!(fits["fits"][0]["params"]["tau"].as_f64().unwrap() > 0.0);
     }
     let summary = std::fs::read_to_string(ws.join("report/summary.md")).unwrap();
-    assert!(summary.contains("## omega: ou") && summary.contains("| gamma-40 | 40 |"), "{summary}");
+    assert!(
+        summary.contains("## omega: ou") && summary.contains("| gamma-40 | 40 |"),
+        "{summary}"
+    );
     assert!(ok(shaker(&["make"], &wf)).contains("nothing to do"));
     // the fit band changes: fits and the report rerun, nothing upstream
-    let text = std::fs::read_to_string(&wf).unwrap().replace("[fit]\n", "[fit]\nfmin = 10.0\n");
+    let text = std::fs::read_to_string(&wf)
+        .unwrap()
+        .replace("[fit]\n", "[fit]\nfmin = 10.0\n");
     std::fs::write(&wf, text).unwrap();
     let dry = ok(shaker(&["make", "-n"], &wf));
     let planned: Vec<&str> = dry.lines().filter(|l| l.starts_with("would run")).collect();
     assert_eq!(planned.len(), 3, "{dry}");
-    assert!(planned.iter().take(2).all(|l| l.contains(" fit: changed: fit")), "{dry}");
+    assert!(
+        planned
+            .iter()
+            .take(2)
+            .all(|l| l.contains(" fit: changed: fit")),
+        "{dry}"
+    );
     assert!(planned[2].starts_with("would run - report"), "{dry}");
     let again = ok(shaker(&["make"], &wf));
     assert!(again.contains("ran 3 target(s), 0 failed"), "{again}");

@@ -94,13 +94,28 @@ pub fn select_point(w: &LoadedWorkflow, selectors: &[String]) -> anyhow::Result<
 pub fn run(a: Args) -> anyhow::Result<()> {
     let w = config::load(&a.workflow)?;
     let point = select_point(&w, &a.point)?;
-    let dir = a.output.unwrap_or_else(|| w.workspace().join("points").join(&point.id).join("deck"));
-    let opts = crate::deck::DeckOptions { text_dump: a.text_dump, segments: a.segments, patched: a.patched };
+    let dir = a
+        .output
+        .unwrap_or_else(|| w.workspace().join("points").join(&point.id).join("deck"));
+    let opts = crate::deck::DeckOptions {
+        text_dump: a.text_dump,
+        segments: a.segments,
+        patched: a.patched,
+    };
     let Some(deck) = crate::deck::for_point(&point, &w.workflow.engines, &opts)? else {
-        anyhow::bail!("point {} runs on the native engine, which needs no deck (set run.engine)", point.id);
+        anyhow::bail!(
+            "point {} runs on the native engine, which needs no deck (set run.engine)",
+            point.id
+        );
     };
     deck.write_to(&dir)?;
     let names: Vec<&str> = deck.files.iter().map(|f| f.0.as_str()).collect();
-    println!("{}: {} deck of point {} written ({})", dir.display(), point.config.run.engine.name(), point.id, names.join(", "));
+    println!(
+        "{}: {} deck of point {} written ({})",
+        dir.display(),
+        point.config.run.engine.name(),
+        point.id,
+        names.join(", ")
+    );
     Ok(())
 }

@@ -131,7 +131,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .and_then(|f| Provenance::read(&f))
         .with_context(|| format!("{}: reading provenance", path.display()))?;
     let now = Provenance::now();
-    let prov = Provenance { command: now.command, created: now.created, shaker_version: now.shaker_version, ..old };
+    let prov = Provenance {
+        command: now.command,
+        created: now.created,
+        shaker_version: now.shaker_version,
+        ..old
+    };
     let out = AtomicFile::update(path, &prov)?;
     write_fit(out.file(), path, &a.series, &r, &exclude)?;
     out.commit()?;
@@ -212,4 +217,3 @@ fn table(r: &FitResult, series: &str, info: &[crate::langevin::ParamInfo]) -> St
     );
     s
 }
-

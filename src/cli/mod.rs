@@ -5,14 +5,14 @@ mod bench;
 mod config;
 mod deck;
 mod engine;
+mod fit;
 mod inspect;
 mod make;
+mod report;
 mod run;
 mod series;
-mod spectra;
 mod simulate;
-mod fit;
-mod report;
+mod spectra;
 
 use clap::{Parser, Subcommand};
 

@@ -86,7 +86,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     let out = AtomicFile::update(path, &prov)?;
     let name = &a.series;
-    let req = Request { welch, log_bins: a.log_bins, max_lag };
+    let req = Request {
+        welch,
+        log_bins: a.log_bins,
+        max_lag,
+    };
     let w = spectra::analyse_into(path, name, &req, out.file(), |done, _| {
         if let Some(b) = &bar {
             b.set_position(done as u64);
@@ -101,7 +105,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         path.display(),
         w.spectrum.len(),
         w.n_segments,
-        if max_lag.is_some() { format!(", /msd/{name} ({} lags)", w.n_lags) } else { String::new() }
+        if max_lag.is_some() {
+            format!(", /msd/{name} ({} lags)", w.n_lags)
+        } else {
+            String::new()
+        }
     );
     Ok(())
 }

@@ -30,21 +30,35 @@ pub struct DeckOptions {
 
 impl Default for DeckOptions {
     fn default() -> Self {
-        Self { text_dump: false, segments: stl::DEFAULT_SEGMENTS, patched: false }
+        Self {
+            text_dump: false,
+            segments: stl::DEFAULT_SEGMENTS,
+            patched: false,
+        }
     }
 }
 
 /// The deck of a point for its engine (`None` for the native engine, which needs none).
-pub fn for_point(point: &Point, engines: &Engines, opts: &DeckOptions) -> anyhow::Result<Option<Deck>> {
+pub fn for_point(
+    point: &Point,
+    engines: &Engines,
+    opts: &DeckOptions,
+) -> anyhow::Result<Option<Deck>> {
     Ok(match point.config.run.engine {
         EngineKind::Native => None,
         EngineKind::Liggghts => Some(liggghts::render(
             point,
-            &liggghts::Options { text_dump: opts.text_dump, segments: opts.segments },
+            &liggghts::Options {
+                text_dump: opts.text_dump,
+                segments: opts.segments,
+            },
         )?),
         EngineKind::Lammps => Some(lammps::render(
             point,
-            &lammps::Options { text_dump: opts.text_dump, patched_walls: opts.patched || engines.lammps == "patched" },
+            &lammps::Options {
+                text_dump: opts.text_dump,
+                patched_walls: opts.patched || engines.lammps == "patched",
+            },
         )?),
     })
 }

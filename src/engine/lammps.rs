@@ -209,7 +209,9 @@ impl Lammps {
             if is_root() && self.mpirun != "srun" {
                 c.arg("--allow-run-as-root");
             }
-            c.arg(if self.mpirun == "srun" { "-n" } else { "-np" }).arg(ranks.to_string()).arg(&lmp);
+            c.arg(if self.mpirun == "srun" { "-n" } else { "-np" })
+                .arg(ranks.to_string())
+                .arg(&lmp);
         } else {
             c = Command::new(&lmp);
         }

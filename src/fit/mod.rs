@@ -18,9 +18,9 @@
 //! number of free parameters.
 
 pub mod data;
-mod output;
 pub mod objective;
 pub mod optimize;
+mod output;
 mod special;
 pub mod start;
 pub mod uncertainty;

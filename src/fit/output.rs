@@ -3,14 +3,21 @@
 
 use super::{FitResult, Objective, SpectrumData};
 use crate::spectra::{log_bin, periodogram, PeriodogramOpts};
-use crate::store::{ensure_group, write_attr_f64, write_attr_str, write_attr_u64, write_f64_dataset};
+use crate::store::{
+    ensure_group, write_attr_f64, write_attr_str, write_attr_u64, write_f64_dataset,
+};
 use anyhow::Context;
 
 /// The spectrum a fit of `objective` uses, from a series sampled at `dt`: the raw periodogram
 /// (boxcar, mean removed, 2 dof per ordinate), compressed to 50 log bins per decade for
 /// Whittle, or log-binned into `log_bins` bins for log least squares (the paper's practice).
 /// Returns the data and the bins per decade to pass in [`super::FitOptions`].
-pub fn spectrum_for(values: &[f64], dt: f64, objective: Objective, log_bins: usize) -> (SpectrumData, Option<f64>) {
+pub fn spectrum_for(
+    values: &[f64],
+    dt: f64,
+    objective: Objective,
+    log_bins: usize,
+) -> (SpectrumData, Option<f64>) {
     let raw = periodogram(values, dt, &PeriodogramOpts::raw());
     match objective {
         Objective::Whittle => ((&raw).into(), Some(50.0)),

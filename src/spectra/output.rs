@@ -40,12 +40,20 @@ pub fn analyse_into(
     progress: impl FnMut(usize, usize),
 ) -> anyhow::Result<Written> {
     let welch = req.welch;
-    let opts = AnalysisOpts { welch, max_lag: req.max_lag, chunk: CHUNK };
+    let opts = AnalysisOpts {
+        welch,
+        max_lag: req.max_lag,
+        chunk: CHUNK,
+    };
     let res = analyse_hdf5(input, name, &opts, progress)?;
     let n = res.n;
     let nperseg = welch.nperseg;
     let spec = if req.log_bins > 0 {
-        log_bin_correlated(&res.spectrum, req.log_bins, &welch.ordinate_correlation(res.n_segments))
+        log_bin_correlated(
+            &res.spectrum,
+            req.log_bins,
+            &welch.ordinate_correlation(res.n_segments),
+        )
     } else {
         res.spectrum.clone()
     };
@@ -93,8 +101,7 @@ pub fn analyse_into(
         attrs().with_context(|| ctx("/spectra attributes"))?;
     }
     if let Some(l) = req.max_lag {
-        let g =
-            store::ensure_group(out, &format!("msd/{name}")).with_context(|| ctx("/msd"))?;
+        let g = store::ensure_group(out, &format!("msd/{name}")).with_context(|| ctx("/msd"))?;
         let lag: Vec<f64> = (0..res.msd.len()).map(|m| m as f64 * res.meta.dt).collect();
         store::write_f64_dataset(&g, "lag", &lag).with_context(|| ctx("lag"))?;
         store::write_f64_dataset(&g, "msd", &res.msd).with_context(|| ctx("msd"))?;
@@ -107,5 +114,10 @@ pub fn analyse_into(
         };
         attrs().with_context(|| ctx("/msd attributes"))?;
     }
-    Ok(Written { n_lags: res.msd.len(), spectrum: spec, n_segments: res.n_segments, n_samples: n })
+    Ok(Written {
+        n_lags: res.msd.len(),
+        spectrum: spec,
+        n_segments: res.n_segments,
+        n_samples: n,
+    })
 }

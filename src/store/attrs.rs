@@ -52,9 +52,18 @@ pub fn read_attr_f64(loc: &Location, name: &str) -> hdf5::Result<Option<f64>> {
     Ok(Some(v))
 }
 
-/// Read an integer scalar attribute; `None` when absent.
+/// Read an integer scalar attribute exactly (seeds use all 64 bits); a float attribute is
+/// truncated. `None` when absent.
 pub fn read_attr_u64(loc: &Location, name: &str) -> hdf5::Result<Option<u64>> {
-    Ok(read_attr_f64(loc, name)?.map(|v| v as u64))
+    let Ok(a) = loc.attr(name) else {
+        return Ok(None);
+    };
+    let v = match a.dtype()?.to_descriptor()? {
+        TypeDescriptor::Unsigned(_) => a.read_scalar::<u64>()?,
+        TypeDescriptor::Integer(_) => a.read_scalar::<i64>()? as u64,
+        _ => return Ok(read_attr_f64(loc, name)?.map(|v| v as u64)),
+    };
+    Ok(Some(v))
 }
 
 /// Read a string attribute of any HDF5 string type; `None` when absent.

@@ -75,15 +75,28 @@ fn run_engine(
 /// Names of the configured series this point has (`blade` only with a blade).
 fn analysed_series(p: &Point) -> Vec<String> {
     let blade = p.config.system.blade.enabled;
-    p.config.analysis.series.iter().filter(|s| blade || s.as_str() != "blade").cloned().collect()
+    p.config
+        .analysis
+        .series
+        .iter()
+        .filter(|s| blade || s.as_str() != "blade")
+        .cloned()
+        .collect()
 }
 
 /// Provenance of a stage's output: the run's (engine, version, seed, hashes), this command and time.
 fn provenance_from(series_file: &Path) -> anyhow::Result<Provenance> {
-    let f = hdf5::File::open(series_file).with_context(|| format!("{}: open", series_file.display()))?;
-    let old = Provenance::read(&f).with_context(|| format!("{}: provenance", series_file.display()))?;
+    let f = hdf5::File::open(series_file)
+        .with_context(|| format!("{}: open", series_file.display()))?;
+    let old =
+        Provenance::read(&f).with_context(|| format!("{}: provenance", series_file.display()))?;
     let now = Provenance::now();
-    Ok(Provenance { shaker_version: now.shaker_version, command: now.command, created: now.created, ..old })
+    Ok(Provenance {
+        shaker_version: now.shaker_version,
+        command: now.command,
+        created: now.created,
+        ..old
+    })
 }
 
 /// `analysis.h5`: for each analysed series its copy under /series, the Welch spectrum
@@ -110,10 +123,15 @@ fn spectra(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
             detrend: Detrend::Mean,
         };
         let max_lag = Some(n.saturating_sub(1).min(1 << 20));
-        let req = Request { welch, log_bins: a.log_bins as usize, max_lag };
+        let req = Request {
+            welch,
+            log_bins: a.log_bins as usize,
+            max_lag,
+        };
         spectra::analyse_into(&input, &name, &req, out.file(), |_, _| {})?;
         for &tau in &a.tau_f {
-            let Ok(smooth) = series::moving_average_forward(&series.values, series.meta.dt, tau) else {
+            let Ok(smooth) = series::moving_average_forward(&series.values, series.meta.dt, tau)
+            else {
                 continue; // a window longer than the run: nothing to filter
             };
             let theta = series::theta(&smooth, series.meta.dt);
@@ -123,7 +141,11 @@ fn spectra(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
             store::write_f64_dataset(&g, "lag", &lag)?;
             store::write_f64_dataset(&g, "msd", &msd)?;
             store::write_attr_f64(&g, "tau_f", tau)?;
-            store::write_attr_str(&g, "definition", "MSD of the integral of the forward moving average Omega_s (window tau_f)")?;
+            store::write_attr_str(
+                &g,
+                "definition",
+                "MSD of the integral of the forward moving average Omega_s (window tau_f)",
+            )?;
         }
     }
     out.commit()?;
@@ -148,7 +170,12 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
     for name in analysed_series(p) {
         let series = store::read_series(&input, &name)?;
         let dt = series.meta.dt;
-        let (data, bins) = fit::spectrum_for(&series.values, dt, objective, p.config.analysis.log_bins as usize);
+        let (data, bins) = fit::spectrum_for(
+            &series.values,
+            dt,
+            objective,
+            p.config.analysis.log_bins as usize,
+        );
         for model_name in &f.models {
             let model = crate::langevin::by_name(model_name)
                 .ok_or_else(|| anyhow::anyhow!("unknown model `{model_name}`"))?;
@@ -156,7 +183,12 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
             if f.fix_variance && model.param_index("q").is_some() {
                 let n = series.values.len() as f64;
                 let mean = series.values.iter().sum::<f64>() / n;
-                let var = series.values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+                let var = series
+                    .values
+                    .iter()
+                    .map(|v| (v - mean).powi(2))
+                    .sum::<f64>()
+                    / n;
                 fixed.push(("q".to_string(), var));
             }
             let opts = fit::FitOptions {
@@ -169,10 +201,13 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
                 bins_per_decade: bins,
                 ..Default::default()
             };
-            let r = fit::fit(model.as_ref(), &data, &opts)
-                .with_context(|| format!("point {}: fitting {model_name} to /series/{name}", p.id))?;
+            let r = fit::fit(model.as_ref(), &data, &opts).with_context(|| {
+                format!("point {}: fitting {model_name} to /series/{name}", p.id)
+            })?;
             fit::write_fit(out.file(), out.target(), &name, &r, &exclude)?;
-            let by_name = |v: &[f64]| -> BTreeMap<String, f64> { r.names.iter().cloned().zip(v.iter().copied()).collect() };
+            let by_name = |v: &[f64]| -> BTreeMap<String, f64> {
+                r.names.iter().cloned().zip(v.iter().copied()).collect()
+            };
             let stderr: BTreeMap<String, Option<f64>> = r
                 .names
                 .iter()
@@ -196,8 +231,16 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
         }
     }
     out.commit()?;
-    let json = PointFits { point: p.id.clone(), gamma: p.gamma, seed: p.seed, fits: records };
-    write_atomic(&dir.join("fits.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    let json = PointFits {
+        point: p.id.clone(),
+        gamma: p.gamma,
+        seed: p.seed,
+        fits: records,
+    };
+    write_atomic(
+        &dir.join("fits.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
     Ok(())
 }
 
