@@ -35,6 +35,58 @@ impl State {
         self.x.is_empty()
     }
 
+    /// Remove the net linear momentum and the net angular momentum about the centre of mass,
+    /// as LAMMPS `velocity ... mom yes rot yes` does: v -= v_cm, then v -= w x (r - r_cm) with
+    /// I w = L (I the inertia tensor of the point masses about the centre of mass). A bed
+    /// inserted with random velocities would otherwise start with a random collective rotation,
+    /// the slowest mode of the system (the paper's tau_2).
+    pub fn zero_momentum(&mut self) {
+        let n = self.len();
+        let m_tot: f64 = self.mass.iter().sum();
+        if n < 2 || m_tot <= 0.0 {
+            return;
+        }
+        let mut v_cm = [0.0; 3];
+        let mut r_cm = [0.0; 3];
+        for i in 0..n {
+            for k in 0..3 {
+                v_cm[k] += self.mass[i] * self.v[i][k] / m_tot;
+                r_cm[k] += self.mass[i] * self.x[i][k] / m_tot;
+            }
+        }
+        let mut l = nalgebra::Vector3::zeros();
+        let mut inertia = nalgebra::Matrix3::zeros();
+        for i in 0..n {
+            for k in 0..3 {
+                self.v[i][k] -= v_cm[k];
+            }
+            let d = nalgebra::Vector3::new(
+                self.x[i][0] - r_cm[0],
+                self.x[i][1] - r_cm[1],
+                self.x[i][2] - r_cm[2],
+            );
+            let v = nalgebra::Vector3::from(self.v[i]);
+            l += self.mass[i] * d.cross(&v);
+            inertia += self.mass[i]
+                * (nalgebra::Matrix3::identity() * d.norm_squared() - d * d.transpose());
+        }
+        let Some(inv) = inertia.try_inverse() else {
+            return;
+        };
+        let w = inv * l;
+        for i in 0..n {
+            let d = nalgebra::Vector3::new(
+                self.x[i][0] - r_cm[0],
+                self.x[i][1] - r_cm[1],
+                self.x[i][2] - r_cm[2],
+            );
+            let dv = w.cross(&d);
+            for k in 0..3 {
+                self.v[i][k] -= dv[k];
+            }
+        }
+    }
+
     /// Add one grain (id = index + 1) at rest.
     pub fn push(&mut self, x: V3, v: V3, omega: V3, radius: f64, density: f64) {
         self.id.push(self.x.len() as u64 + 1);
@@ -120,5 +172,49 @@ impl State {
             s.push(sites[k], v, [0.0; 3], radius, density);
         }
         Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod momentum_tests {
+    use super::*;
+
+    #[test]
+    fn zero_momentum_removes_net_momentum_and_spin_about_the_centre_of_mass() {
+        let mut s = State::default();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        for _ in 0..50 {
+            let x = [
+                rng.random::<f64>() * 0.02,
+                rng.random::<f64>() * 0.02,
+                rng.random::<f64>() * 0.01,
+            ];
+            let v = [
+                rng.random::<f64>() - 0.3,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            ];
+            s.push(x, v, [0.0; 3], 2e-3, 7850.0);
+        }
+        s.zero_momentum();
+        let m: f64 = s.mass.iter().sum();
+        let (mut p, mut r_cm) = ([0.0f64; 3], [0.0f64; 3]);
+        for i in 0..s.len() {
+            for k in 0..3 {
+                p[k] += s.mass[i] * s.v[i][k];
+                r_cm[k] += s.mass[i] * s.x[i][k] / m;
+            }
+        }
+        let mut l = [0.0f64; 3];
+        for i in 0..s.len() {
+            let d: Vec<f64> = (0..3).map(|k| s.x[i][k] - r_cm[k]).collect();
+            let v = s.v[i];
+            l[0] += s.mass[i] * (d[1] * v[2] - d[2] * v[1]);
+            l[1] += s.mass[i] * (d[2] * v[0] - d[0] * v[2]);
+            l[2] += s.mass[i] * (d[0] * v[1] - d[1] * v[0]);
+        }
+        let scale: f64 = s.mass.iter().zip(&s.v).map(|(m, v)| m * v[0].abs()).sum();
+        assert!(p.iter().all(|c| c.abs() < 1e-14 * scale), "{p:?}");
+        assert!(l.iter().all(|c| c.abs() < 1e-14 * scale * 0.02), "{l:?}");
     }
 }

@@ -126,10 +126,11 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
 pub const INSERT_SPEED: f64 = 0.05;
 
 /// The inserted (unsettled) grains of a point: a seeded random subset of lattice sites with
-/// small random velocities.
+/// small random velocities, net momentum and angular momentum removed (as the LAMMPS decks'
+/// `velocity ... mom yes rot yes`).
 pub fn initial_state(point: &Point, params: &Params) -> anyhow::Result<State> {
     let g = &point.config.system.grains;
-    State::lattice_in_container(
+    let mut state = State::lattice_in_container(
         &params.container,
         params.blade.as_ref(),
         point.config.run.n_grains as usize,
@@ -138,7 +139,9 @@ pub fn initial_state(point: &Point, params: &Params) -> anyhow::Result<State> {
         INSERT_SPEED,
         point.seed,
     )
-    .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))
+    .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
+    state.zero_momentum();
+    Ok(state)
 }
 
 /// Step counts of a run.
