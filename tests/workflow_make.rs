@@ -198,7 +198,7 @@ fn full_chain_and_a_fit_band_edit_reruns_only_fits_and_report() {
     }
     let summary = std::fs::read_to_string(ws.join("report/summary.md")).unwrap();
     assert!(
-        summary.contains("## omega: ou") && summary.contains("| gamma-40 | 40 |"),
+        summary.contains("## All fits") && summary.contains("| gamma-40 | omega | ou | q = "),
         "{summary}"
     );
     assert!(ok(shaker(&["make"], &wf)).contains("nothing to do"));

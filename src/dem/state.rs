@@ -57,8 +57,8 @@ impl State {
         let mut l = nalgebra::Vector3::zeros();
         let mut inertia = nalgebra::Matrix3::zeros();
         for i in 0..n {
-            for k in 0..3 {
-                self.v[i][k] -= v_cm[k];
+            for (vk, ck) in self.v[i].iter_mut().zip(&v_cm) {
+                *vk -= ck;
             }
             let d = nalgebra::Vector3::new(
                 self.x[i][0] - r_cm[0],
@@ -81,8 +81,8 @@ impl State {
                 self.x[i][2] - r_cm[2],
             );
             let dv = w.cross(&d);
-            for k in 0..3 {
-                self.v[i][k] -= dv[k];
+            for (vk, dk) in self.v[i].iter_mut().zip(dv.iter()) {
+                *vk -= dk;
             }
         }
     }
