@@ -269,7 +269,7 @@ fn point_figures(
         for (fig, kind) in [(&psd, "psd"), (&msdfig, "msd")] {
             let stem = figdir.join(format!("{}_{name}_{kind}", fits.point));
             fig.render(&stem, FIG_SIZE)?;
-            figures.push(stem.with_extension("png"));
+            figures.push(plot::with_ext(&stem, "png"));
         }
     }
     Ok(PointReport {
@@ -353,7 +353,7 @@ fn sweep_figures(points: &[PointReport], figdir: &Path) -> Result<Vec<PathBuf>> 
             };
             let stem = figdir.join(format!("sweep_{s}_{what}"));
             fig.render(&stem, FIG_SIZE)?;
-            out.push(stem.with_extension("png"));
+            out.push(plot::with_ext(&stem, "png"));
         }
     }
     Ok(out)

@@ -152,12 +152,13 @@ impl Figure {
         })
     }
 
-    /// Write `stem.png` and `stem.svg` (each via a temporary name, then renamed).
+    /// Write `stem.png` and `stem.svg` (each via a temporary name, then renamed). The extension
+    /// is appended: stems hold point ids such as `gamma-30.6`, whose dot is not an extension.
     pub fn render(&self, stem: &Path, size: (u32, u32)) -> Result<()> {
         ensure_font()?;
         for ext in ["png", "svg"] {
-            let target = stem.with_extension(ext);
-            let tmp = stem.with_extension(format!("tmp.{ext}"));
+            let target = with_ext(stem, ext);
+            let tmp = with_ext(stem, &format!("tmp.{ext}"));
             if ext == "png" {
                 let root = BitMapBackend::new(&tmp, size).into_drawing_area();
                 self.draw(&root)
@@ -324,5 +325,24 @@ mod tests {
         assert_eq!(tick(0.05), "0.05");
         assert_eq!(tick(1e-5), "1e-5");
         assert_eq!(tick(2.5e5), "2.5e5");
+    }
+}
+
+/// `stem` with `.ext` appended (never replacing what follows a dot in the stem).
+pub fn with_ext(stem: &Path, ext: &str) -> std::path::PathBuf {
+    let mut s = stem.as_os_str().to_os_string();
+    s.push(".");
+    s.push(ext);
+    s.into()
+}
+
+#[cfg(test)]
+mod ext_tests {
+    #[test]
+    fn a_dotted_point_id_keeps_its_figure_names_apart() {
+        let a = super::with_ext(std::path::Path::new("fig/gamma-30.6_omega_psd"), "png");
+        let b = super::with_ext(std::path::Path::new("fig/gamma-30.6_omega_msd"), "png");
+        assert_eq!(a, std::path::Path::new("fig/gamma-30.6_omega_psd.png"));
+        assert_ne!(a, b);
     }
 }
