@@ -328,15 +328,27 @@ pub fn merged_series(dir: &Path, nseg: u32) -> Result<(Vec<String>, Vec<Vec<f64>
     Ok((columns, rows))
 }
 
-/// Write `dir/series.h5` from the merged fix ave/time rows (shaking part only).
-fn write_series_file(
+/// One series of an on-the-fly output file: its name in `/series`, its column, units, the
+/// number of grains it averages over, and where it came from.
+pub(crate) struct SeriesColumn {
+    pub name: &'static str,
+    pub column: usize,
+    pub units: &'static str,
+    pub n_grains: u64,
+    pub source: String,
+}
+
+/// Write `dir/series.h5` from step-stamped rows (column 0 = step) of an engine's on-the-fly
+/// output: only the shaken part (step > settle_steps), whose sample count must be the plan's;
+/// dt = output_every * dt, t0 = the first shaken sample's time. `src` names the output in errors.
+pub(crate) fn write_shaken_series(
     dir: &Path,
+    src: &Path,
     plan: &Plan,
-    nseg: u32,
+    rows: &[Vec<f64>],
+    columns: &[SeriesColumn],
     prov: &Provenance,
-    n_grains: u64,
 ) -> Result<PathBuf> {
-    let (columns, rows) = merged_series(dir, nseg)?;
     let rows: Vec<&Vec<f64>> = rows
         .iter()
         .filter(|r| r[0] > plan.settle_steps as f64)
@@ -345,38 +357,58 @@ fn write_series_file(
     if rows.len() as u64 != expected {
         bail!(
             "{}: {} samples of the shaken run, {expected} expected",
-            dir.display(),
+            src.display(),
             rows.len()
         );
     }
-    let col = |name: &str| -> Option<Vec<f64>> {
-        let j = columns.iter().position(|c| c == name)?;
-        Some(rows.iter().map(|r| r[j]).collect())
-    };
     let dt = plan.output_every as f64 * plan.dt;
     let t0 = rows.first().map(|r| r[0] * plan.dt).unwrap_or(0.0);
     let target = dir.join(SERIES_FILE);
     let out = AtomicFile::create(&target, prov)?;
-    let source = |c: &str| format!("lammps fix ave/time {c} (series.*.dat)");
-    let meta = |units: &str, c: &str, n: u64| SeriesMeta {
-        dt,
-        t0,
-        units: units.into(),
-        source: source(c),
-        n_grains: n,
-    };
-    for (name, c, units, n) in [
+    for c in columns {
+        let v: Vec<f64> = rows.iter().map(|r| r[c.column]).collect();
+        let meta = SeriesMeta {
+            dt,
+            t0,
+            units: c.units.into(),
+            source: c.source.clone(),
+            n_grains: c.n_grains,
+        };
+        write_series(out.file(), c.name, &v, &meta)
+            .with_context(|| format!("writing {}", target.display()))?;
+    }
+    Ok(out.commit()?)
+}
+
+/// Write `dir/series.h5` from the merged fix ave/time rows (shaking part only).
+fn write_series_file(
+    dir: &Path,
+    plan: &Plan,
+    nseg: u32,
+    prov: &Provenance,
+    n_grains: u64,
+) -> Result<PathBuf> {
+    let (names, rows) = merged_series(dir, nseg)?;
+    let columns: Vec<SeriesColumn> = [
         ("omega", "c_Om", "rad/s", n_grains),
         ("omega_i", "v_OmI", "rad/s", n_grains),
         ("blade", "c_bomega", "rad/s", 0),
         ("wall_z", "v_zw", "m", 0),
-    ] {
-        if let Some(v) = col(c) {
-            write_series(out.file(), name, &v, &meta(units, c, n))
-                .with_context(|| format!("writing {}", target.display()))?;
-        }
-    }
-    Ok(out.commit()?)
+    ]
+    .into_iter()
+    .filter_map(|(name, c, units, n)| {
+        let column = names.iter().position(|x| x == c)?;
+        let source = format!("lammps fix ave/time {c} (series.*.dat)");
+        Some(SeriesColumn {
+            name,
+            column,
+            units,
+            n_grains: n,
+            source,
+        })
+    })
+    .collect();
+    write_shaken_series(dir, dir, plan, &rows, &columns, prov)
 }
 
 impl Engine for Lammps {

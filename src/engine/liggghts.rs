@@ -8,12 +8,12 @@
 //! the shaken time, t0 the absolute simulated time of the first sample. Every run starts afresh
 //! (no restarts).
 
-use super::lammps::Lammps;
+use super::lammps::{write_shaken_series, Lammps, SeriesColumn};
 use super::{Engine, RunOptions, RunOutput, SERIES_FILE};
 use crate::config::{Engines, LoadedWorkflow, Point};
 use crate::deck::lammps::{plan, Options as LammpsOptions, Plan};
 use crate::deck::liggghts::{self as deck, Options, BLADE_BIN, DUMP_BIN, DUMP_TXT, MAIN, SERIES};
-use crate::store::{write_series, AtomicFile, Provenance, SeriesMeta};
+use crate::store::Provenance;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -93,43 +93,24 @@ fn clear_outputs(dir: &Path) -> Result<()> {
 fn write_series_file(dir: &Path, p: &Plan, prov: &Provenance, n_grains: u64) -> Result<PathBuf> {
     let src = dir.join(SERIES);
     let ncols = if p.blade.is_some() { 5 } else { 4 };
-    let rows: Vec<Vec<f64>> = read_series_dat(&src, ncols)?
-        .into_iter()
-        .filter(|r| r[0] > p.settle_steps as f64)
-        .collect();
-    let expected = (p.total_steps - p.settle_steps) / p.output_every;
-    if rows.len() as u64 != expected {
-        bail!(
-            "{}: {} samples of the shaken run, {expected} expected",
-            src.display(),
-            rows.len()
-        );
-    }
-    let dt = p.output_every as f64 * p.dt;
-    let t0 = rows.first().map(|r| r[0] * p.dt).unwrap_or(0.0);
-    let target = dir.join(SERIES_FILE);
-    let out = AtomicFile::create(&target, prov)?;
-    for (name, j, units, n) in [
+    let rows = read_series_dat(&src, ncols)?;
+    let columns: Vec<SeriesColumn> = [
         ("omega", 1, "rad/s", n_grains),
         ("omega_i", 2, "rad/s", n_grains),
         ("wall_z", 3, "m", 0),
         ("blade", 4, "rad/s", 0),
-    ] {
-        if j >= ncols {
-            continue;
-        }
-        let v: Vec<f64> = rows.iter().map(|r| r[j]).collect();
-        let meta = SeriesMeta {
-            dt,
-            t0,
-            units: units.into(),
-            source: format!("liggghts fix print column {j} ({SERIES})"),
-            n_grains: n,
-        };
-        write_series(out.file(), name, &v, &meta)
-            .with_context(|| format!("writing {}", target.display()))?;
-    }
-    Ok(out.commit()?)
+    ]
+    .into_iter()
+    .filter(|&(_, j, _, _)| j < ncols)
+    .map(|(name, column, units, n)| SeriesColumn {
+        name,
+        column,
+        units,
+        n_grains: n,
+        source: format!("liggghts fix print column {column} ({SERIES})"),
+    })
+    .collect();
+    write_shaken_series(dir, &src, p, &rows, &columns, prov)
 }
 
 impl Engine for Liggghts {
