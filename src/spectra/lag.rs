@@ -20,6 +20,7 @@
 //! smallest even 2^a 3^b 5^c >= 2n - 1: about 3.2 GB at n = 10^8 (N = 2.0e8). The streaming
 //! [`LagStream`] adds its buffer of B + L samples.
 
+use super::whole::WholeCorrelator;
 use num_complex::Complex;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use std::sync::Arc;
@@ -95,6 +96,8 @@ struct BlockCorrelator {
     fa: Vec<Complex<f64>>,
     fb: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
+    /// The correlation of the last block, lags 0 ..= max_lag.
+    r: Vec<f64>,
 }
 
 impl BlockCorrelator {
@@ -115,6 +118,7 @@ impl BlockCorrelator {
             fa: fwd.make_output_vec(),
             fb: Vec::new(),
             scratch: fwd.make_scratch_vec(),
+            r: vec![0.0; max_lag + 1],
             inv: None,
             fwd,
         }
@@ -126,7 +130,7 @@ impl BlockCorrelator {
     }
 
     /// r[m] = sum_{k < a_len, k + m < ext.len()} z_k z_{k+m} for m = 0 ..= max_lag, left in
-    /// `self.fa[m].re`, where z = `line` removed from ext (ext.len() <= a_len + max_lag).
+    /// `self.r[m]`, where z = `line` removed from ext (ext.len() <= a_len + max_lag).
     /// When the block is its own extension the autocorrelation is |Z|^2 transformed back by a
     /// second forward transform (|Z|^2 is real and even), so no inverse plan is needed.
     fn correlate(&mut self, ext: &[f64], a_len: usize, line: &Line) {
@@ -155,8 +159,8 @@ impl BlockCorrelator {
             self.fwd
                 .process_with_scratch(&mut self.real, &mut self.fa, &mut self.scratch)
                 .expect("plan lengths");
-            for c in self.fa[..=self.max_lag].iter_mut() {
-                c.re *= scale;
+            for (r, c) in self.r.iter_mut().zip(&self.fa) {
+                *r = c.re * scale;
             }
             return;
         }
@@ -183,72 +187,80 @@ impl BlockCorrelator {
         }
         inv.process_with_scratch(&mut self.fa, &mut self.real, &mut self.scratch)
             .expect("plan lengths");
-        for (c, r) in self.fa[..=self.max_lag].iter_mut().zip(&self.real) {
-            c.re = r * scale;
+        for (r, c) in self.r.iter_mut().zip(&self.real) {
+            *r = c * scale;
         }
     }
 
     /// Add one block's contribution: lags m with k in [0, a_len), k + m < ext.len().
     /// MSD: sums[m] += sum (x_{k+m} - x_k)^2; otherwise sums[m] += sum x_k x_{k+m}.
-    ///
-    /// For the MSD the block is first detrended, z_i = x_i - b i - c with b the slope of the
-    /// chord through its end points and c the mean of the rest. Increments change by a known
-    /// amount, z_{k+m} - z_k = x_{k+m} - x_k - b m, so
-    /// sum (x_{k+m} - x_k)^2 = sum (z_{k+m} - z_k)^2 + 2 b m sum (z_{k+m} - z_k) + b^2 m^2 k_max,
-    /// with sum (z_{k+m} - z_k)^2 = P(k_max) + P(k_max + m) - P(m) - 2 r(m) and
-    /// sum (z_{k+m} - z_k) = Z(k_max + m) - Z(m) - Z(k_max), P and Z the running sums of z^2 and z,
-    /// k_max = min(a_len, len - m). The FFT then only sees the diffusive excursion of the block,
-    /// not its drift, which keeps the cancellation error at ~ eps N.
     fn add_block(&mut self, ext: &[f64], a_len: usize, msd: bool, sums: &mut [f64]) {
-        let len = ext.len();
-        let top = self.max_lag.min(len - 1);
+        let top = self.max_lag.min(ext.len() - 1);
         let line = if msd { Line::chord(ext) } else { Line::ZERO };
         self.correlate(ext, a_len, &line);
-        if !msd {
-            for (s, r) in sums[..=top].iter_mut().zip(&self.fa) {
-                *s += r.re;
-            }
-            return;
+        if msd {
+            msd_from_correlation(ext, a_len, &line, &mut self.r[..=top]);
         }
-        let z = |i: usize| line.z(ext, i);
-        // totals P(a_len), Z(a_len), P(len), Z(len)
-        let (mut pa, mut za) = (0.0, 0.0);
-        for i in 0..a_len {
-            let v = z(i);
-            pa += v * v;
-            za += v;
+        for (s, r) in sums[..=top].iter_mut().zip(&self.r) {
+            *s += r;
         }
-        let (mut ptot, mut ztot) = (pa, za);
-        for i in a_len..len {
-            let v = z(i);
-            ptot += v * v;
-            ztot += v;
-        }
-        // running: P(m), Z(m) forward; P(a_len + m), Z(a_len + m) forward; suffix sums of the
-        // last m samples (for P(len - m) = P(len) - suffix)
-        let (mut pm, mut zm) = (0.0, 0.0);
-        let (mut pam, mut zam) = (pa, za);
-        let (mut ps, mut zs) = (0.0, 0.0);
-        for (m, s) in sums.iter_mut().enumerate().take(top + 1).skip(1) {
-            let v = z(m - 1);
-            pm += v * v;
-            zm += v;
-            let v = z(len - m);
-            ps += v * v;
-            zs += v;
-            let (pk, zk, pkm, zkm, kmax) = if m <= len - a_len {
-                let v = z(a_len + m - 1);
-                pam += v * v;
-                zam += v;
-                (pa, za, pam, zam, a_len)
-            } else {
-                (ptot - ps, ztot - zs, ptot, ztot, len - m)
-            };
-            let sq = pk + (pkm - pm) - 2.0 * self.fa[m].re;
-            let dsum = (zkm - zm) - zk;
-            let bm = line.b * m as f64;
-            *s += sq + 2.0 * bm * dsum + bm * bm * kmax as f64;
-        }
+    }
+}
+
+/// Turn r[m] = sum_{k < k_max} z_k z_{k+m} of the detrended block into its MSD sum
+/// sum_{k < k_max} (x_{k+m} - x_k)^2, in place (m < r.len() <= ext.len()).
+///
+/// The block is detrended as z_i = x_i - b i - c (`line`: b the slope of the chord through its
+/// end points, c the mean of the rest). Increments change by a known amount,
+/// z_{k+m} - z_k = x_{k+m} - x_k - b m, so
+/// sum (x_{k+m} - x_k)^2 = sum (z_{k+m} - z_k)^2 + 2 b m sum (z_{k+m} - z_k) + b^2 m^2 k_max,
+/// with sum (z_{k+m} - z_k)^2 = P(k_max) + P(k_max + m) - P(m) - 2 r(m) and
+/// sum (z_{k+m} - z_k) = Z(k_max + m) - Z(m) - Z(k_max), P and Z the running sums of z^2 and z,
+/// k_max = min(a_len, len - m). The FFT then only sees the diffusive excursion of the block,
+/// not its drift, which keeps the cancellation error at ~ eps N.
+fn msd_from_correlation(ext: &[f64], a_len: usize, line: &Line, r: &mut [f64]) {
+    let len = ext.len();
+    let z = |i: usize| line.z(ext, i);
+    // totals P(a_len), Z(a_len), P(len), Z(len)
+    let (mut pa, mut za) = (0.0, 0.0);
+    for i in 0..a_len {
+        let v = z(i);
+        pa += v * v;
+        za += v;
+    }
+    let (mut ptot, mut ztot) = (pa, za);
+    for i in a_len..len {
+        let v = z(i);
+        ptot += v * v;
+        ztot += v;
+    }
+    // running: P(m), Z(m) forward; P(a_len + m), Z(a_len + m) forward; suffix sums of the
+    // last m samples (for P(len - m) = P(len) - suffix)
+    let (mut pm, mut zm) = (0.0, 0.0);
+    let (mut pam, mut zam) = (pa, za);
+    let (mut ps, mut zs) = (0.0, 0.0);
+    if let Some(r0) = r.first_mut() {
+        *r0 = 0.0;
+    }
+    for (m, s) in r.iter_mut().enumerate().skip(1) {
+        let v = z(m - 1);
+        pm += v * v;
+        zm += v;
+        let v = z(len - m);
+        ps += v * v;
+        zs += v;
+        let (pk, zk, pkm, zkm, kmax) = if m <= len - a_len {
+            let v = z(a_len + m - 1);
+            pam += v * v;
+            zam += v;
+            (pa, za, pam, zam, a_len)
+        } else {
+            (ptot - ps, ztot - zs, ptot, ztot, len - m)
+        };
+        let sq = pk + (pkm - pm) - 2.0 * *s;
+        let dsum = (zkm - zm) - zk;
+        let bm = line.b * m as f64;
+        *s = sq + 2.0 * bm * dsum + bm * bm * kmax as f64;
     }
 }
 
@@ -361,6 +373,9 @@ fn lag_sums_level(x: &[f64], max_lag: usize, kind: Kind) -> Vec<f64> {
         return vec![];
     }
     let l = max_lag.min(n - 1);
+    if l == n - 1 && n >= WHOLE_MIN {
+        return whole_lag_sums(x, kind);
+    }
     let mut corr = BlockCorrelator::new(l, n);
     let b = corr.block();
     let mut sums = vec![0.0; l + 1];
@@ -374,6 +389,29 @@ fn lag_sums_level(x: &[f64], max_lag: usize, kind: Kind) -> Vec<f64> {
         .enumerate()
         .map(|(m, s)| s / (n - m) as f64)
         .collect()
+}
+
+/// Shortest series whose all-lags sums use the four-step [`WholeCorrelator`] (below, one
+/// in-cache real FFT is as fast).
+const WHOLE_MIN: usize = 1 << 15;
+
+/// All lags of a whole in-memory series by the four-step correlator; the output buffer holds
+/// the correlation, then the sums, then the averages (no other array of n values).
+fn whole_lag_sums(x: &[f64], kind: Kind) -> Vec<f64> {
+    let n = x.len();
+    let line = match kind {
+        Kind::Msd => Line::chord(x),
+        Kind::Autocorrelation => Line::ZERO,
+    };
+    let mut out = vec![0.0; n];
+    WholeCorrelator::new(n).correlate(n, |i| line.z(x, i), &mut out);
+    if kind == Kind::Msd {
+        msd_from_correlation(x, n, &line, &mut out);
+    }
+    for (m, v) in out.iter_mut().enumerate() {
+        *v /= (n - m) as f64;
+    }
+    out
 }
 
 /// Time-averaged mean squared displacement by FFT (see the module doc):

@@ -12,6 +12,7 @@ mod logbin;
 mod output;
 mod psd;
 mod stream;
+mod whole;
 mod window;
 
 pub use lag::{autocorrelation_direct, autocorrelation_fft, msd_direct, msd_fft, LagStream};
