@@ -80,7 +80,13 @@ impl Line {
 
     #[inline]
     fn z(&self, ext: &[f64], i: usize) -> f64 {
-        ext[i] - self.x0 - self.b * i as f64 - self.c
+        self.z_of(i, ext[i])
+    }
+
+    /// z_i of the sample x_i = v.
+    #[inline]
+    fn z_of(&self, i: usize, v: f64) -> f64 {
+        v - self.x0 - self.b * i as f64 - self.c
     }
 }
 
@@ -404,7 +410,7 @@ fn whole_lag_sums(x: &[f64], kind: Kind) -> Vec<f64> {
         Kind::Autocorrelation => Line::ZERO,
     };
     let mut out = vec![0.0; n];
-    WholeCorrelator::new(n).correlate(n, |i| line.z(x, i), &mut out);
+    WholeCorrelator::new(n).correlate(x, |i, v| line.z_of(i, v), &mut out);
     if kind == Kind::Msd {
         msd_from_correlation(x, n, &line, &mut out);
     }

@@ -39,6 +39,26 @@ type C64 = Complex<f64>;
 /// Columns per panel of passes 1 and 3 (16 complex numbers = 4 cache lines per row).
 const PANEL: usize = 16;
 
+/// Rows ahead that the column passes prefetch (each row of a panel is 4 cache lines on a
+/// different page: without it the copies wait on memory latency, not bandwidth).
+const AHEAD: usize = 8;
+
+/// Prefetch the `bytes` bytes from `p` into cache (a hint; no effect on results).
+#[inline(always)]
+fn prefetch<T>(p: *const T, bytes: usize) {
+    #[cfg(target_arch = "x86_64")]
+    for off in (0..bytes).step_by(64) {
+        // SAFETY: prefetch never faults, whatever the address
+        #[allow(unused_unsafe)]
+        unsafe {
+            std::arch::x86_64::_mm_prefetch(
+                (p as *const i8).wrapping_add(off),
+                std::arch::x86_64::_MM_HINT_T0,
+            );
+        }
+    }
+}
+
 /// e^{-2 pi i p / n}.
 fn root(p: usize, n: usize) -> C64 {
     // p < n: the angle is exact to rounding
@@ -147,15 +167,16 @@ impl WholeCorrelator {
         self.n1 * self.n2
     }
 
-    /// r[m] = sum_{k + m < len} z(k) z(k + m) for m < out.len() (out.len() <= len <=
-    /// capacity); z(i) is the series, called once per sample.
-    pub(super) fn correlate(&mut self, len: usize, z: impl Fn(usize) -> f64, out: &mut [f64]) {
+    /// r[m] = sum_{k + m < len} z_k z_{k+m} for m < out.len() (out.len() <= len = x.len() <=
+    /// capacity), z_i = z(i, x[i]) (e.g. x with a line removed), called once per sample.
+    pub(super) fn correlate(&mut self, x: &[f64], z: impl Fn(usize, f64) -> f64, out: &mut [f64]) {
+        let len = x.len();
         assert!(
             out.len() <= len && len <= self.capacity(),
             "correlator size"
         );
         let mut data = vec![C64::default(); self.capacity()];
-        self.forward_columns(len, &z, &mut data);
+        self.forward_columns(x, &z, &mut data);
         self.rows(&mut data);
         self.inverse_columns(&mut data, out);
     }
@@ -181,14 +202,15 @@ impl WholeCorrelator {
     }
 
     /// Pass 1: u = packed z, column transforms over j1, twiddles; data[k1 N2 + j2].
-    fn forward_columns(&mut self, len: usize, z: &impl Fn(usize) -> f64, data: &mut [C64]) {
+    fn forward_columns(&mut self, x: &[f64], z: &impl Fn(usize, f64) -> f64, data: &mut [C64]) {
+        let len = x.len();
         let (n1, n2) = (self.n1, self.n2);
         let nz = len.div_ceil(2);
         let pair = |j: usize| {
             if 2 * j + 1 < len {
-                C64::new(z(2 * j), z(2 * j + 1))
+                C64::new(z(2 * j, x[2 * j]), z(2 * j + 1, x[2 * j + 1]))
             } else if 2 * j < len {
-                C64::new(z(2 * j), 0.0)
+                C64::new(z(2 * j, x[2 * j]), 0.0)
             } else {
                 C64::default()
             }
@@ -199,6 +221,9 @@ impl WholeCorrelator {
             let buf = &mut panel[..w * n1];
             for j1 in 0..n1 {
                 let j = j1 * n2 + c0;
+                if j + AHEAD * n2 < nz {
+                    prefetch(x[2 * (j + AHEAD * n2)..].as_ptr(), 16 * w);
+                }
                 if j >= nz {
                     for c in 0..w {
                         buf[c * n1 + j1] = C64::default();
@@ -214,6 +239,9 @@ impl WholeCorrelator {
                 self.column_twiddles(c0 + c, col, false);
             }
             for k1 in 0..n1 {
+                if k1 + AHEAD < n1 {
+                    prefetch(data[(k1 + AHEAD) * n2 + c0..].as_ptr(), 16 * w);
+                }
                 let row = &mut data[k1 * n2 + c0..k1 * n2 + c0 + w];
                 for (c, v) in row.iter_mut().enumerate() {
                     *v = buf[c * n1 + k1];
@@ -271,6 +299,9 @@ impl WholeCorrelator {
             let w = PANEL.min(n2 - c0);
             let buf = &mut panel[..w * n1];
             for k1 in 0..n1 {
+                if k1 + AHEAD < n1 {
+                    prefetch(data[(k1 + AHEAD) * n2 + c0..].as_ptr(), 16 * w);
+                }
                 let row = &data[k1 * n2 + c0..k1 * n2 + c0 + w];
                 for (c, v) in row.iter().enumerate() {
                     buf[c * n1 + k1] = *v;
@@ -281,6 +312,10 @@ impl WholeCorrelator {
             }
             self.i1.process_with_scratch(buf, &mut self.scratch);
             for j1 in 0..rows_out {
+                let ahead = 2 * ((j1 + AHEAD) * n2 + c0);
+                if ahead < out.len() {
+                    prefetch(out[ahead..].as_ptr(), 16 * w);
+                }
                 for c in 0..w {
                     let v = buf[c * n1 + j1] * scale;
                     let i = 2 * (j1 * n2 + c0 + c);
@@ -344,7 +379,7 @@ mod tests {
             let mut c = WholeCorrelator::with_split(n1, n2);
             for top in [len, len / 2, 1] {
                 let mut out = vec![f64::NAN; top];
-                c.correlate(len, |i| x[i], &mut out);
+                c.correlate(&x, |_, v| v, &mut out);
                 let d = direct(&x, top);
                 let scale = d[0];
                 for (m, (a, b)) in out.iter().zip(&d).enumerate() {
