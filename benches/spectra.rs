@@ -136,9 +136,19 @@ fn peak_rss_mb() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// `--child welch FILE` or `--child analyse FILE`: one streaming pass, prints "seconds peak_MB".
+/// `--child welch FILE` or `--child analyse FILE`: one streaming pass; `--child msd FILE.f64`:
+/// the all-lags MSD of a raw series. Prints "seconds cpu_seconds peak_MB".
 fn child(a: &[String]) -> anyhow::Result<()> {
     let (mode, file) = (a[0].as_str(), Path::new(&a[1]));
+    if mode == "msd" {
+        let th = read_raw(file)?;
+        let (t, c) = (Instant::now(), cpu_s());
+        let m = msd_fft(&th, th.len() - 1);
+        let (secs, cpu) = (t.elapsed().as_secs_f64(), cpu_s() - c);
+        assert!(m.len() == th.len() && m[1..].iter().all(|v| v.is_finite() && *v > 0.0));
+        println!("{secs} {cpu} {}", peak_rss_mb());
+        return Ok(());
+    }
     let max_lag = (mode == "analyse").then_some(MAX_LAG);
     let (t, c) = (Instant::now(), cpu_s());
     let r = spectra::analyse_hdf5(
@@ -289,7 +299,8 @@ fn run_size(n: usize, dir: &Path, python: bool) -> anyhow::Result<()> {
     let (t_analyse, rss_analyse) = run_child("analyse", &h5)?;
     let (t_lag, msd_l) = time(reps, || msd_fft(&th, MAX_LAG));
     let direct: Vec<(usize, f64)> = CHECK_LAGS.iter().map(|&m| (m, msd_at(&th, m))).collect();
-    let full_mb = 16.0 * (2 * n) as f64 / 1e6;
+    // the four-step buffer (16 M bytes, M >= n) and the output (8 n)
+    let full_mb = 24.0 * n as f64 / 1e6;
     let full = (full_mb < 0.5 * mem_available_mb() as f64).then(|| {
         let (t, m) = time(reps.min(2), || msd_fft(&th, n - 1));
         (t, msd_dev(&m, &direct))
@@ -299,16 +310,23 @@ fn run_size(n: usize, dir: &Path, python: bool) -> anyhow::Result<()> {
     println!("  Welch streamed from HDF5             {t_stream}   peak RSS {rss_stream:7.1} MB (whole process)");
     println!("  Welch + MSD(L=1e5) streamed          {t_analyse}   peak RSS {rss_analyse:7.1} MB (whole process)");
     println!("  MSD of Theta up to lag 1e5 (blocked) {t_lag}   max rel. deviation from the direct sum at lags {CHECK_LAGS:?}: {:.1e}", msd_dev(&msd_l, &direct));
+    let (xf, tf) = (dir.join("x.f64"), dir.join("theta.f64"));
+    write_raw(&tf, &th)?;
     match &full {
-        Some((t, dev)) => println!("  MSD of Theta, all lags (+ fine lvl)  {t}   (~{full_mb:.0} MB of buffers), deviation {dev:.1e}"),
-        None => println!("  MSD of Theta, all lags: skipped (needs ~{full_mb:.0} MB, {} MB available)", mem_available_mb()),
+        Some((t, dev)) => {
+            println!("  MSD of Theta, all lags (+ fine lvl)  {t}   (~{full_mb:.0} MB of buffers), deviation {dev:.1e}");
+            let (tc, rss) = run_child("msd", &tf)?;
+            println!("    the same in a child process       {tc}   peak RSS {rss:7.1} MB (whole process, the {:.0} MB input included)", 8.0 * n as f64 / 1e6);
+        }
+        None => println!(
+            "  MSD of Theta, all lags: skipped (needs ~{full_mb:.0} MB, {} MB available)",
+            mem_available_mb()
+        ),
     }
     if !python {
         return Ok(());
     }
-    let (xf, tf) = (dir.join("x.f64"), dir.join("theta.f64"));
     write_raw(&xf, &omega)?;
-    write_raw(&tf, &th)?;
     // numpy's full MSD at 2^ceil(log2 2n) holds ~5 arrays of that size
     let py_msd_mb = 40.0 * (2 * n).next_power_of_two() as f64 / 1e6;
     let do_msd = py_msd_mb < 0.7 * mem_available_mb() as f64;

@@ -5,7 +5,7 @@
 //! extension x[k0 .. k0 + B + L) by one zero-padded real FFT of size N >= B + L (no circular
 //! wrap for lags <= L). Before the transforms each block and its extension are detrended by
 //! their own chord and mean, with the change of the increments added back exactly (see
-//! `BlockCorrelator::add_block`), so the terms that cancel in
+//! `msd_from_correlation`), so the terms that cancel in
 //! sum (x_{k+m} - x_k)^2 = sum x_{k+m}^2 + sum x_k^2 - 2 sum x_k x_{k+m} stay of the size of the
 //! local diffusive excursion of the walk, not of its drift or distance from the origin. The
 //! rounding error of a lag sum is then ~ eps sqrt(N) (excursion over N samples)^2 per term, so
@@ -13,12 +13,15 @@
 //! smooth Theta. For the MSD with L > 4096 the lags <= 1024 are therefore taken from a second
 //! pass with small blocks (N = 2^14); e.g. Theta of an OU Omega with tau = 10 dt over 10^7
 //! samples: ~1e-12 at lag 1 instead of ~1e-6 from one FFT of the whole series (which numpy's
-//! usual FFT MSD also shows). With L >= n - 1 the main pass is one block.
+//! usual FFT MSD also shows). With L >= n - 1 the main pass is one block: for n >= 2^15 (in
+//! memory) the whole series goes through the cache-blocked four-step correlator of
+//! `super::whole` (one array of M >= n complex numbers), below through one real FFT of the
+//! smallest even 2^a 3^b 5^c >= 2n - 1 points.
 //!
 //! Memory of a call, besides the input: 16 N bytes (24 N when there are several blocks);
-//! N ~ 4 L when L is given (a few MB for L = 10^5), and for the full MSD of n samples N is the
-//! smallest even 2^a 3^b 5^c >= 2n - 1: about 3.2 GB at n = 10^8 (N = 2.0e8). The streaming
-//! [`LagStream`] adds its buffer of B + L samples.
+//! N ~ 4 L when L is given (a few MB for L = 10^5); for all lags of n >= 2^15 samples 16 M + 8 n
+//! bytes (n <= M < 1.015 n: about 2.4 GB at n = 10^8), the output included. The streaming
+//! [`LagStream`] adds its buffer of B + L samples (its one-block case stays on the real FFT).
 
 use super::whole::WholeCorrelator;
 use num_complex::Complex;

@@ -396,7 +396,10 @@ mod tests {
     fn splits_are_smooth_and_hold_the_series() {
         for n in [4usize, 17, 1000, 65_537, 10_000_000, 100_000_000] {
             let (n1, n2) = split(n);
-            assert!(n1 * n2 >= n && n1 * n2 <= n + n / 8 + 8, "{n}: {n1} x {n2}");
+            assert!(
+                n1 * n2 >= n && n1 * n2 <= n + n / 50 + 8,
+                "{n}: {n1} x {n2}"
+            );
             for v in [n1, n2] {
                 assert_eq!(smooth_in(v, v), vec![v]);
             }
