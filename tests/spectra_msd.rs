@@ -155,7 +155,8 @@ fn msd_of_a_smooth_theta_is_accurate_at_small_lags() {
 fn whole_series_four_step_equals_the_direct_sum() {
     // n >= 2^15 with all lags: the four-step correlator of the whole series (prime n, so the
     // split M = N1 N2 > n leaves zero padding in the last row); checked against the direct sum
-    // at lags up to n - 1 and against the blocked path (an independent FFT) at lags <= 3000.
+    // at lags up to n - 1 and against the blocked path (an independent FFT) at lags <= 3000
+    // (the MSD takes its lags <= 1024 from the fine level; the autocorrelation has none).
     let n = 100_003;
     let x = random_walk(n, 0.3, 11);
     let msd = msd_fft(&x, n - 1);
@@ -179,10 +180,12 @@ fn whole_series_four_step_equals_the_direct_sum() {
     for &m in &lags {
         let direct = (0..n - m).map(|k| (x[k + m] - x[k]).powi(2)).sum::<f64>() / (n - m) as f64;
         let e = (msd[m] / direct - 1.0).abs();
+        eprintln!("four-step MSD, lag {m}: relative error {e:.1e}");
         assert!(e < 1e-10, "lag {m}: relative error {e:.1e}");
     }
     let blocked = msd_fft(&x, 3000);
     let e = max_rel(&msd[..=3000], &blocked);
+    eprintln!("four-step vs blocked MSD, lags <= 3000: {e:.1e}");
     assert!(e < 1e-10, "whole vs blocked: {e:.1e}");
 
     let mean = x.iter().sum::<f64>() / n as f64;
@@ -193,6 +196,7 @@ fn whole_series_four_step_equals_the_direct_sum() {
     for &m in &lags {
         let direct: f64 = (0..n - m).map(|k| y[k] * y[k + m]).sum();
         let e = (acf[m] * (n - m) as f64 - direct).abs() / energy;
+        eprintln!("four-step autocorrelation, lag {m}: error {e:.1e} of sum y^2");
         assert!(
             e < 1e-13,
             "autocorrelation, lag {m}: error {e:.1e} of sum y^2"
