@@ -22,10 +22,10 @@
 //! 3. columns: the inverse of pass 1 (conjugate twiddles, inverse length-N1 transforms), and
 //!    r_{2j} + i r_{2j+1} = u'_j / M is written out for the lags wanted.
 //!
-//! The spectrum is never put in natural order, so no transposes beyond the panel copies; the
-//! memory traffic is ~5 sweeps of 16 M bytes instead of the ~2 log(M) / log(cache) sweeps (and
-//! the second full-size input and output arrays) of a whole-array real FFT. Twiddles come from
-//! two tables of N1 and N2 exact roots (e^{-2 pi i p / M} = hi[p div N1] lo[p mod N1]), so the
+//! The spectrum is never put in natural order, so there are no transposes beyond the panel
+//! copies, and one array of M complex numbers holds the packed input and the spectrum (a
+//! whole-array real FFT holds a real and a complex array of the padded size and sweeps them
+//! once per radix pass). Twiddles come from two tables of N1 and N2 exact roots (e^{-2 pi i p / M} = hi[p div N1] lo[p mod N1]), so the
 //! rounding is that of an ordinary FFT. Memory: 16 M bytes (M >= n, a 5-smooth product
 //! N1 N2) plus O(N1 + N2).
 
@@ -39,8 +39,8 @@ type C64 = Complex<f64>;
 /// Columns per panel of passes 1 and 3 (16 complex numbers = 4 cache lines per row).
 const PANEL: usize = 16;
 
-/// Rows ahead that the column passes prefetch (each row of a panel is 4 cache lines on a
-/// different page: without it the copies wait on memory latency, not bandwidth).
+/// Rows ahead that the column passes prefetch (each row of a panel is 4 cache lines on its
+/// own page; perf shows the panel copies stalled on these loads).
 const AHEAD: usize = 8;
 
 /// Prefetch the `bytes` bytes from `p` into cache (a hint; no effect on results).
