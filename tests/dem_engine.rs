@@ -6,6 +6,7 @@ use shaker::config::{self, LoadedWorkflow, Point};
 use shaker::dem::{checkpoint, Simulation};
 use shaker::engine::native::{self, Native};
 use shaker::engine::{Engine, RunOptions};
+use shaker::store::Provenance;
 use std::path::Path;
 
 fn workflow(dir: &Path, extra_run: &str) -> LoadedWorkflow {
@@ -58,6 +59,28 @@ fn point(w: &LoadedWorkflow) -> Point {
 
 const RUN: &str = "n_grains = 120\nsettle_time = 0.01\nrun_time = 0.004\n";
 
+fn prov() -> Provenance {
+    Provenance::now().with_engine("native", "test")
+}
+
+/// Every series of a file, by name, as bits (and the root provenance).
+fn series_bits(path: &Path) -> Vec<(String, Vec<u64>)> {
+    let f = hdf5::File::open(path).expect("open series");
+    let mut names = f
+        .group("series")
+        .expect("series")
+        .member_names()
+        .expect("names");
+    names.sort();
+    names
+        .into_iter()
+        .map(|n| {
+            let s = shaker::store::read_series(path, &n).expect("series");
+            (n, s.values.iter().map(|x| x.to_bits()).collect())
+        })
+        .collect()
+}
+
 #[test]
 fn same_seed_same_bits_and_threads_do_not_matter() {
     let dir = tempfile::tempdir().expect("tmp");
@@ -73,24 +96,49 @@ fn same_seed_same_bits_and_threads_do_not_matter() {
     assert_eq!(a.values.len(), 40);
     assert!(a.values.iter().all(|v| v.is_finite()));
     assert!(a.values.iter().any(|v| *v != 0.0), "bed did not move");
+    assert_eq!(a.meta.units, "rad/s");
+    assert_eq!(a.meta.dt, p1.config.run.output_interval);
+    assert_eq!(a.meta.t0, p1.config.run.settle_time);
     let zw = shaker::store::read_series(&out.series_file, "z_wall").expect("z_wall");
+    assert_eq!(zw.meta.units, "m");
     let amp = p1.derived().amplitude;
     assert!(zw.values.iter().all(|z| z.abs() <= amp * (1.0 + 1e-12)));
+    // provenance as for every file the tool writes; no in-progress file is left behind
+    let pv = shaker::store::Provenance::read(&hdf5::File::open(&out.series_file).expect("open"))
+        .expect("provenance");
+    assert_eq!(pv.engine, "native");
+    assert_eq!(pv.workflow_hash, w1.hash());
+    assert_eq!(pv.config_hash, p1.config_hash());
+    assert!(!shaker::store::partial_path(&out.series_file).exists());
     // the dump is LAMMPS text: header and one line per grain per snapshot (t_s, t_s + 2 ms, t_s + 4 ms)
     let dump = std::fs::read_to_string(dir.path().join("a").join(native::DUMP_FILE)).expect("dump");
     assert_eq!(dump.matches("ITEM: TIMESTEP").count(), 2);
     assert!(dump.contains("ITEM: ATOMS id type radius x y z vx vy vz"));
     // same seed again, and with 2 threads
-    let (s1, _) =
-        native::run_point(&p1, &dir.path().join("b"), &RunOptions::default(), "t").expect("run b");
+    let r1 = native::run_point(
+        &p1,
+        &dir.path().join("b"),
+        &RunOptions::default(),
+        "t",
+        &prov(),
+    )
+    .expect("run b");
     let w2 = workflow(dir.path(), &format!("{RUN}mpi_ranks = 2"));
     let p2 = point(&w2);
-    let (s2, _) =
-        native::run_point(&p2, &dir.path().join("c"), &RunOptions::default(), "t").expect("run c");
+    let r2 = native::run_point(
+        &p2,
+        &dir.path().join("c"),
+        &RunOptions::default(),
+        "t",
+        &prov(),
+    )
+    .expect("run c");
+    let b1 = series_bits(r1.series_file.as_ref().expect("b file"));
+    let b2 = series_bits(r2.series_file.as_ref().expect("c file"));
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&a.values), bits(&s1.omega));
-    assert_eq!(bits(&s1.omega), bits(&s2.omega), "1 and 2 threads differ");
-    assert_eq!(bits(&s1.omega_i), bits(&s2.omega_i));
+    assert_eq!(b1[0].0, "omega");
+    assert_eq!(bits(&a.values), b1[0].1);
+    assert_eq!(b1, b2, "1 and 2 threads differ");
 }
 
 #[test]
@@ -103,32 +151,87 @@ fn resumed_run_equals_uninterrupted_run() {
     let p = point(&w);
     let tag = native::checkpoint_tag(&p);
     let full_dir = dir.path().join("full");
-    let (full, full_sim) =
-        native::run_point(&p, &full_dir, &RunOptions::default(), &tag).expect("full run");
+    let full =
+        native::run_point(&p, &full_dir, &RunOptions::default(), &tag, &prov()).expect("full run");
+    let full_series = series_bits(full.series_file.as_ref().expect("file"));
+    assert_eq!(full_series.len(), 3);
+    assert!(full_series.iter().all(|(_, v)| v.len() == 40));
     // the run left checkpoints behind (the last at 0.012 s); resuming from it must reproduce
     // the end state and every sample bit for bit
     assert!(full_dir.join(native::CHECKPOINT_FILE).exists());
     let dump_full = std::fs::read_to_string(full_dir.join(native::DUMP_FILE)).expect("dump");
     assert_eq!(dump_full.matches("ITEM: TIMESTEP").count(), 4);
-    let (resumed, res_sim) = native::run_point(
-        &p,
-        &full_dir,
-        &RunOptions {
-            resume: true,
-            progress: false,
-        },
-        &tag,
-    )
-    .expect("resumed run");
-    assert_eq!(full, resumed);
+    let resume = RunOptions {
+        resume: true,
+        progress: false,
+    };
+    let resumed = native::run_point(&p, &full_dir, &resume, &tag, &prov()).expect("resumed run");
+    assert_eq!(
+        full_series,
+        series_bits(resumed.series_file.as_ref().expect("file"))
+    );
     // the dump was cut back to the checkpoint and continued: the same file
     let dump_resumed = std::fs::read_to_string(full_dir.join(native::DUMP_FILE)).expect("dump");
     assert_eq!(dump_full, dump_resumed);
-    assert_eq!(full_sim.state, res_sim.state);
-    assert_eq!(full_sim.nbr.hist, res_sim.nbr.hist);
+    assert_eq!(full.sim.state, resumed.sim.state);
+    assert_eq!(full.sim.nbr.hist, resumed.sim.nbr.hist);
+
+    // a run killed after its second checkpoint (t = 0.006 s, settling) leaves no series.h5,
+    // only the in-progress file; resuming it loses nothing
+    let kill_dir = dir.path().join("killed");
+    let killed = native::run_point_limited(
+        &p,
+        &kill_dir,
+        &RunOptions::default(),
+        &tag,
+        &prov(),
+        native::RunLimits {
+            stop_after_checkpoints: Some(2),
+        },
+    )
+    .expect("killed run");
+    assert!(killed.series_file.is_none());
+    assert_eq!(killed.sim.step, 6_000);
+    let target = kill_dir.join(shaker::engine::SERIES_FILE);
+    assert!(!target.exists(), "a partial run must not leave series.h5");
+    assert!(shaker::store::partial_path(&target).exists());
+    let res = native::run_point(&p, &kill_dir, &resume, &tag, &prov()).expect("resume killed");
+    assert_eq!(full_series, series_bits(&target));
+    assert_eq!(full.sim.state, res.sim.state);
+    assert_eq!(
+        dump_full,
+        std::fs::read_to_string(kill_dir.join(native::DUMP_FILE)).expect("dump")
+    );
+    // killed during shaking (fourth checkpoint, 0.012 s: 21 samples in the file; a real crash
+    // may have flushed more after it): the resumed file is cut back and continued exactly
+    let kill2 = dir.path().join("killed2");
+    let k2 = native::run_point_limited(
+        &p,
+        &kill2,
+        &RunOptions::default(),
+        &tag,
+        &prov(),
+        native::RunLimits {
+            stop_after_checkpoints: Some(4),
+        },
+    )
+    .expect("killed run 2");
+    assert_eq!(k2.samples, 21);
+    assert_eq!(k2.sim.step, 12_000);
+    // simulate samples written after the checkpoint by the crashed process
+    {
+        let f = hdf5::File::open_rw(shaker::store::partial_path(&kill2.join("series.h5")))
+            .expect("partial");
+        let ds = f.dataset("series/omega").expect("omega");
+        ds.resize(25).expect("grow");
+        ds.write_slice(&[9.0; 4][..], 21..25).expect("junk");
+    }
+    native::run_point(&p, &kill2, &resume, &tag, &prov()).expect("resume killed 2");
+    assert_eq!(full_series, series_bits(&kill2.join("series.h5")));
+
     // and the checkpoint refuses another configuration
     let mut sim2 =
-        Simulation::new(full_sim.params.clone(), full_sim.state.clone(), 0.0).expect("sim");
+        Simulation::new(full.sim.params.clone(), full.sim.state.clone(), 0.0).expect("sim");
     let err =
         checkpoint::load(&full_dir.join(native::CHECKPOINT_FILE), &mut sim2, "other").unwrap_err();
     assert!(err.contains("another configuration"), "{err}");

@@ -1,7 +1,7 @@
 //! Checkpoints: the complete dynamic state (grains with forces and torques, the pair list with
 //! its reference positions and contact history, wall and blade histories, the blade, the step
-//! counter) plus caller sections (e.g. the series sampled so far), so that a run resumed from
-//! one continues bit for bit as the uninterrupted run. Binary, little endian, ending with a
+//! counter) plus caller sections (e.g. how many samples are already in the series file), so
+//! that a run resumed from one continues bit for bit as the uninterrupted run. Binary, little endian, ending with a
 //! blake3 checksum of everything before it; written under a temporary name and renamed.
 //!
 //! Layout: magic `SHAKDEM1`, tag (u64 length + UTF-8), then u64/f64 arrays each preceded by its

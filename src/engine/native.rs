@@ -1,13 +1,19 @@
 //! The native engine: translates a configuration point into `dem` parameters, inserts the
 //! grains, settles them under gravity for `run.settle_time`, shakes for `run.run_time` and
-//! samples on the fly, every `run.output_interval`:
+//! samples on the fly, every `run.output_interval` ([`Sampler`]):
 //! /series/omega (paper's Omega), /series/omega_i (sum L_z / sum r^2), /series/blade (blade
 //! angular velocity, with a blade) and /series/z_wall (container displacement
-//! A sin(w (t - t_s)), both frames), written to `series.h5` atomically.
+//! A sin(w (t - t_s)), both frames).
+//!
+//! Long runs (a day of wall time) keep constant memory and lose at most one checkpoint
+//! interval in a crash: the series are appended to chunked, resizable datasets of
+//! `.series.h5.partial` (`store::SeriesAppender`) at every checkpoint and every
+//! [`FLUSH_SAMPLES`] samples, and the file is renamed to `series.h5` only when the run ends.
 //!
 //! Optional outputs: LAMMPS-format text dumps (`dump.native.txt`, every `run.dump_interval`
-//! after settling) and checkpoints (`checkpoint.dem`, every `run.restart_interval`) from which
-//! `RunOptions::resume` continues bit for bit (the dump file is cut back to the checkpoint).
+//! after settling) and checkpoints (`checkpoint.dem`, every `run.restart_interval`: the state,
+//! the number of samples already in the series file and the dump length) from which
+//! `RunOptions::resume` continues bit for bit (series and dump are cut back to the checkpoint).
 //!
 //! Conventions (documented choices):
 //! - tsuji damping is given the alpha whose measured restitution is `grains.restitution`
@@ -29,7 +35,7 @@ use crate::dem::{
     self, BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation,
     State,
 };
-use crate::store::{write_series, AtomicFile, Provenance, SeriesMeta};
+use crate::store::{Provenance, SeriesAppender, SeriesMeta, SeriesSpec};
 use anyhow::{bail, Context};
 use std::io::{IsTerminal, Write};
 use std::path::Path;
@@ -188,40 +194,97 @@ impl Schedule {
     }
 }
 
-/// On-the-fly series.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Samples {
-    pub omega: Vec<f64>,
-    pub omega_i: Vec<f64>,
-    pub blade: Vec<f64>,
-    pub z_wall: Vec<f64>,
+/// Most samples kept in memory between two writes to the series file (each checkpoint also
+/// writes the samples of its interval first).
+pub const FLUSH_SAMPLES: usize = 4096;
+
+/// The on-the-fly series of the native engine, as named columns (the order of
+/// [`Sampler::specs`]): `omega` (the paper's Omega, `series::omega_paper`), `omega_i`
+/// (sum L_z / sum r^2, `series::omega_inertia`), `blade` (blade angular velocity, only with a
+/// blade) and `z_wall` (container displacement A sin(w (t - t_s))). A new series is one name
+/// in [`Sampler::new`] and one value in [`Sampler::take`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sampler {
+    /// (name, units) per column.
+    pub names: Vec<(&'static str, &'static str)>,
+    /// Samples not yet written to the series file, one column per name.
+    pub columns: Vec<Vec<f64>>,
+    /// Largest number of samples held in `columns` at once (memory bound of a run).
+    pub max_buffered: usize,
+    xy: [Vec<f64>; 4],
 }
 
-impl Samples {
+impl Sampler {
+    pub fn new(has_blade: bool) -> Self {
+        let mut names = vec![("omega", "rad/s"), ("omega_i", "rad/s")];
+        if has_blade {
+            names.push(("blade", "rad/s"));
+        }
+        names.push(("z_wall", "m"));
+        Self {
+            columns: vec![Vec::new(); names.len()],
+            names,
+            max_buffered: 0,
+            xy: Default::default(),
+        }
+    }
+
+    /// Series specifications of the columns for a point (dt = output_interval, t0 = settle_time).
+    pub fn specs(&self, point: &Point) -> Vec<SeriesSpec> {
+        let r = &point.config.run;
+        self.names
+            .iter()
+            .map(|(name, units)| SeriesSpec {
+                name: (*name).into(),
+                meta: SeriesMeta {
+                    dt: r.output_interval,
+                    t0: r.settle_time,
+                    units: (*units).into(),
+                    source: "native".into(),
+                    n_grains: r.n_grains,
+                },
+            })
+            .collect()
+    }
+
+    /// Samples buffered.
+    pub fn buffered(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// Append one sample of every series for the state of `sim`.
     fn take(&mut self, sim: &Simulation) {
         let s = &sim.state;
-        let n = s.len();
-        // reuse no buffers here: sampling is every >= 1 step and O(N)
-        let (mut x, mut y, mut vx, mut vy) = (
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-            Vec::with_capacity(n),
-        );
-        for i in 0..n {
+        let [x, y, vx, vy] = &mut self.xy;
+        for b in [&mut *x, &mut *y, &mut *vx, &mut *vy] {
+            b.clear();
+        }
+        for i in 0..s.len() {
             x.push(s.x[i][0]);
             y.push(s.x[i][1]);
             vx.push(s.v[i][0]);
             vy.push(s.v[i][1]);
         }
-        self.omega
-            .push(crate::series::omega_paper(&x, &y, &vx, &vy));
-        self.omega_i
-            .push(crate::series::omega_inertia(&x, &y, &vx, &vy));
+        let mut row = vec![
+            crate::series::omega_paper(x, y, vx, vy),
+            crate::series::omega_inertia(x, y, vx, vy),
+        ];
         if let Some(b) = sim.blade {
-            self.blade.push(b.omega);
+            row.push(b.omega);
         }
-        self.z_wall.push(sim.params.drive.container_z(sim.time()));
+        row.push(sim.params.drive.container_z(sim.time()));
+        debug_assert_eq!(row.len(), self.columns.len());
+        for (c, v) in self.columns.iter_mut().zip(row) {
+            c.push(v);
+        }
+        self.max_buffered = self.max_buffered.max(self.buffered());
+    }
+
+    /// Write the buffered samples to `out` and empty the buffer.
+    fn flush_to(&mut self, out: &mut SeriesAppender) -> anyhow::Result<()> {
+        out.append(&self.columns)?;
+        self.columns.iter_mut().for_each(Vec::clear);
+        Ok(())
     }
 }
 
@@ -234,13 +297,52 @@ fn dump_bounds(p: &Params, zw: f64) -> [[f64; 2]; 3] {
     ]
 }
 
-/// Run a point in `dir` (created if needed); returns the samples and the simulation.
+/// Limits of a run that are not part of its configuration.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RunLimits {
+    /// Stop (as a crash would, leaving the checkpoint and the partial series file) right after
+    /// writing this many checkpoints.
+    pub stop_after_checkpoints: Option<u64>,
+}
+
+/// What [`run_point`] did.
+pub struct RunReport {
+    /// The finished series file; `None` when the run stopped early ([`RunLimits`]).
+    pub series_file: Option<std::path::PathBuf>,
+    pub sim: Simulation,
+    /// Samples per series in the file.
+    pub samples: usize,
+    /// Largest number of samples held in memory at once.
+    pub max_buffered: usize,
+}
+
+/// Run a point in `dir` (created if needed), writing `series.h5` incrementally (see the module
+/// documentation); `prov` stamps the file.
 pub fn run_point(
     point: &Point,
     dir: &Path,
     opts: &RunOptions,
     tag: &str,
-) -> anyhow::Result<(Samples, Simulation)> {
+    prov: &Provenance,
+) -> anyhow::Result<RunReport> {
+    run_point_limited(point, dir, opts, tag, prov, RunLimits::default())
+}
+
+/// [`run_point`] with [`RunLimits`].
+///
+/// Checkpoints hold the dynamic state, the number of samples already in the series file and
+/// the dump length; each checkpoint first writes the interval's samples, so a crash loses at
+/// most one checkpoint interval, and a resume cuts the series and the dump back to the
+/// checkpoint and continues bit for bit. At most [`FLUSH_SAMPLES`] samples (or one checkpoint
+/// interval, if shorter) are held in memory.
+pub fn run_point_limited(
+    point: &Point,
+    dir: &Path,
+    opts: &RunOptions,
+    tag: &str,
+    prov: &Provenance,
+    limits: RunLimits,
+) -> anyhow::Result<RunReport> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let params = dem_params(point)?;
     let sched = Schedule::of(point, params.dt)?;
@@ -249,23 +351,27 @@ pub fn run_point(
         .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
     let ck_path = dir.join(CHECKPOINT_FILE);
     let dump_path = dir.join(DUMP_FILE);
-    let mut samples = Samples::default();
+    let target = dir.join(SERIES_FILE);
+    let mut sampler = Sampler::new(sim.blade.is_some());
+    let specs = sampler.specs(point);
     let mut dump_len = 0u64;
     // the snapshot of the checkpoint's own step is already in the (cut back) dump file
     let mut skip_dump_at = None;
-    if opts.resume && ck_path.exists() {
+    let mut out = if opts.resume && ck_path.exists() {
         let extra = dem::checkpoint::load(&ck_path, &mut sim, tag).map_err(anyhow::Error::msg)?;
-        let [o, oi, b, z, dl] = <[Vec<f64>; 5]>::try_from(extra)
-            .map_err(|_| anyhow::anyhow!("{}: unexpected sections", ck_path.display()))?;
-        samples = Samples {
-            omega: o,
-            omega_i: oi,
-            blade: b,
-            z_wall: z,
-        };
+        let [persisted, dl] = <[Vec<f64>; 2]>::try_from(extra).map_err(|_| {
+            anyhow::anyhow!(
+                "{}: unexpected sections (a checkpoint of another shaker version?)",
+                ck_path.display()
+            )
+        })?;
+        let persisted = persisted.first().copied().unwrap_or(0.0) as usize;
         dump_len = dl.first().copied().unwrap_or(0.0) as u64;
         skip_dump_at = Some(sim.step);
-    }
+        SeriesAppender::resume(&target, &specs, persisted)?
+    } else {
+        SeriesAppender::create(&target, &specs, prov)?
+    };
     let mut dump = match sched.dump_every {
         Some(_) => {
             let f = std::fs::OpenOptions::new()
@@ -298,13 +404,18 @@ pub fn run_point(
     let on_step = |step: u64, every: Option<u64>| {
         every.is_some_and(|e| step >= sched.settle_steps && (step - sched.settle_steps) % e == 0)
     };
+    let mut checkpoints = 0u64;
     // sample (and dump) the state the loop is at before it advances
     loop {
         let step = sim.step;
         if on_step(step, Some(sched.sample_every))
-            && samples.omega.len() as u64 == (step - sched.settle_steps) / sched.sample_every
+            && (out.len() + sampler.buffered()) as u64
+                == (step - sched.settle_steps) / sched.sample_every
         {
-            samples.take(&sim);
+            sampler.take(&sim);
+            if sampler.buffered() >= FLUSH_SAMPLES {
+                sampler.flush_to(&mut out)?;
+            }
         }
         if let (Some(w), true) = (
             dump.as_mut(),
@@ -318,20 +429,27 @@ pub fn run_point(
             break;
         }
         if let Some(e) = sched.checkpoint_every {
-            if step > 0 && step % e == 0 {
+            if step > 0 && step % e == 0 && skip_dump_at != Some(step) {
                 if let Some(w) = dump.as_mut() {
                     w.flush()?;
                     dump_len = w.get_ref().metadata()?.len();
                 }
-                let extra: [&[f64]; 5] = [
-                    &samples.omega,
-                    &samples.omega_i,
-                    &samples.blade,
-                    &samples.z_wall,
-                    &[dump_len as f64],
-                ];
+                sampler.flush_to(&mut out)?;
+                let extra: [&[f64]; 2] = [&[out.len() as f64], &[dump_len as f64]];
                 dem::checkpoint::save(&ck_path, &sim, tag, &extra)
                     .with_context(|| format!("writing {}", ck_path.display()))?;
+                checkpoints += 1;
+                if limits.stop_after_checkpoints == Some(checkpoints) {
+                    if let Some(b) = bar {
+                        b.finish_and_clear();
+                    }
+                    return Ok(RunReport {
+                        series_file: None,
+                        samples: out.len(),
+                        max_buffered: sampler.max_buffered,
+                        sim,
+                    });
+                }
             }
         }
         sim.advance()
@@ -348,7 +466,22 @@ pub fn run_point(
     if let Some(mut w) = dump {
         w.flush()?;
     }
-    Ok((samples, sim))
+    sampler.flush_to(&mut out)?;
+    let samples = out.len();
+    if samples as u64 != sched.n_samples {
+        bail!(
+            "point {}: {samples} samples written, the schedule has {}",
+            point.id,
+            sched.n_samples
+        );
+    }
+    let path = out.finish(prov)?;
+    Ok(RunReport {
+        series_file: Some(path),
+        samples,
+        max_buffered: sampler.max_buffered,
+        sim,
+    })
 }
 
 /// Checkpoint tag of a point: its configuration hash (a checkpoint of another configuration is
@@ -357,45 +490,12 @@ pub fn checkpoint_tag(point: &Point) -> String {
     point.config_hash()
 }
 
-/// Write `series.h5` for the samples of a point.
-pub fn write_output(
-    workflow: &LoadedWorkflow,
-    point: &Point,
-    dir: &Path,
-    s: &Samples,
-    version: &str,
-) -> anyhow::Result<RunOutput> {
-    let r = &point.config.run;
-    let target = dir.join(SERIES_FILE);
-    let prov = Provenance::now()
+/// Provenance of a native run of `point` of `workflow`.
+pub fn provenance(workflow: &LoadedWorkflow, point: &Point, version: &str) -> Provenance {
+    Provenance::now()
         .with_engine("native", version)
         .with_seed(point.seed)
-        .with_hashes(&workflow.hash(), &point.config_hash());
-    let out = AtomicFile::create(&target, &prov)?;
-    let meta = |units: &str| SeriesMeta {
-        dt: r.output_interval,
-        t0: r.settle_time,
-        units: units.into(),
-        source: "native".into(),
-        n_grains: r.n_grains,
-    };
-    let f = out.file();
-    write_series(f, "omega", &s.omega, &meta("rad/s"))
-        .with_context(|| format!("writing {}", target.display()))?;
-    write_series(f, "omega_i", &s.omega_i, &meta("rad/s"))
-        .with_context(|| format!("writing {}", target.display()))?;
-    if !s.blade.is_empty() {
-        write_series(f, "blade", &s.blade, &meta("rad/s"))
-            .with_context(|| format!("writing {}", target.display()))?;
-    }
-    write_series(f, "z_wall", &s.z_wall, &meta("m"))
-        .with_context(|| format!("writing {}", target.display()))?;
-    let path = out.commit()?;
-    Ok(RunOutput {
-        series_file: path,
-        engine: "native".into(),
-        engine_version: version.into(),
-    })
+        .with_hashes(&workflow.hash(), &point.config_hash())
 }
 
 impl Engine for Native {
@@ -412,11 +512,16 @@ impl Engine for Native {
         dir: &Path,
         opts: &RunOptions,
     ) -> anyhow::Result<RunOutput> {
-        let (samples, sim) = run_point(point, dir, opts, &checkpoint_tag(point))?;
-        let out = write_output(workflow, point, dir, &samples, &self.version()?)?;
+        let version = self.version()?;
+        let prov = provenance(workflow, point, &version);
+        let r = run_point(point, dir, opts, &checkpoint_tag(point), &prov)?;
         let timing = dir.join("native_timing.txt");
-        std::fs::write(&timing, sim.counters.report())
+        std::fs::write(&timing, r.sim.counters.report())
             .with_context(|| format!("writing {}", timing.display()))?;
-        Ok(out)
+        Ok(RunOutput {
+            series_file: r.series_file.context("the run stopped before its end")?,
+            engine: "native".into(),
+            engine_version: version,
+        })
     }
 }

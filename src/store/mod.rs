@@ -11,12 +11,14 @@
 //! /                       attrs: shaker_version, workflow_hash, engine, engine_version, seed, command, created
 //! ```
 
+mod append;
 mod atomic;
 mod attrs;
 mod inspect;
 mod provenance;
 mod series;
 
+pub use append::{partial_path, SeriesAppender, SeriesSpec, APPEND_CHUNK};
 pub use atomic::AtomicFile;
 pub use attrs::{
     read_attr_f64, read_attr_str, read_attr_u64, write_attr_f64, write_attr_str, write_attr_u64,

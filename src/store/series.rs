@@ -70,11 +70,16 @@ pub fn write_series(
 ) -> hdf5::Result<()> {
     let g = ensure_group(file, "series")?;
     let ds = write_f64_dataset(&g, name, values)?;
-    write_attr_f64(&ds, "dt", meta.dt)?;
-    write_attr_f64(&ds, "t0", meta.t0)?;
-    write_attr_str(&ds, "units", &meta.units)?;
-    write_attr_str(&ds, "source", &meta.source)?;
-    write_attr_u64(&ds, "n_grains", meta.n_grains)
+    write_series_attrs(&ds, meta)
+}
+
+/// The attributes of a `/series/<name>` dataset: dt, t0, units, source, n_grains.
+pub fn write_series_attrs(ds: &hdf5::Dataset, meta: &SeriesMeta) -> hdf5::Result<()> {
+    write_attr_f64(ds, "dt", meta.dt)?;
+    write_attr_f64(ds, "t0", meta.t0)?;
+    write_attr_str(ds, "units", &meta.units)?;
+    write_attr_str(ds, "source", &meta.source)?;
+    write_attr_u64(ds, "n_grains", meta.n_grains)
 }
 
 fn open_series(path: &Path, name: &str) -> Result<(hdf5::Dataset, SeriesMeta)> {

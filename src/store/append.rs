@@ -1,0 +1,198 @@
+//! `/series/<name>` grown incrementally, for long runs: every named series is a chunked,
+//! resizable 1-d f64 dataset (attributes as [`write_series`](super::write_series)) in a file
+//! kept under an in-progress name (`.<name>.partial` beside the target) until
+//! [`SeriesAppender::finish`] renames it into place, so a partial file is never mistaken for a
+//! finished one. A resumed run reopens the partial file and cuts every series back to the
+//! number of samples its checkpoint knew of ([`SeriesAppender::resume`]), so the finished file
+//! equals that of an uninterrupted run. Memory does not depend on the run length: samples are
+//! written as they come (HDF5 keeps at most its chunk cache).
+
+use super::series::{ensure_group, write_series_attrs};
+use super::{Ctx, Provenance, Result, SeriesMeta, StoreError};
+use std::path::{Path, PathBuf};
+
+/// Chunk length of appended datasets [samples] (8 KiB per chunk of f64).
+pub const APPEND_CHUNK: usize = 1024;
+
+/// One named series of an appendable file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeriesSpec {
+    pub name: String,
+    pub meta: SeriesMeta,
+}
+
+/// A series file being written sample by sample.
+pub struct SeriesAppender {
+    file: Option<hdf5::File>,
+    datasets: Vec<hdf5::Dataset>,
+    specs: Vec<SeriesSpec>,
+    partial: PathBuf,
+    target: PathBuf,
+    len: usize,
+}
+
+/// In-progress name of `target`: `.<file name>.partial` in the same directory.
+pub fn partial_path(target: &Path) -> PathBuf {
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    target.with_file_name(format!(".{name}.partial"))
+}
+
+fn io(path: &Path, source: std::io::Error) -> StoreError {
+    StoreError::Io {
+        file: path.display().to_string(),
+        source,
+    }
+}
+
+impl SeriesAppender {
+    /// Start a new in-progress file for `target` (replacing an old partial one) with empty
+    /// series `specs`, stamped with `prov`.
+    pub fn create(target: &Path, specs: &[SeriesSpec], prov: &Provenance) -> Result<Self> {
+        if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        }
+        let partial = partial_path(target);
+        let file = hdf5::File::create(&partial).ctx(&partial, || "create".into())?;
+        prov.write(&file)
+            .ctx(&partial, || "provenance attributes".into())?;
+        let g = ensure_group(&file, "series").ctx(&partial, || "/series".into())?;
+        let mut datasets = Vec::with_capacity(specs.len());
+        for s in specs {
+            let ds = g
+                .new_dataset::<f64>()
+                .chunk(APPEND_CHUNK)
+                .shape(0..)
+                .create(s.name.as_str())
+                .ctx(&partial, || format!("/series/{}", s.name))?;
+            write_series_attrs(&ds, &s.meta)
+                .ctx(&partial, || format!("/series/{} attributes", s.name))?;
+            datasets.push(ds);
+        }
+        Ok(Self {
+            file: Some(file),
+            datasets,
+            specs: specs.to_vec(),
+            partial,
+            target: target.to_path_buf(),
+            len: 0,
+        })
+    }
+
+    /// Continue the in-progress file of `target` (or, when the run had already finished, a
+    /// copy of `target` itself) holding at least `persisted` samples of each of `specs`:
+    /// every series is cut back to `persisted` samples. Errors name the file and what differs.
+    pub fn resume(target: &Path, specs: &[SeriesSpec], persisted: usize) -> Result<Self> {
+        let partial = partial_path(target);
+        if !partial.is_file() {
+            if !target.is_file() {
+                return Err(StoreError::Layout(
+                    format!(
+                        "the checkpoint counts {persisted} persisted samples but neither this file nor {} exists",
+                        target.display()
+                    ),
+                    partial.display().to_string(),
+                ));
+            }
+            std::fs::copy(target, &partial).map_err(|e| io(target, e))?;
+        }
+        let file = hdf5::File::open_rw(&partial).ctx(&partial, || "open for appending".into())?;
+        let mut datasets = Vec::with_capacity(specs.len());
+        for s in specs {
+            let ds = file
+                .dataset(&format!("series/{}", s.name))
+                .ctx(&partial, || {
+                    format!("/series/{} (expected by the run)", s.name)
+                })?;
+            let n = ds.size();
+            if n < persisted || !ds.is_resizable() {
+                return Err(StoreError::Layout(
+                    format!(
+                        "/series/{} holds {n} samples{}, the checkpoint counts {persisted}",
+                        s.name,
+                        if ds.is_resizable() {
+                            ""
+                        } else {
+                            " (not resizable)"
+                        }
+                    ),
+                    partial.display().to_string(),
+                ));
+            }
+            ds.resize(persisted).ctx(&partial, || {
+                format!("/series/{}: cutting back to {persisted}", s.name)
+            })?;
+            datasets.push(ds);
+        }
+        Ok(Self {
+            file: Some(file),
+            datasets,
+            specs: specs.to_vec(),
+            partial,
+            target: target.to_path_buf(),
+            len: persisted,
+        })
+    }
+
+    /// Samples written per series.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The in-progress path.
+    pub fn partial(&self) -> &Path {
+        &self.partial
+    }
+
+    /// Append one slice per series (in the order of the specs, all of one length) and flush
+    /// the file to disk.
+    pub fn append(&mut self, columns: &[Vec<f64>]) -> Result<()> {
+        let n = columns.first().map_or(0, Vec::len);
+        if columns.len() != self.datasets.len() || columns.iter().any(|c| c.len() != n) {
+            return Err(StoreError::Layout(
+                format!(
+                    "append of {} columns of lengths {:?} to {} series",
+                    columns.len(),
+                    columns.iter().map(Vec::len).collect::<Vec<_>>(),
+                    self.datasets.len()
+                ),
+                self.partial.display().to_string(),
+            ));
+        }
+        if n == 0 {
+            return Ok(());
+        }
+        let (a, b) = (self.len, self.len + n);
+        for ((ds, c), s) in self.datasets.iter().zip(columns).zip(&self.specs) {
+            ds.resize(b).ctx(&self.partial, || {
+                format!("/series/{}: growing to {b}", s.name)
+            })?;
+            ds.write_slice(c.as_slice(), a..b).ctx(&self.partial, || {
+                format!("/series/{} samples {a}..{b}", s.name)
+            })?;
+        }
+        self.len = b;
+        if let Some(f) = &self.file {
+            f.flush().ctx(&self.partial, || "flush".into())?;
+        }
+        Ok(())
+    }
+
+    /// Stamp the final provenance, close and rename the file to its target name.
+    pub fn finish(mut self, prov: &Provenance) -> Result<PathBuf> {
+        let file = self.file.take().expect("open until finish");
+        prov.write(&file)
+            .ctx(&self.partial, || "provenance attributes".into())?;
+        self.datasets.clear();
+        file.flush().ctx(&self.partial, || "flush".into())?;
+        file.close().ctx(&self.partial, || "close".into())?;
+        std::fs::rename(&self.partial, &self.target).map_err(|e| io(&self.target, e))?;
+        Ok(self.target.clone())
+    }
+}
