@@ -1,22 +1,24 @@
 //! `shaker bench dem [--json]`: throughput of the native DEM against LAMMPS on the same
 //! vibrated bed (N = 2600, Gamma = 40, f = 200 Hz, E = 2e9 Pa, dt = 1e-6 s by default), for
-//! 1 and 2 cores, in one invocation.
+//! 1 and 2 cores and N = 500, 2600, 10000, 50000, in one invocation.
 //!
-//! Both engines start from the same settled, shaken state: a LAMMPS data file (`--data`, by
-//! default `data_N<N>_shaken` of the trial decks) read into the native engine and given to
-//! the LAMMPS deck (`--lammps-dir`, the directory holding `in.vib`, run with `-var init`).
-//! The native run uses the configuration of `--workflow` (first point) or the built-in one.
-//! Timings on a shared machine are noisy: the numbers are medians of `--repeat` runs.
+//! One configuration (`--workflow`, its first point, or the built-in one) gives every bed
+//! (`engine::bed`): the container radius scaled with sqrt(N / 2600) so the bed depth stays
+//! that of the paper's bed, a dense packing relaxed and shaken by the native engine (cached
+//! under `--cache`), written as a LAMMPS data file; LAMMPS runs the tool's own deck for the
+//! point reading that file, the native engine reads the same file: both start from the
+//! identical state and run the same steps. The steps per case scale as `--steps` x 2600 / N,
+//! so every case costs about the same. Cost per particle-step is printed per N with its ratio
+//! to N = 2600 (linear scaling = constant cost). Timings on a shared machine are noisy: the
+//! numbers are medians of `--repeat` runs, and per-CPU-second rates are printed beside them.
 
-use crate::config::{self, Point, Workflow};
+use crate::config::{self, Point};
 use crate::dem::{Simulation, State};
-use crate::engine::native;
+use crate::engine::bed;
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
-
-const TRIAL_DIR: &str = "/work/shared/reference/lammps_trial";
 
 #[derive(Debug, clap::Subcommand)]
 pub enum BenchCmd {
@@ -29,7 +31,8 @@ pub struct DemArgs {
     /// Print one JSON object per case instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Steps timed per run (after 200 warm-up steps for the native engine).
+    /// Steps timed per run at N = 2600; a case of N grains runs steps x 2600 / N (at least 20),
+    /// after 200 x 2600 / N warm-up steps for the native engine.
     #[arg(long, default_value_t = 5000)]
     pub steps: u64,
     /// Core counts to run (threads for native, MPI ranks for LAMMPS).
@@ -38,24 +41,24 @@ pub struct DemArgs {
     /// Timed runs per case; the median is reported.
     #[arg(long, default_value_t = 1)]
     pub repeat: usize,
-    /// LAMMPS data file with the initial state (default: <lammps-dir>/data_N2600_shaken).
+    /// Skip LAMMPS (native only).
     #[arg(long)]
-    pub data: Option<PathBuf>,
-    /// Directory of the LAMMPS deck `in.vib` (and its includes); `none` skips LAMMPS.
-    #[arg(long, default_value = TRIAL_DIR)]
-    pub lammps_dir: String,
-    /// LAMMPS binary.
+    pub no_lammps: bool,
+    /// LAMMPS binary (a stock build: the deck carries the wall-modulus workaround).
     #[arg(long, default_value = "lmp")]
     pub lmp: String,
     /// MPI launcher for LAMMPS runs on more than one core.
     #[arg(long, default_value = "mpirun")]
     pub mpirun: String,
-    /// Workflow whose first point configures the native run (default: built-in reference).
+    /// Workflow whose first point configures the bench (default: built-in reference).
     #[arg(long)]
     pub workflow: Option<PathBuf>,
-    /// Grain counts to run (each needs its data file `data_N<N>_shaken` unless `--data`).
-    #[arg(long, value_delimiter = ',')]
+    /// Grain counts to run.
+    #[arg(long, value_delimiter = ',', default_value = "500,2600,10000,50000")]
     pub n_grains: Vec<u64>,
+    /// Directory of the cached beds (default: ~/.cache/shaker/bench).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
 }
 
 /// One benchmark case.
@@ -75,6 +78,12 @@ pub struct Case {
     pub native_steps_per_cpu_s: f64,
     pub lammps_steps_per_cpu_s: Option<f64>,
     pub cpu_ratio: Option<f64>,
+    /// Wall-clock cost per particle-step [ns] and its ratio to the N = 2600 case of the same
+    /// engine and core count (1 for linear scaling).
+    pub native_ns_per_particle_step: f64,
+    pub lammps_ns_per_particle_step: Option<f64>,
+    pub native_cost_vs_2600: Option<f64>,
+    pub lammps_cost_vs_2600: Option<f64>,
     pub native_profile: String,
 }
 
@@ -82,92 +91,6 @@ pub fn run(c: BenchCmd) -> anyhow::Result<()> {
     match c {
         BenchCmd::Dem(a) => dem(a),
     }
-}
-
-/// The reference point of issue 7: N = 2600, Gamma = 40, f = 200 Hz, E = 2e9, dt = 1e-6,
-/// tsuji damping, friction 0.3, the default container.
-fn reference_point() -> Point {
-    let mut w = Workflow::default();
-    w.run.n_grains = 2600;
-    w.run.timestep = Some(1e-6);
-    w.run.settle_time = 0.0;
-    w.drive.frequency = 200.0;
-    w.drive.gamma = config::OneOrMany::One(40.0);
-    w.system.grains.young_modulus = 2e9;
-    w.system.grains.density = 7800.0;
-    Point {
-        id: "bench".into(),
-        gamma: 40.0,
-        params: Default::default(),
-        config: w,
-        seed: 1,
-    }
-}
-
-/// Read the Atoms (id type diameter density x y z) and Velocities (id vx vy vz wx wy wz)
-/// sections of a LAMMPS `atom_style sphere` data file, keeping type-1 atoms, sorted by id.
-pub fn read_lammps_data(path: &Path) -> anyhow::Result<State> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut atoms = std::collections::BTreeMap::new();
-    let mut vels = std::collections::BTreeMap::new();
-    let mut section = "";
-    for (ln, line) in text.lines().enumerate() {
-        let t = line.split('#').next().unwrap_or("").trim();
-        if t.is_empty() {
-            continue;
-        }
-        if t.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
-            section = if t.starts_with("Atoms") {
-                "atoms"
-            } else if t.starts_with("Velocities") {
-                "vel"
-            } else {
-                "other"
-            };
-            continue;
-        }
-        if section != "atoms" && section != "vel" {
-            continue;
-        }
-        let f: Vec<f64> = t
-            .split_whitespace()
-            .map(|s| s.parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), ln + 1))?;
-        match section {
-            "atoms" if f.len() >= 7 && f[1] == 1.0 => {
-                atoms.insert(f[0] as u64, [f[2], f[3], f[4], f[5], f[6]]);
-            }
-            "atoms" if f.len() >= 7 => {}
-            "vel" if f.len() >= 7 => {
-                vels.insert(f[0] as u64, [f[1], f[2], f[3], f[4], f[5], f[6]]);
-            }
-            "atoms" | "vel" => bail!(
-                "{}:{}: too few columns for atom_style sphere",
-                path.display(),
-                ln + 1
-            ),
-            _ => {}
-        }
-    }
-    if atoms.is_empty() {
-        bail!("{}: no type-1 atoms in an Atoms section", path.display());
-    }
-    let mut s = State::default();
-    for (id, a) in &atoms {
-        let v = vels.get(id).copied().unwrap_or([0.0; 6]);
-        s.push(
-            [a[2], a[3], a[4]],
-            [v[0], v[1], v[2]],
-            [v[3], v[4], v[5]],
-            a[0] / 2.0,
-            a[1],
-        );
-        let last = s.id.len() - 1;
-        s.id[last] = *id;
-    }
-    Ok(s)
 }
 
 fn peak_rss_mb() -> f64 {
@@ -209,12 +132,11 @@ fn native_case(
     state: &State,
     cores: usize,
     steps: u64,
+    warm: u64,
 ) -> anyhow::Result<(f64, f64, String)> {
-    let mut p = native::dem_params(point)?;
-    p.threads = cores;
-    p.drive.start = 0.0;
+    let p = bed::bench_params(point, cores)?;
     let mut sim = Simulation::new(p, state.clone(), 0.0).map_err(anyhow::Error::msg)?;
-    sim.run(200).map_err(anyhow::Error::msg)?;
+    sim.run(warm).map_err(anyhow::Error::msg)?;
     sim.counters = Default::default();
     let t = Instant::now();
     let c0 = cpu_seconds();
@@ -250,34 +172,19 @@ impl Drop for TmpDir {
     }
 }
 
+/// Run the bench deck of `point` from `data` on `cores` ranks for `steps` steps; returns
+/// steps/s (LAMMPS's `Loop time`), steps per CPU-second and the per-rank memory [MB].
 fn lammps_case(
     a: &DemArgs,
     data: &Path,
     point: &Point,
     cores: usize,
+    steps: u64,
 ) -> anyhow::Result<(f64, f64, Option<f64>)> {
-    let deck_dir = Path::new(&a.lammps_dir);
     let tmp = TmpDir::new()?;
-    for e in
-        std::fs::read_dir(deck_dir).with_context(|| format!("reading {}", deck_dir.display()))?
-    {
-        let e = e?;
-        std::os::unix::fs::symlink(e.path(), tmp.path().join(e.file_name()))?;
-    }
-    // the deck's `if` parser refuses dots in file names: link the data under a plain name
-    let _ = std::fs::remove_file(tmp.path().join("benchdata"));
-    std::os::unix::fs::symlink(std::fs::canonicalize(data)?, tmp.path().join("benchdata"))?;
-    let c = &point.config;
-    let vars = [
-        ("init", "benchdata".to_string()),
-        ("N", c.run.n_grains.to_string()),
-        ("E", format!("{:e}", c.system.grains.young_modulus)),
-        ("dt", format!("{:e}", point.derived().timestep)),
-        ("tsettle", "0".into()),
-        ("nrun", a.steps.to_string()),
-        ("Gamma", point.gamma.to_string()),
-        ("freq", c.drive.frequency.to_string()),
-    ];
+    let deck = bed::bench_deck(point, "bench.data", steps)?;
+    deck.write_to(tmp.path())?;
+    std::os::unix::fs::symlink(std::fs::canonicalize(data)?, tmp.path().join("bench.data"))?;
     let mut cmd = if cores > 1 {
         let mut m = Command::new(&a.mpirun);
         m.args(["--allow-run-as-root", "-np", &cores.to_string(), &a.lmp]);
@@ -285,11 +192,14 @@ fn lammps_case(
     } else {
         Command::new(&a.lmp)
     };
-    cmd.current_dir(tmp.path())
-        .args(["-in", "in.vib", "-log", "log.bench", "-screen", "none"]);
-    for (k, v) in &vars {
-        cmd.args(["-var", k, v]);
-    }
+    cmd.current_dir(tmp.path()).args([
+        "-in",
+        bed::BENCH_MAIN,
+        "-log",
+        "log.bench",
+        "-screen",
+        "none",
+    ]);
     let out = cmd.output().with_context(|| format!("running {}", a.lmp))?;
     let log = std::fs::read_to_string(tmp.path().join("log.bench")).unwrap_or_default();
     if !out.status.success() {
@@ -326,27 +236,42 @@ fn lammps_case(
         .and_then(|l| l.split('%').next()?.trim().parse::<f64>().ok())
         .map_or(f64::NAN, |p| p / 100.0);
     Ok((
-        a.steps as f64 / secs,
-        a.steps as f64 / (secs * cpu_frac * cores as f64),
+        steps as f64 / secs,
+        steps as f64 / (secs * cpu_frac * cores as f64),
         mem,
     ))
 }
 
 fn dem(a: DemArgs) -> anyhow::Result<()> {
-    let point = match &a.workflow {
+    let base = match &a.workflow {
         Some(w) => config::load(w)?.points()?.remove(0),
-        None => reference_point(),
+        None => bed::builtin_workflow()?.points()?.remove(0),
     };
-    let sizes = if a.n_grains.is_empty() {
-        vec![point.config.run.n_grains]
-    } else {
-        a.n_grains.clone()
-    };
+    let cache = a.cache.clone().unwrap_or_else(bed::default_cache_dir);
+    let mut sizes = a.n_grains.clone();
+    sizes.sort_unstable();
+    sizes.dedup();
     let mut cases = Vec::new();
     for n in sizes {
-        let mut p = point.clone();
-        p.config.run.n_grains = n;
-        cases.extend(dem_cases(&a, &p)?);
+        cases.extend(dem_cases(&a, &base, n, &cache)?);
+    }
+    // cost relative to N = 2600 of the same engine and core count
+    let reference: Vec<(usize, f64, Option<f64>)> = cases
+        .iter()
+        .filter(|c| c.n_grains as u64 == bed::REFERENCE_N)
+        .map(|c| {
+            (
+                c.cores,
+                c.native_ns_per_particle_step,
+                c.lammps_ns_per_particle_step,
+            )
+        })
+        .collect();
+    for c in &mut cases {
+        if let Some((_, nat, lmp)) = reference.iter().find(|r| r.0 == c.cores) {
+            c.native_cost_vs_2600 = Some(c.native_ns_per_particle_step / nat);
+            c.lammps_cost_vs_2600 = c.lammps_ns_per_particle_step.zip(*lmp).map(|(x, r)| x / r);
+        }
     }
     if a.json {
         for c in &cases {
@@ -358,38 +283,35 @@ fn dem(a: DemArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn dem_cases(a: &DemArgs, point: &Point) -> anyhow::Result<Vec<Case>> {
-    let point = point.clone();
-    let n = point.config.run.n_grains as usize;
-    let data = a
-        .data
-        .clone()
-        .unwrap_or_else(|| Path::new(&a.lammps_dir).join(format!("data_N{n}_shaken")));
-    let state = read_lammps_data(&data)?;
-    if state.len() != n {
-        bail!(
-            "{}: {} grains, the configuration has {n}",
-            data.display(),
-            state.len()
-        );
-    }
+/// Steps of a case of `n` grains: `steps` x 2600 / n, at least 20.
+fn scaled_steps(steps: u64, n: u64) -> u64 {
+    ((steps as f64 * bed::REFERENCE_N as f64 / n.max(1) as f64).round() as u64).max(20)
+}
+
+fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<Vec<Case>> {
+    let steps = scaled_steps(a.steps, n);
+    let warm = scaled_steps(200, n).min(steps);
+    let point = bed::scaled_point(base, n, steps)?;
+    let threads = a.cores.iter().copied().max().unwrap_or(1);
+    let (data, state) = bed::prepare(&point, &bed::Prep::default(), cache, threads)?;
+    let n = n as usize;
     let mut cases = Vec::new();
     for &cores in &a.cores {
         let (mut nat, mut nat_cpu) = (Vec::new(), Vec::new());
         let mut prof = String::new();
         for _ in 0..a.repeat.max(1) {
-            let (s, c, p) = native_case(&point, &state, cores, a.steps)?;
+            let (s, c, p) = native_case(&point, &state, cores, steps, warm)?;
             nat.push(s);
             nat_cpu.push(c);
             prof = p;
         }
-        let (lmp, lmp_cpu, mem) = if a.lammps_dir == "none" {
+        let (lmp, lmp_cpu, mem) = if a.no_lammps {
             (None, None, None)
         } else {
             let (mut v, mut vc) = (Vec::new(), Vec::new());
             let mut mem = None;
             for _ in 0..a.repeat.max(1) {
-                let (s, c, m) = lammps_case(a, &data, &point, cores)?;
+                let (s, c, m) = lammps_case(a, &data, &point, cores, steps)?;
                 v.push(s);
                 vc.push(c);
                 mem = m;
@@ -399,10 +321,11 @@ fn dem_cases(a: &DemArgs, point: &Point) -> anyhow::Result<Vec<Case>> {
         let ns = median(nat);
         let nc = median(nat_cpu);
         let dt = point.derived().timestep;
+        let per_ps = |sps: f64| 1e9 / (sps * n as f64);
         cases.push(Case {
             n_grains: n,
             cores,
-            steps: a.steps,
+            steps,
             native_steps_per_s: ns,
             native_particle_steps_per_s: ns * n as f64,
             native_sim_seconds_per_wall_hour: ns * dt * 3600.0,
@@ -413,6 +336,10 @@ fn dem_cases(a: &DemArgs, point: &Point) -> anyhow::Result<Vec<Case>> {
             native_steps_per_cpu_s: nc,
             lammps_steps_per_cpu_s: lmp_cpu,
             cpu_ratio: lmp_cpu.map(|l| nc / l),
+            native_ns_per_particle_step: per_ps(ns),
+            lammps_ns_per_particle_step: lmp.map(per_ps),
+            native_cost_vs_2600: None,
+            lammps_cost_vs_2600: None,
             native_profile: prof,
         });
     }
@@ -420,40 +347,59 @@ fn dem_cases(a: &DemArgs, point: &Point) -> anyhow::Result<Vec<Case>> {
 }
 
 fn print_table(cases: &[Case]) {
+    let opt = |v: Option<f64>, prec: usize| v.map_or("-".into(), |v| format!("{v:.prec$}"));
     println!(
-        "{:>7} {:>5} {:>12} {:>14} {:>12} {:>10} {:>12} {:>8}",
+        "{:>7} {:>5} {:>6} {:>12} {:>14} {:>12} {:>10} {:>12} {:>10} {:>8}",
         "N",
         "cores",
+        "steps",
         "native st/s",
         "particle-st/s",
         "sim s/wall h",
         "RSS MB",
         "lammps st/s",
+        "lammps MB",
         "ratio"
     );
     for c in cases {
         println!(
-            "{:>7} {:>5} {:>12.0} {:>14.3e} {:>12.2} {:>10.1} {:>12} {:>8}",
+            "{:>7} {:>5} {:>6} {:>12.0} {:>14.3e} {:>12.2} {:>10.1} {:>12} {:>10} {:>8}",
             c.n_grains,
             c.cores,
+            c.steps,
             c.native_steps_per_s,
             c.native_particle_steps_per_s,
             c.native_sim_seconds_per_wall_hour,
             c.native_peak_rss_mb,
-            c.lammps_steps_per_s
-                .map_or("-".into(), |v| format!("{v:.0}")),
-            c.ratio.map_or("-".into(), |v| format!("{v:.2}"))
+            opt(c.lammps_steps_per_s, 0),
+            opt(c.lammps_peak_mb_per_rank, 1),
+            opt(c.ratio, 2)
         );
         println!(
             "        per CPU-second: native {:.0}, lammps {}, ratio {}",
             c.native_steps_per_cpu_s,
-            c.lammps_steps_per_cpu_s
-                .map_or("-".into(), |v| format!("{v:.0}")),
-            c.cpu_ratio.map_or("-".into(), |v| format!("{v:.2}"))
+            opt(c.lammps_steps_per_cpu_s, 0),
+            opt(c.cpu_ratio, 2)
         );
         println!(
             "        native profile ({} cores): {}",
             c.cores, c.native_profile
+        );
+    }
+    println!("\nscaling: ns per particle-step (ratio to N = 2600, same engine and cores)");
+    println!(
+        "{:>7} {:>5} {:>10} {:>8} {:>10} {:>8}",
+        "N", "cores", "native", "vs 2600", "lammps", "vs 2600"
+    );
+    for c in cases {
+        println!(
+            "{:>7} {:>5} {:>10.1} {:>8} {:>10} {:>8}",
+            c.n_grains,
+            c.cores,
+            c.native_ns_per_particle_step,
+            opt(c.native_cost_vs_2600, 2),
+            opt(c.lammps_ns_per_particle_step, 1),
+            opt(c.lammps_cost_vs_2600, 2)
         );
     }
 }

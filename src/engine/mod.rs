@@ -3,6 +3,7 @@
 //! holding at least /series/omega and /series/omega_i (and /series/blade with a blade), with
 //! provenance naming the engine and its version.
 
+pub mod bed;
 pub mod lammps;
 pub mod liggghts;
 pub mod native;

@@ -5,14 +5,14 @@
 //! finished one. A resumed run reopens the partial file and cuts every series back to the
 //! number of samples its checkpoint knew of ([`SeriesAppender::resume`]), so the finished file
 //! equals that of an uninterrupted run. Memory does not depend on the run length: samples are
-//! written as they come (HDF5 keeps at most its chunk cache).
+//! written as they come and HDF5's chunk cache holds one chunk per series.
 
 use super::series::{ensure_group, write_series_attrs};
 use super::{Ctx, Provenance, Result, SeriesMeta, StoreError};
 use std::path::{Path, PathBuf};
 
-/// Chunk length of appended datasets [samples] (8 KiB per chunk of f64).
-pub const APPEND_CHUNK: usize = 1024;
+/// Chunk length of appended datasets [samples] (128 KiB per chunk of f64).
+pub const APPEND_CHUNK: usize = 16384;
 
 /// One named series of an appendable file.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,6 +40,14 @@ pub fn partial_path(target: &Path) -> PathBuf {
     target.with_file_name(format!(".{name}.partial"))
 }
 
+/// A file builder whose chunk cache holds one chunk per dataset (appends touch only the last
+/// chunk), so the library's memory does not grow with the file.
+fn builder() -> hdf5::FileBuilder {
+    let mut b = hdf5::File::with_options();
+    b.with_fapl(|p| p.chunk_cache(521, APPEND_CHUNK * 8, 1.0));
+    b
+}
+
 fn io(path: &Path, source: std::io::Error) -> StoreError {
     StoreError::Io {
         file: path.display().to_string(),
@@ -55,7 +63,9 @@ impl SeriesAppender {
             std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
         }
         let partial = partial_path(target);
-        let file = hdf5::File::create(&partial).ctx(&partial, || "create".into())?;
+        let file = builder()
+            .create(&partial)
+            .ctx(&partial, || "create".into())?;
         prov.write(&file)
             .ctx(&partial, || "provenance attributes".into())?;
         let g = ensure_group(&file, "series").ctx(&partial, || "/series".into())?;
@@ -71,6 +81,8 @@ impl SeriesAppender {
                 .ctx(&partial, || format!("/series/{} attributes", s.name))?;
             datasets.push(ds);
         }
+        // on disk complete from the start: a crash before the first samples leaves a readable file
+        file.flush().ctx(&partial, || "flush".into())?;
         Ok(Self {
             file: Some(file),
             datasets,
@@ -98,7 +110,20 @@ impl SeriesAppender {
             }
             std::fs::copy(target, &partial).map_err(|e| io(target, e))?;
         }
-        let file = hdf5::File::open_rw(&partial).ctx(&partial, || "open for appending".into())?;
+        let file = match builder().open_rw(&partial) {
+            Ok(f) => f,
+            // killed while the file was being created: nothing was persisted, start afresh
+            Err(_) if persisted == 0 => return Self::create(target, specs, &Provenance::now()),
+            Err(e) => {
+                return Err(StoreError::Hdf5 {
+                    file: partial.display().to_string(),
+                    what: format!(
+                        "open for appending (damaged by a crash during a write? the checkpoint counts {persisted} samples)"
+                    ),
+                    source: e,
+                })
+            }
+        };
         let mut datasets = Vec::with_capacity(specs.len());
         for s in specs {
             let ds = file
@@ -151,7 +176,8 @@ impl SeriesAppender {
     }
 
     /// Append one slice per series (in the order of the specs, all of one length) and flush
-    /// the file to disk.
+    /// the file to disk (also with no samples: the file on disk is then complete, so a crash
+    /// while the caller runs on leaves it readable).
     pub fn append(&mut self, columns: &[Vec<f64>]) -> Result<()> {
         let n = columns.first().map_or(0, Vec::len);
         if columns.len() != self.datasets.len() || columns.iter().any(|c| c.len() != n) {
@@ -165,11 +191,11 @@ impl SeriesAppender {
                 self.partial.display().to_string(),
             ));
         }
-        if n == 0 {
-            return Ok(());
-        }
         let (a, b) = (self.len, self.len + n);
         for ((ds, c), s) in self.datasets.iter().zip(columns).zip(&self.specs) {
+            if n == 0 {
+                break;
+            }
             ds.resize(b).ctx(&self.partial, || {
                 format!("/series/{}: growing to {b}", s.name)
             })?;

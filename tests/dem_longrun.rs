@@ -1,0 +1,81 @@
+//! Long native runs keep constant memory: the samples are appended to the series file as they
+//! come, so a run 8x longer holds no more samples in memory and its peak resident memory
+//! (VmHWM) does not grow; the long run's file starts with exactly the short run's samples.
+//! (The only test of this binary, so no other test shares the process's memory.)
+
+use shaker::config;
+use shaker::engine::native;
+use shaker::engine::RunOptions;
+use shaker::store::{read_series, Provenance};
+
+fn vm_hwm_kb() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .expect("status")
+        .lines()
+        .find(|l| l.starts_with("VmHWM"))
+        .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        .expect("VmHWM")
+}
+
+fn workflow(dir: &std::path::Path, run_time: f64) -> shaker::config::Point {
+    let text = format!(
+        r#"
+[workflow]
+name = "long"
+workspace = "ws"
+[system.grains]
+diameter = 4e-3
+density = 7850
+young_modulus = 2e9
+[system.container]
+radius = 0.015
+height = 0.06
+cone_apex_height = 0.002
+cap_radius = 0.003
+orientation = "up"
+[drive]
+frequency = 200
+gamma = 40.0
+[run]
+engine = "native"
+n_grains = 12
+timestep = 1e-6
+settle_time = 0.001
+run_time = {run_time}
+output_interval = 1e-6
+seed = 3
+"#
+    );
+    let path = dir.join(format!("wf{run_time}.toml"));
+    std::fs::write(&path, &text).expect("write");
+    let w = config::parse(&path, text).unwrap_or_else(|e| panic!("{e}"));
+    w.points().unwrap_or_else(|e| panic!("{e}")).remove(0)
+}
+
+#[test]
+fn memory_does_not_grow_with_run_length() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let prov = Provenance::now().with_engine("native", "test");
+    let opts = RunOptions::default();
+    // one sample per step: 40 000 and 320 000 samples of 3 series (0.96 and 7.7 MB as f64)
+    let short = workflow(dir.path(), 0.04);
+    let a = native::run_point(&short, &dir.path().join("a"), &opts, "t", &prov).expect("short");
+    let hwm_short = vm_hwm_kb();
+    let long = workflow(dir.path(), 0.32);
+    let b = native::run_point(&long, &dir.path().join("b"), &opts, "t", &prov).expect("long");
+    let hwm_long = vm_hwm_kb();
+    assert_eq!(a.samples, 40_000);
+    assert_eq!(b.samples, 320_000);
+    assert!(a.max_buffered <= native::FLUSH_SAMPLES);
+    assert!(b.max_buffered <= native::FLUSH_SAMPLES);
+    let sa = read_series(a.series_file.as_ref().expect("a"), "omega_i").expect("a omega_i");
+    let sb = read_series(b.series_file.as_ref().expect("b"), "omega_i").expect("b omega_i");
+    assert_eq!(sb.values.len(), 320_000);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&sa.values), bits(&sb.values[..40_000]));
+    drop((sa, sb));
+    // kept in memory, the extra 280 000 samples x 3 series would add 6.7 MB
+    let growth = hwm_long.saturating_sub(hwm_short);
+    eprintln!("VmHWM short {hwm_short} kB, long {hwm_long} kB");
+    assert!(growth < 1500, "peak memory grew by {growth} kB");
+}
