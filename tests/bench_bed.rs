@@ -122,6 +122,14 @@ fn bench_bed_gives_both_engines_the_same_state_and_forces() {
     bed::write_lammps_data(&again, &state, 7800.0, plan.box_lo, plan.box_hi).expect("write");
     assert_eq!(bed::read_lammps_data(&again).expect("read"), state);
 
+    // the Morton re-sort only permutes storage: the same grains by id
+    let mut sorted = state.clone();
+    bed::spatial_order(&mut sorted);
+    assert_ne!(sorted.id, state.id, "no permutation");
+    for (i, id) in sorted.id.iter().enumerate() {
+        let j = state.id.iter().position(|x| x == id).expect("id");
+        assert_eq!((sorted.x[i], sorted.v[i]), (state.x[j], state.v[j]));
+    }
     // a moment when many grains touch the walls, under plain gravity: the state the engines
     // are compared on, written and read back as the bench does
     let mut rest = bed::bench_params(&point, 1).expect("params");

@@ -293,7 +293,8 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
     let warm = scaled_steps(200, n).min(steps);
     let point = bed::scaled_point(base, n, steps)?;
     let threads = a.cores.iter().copied().max().unwrap_or(1);
-    let (data, state) = bed::prepare(&point, &bed::Prep::default(), cache, threads)?;
+    let (data, mut state) = bed::prepare(&point, &bed::Prep::default(), cache, threads)?;
+    bed::spatial_order(&mut state);
     let n = n as usize;
     let mut cases = Vec::new();
     for &cores in &a.cores {

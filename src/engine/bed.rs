@@ -256,6 +256,46 @@ pub fn prepare(
     Ok((path, state))
 }
 
+/// Re-store the grains along a Morton (Z-order) curve of cells of one diameter (ids, and so
+/// the physics, unchanged): a data file sorted by id keeps the packing's layer order, whose
+/// neighbours are far apart in memory for a large bed; LAMMPS sorts its atoms spatially
+/// itself, the native engine only at its first pair-list rebuild.
+pub fn spatial_order(s: &mut State) {
+    let n = s.len();
+    if n < 2 {
+        return;
+    }
+    let cell = 2.0 * s.max_radius();
+    let lo = (0..3).map(|k| s.x.iter().map(|x| x[k]).fold(f64::INFINITY, f64::min));
+    let lo: Vec<f64> = lo.collect();
+    let spread = |v: u64| {
+        // 21 bits of v to every third bit
+        let mut x = v & 0x1f_ffff;
+        x = (x | x << 32) & 0x1f00000000ffff;
+        x = (x | x << 16) & 0x1f0000ff0000ff;
+        x = (x | x << 8) & 0x100f00f00f00f00f;
+        x = (x | x << 4) & 0x10c30c30c30c30c3;
+        (x | x << 2) & 0x1249249249249249
+    };
+    let key = |x: &[f64; 3]| {
+        let c = [0, 1, 2].map(|k| (((x[k] - lo[k]) / cell).max(0.0) as u64).min(0x1f_ffff));
+        spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2
+    };
+    let mut perm: Vec<usize> = (0..n).collect();
+    perm.sort_by_key(|&i| (key(&s.x[i]), s.id[i]));
+    fn apply<T: Copy>(v: &mut Vec<T>, perm: &[usize]) {
+        *v = perm.iter().map(|&i| v[i]).collect();
+    }
+    apply(&mut s.id, &perm);
+    apply(&mut s.x, &perm);
+    apply(&mut s.v, &perm);
+    apply(&mut s.omega, &perm);
+    apply(&mut s.f, &perm);
+    apply(&mut s.torque, &perm);
+    apply(&mut s.radius, &perm);
+    apply(&mut s.mass, &perm);
+}
+
 /// Write an `atom_style sphere` data file (type 1 grains, 2 atom types as the decks declare,
 /// box `lo`..`hi`), atoms sorted by id, numbers in shortest round-trip form; to a temporary
 /// name, then renamed. All grains must have the density `density`.
