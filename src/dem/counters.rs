@@ -6,12 +6,18 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, Default)]
 pub struct Counters {
     pub steps: u64,
+    /// Initial half kick and drift with the skin check.
     pub integrate: Duration,
     pub neighbor: Duration,
     pub pairs: Duration,
-    /// Per-grain reduction of pair forces plus walls, blade and gravity.
+    /// Per grain: walls, blade, gravity and the final half kick.
     pub grains: Duration,
     pub guards: Duration,
+    /// Listed pairs and touching pairs, summed over the force passes.
+    pub listed_pairs: u64,
+    pub contacts: u64,
+    /// Grains tested against walls (those near one), summed over the force passes.
+    pub near_walls: u64,
 }
 
 impl Counters {
@@ -31,6 +37,17 @@ impl Counters {
     pub fn report(&self) -> String {
         let tot = self.total().as_secs_f64().max(1e-300);
         let mut s = format!("{} steps, {:.3} s\n", self.steps, tot);
+        if self.listed_pairs > 0 {
+            s += &format!(
+                "  {:.1} % of {} listed pairs touching\n",
+                100.0 * self.contacts as f64 / self.listed_pairs as f64,
+                self.listed_pairs / self.steps.max(1)
+            );
+            s += &format!(
+                "  {} grains tested against walls per step\n",
+                self.near_walls / self.steps.max(1)
+            );
+        }
         for (name, d) in [
             ("integrate", self.integrate),
             ("neighbor", self.neighbor),

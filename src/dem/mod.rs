@@ -13,6 +13,7 @@
 //! - [`blade`]: a rigid plate rotating about z;
 //! - [`integrate`]: velocity Verlet as LAMMPS `fix nve/sphere`;
 //! - [`neighbor`]: cell list + Verlet list with skin, contact history in flat arrays;
+//! - [`pairs`]: grain-grain forces by blocks of the pair list (Newton's third law);
 //! - [`checkpoint`]: complete state, bit-for-bit resume; [`dump`]: LAMMPS text dumps;
 //! - [`counters`]: time per stage.
 //!
@@ -26,6 +27,7 @@ pub mod counters;
 pub mod dump;
 pub mod integrate;
 pub mod neighbor;
+pub mod pairs;
 pub mod params;
 pub mod sim;
 pub mod state;

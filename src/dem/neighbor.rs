@@ -6,9 +6,13 @@
 //!   outside it can touch in between.
 //! - On a rebuild the history of each pair that is in both lists is carried over by merging
 //!   the two sorted lists; new pairs start at zero.
-//! - A grain's pairs as i are contiguous (`seg_start`); `csr_start`/`csr` list the pairs in
-//!   which it is j, in pair order. The force reduction sums the i-side slots, then the j-side
-//!   ones, in this fixed order, so results do not depend on the number of threads.
+//! - A grain's pairs as i are contiguous (`seg_start`). The grains are cut into blocks of
+//!   consecutive indices (`blocks`) such that every pair whose i lies in block b has its j in
+//!   block b or b + 1. Pair forces are then accumulated with Newton's third law straight into
+//!   the per-grain force arrays, blocks 0, 2, 4, ... in parallel, then blocks 1, 3, 5, ...:
+//!   blocks of one phase write disjoint grain ranges, and every grain receives its terms in a
+//!   fixed order (its own block, then the block before it), so results do not depend on the
+//!   number of threads. The cut depends only on the pair list.
 //!
 //! All buffers are kept between builds (no allocation once they have grown).
 
@@ -31,9 +35,13 @@ pub struct Neighbor {
     cell_of: Vec<u32>,
     /// Pairs whose i is grain g: `seg_start[g]..seg_start[g + 1]`.
     pub seg_start: Vec<u32>,
-    /// Pairs whose j is grain g: `csr[csr_start[g]..csr_start[g + 1]]`, in pair order.
-    pub csr_start: Vec<u32>,
-    pub csr: Vec<u32>,
+    /// Block boundaries (grain indices, `blocks[0] = 0`, last = N): the pairs of block b
+    /// (i in `blocks[b]..blocks[b + 1]`) have j < `blocks[b + 2]`.
+    pub blocks: Vec<u32>,
+    /// Buffers reused by the re-sort of grains and pairs.
+    sort_keys: Vec<(u64, u32)>,
+    sort_pairs: Vec<([u32; 2], V3)>,
+    sort_x: Vec<V3>,
     /// Number of builds so far.
     pub builds: u64,
 }
@@ -178,57 +186,67 @@ impl Neighbor {
         }
     }
 
-    /// The permutation (new index -> old index) that sorts grains by their cell of the
-    /// pair-list grid (ties by old index); deterministic.
-    pub fn cell_order(&mut self, x: &[V3]) -> Vec<u32> {
-        let n = x.len();
+    /// The permutation (new index -> old index, into `perm`) that sorts grains by their cell
+    /// of the pair-list grid (ties by old index); deterministic. The axes are ranked by the
+    /// extent of the grains (largest first: x or y for a flat bed), so that a slab of cells
+    /// across the longest axis is a contiguous index range and pair partners lie at most about
+    /// two slabs apart (small blocks, see the module doc).
+    pub fn cell_order(&mut self, x: &[V3], perm: &mut Vec<u32>) {
+        perm.clear();
+        if x.is_empty() {
+            return;
+        }
         let mut lo = x[0];
+        let mut hi = x[0];
         for p in x {
             for a in 0..3 {
                 lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
             }
         }
+        let mut axes = [0usize, 1, 2];
+        axes.sort_by(|&a, &b| (hi[b] - lo[b]).total_cmp(&(hi[a] - lo[a])).then(a.cmp(&b)));
         let e = self.cutoff;
         let key = |p: &V3| -> u64 {
             let c = |a: usize| (((p[a] - lo[a]) / e) as u64).min(0x1f_ffff);
-            (c(2) << 42) | (c(1) << 21) | c(0)
+            (c(axes[0]) << 42) | (c(axes[1]) << 21) | c(axes[2])
         };
-        let mut idx: Vec<(u64, u32)> = (0..n).map(|i| (key(&x[i]), i as u32)).collect();
-        idx.sort_unstable();
-        idx.into_iter().map(|(_, i)| i).collect()
+        self.sort_keys.clear();
+        self.sort_keys
+            .extend(x.iter().enumerate().map(|(i, p)| (key(p), i as u32)));
+        self.sort_keys.sort_unstable();
+        perm.extend(self.sort_keys.iter().map(|&(_, i)| i));
     }
 
     /// Renumber the stored pair list and reference positions after grains were reordered
     /// (`inv[old] = new`): pairs are re-oriented to i < j (history negated when flipped) and
     /// re-sorted, so that the next rebuild carries histories over as usual.
     pub fn renumber(&mut self, inv: &[u32]) {
-        let mut v: Vec<([u32; 2], V3)> = self
-            .pairs
-            .iter()
-            .zip(self.hist.iter())
-            .map(|(p, h)| {
+        self.sort_pairs.clear();
+        self.sort_pairs
+            .extend(self.pairs.iter().zip(self.hist.iter()).map(|(p, h)| {
                 let (a, b) = (inv[p[0] as usize], inv[p[1] as usize]);
                 if a < b {
                     ([a, b], *h)
                 } else {
                     ([b, a], [-h[0], -h[1], -h[2]])
                 }
-            })
-            .collect();
-        v.sort_unstable_by_key(|e| e.0);
+            }));
+        self.sort_pairs.sort_unstable_by_key(|e| e.0);
         self.pairs.clear();
         self.hist.clear();
-        for (p, h) in v {
-            self.pairs.push(p);
-            self.hist.push(h);
+        for (p, h) in &self.sort_pairs {
+            self.pairs.push(*p);
+            self.hist.push(*h);
         }
-        let mut xr = vec![[0.0; 3]; self.x_ref.len()];
+        self.sort_x.clear();
+        self.sort_x.resize(self.x_ref.len(), [0.0; 3]);
         for (old, &new) in inv.iter().enumerate() {
             if old < self.x_ref.len() {
-                xr[new as usize] = self.x_ref[old];
+                self.sort_x[new as usize] = self.x_ref[old];
             }
         }
-        self.x_ref = xr;
+        std::mem::swap(&mut self.x_ref, &mut self.sort_x);
     }
 
     /// Rebuild only the per-grain index (after restoring a saved pair list).
@@ -236,29 +254,50 @@ impl Neighbor {
         self.build_csr(n);
     }
 
+    /// Grain segments of the pair list and the block cut (see the module doc): greedy, blocks
+    /// of at least `min_block(n)` grains, each extended until it holds every j of the block
+    /// before it.
     fn build_csr(&mut self, n: usize) {
         // pairs are sorted by i: grain g's own pairs are seg_start[g]..seg_start[g+1]
         self.seg_start.clear();
         self.seg_start.resize(n + 1, 0);
-        self.csr_start.clear();
-        self.csr_start.resize(n + 1, 0);
         for p in &self.pairs {
             self.seg_start[p[0] as usize + 1] += 1;
-            self.csr_start[p[1] as usize + 1] += 1;
         }
         for i in 0..n {
             self.seg_start[i + 1] += self.seg_start[i];
-            self.csr_start[i + 1] += self.csr_start[i];
         }
-        self.csr.clear();
-        self.csr.resize(self.pairs.len(), 0);
-        // reuse cell_of as the per-grain fill cursor
-        self.cell_of.clear();
-        self.cell_of.extend_from_slice(&self.csr_start[..n]);
-        for (k, p) in self.pairs.iter().enumerate() {
-            let slot = &mut self.cell_of[p[1] as usize];
-            self.csr[*slot as usize] = k as u32;
-            *slot += 1;
+        // reach(lo, hi): one past the largest j of the pairs with i in lo..hi (at least hi)
+        let reach = |pairs: &[[u32; 2]], seg: &[u32], lo: usize, hi: usize| -> usize {
+            (lo..hi)
+                .filter(|&i| seg[i + 1] > seg[i])
+                .map(|i| pairs[seg[i + 1] as usize - 1][1] as usize + 1)
+                .max()
+                .unwrap_or(0)
+                .max(hi)
+        };
+        let t = min_block(n);
+        self.blocks.clear();
+        self.blocks.push(0);
+        if n == 0 {
+            return;
+        }
+        let mut prev = 0usize;
+        let mut cur = t.min(n);
+        self.blocks.push(cur as u32);
+        while cur < n {
+            let next = (cur + t)
+                .max(reach(&self.pairs, &self.seg_start, prev, cur))
+                .min(n);
+            self.blocks.push(next as u32);
+            prev = cur;
+            cur = next;
         }
     }
+}
+
+/// Smallest block of the pair-force cut for n grains: a fixed fraction of n (never the
+/// thread count), so that two phases of blocks keep a few cores busy.
+fn min_block(n: usize) -> usize {
+    (n / 64).max(32)
 }

@@ -1,12 +1,14 @@
 //! The simulation: grains, walls, blade and the ordered stages of one step
-//! (integrate -> neighbour check -> pair forces -> per-grain reduction with walls, blade and
-//! gravity -> final kick -> guards).
+//! (initial kick and drift with the skin check -> list rebuild when needed -> pair forces
+//! (Newton's third law, [`pairs`]) -> per grain: walls near it, blade, gravity, final kick
+//! -> guards).
 
 use super::blade::{self, BladeState};
 use super::contact::{self, Geometry};
 use super::counters::Counters;
 use super::integrate;
 use super::neighbor::Neighbor;
+use super::pairs;
 use super::params::Params;
 use super::state::State;
 use super::vec3::{add, cross, scale, sub, V3};
@@ -29,27 +31,6 @@ pub enum DemError {
     Setup(String),
 }
 
-/// Mutable per-grain slots of the force pass: force, torque, wall histories, blade history,
-/// scratch (largest overlap, blade torque, guard flag).
-type GrainSlots<'a> = (
-    &'a mut V3,
-    &'a mut V3,
-    &'a mut [V3],
-    &'a mut V3,
-    &'a mut (f64, f64, bool),
-);
-
-/// Force output of one pair slot.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PairOut {
-    /// Force on i (j gets -f).
-    pub f: V3,
-    /// Torques on i and on j.
-    pub t: [V3; 2],
-    /// Overlap (0 when not touching).
-    pub delta: f64,
-}
-
 /// A running native DEM simulation.
 pub struct Simulation {
     pub params: Params,
@@ -65,10 +46,24 @@ pub struct Simulation {
     pub step: u64,
     pub t0: f64,
     pub counters: Counters,
-    pair_out: Vec<PairOut>,
-    /// Per grain: largest overlap (pairs, walls, blade), blade torque contribution, and
-    /// whether its position or velocity is non-finite or it left the container.
+    /// Per grain: the faces it may touch until the next list rebuild (bit k: face k), from
+    /// [`walls::near_mask`] at the list's reference positions.
+    wall_mask: Vec<u8>,
+    /// Per grain: largest wall or blade overlap, blade torque contribution, and whether its
+    /// position or velocity is non-finite or it left the container.
     grain_scratch: Vec<(f64, f64, bool)>,
+    /// Largest pair overlap of the last force pass.
+    pair_max_overlap: f64,
+    /// Per grain: the half-kick factors of [`integrate::coefficients`].
+    kick: Vec<[f64; 2]>,
+    /// Grains with a non-zero wall mask.
+    near_walls: u64,
+    /// Buffers of the grain re-sort.
+    perm: Vec<u32>,
+    inv: Vec<u32>,
+    buf3: Vec<V3>,
+    buf1: Vec<f64>,
+    buf_id: Vec<u64>,
     pool: std::sync::Arc<rayon::ThreadPool>,
 }
 
@@ -99,13 +94,23 @@ impl Simulation {
             step: 0,
             t0,
             counters: Counters::default(),
-            pair_out: Vec::new(),
+            wall_mask: Vec::new(),
             grain_scratch: vec![(0.0, 0.0, false); n],
+            pair_max_overlap: 0.0,
+            near_walls: 0,
+            kick: Vec::new(),
+            perm: Vec::new(),
+            inv: Vec::new(),
+            buf3: Vec::new(),
+            buf1: Vec::new(),
+            buf_id: Vec::new(),
             pool,
             params,
             state,
         };
         sim.nbr.rebuild(&sim.state.x);
+        sim.update_wall_mask();
+        integrate::coefficients(&sim.state, sim.params.dt, &mut sim.kick);
         sim.compute_forces(false);
         Ok(sim)
     }
@@ -137,10 +142,19 @@ impl Simulation {
         self.run(1)
     }
 
+    /// One step: initial half kick and drift (zeroing forces, checking the skin), list
+    /// rebuild when needed, pair forces, then per grain walls, blade, gravity and the final
+    /// half kick, then the guards.
     fn advance_inner(&mut self) -> Result<(), DemError> {
         let dt = self.params.dt;
         let mut t = Instant::now();
-        integrate::initial(&mut self.state, dt);
+        let moved = integrate::initial(
+            &mut self.state,
+            &self.kick,
+            &self.nbr.x_ref,
+            self.params.skin,
+            dt,
+        );
         if let Some(b) = self.blade.as_mut() {
             let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
             b.omega += 0.5 * dt * b.torque / inertia;
@@ -148,82 +162,74 @@ impl Simulation {
         }
         self.step += 1;
         Counters::lap(&mut self.counters.integrate, &mut t);
-        if self.nbr.needs_rebuild(&self.state.x) {
+        if moved {
             if self.params.reorder {
                 self.reorder();
+                integrate::coefficients(&self.state, dt, &mut self.kick);
             }
             self.nbr.rebuild(&self.state.x);
+            self.update_wall_mask();
         }
         Counters::lap(&mut self.counters.neighbor, &mut t);
-        self.compute_forces_timed(true, &mut t);
-        integrate::final_kick(&mut self.state, dt);
+        self.pair_forces(true);
+        Counters::lap(&mut self.counters.pairs, &mut t);
+        let bad = self.grain_forces(true, true);
         if let Some(b) = self.blade.as_mut() {
             let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
             b.omega += 0.5 * dt * b.torque / inertia;
         }
-        Counters::lap(&mut self.counters.integrate, &mut t);
-        let r = self.check_guards();
+        Counters::lap(&mut self.counters.grains, &mut t);
+        let r = self.check_guards(bad);
         Counters::lap(&mut self.counters.guards, &mut t);
         self.counters.steps += 1;
         r
     }
 
+    /// Forces and torques of the current state from zero (setup: no kick, `update` as given).
     fn compute_forces(&mut self, update: bool) {
-        let mut t = Instant::now();
         let pool = self.pool.clone();
-        pool.install(|| self.compute_forces_timed(update, &mut t));
+        pool.install(|| {
+            for a in [&mut self.state.f, &mut self.state.torque] {
+                a.iter_mut().for_each(|v| *v = [0.0; 3]);
+            }
+            self.pair_forces(update);
+            self.grain_forces(update, false);
+        });
     }
 
-    fn compute_forces_timed(&mut self, update: bool, t: &mut Instant) {
+    /// Add the grain-grain forces and torques (see [`pairs`]).
+    fn pair_forces(&mut self, update: bool) {
+        let s = &mut self.state;
+        let g = pairs::Grains {
+            x: &s.x,
+            v: &s.v,
+            omega: &s.omega,
+            radius: &s.radius,
+            mass: &s.mass,
+        };
+        let st = pairs::pass(
+            &mut self.nbr,
+            g,
+            &mut s.f,
+            &mut s.torque,
+            &self.params.pair,
+            self.params.dt,
+            update,
+        );
+        self.pair_max_overlap = st.max_overlap;
+        self.counters.contacts += st.contacts;
+        self.counters.listed_pairs += self.nbr.pairs.len() as u64;
+        self.counters.near_walls += self.near_walls;
+    }
+
+    /// Per grain, after the pair forces: the walls it may touch (its [`walls::near_mask`]),
+    /// the blade, gravity, then (`kick`) the final half kick; sets the per-grain guard scratch
+    /// and the blade torque. Returns whether some grain is non-finite, outside the container or
+    /// over the overlap limit at a wall.
+    fn grain_forces(&mut self, update: bool, kick: bool) -> bool {
         let p = &self.params;
         let dt = p.dt;
         let time = self.time();
-        let s = &self.state;
-        // ---- pair forces, one slot per listed pair
-        self.pair_out
-            .resize(self.nbr.pairs.len(), PairOut::default());
-        let law = p.pair;
-        self.nbr
-            .pairs
-            .par_iter()
-            .zip(self.nbr.hist.par_iter_mut())
-            .zip(self.pair_out.par_iter_mut())
-            .with_min_len(256)
-            .for_each(|((pr, xi), out)| {
-                let (i, j) = (pr[0] as usize, pr[1] as usize);
-                let d = sub(s.x[i], s.x[j]);
-                let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let (ri, rj) = (s.radius[i], s.radius[j]);
-                let radsum = ri + rj;
-                if rsq >= radsum * radsum {
-                    *xi = [0.0; 3];
-                    *out = PairOut::default();
-                    return;
-                }
-                let r = rsq.sqrt();
-                let n = scale(d, 1.0 / r);
-                let delta = radsum - r;
-                let (mi, mj) = (s.mass[i], s.mass[j]);
-                let g = Geometry {
-                    n,
-                    delta,
-                    r_eff: ri * rj / radsum,
-                    m_eff: mi * mj / (mi + mj),
-                };
-                let vr = sub(s.v[i], s.v[j]);
-                let wr = add(scale(s.omega[i], ri), scale(s.omega[j], rj));
-                let cf = contact::evaluate(&law, &g, vr, wr, xi, dt, update);
-                *out = PairOut {
-                    f: cf.force,
-                    t: [
-                        contact::torque(n, cf.tangential, ri - 0.5 * delta),
-                        contact::torque(n, cf.tangential, rj - 0.5 * delta),
-                    ],
-                    delta,
-                };
-            });
-        Counters::lap(&mut self.counters.pairs, t);
-        // ---- per grain: sum pair slots in fixed order, walls, blade, gravity
         let wall_law = p.wall;
         let lever_c = p.wall_lever_overlap;
         let zw = p.drive.wall_z(time);
@@ -233,11 +239,9 @@ impl Simulation {
         let container = p.container;
         let margin = p.guards.escape_margin;
         let floor_top = container.floor_top();
-        let pair_out = &self.pair_out;
-        let csr_start = &self.nbr.csr_start;
-        let seg_start = &self.nbr.seg_start;
-        let csr = &self.nbr.csr;
+        let r_out2 = (container.radius + margin).powi(2);
         let blade = self.blade.map(|b| (b, p.blade.expect("blade params")));
+        let lim = p.guards.max_overlap_fraction * 2.0 * self.state.max_radius();
         let State {
             x,
             v,
@@ -248,51 +252,46 @@ impl Simulation {
             torque: torques,
             ..
         } = &mut self.state;
-        let (x, v, omega, radius, mass) = (&*x, &*v, &*omega, &*radius, &*mass);
-        let body = |(i, (f, tq, wh, bh, scratch)): (usize, GrainSlots<'_>)| {
-            let mut fi = [0.0; 3];
-            let mut ti = [0.0; 3];
-            let mut dmax: f64 = 0.0;
-            // own pairs (contiguous, i side), then those where this grain is j
-            for o in &pair_out[seg_start[i] as usize..seg_start[i + 1] as usize] {
-                dmax = dmax.max(o.delta);
-                fi = add(fi, o.f);
-                ti = add(ti, o.t[0]);
-            }
-            for &k in &csr[csr_start[i] as usize..csr_start[i + 1] as usize] {
-                let o = &pair_out[k as usize];
-                dmax = dmax.max(o.delta);
-                fi = sub(fi, o.f);
-                ti = add(ti, o.t[1]);
-            }
+        let (x, radius, mass, wall_mask, kc) = (&*x, &*radius, &*mass, &self.wall_mask, &self.kick);
+        #[allow(clippy::too_many_arguments)]
+        let body = |i: usize,
+                    v: &mut V3,
+                    w: &mut V3,
+                    f: &mut V3,
+                    tq: &mut V3,
+                    wh: &mut [V3],
+                    bh: &mut V3,
+                    scratch: &mut (f64, f64, bool)|
+         -> bool {
+            let mut fi = *f;
+            let mut ti = *tq;
             let (ri, mi) = (radius[i], mass[i]);
             let pc = [x[i][0], x[i][1], x[i][2] - zw];
-            let vr = sub(v[i], vw);
-            let wr = scale(omega[i], ri);
-            let mut wall_max = dmax;
-            let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
-            let finite = x[i].iter().chain(v[i].iter()).all(|a| a.is_finite());
-            let outside = (container.side_and_lid
-                && (rho2 > (container.radius + margin).powi(2)
-                    || pc[2] > container.height + margin))
-                || (container.has_floor
-                    && pc[2] < floor_top - margin
-                    && pc[2] < container.floor_at(rho2.sqrt()) - margin);
-            for (k, face) in faces.iter().enumerate() {
-                match face.hit(pc, ri) {
-                    Some((n, delta)) => {
-                        let g = Geometry {
-                            n,
-                            delta,
-                            r_eff: ri,
-                            m_eff: mi,
-                        };
-                        let cf = contact::evaluate(&wall_law, &g, vr, wr, &mut wh[k], dt, update);
-                        fi = add(fi, cf.force);
-                        ti = add(ti, contact::torque(n, cf.tangential, ri - lever_c * delta));
-                        wall_max = wall_max.max(delta);
+            let wr = scale(*w, ri);
+            let mut wall_max: f64 = 0.0;
+            let mask = wall_mask[i];
+            if mask != 0 {
+                let vr = sub(*v, vw);
+                for (k, face) in faces.iter().enumerate() {
+                    if mask & (1 << k) == 0 {
+                        continue;
                     }
-                    None => wh[k] = [0.0; 3],
+                    match face.hit(pc, ri) {
+                        Some((n, delta)) => {
+                            let g = Geometry {
+                                n,
+                                delta,
+                                r_eff: ri,
+                                m_eff: mi,
+                            };
+                            let cf =
+                                contact::evaluate(&wall_law, &g, vr, wr, &mut wh[k], dt, update);
+                            fi = add(fi, cf.force);
+                            ti = add(ti, contact::torque(n, cf.tangential, ri - lever_c * delta));
+                            wall_max = wall_max.max(delta);
+                        }
+                        None => wh[k] = [0.0; 3],
+                    }
                 }
             }
             let mut btz = 0.0;
@@ -306,8 +305,7 @@ impl Simulation {
                             r_eff: ri,
                             m_eff: mi,
                         };
-                        let cf =
-                            contact::evaluate(&wall_law, &g, sub(v[i], vb), wr, bh, dt, update);
+                        let cf = contact::evaluate(&wall_law, &g, sub(*v, vb), wr, bh, dt, update);
                         fi = add(fi, cf.force);
                         // lever R - delta: the contact point q on the rigid blade, where the
                         // reaction acts, so L_z of grains + blade is conserved exactly
@@ -321,43 +319,110 @@ impl Simulation {
             fi[2] += mi * geff;
             *f = fi;
             *tq = ti;
-            *scratch = (wall_max, btz, !finite || outside);
+            let finite = x[i].iter().chain(v.iter()).all(|a| a.is_finite());
+            let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
+            let outside = (container.side_and_lid
+                && (rho2 > r_out2 || pc[2] > container.height + margin))
+                || (container.has_floor
+                    && pc[2] < floor_top - margin
+                    && pc[2] < container.floor_at(rho2.sqrt()) - margin);
+            if kick {
+                integrate::kick(v, w, fi, ti, kc[i]);
+            }
+            let bad = !finite || outside;
+            *scratch = (wall_max, btz, bad);
+            bad || wall_max > lim
         };
-        if rayon::current_num_threads() > 1 {
-            (
-                forces.par_iter_mut(),
-                torques.par_iter_mut(),
-                self.wall_hist.par_chunks_mut(MAX_FACES),
-                self.blade_hist.par_iter_mut(),
-                self.grain_scratch.par_iter_mut(),
-            )
-                .into_par_iter()
-                .enumerate()
-                .with_min_len(256)
-                .for_each(body);
-        } else {
-            forces
-                .iter_mut()
-                .zip(torques.iter_mut())
-                .zip(self.wall_hist.chunks_mut(MAX_FACES))
-                .zip(self.blade_hist.iter_mut())
-                .zip(self.grain_scratch.iter_mut())
-                .enumerate()
-                .for_each(|(i, ((((f, tq), wh), bh), sc))| body((i, (f, tq, wh, bh, sc))));
-        }
+        // each grain writes only its own slots: the split among threads does not matter;
+        // rayon splits fixed chunks, the loop inside a chunk is plain code
+        const C: usize = integrate::CHUNK;
+        let bad = (
+            v.par_chunks_mut(C),
+            omega.par_chunks_mut(C),
+            forces.par_chunks_mut(C),
+            torques.par_chunks_mut(C),
+            self.wall_hist.par_chunks_mut(C * MAX_FACES),
+            self.blade_hist.par_chunks_mut(C),
+            self.grain_scratch.par_chunks_mut(C),
+        )
+            .into_par_iter()
+            .enumerate()
+            .map(|(c, (v, w, f, t, wh, bh, sc))| {
+                let mut bad = false;
+                for (k, whk) in wh.chunks_mut(MAX_FACES).enumerate() {
+                    bad |= body(
+                        c * C + k,
+                        &mut v[k],
+                        &mut w[k],
+                        &mut f[k],
+                        &mut t[k],
+                        whk,
+                        &mut bh[k],
+                        &mut sc[k],
+                    );
+                }
+                bad
+            })
+            .reduce(|| false, |a, b| a || b);
         if let Some(b) = self.blade.as_mut() {
             b.torque = self.grain_scratch.iter().map(|s| s.1).sum();
         }
-        Counters::lap(&mut self.counters.grains, t);
+        bad
     }
 
-    /// Guard rails, from the per-grain flags of the force pass: overlap beyond the allowed
-    /// fraction of the diameter, a non-finite position or velocity, a grain outside the
-    /// container (by more than the escape margin). Reports the first grain in index order.
-    fn check_guards(&self) -> Result<(), DemError> {
+    /// Recompute which faces each grain may touch until the next rebuild, from the list's
+    /// reference positions with the walls at rest; a grain moves at most skin/2 from them and
+    /// the walls at most the drive amplitude (lab frame) from rest. The histories of faces a
+    /// grain cannot touch are zeroed (they are not touching now, so the contact law would
+    /// zero them too).
+    fn update_wall_mask(&mut self) {
+        let p = &self.params;
+        let amp = match p.drive.frame {
+            crate::dem::params::Frame::Lab => p.drive.amplitude.abs(),
+            crate::dem::params::Frame::Container => 0.0,
+        };
+        let margin = (0.5 * p.skin + amp) * 1.001;
+        let s = &self.state;
+        let n = s.len();
+        self.wall_mask.clear();
+        for i in 0..n {
+            let xr = self.nbr.x_ref.get(i).copied().unwrap_or(s.x[i]);
+            let m = walls::near_mask(&self.faces, xr, s.radius[i], margin);
+            for (k, h) in self.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES]
+                .iter_mut()
+                .enumerate()
+            {
+                if m & (1 << k) == 0 {
+                    *h = [0.0; 3];
+                }
+            }
+            self.wall_mask.push(m);
+        }
+        self.near_walls = self.wall_mask.iter().filter(|&&m| m != 0).count() as u64;
+    }
+
+    /// Guard rails, from the flags of the force pass: overlap beyond the allowed fraction of
+    /// the diameter, a non-finite position or velocity, a grain outside the container (by more
+    /// than the escape margin). Reports the first grain in index order; `bad` says whether the
+    /// grain pass flagged one, and the pair pass's largest overlap is checked here.
+    fn check_guards(&self, bad: bool) -> Result<(), DemError> {
         let s = &self.state;
         let lim = self.params.guards.max_overlap_fraction * 2.0 * s.max_radius();
-        let Some(i) = self.grain_scratch.iter().position(|g| g.0 > lim || g.2) else {
+        if !bad && self.pair_max_overlap <= lim {
+            return Ok(());
+        }
+        // slow path: per-grain overlaps to find the first offending grain
+        let mut pair_max = Vec::new();
+        let g = pairs::Grains {
+            x: &s.x,
+            v: &s.v,
+            omega: &s.omega,
+            radius: &s.radius,
+            mass: &s.mass,
+        };
+        pairs::max_overlap_per_grain(&self.nbr, g, &mut pair_max);
+        let overlap = |i: usize| pair_max[i].max(self.grain_scratch[i].0);
+        let Some(i) = (0..s.len()).position(|i| overlap(i) > lim || self.grain_scratch[i].2) else {
             return Ok(());
         };
         let x = s.x[i];
@@ -366,10 +431,7 @@ impl Simulation {
         } else if self.grain_scratch[i].2 {
             "left the container".to_string()
         } else {
-            format!(
-                "overlap {:.3e} m exceeds {:.3e} m",
-                self.grain_scratch[i].0, lim
-            )
+            format!("overlap {:.3e} m exceeds {:.3e} m", overlap(i), lim)
         };
         Err(DemError::Guard {
             step: self.step,
@@ -380,49 +442,49 @@ impl Simulation {
         })
     }
 
-    /// Sort the grains by the cell (z, y, x order, cells of the pair-list size) they are in,
-    /// keeping their ids, and carry every per-grain array and the pair histories over. Pairs
-    /// whose orientation flips (new i > new j) get their history negated, which is exact: the
-    /// contact law is odd under exchanging the two grains.
+    /// Sort the grains by the cell of the pair-list grid they are in (see
+    /// [`Neighbor::cell_order`]), keeping their ids, and carry every per-grain array and the
+    /// pair histories over. Pairs whose orientation flips (new i > new j) get their history
+    /// negated, which is exact: the contact law is odd under exchanging the two grains.
     fn reorder(&mut self) {
         let n = self.state.len();
         if n < 2 {
             return;
         }
-        let perm = self.nbr.cell_order(&self.state.x);
+        let mut perm = std::mem::take(&mut self.perm);
+        self.nbr.cell_order(&self.state.x, &mut perm);
         // perm[new] = old
-        let s = &mut self.state;
-        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32], buf: &mut Vec<T>) {
+        fn apply<T: Copy>(v: &mut [T], perm: &[u32], width: usize, buf: &mut Vec<T>) {
             buf.clear();
-            buf.extend(perm.iter().map(|&o| v[o as usize]));
-            std::mem::swap(v, buf);
+            buf.extend(perm.iter().flat_map(|&o| {
+                let o = o as usize * width;
+                v[o..o + width].iter().copied()
+            }));
+            v.copy_from_slice(buf);
         }
-        let mut b3: Vec<V3> = Vec::with_capacity(n);
-        apply(&mut s.x, &perm, &mut b3);
-        apply(&mut s.v, &perm, &mut b3);
-        apply(&mut s.omega, &perm, &mut b3);
-        apply(&mut s.f, &perm, &mut b3);
-        apply(&mut s.torque, &perm, &mut b3);
-        apply(&mut self.blade_hist, &perm, &mut b3);
-        let mut b1: Vec<f64> = Vec::with_capacity(n);
-        apply(&mut s.radius, &perm, &mut b1);
-        apply(&mut s.mass, &perm, &mut b1);
-        let mut bid: Vec<u64> = Vec::with_capacity(n);
-        apply(&mut s.id, &perm, &mut bid);
-        let wh: Vec<V3> = perm
-            .iter()
-            .flat_map(|&o| {
-                self.wall_hist[o as usize * MAX_FACES..(o as usize + 1) * MAX_FACES]
-                    .iter()
-                    .copied()
-            })
-            .collect();
-        self.wall_hist = wh;
-        let mut inv = vec![0u32; n];
+        let s = &mut self.state;
+        let b3 = &mut self.buf3;
+        for a in [
+            &mut s.x,
+            &mut s.v,
+            &mut s.omega,
+            &mut s.f,
+            &mut s.torque,
+            &mut self.blade_hist,
+        ] {
+            apply(a, &perm, 1, b3);
+        }
+        apply(&mut self.wall_hist, &perm, MAX_FACES, b3);
+        apply(&mut s.radius, &perm, 1, &mut self.buf1);
+        apply(&mut s.mass, &perm, 1, &mut self.buf1);
+        apply(&mut s.id, &perm, 1, &mut self.buf_id);
+        self.inv.clear();
+        self.inv.resize(n, 0);
         for (new, &old) in perm.iter().enumerate() {
-            inv[old as usize] = new as u32;
+            self.inv[old as usize] = new as u32;
         }
-        self.nbr.renumber(&inv);
+        self.nbr.renumber(&self.inv);
+        self.perm = perm;
     }
 
     /// Total angular momentum about the origin: sum m r x v + I w [kg m^2/s].
@@ -453,11 +515,12 @@ impl Simulation {
             .sum()
     }
 
-    /// Replace internal buffers after a checkpoint restore (pair slots sized to the list).
+    /// Rebuild the derived per-grain data after a checkpoint restore (wall masks from the
+    /// restored reference positions, scratch sized to the grains).
     pub(crate) fn resize_scratch(&mut self) {
-        self.pair_out
-            .resize(self.nbr.pairs.len(), PairOut::default());
         self.grain_scratch
             .resize(self.state.len(), (0.0, 0.0, false));
+        self.update_wall_mask();
+        integrate::coefficients(&self.state, self.params.dt, &mut self.kick);
     }
 }

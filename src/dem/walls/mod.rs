@@ -60,3 +60,29 @@ pub fn faces(c: &Container) -> Vec<Face> {
     }
     f
 }
+
+/// Faces that a grain of radius `r` centred at `p` (container frame) can touch after it and
+/// the walls have moved relative to each other by at most `margin`: bit k is set when face k
+/// is within r + margin of the centre (its `hit` with the radius r + margin). Every face's
+/// `hit` measures the exact distance to it, which changes by at most the relative
+/// displacement, except that the cone's cap, slope and ridge split the floor by where the
+/// centre projects; they are therefore flagged together when any of them is near.
+pub fn near_mask(faces: &[Face], p: V3, r: f64, margin: f64) -> u8 {
+    let reach = r + margin;
+    let mut mask = 0u8;
+    let mut cone = 0u8;
+    let mut cone_near = false;
+    for (k, face) in faces.iter().enumerate() {
+        let near = face.hit(p, reach).is_some();
+        if matches!(face, Face::Cone(..)) {
+            cone |= 1 << k;
+            cone_near |= near;
+        } else if near {
+            mask |= 1 << k;
+        }
+    }
+    if cone_near {
+        mask |= cone;
+    }
+    mask
+}
