@@ -301,3 +301,66 @@ impl Neighbor {
 fn min_block(n: usize) -> usize {
     (n / 64).max(32)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The list holds exactly the pairs closer than the cutoff (brute force), sorted, and the
+    /// block cut keeps every j of block b below `blocks[b + 2]`, with and without the cell
+    /// re-sort.
+    #[test]
+    fn list_is_complete_and_blocks_hold_their_partners() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let n = 3000;
+        let x: Vec<V3> = (0..n)
+            .map(|_| {
+                [
+                    rng.random_range(-0.045..0.045),
+                    rng.random_range(-0.045..0.045),
+                    rng.random_range(0.0..0.02),
+                ]
+            })
+            .collect();
+        for sorted in [false, true] {
+            let mut nb = Neighbor::new(0.0004, 0.002);
+            let mut x = x.clone();
+            if sorted {
+                let mut perm = Vec::new();
+                nb.cell_order(&x, &mut perm);
+                x = perm.iter().map(|&o| x[o as usize]).collect();
+            }
+            nb.rebuild(&x);
+            let cut2 = nb.cutoff * nb.cutoff;
+            let mut brute = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    let d = sub(x[i], x[j]);
+                    if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
+                        brute.push([i as u32, j as u32]);
+                    }
+                }
+            }
+            assert_eq!(nb.pairs, brute);
+            let b = &nb.blocks;
+            assert_eq!((b[0], *b.last().unwrap()), (0, n as u32));
+            assert!(b.windows(2).all(|w| w[0] < w[1]));
+            for k in 0..b.len() - 1 {
+                let top = b.get(k + 2).copied().unwrap_or(n as u32);
+                for p in &nb.pairs
+                    [nb.seg_start[b[k] as usize] as usize..nb.seg_start[b[k + 1] as usize] as usize]
+                {
+                    assert!(
+                        p[0] >= b[k] && p[0] < b[k + 1] && p[1] < top,
+                        "{p:?} block {k}"
+                    );
+                }
+            }
+            if sorted {
+                // spatial order keeps blocks small: many blocks, so two phases keep 2 cores busy
+                assert!(b.len() > 8, "{} blocks", b.len() - 1);
+            }
+        }
+    }
+}

@@ -159,7 +159,8 @@ fn block(
                 let delta = touch(i, j, d, rsq, h, g, fs, ts, lo, law, dt, update);
                 st.max_overlap = st.max_overlap.max(delta);
                 st.contacts += 1;
-            } else if *h != [0.0; 3] {
+            } else if (h[0].to_bits() | h[1].to_bits() | h[2].to_bits()) != 0 {
+                // not touching: history zero (+0.0, as a plain store would leave it)
                 *h = [0.0; 3];
             }
         }

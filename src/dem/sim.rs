@@ -9,7 +9,7 @@ use super::counters::Counters;
 use super::integrate;
 use super::neighbor::Neighbor;
 use super::pairs;
-use super::params::Params;
+use super::params::{BladeParams, ContactLaw, Params};
 use super::state::State;
 use super::vec3::{add, cross, scale, sub, V3};
 use super::walls::{self, Face, MAX_FACES};
@@ -58,6 +58,8 @@ pub struct Simulation {
     kick: Vec<[f64; 2]>,
     /// Grains with a non-zero wall mask.
     near_walls: u64,
+    /// Test every face for every grain (no wall culling; for verification).
+    every_face: bool,
     /// Buffers of the grain re-sort.
     perm: Vec<u32>,
     inv: Vec<u32>,
@@ -98,6 +100,7 @@ impl Simulation {
             grain_scratch: vec![(0.0, 0.0, false); n],
             pair_max_overlap: 0.0,
             near_walls: 0,
+            every_face: false,
             kick: Vec::new(),
             perm: Vec::new(),
             inv: Vec::new(),
@@ -113,6 +116,14 @@ impl Simulation {
         integrate::coefficients(&sim.state, sim.params.dt, &mut sim.kick);
         sim.compute_forces(false);
         Ok(sim)
+    }
+
+    /// Test every wall face for every grain each step (`true`) instead of only the faces a
+    /// grain can reach before the next list rebuild (the default). The results are the same
+    /// bit for bit; this is for checking that.
+    pub fn set_every_face(&mut self, on: bool) {
+        self.every_face = on;
+        self.update_wall_mask();
     }
 
     /// Current time [s].
@@ -253,6 +264,15 @@ impl Simulation {
             ..
         } = &mut self.state;
         let (x, radius, mass, wall_mask, kc) = (&*x, &*radius, &*mass, &self.wall_mask, &self.kick);
+        let wc = WallCtx {
+            faces,
+            law: wall_law,
+            lever_c,
+            zw,
+            vw,
+            dt,
+            update,
+        };
         #[allow(clippy::too_many_arguments)]
         let body = |i: usize,
                     v: &mut V3,
@@ -271,50 +291,13 @@ impl Simulation {
             let mut wall_max: f64 = 0.0;
             let mask = wall_mask[i];
             if mask != 0 {
-                let vr = sub(*v, vw);
-                for (k, face) in faces.iter().enumerate() {
-                    if mask & (1 << k) == 0 {
-                        continue;
-                    }
-                    match face.hit(pc, ri) {
-                        Some((n, delta)) => {
-                            let g = Geometry {
-                                n,
-                                delta,
-                                r_eff: ri,
-                                m_eff: mi,
-                            };
-                            let cf =
-                                contact::evaluate(&wall_law, &g, vr, wr, &mut wh[k], dt, update);
-                            fi = add(fi, cf.force);
-                            ti = add(ti, contact::torque(n, cf.tangential, ri - lever_c * delta));
-                            wall_max = wall_max.max(delta);
-                        }
-                        None => wh[k] = [0.0; 3],
-                    }
-                }
+                wall_max = wc.walls(mask, pc, *v, wr, ri, mi, wh, &mut fi, &mut ti);
             }
             let mut btz = 0.0;
-            if let Some((b, bp)) = blade {
-                match blade::hit(&bp, b.theta, zw, x[i], ri) {
-                    Some((q, n, delta)) => {
-                        let vb = add(vw, cross([0.0, 0.0, b.omega], [q[0], q[1], 0.0]));
-                        let g = Geometry {
-                            n,
-                            delta,
-                            r_eff: ri,
-                            m_eff: mi,
-                        };
-                        let cf = contact::evaluate(&wall_law, &g, sub(*v, vb), wr, bh, dt, update);
-                        fi = add(fi, cf.force);
-                        // lever R - delta: the contact point q on the rigid blade, where the
-                        // reaction acts, so L_z of grains + blade is conserved exactly
-                        ti = add(ti, contact::torque(n, cf.tangential, ri - delta));
-                        btz = -(q[0] * cf.force[1] - q[1] * cf.force[0]);
-                        wall_max = wall_max.max(delta);
-                    }
-                    None => *bh = [0.0; 3],
-                }
+            if let Some(bl) = &blade {
+                let (t, d) = wc.blade(bl, x[i], *v, wr, ri, mi, bh, &mut fi, &mut ti);
+                btz = t;
+                wall_max = wall_max.max(d);
             }
             fi[2] += mi * geff;
             *f = fi;
@@ -387,7 +370,11 @@ impl Simulation {
         self.wall_mask.clear();
         for i in 0..n {
             let xr = self.nbr.x_ref.get(i).copied().unwrap_or(s.x[i]);
-            let m = walls::near_mask(&self.faces, xr, s.radius[i], margin);
+            let m = if self.every_face {
+                u8::MAX
+            } else {
+                walls::near_mask(&self.faces, xr, s.radius[i], margin)
+            };
             for (k, h) in self.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES]
                 .iter_mut()
                 .enumerate()
@@ -522,5 +509,106 @@ impl Simulation {
             .resize(self.state.len(), (0.0, 0.0, false));
         self.update_wall_mask();
         integrate::coefficients(&self.state, self.params.dt, &mut self.kick);
+    }
+}
+
+/// Constants of the wall and blade contacts of one force pass.
+struct WallCtx<'a> {
+    faces: &'a [Face],
+    law: ContactLaw,
+    /// Torque lever R - lever_c delta at walls.
+    lever_c: f64,
+    /// Wall displacement and velocity (lab frame; 0 in the container frame).
+    zw: f64,
+    vw: V3,
+    dt: f64,
+    update: bool,
+}
+
+impl WallCtx<'_> {
+    /// Contacts of grain (radius ri, mass mi, velocity v, R w = wr, container-frame centre
+    /// pc) with the faces in `mask`, added to `fi`/`ti`; the histories of faces it does not
+    /// touch are zeroed. Returns the largest overlap (0 when none). Out of line: most grains
+    /// are near no wall.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn walls(
+        &self,
+        mask: u8,
+        pc: V3,
+        v: V3,
+        wr: V3,
+        ri: f64,
+        mi: f64,
+        wh: &mut [V3],
+        fi: &mut V3,
+        ti: &mut V3,
+    ) -> f64 {
+        let vr = sub(v, self.vw);
+        let mut wall_max: f64 = 0.0;
+        for (k, face) in self.faces.iter().enumerate() {
+            if mask & (1 << k) == 0 {
+                continue;
+            }
+            match face.hit(pc, ri) {
+                Some((n, delta)) => {
+                    let g = Geometry {
+                        n,
+                        delta,
+                        r_eff: ri,
+                        m_eff: mi,
+                    };
+                    let cf =
+                        contact::evaluate(&self.law, &g, vr, wr, &mut wh[k], self.dt, self.update);
+                    *fi = add(*fi, cf.force);
+                    *ti = add(
+                        *ti,
+                        contact::torque(n, cf.tangential, ri - self.lever_c * delta),
+                    );
+                    wall_max = wall_max.max(delta);
+                }
+                None => wh[k] = [0.0; 3],
+            }
+        }
+        wall_max
+    }
+
+    /// Contact of a grain at x with the blade, added to `fi`/`ti`; returns the z torque on
+    /// the blade and the overlap (0, 0 without contact, history zeroed).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn blade(
+        &self,
+        (b, bp): &(BladeState, BladeParams),
+        x: V3,
+        v: V3,
+        wr: V3,
+        ri: f64,
+        mi: f64,
+        bh: &mut V3,
+        fi: &mut V3,
+        ti: &mut V3,
+    ) -> (f64, f64) {
+        match blade::hit(bp, b.theta, self.zw, x, ri) {
+            Some((q, n, delta)) => {
+                let vb = add(self.vw, cross([0.0, 0.0, b.omega], [q[0], q[1], 0.0]));
+                let g = Geometry {
+                    n,
+                    delta,
+                    r_eff: ri,
+                    m_eff: mi,
+                };
+                let cf = contact::evaluate(&self.law, &g, sub(v, vb), wr, bh, self.dt, self.update);
+                *fi = add(*fi, cf.force);
+                // lever R - delta: the contact point q on the rigid blade, where the reaction
+                // acts, so L_z of grains + blade is conserved exactly
+                *ti = add(*ti, contact::torque(n, cf.tangential, ri - delta));
+                (-(q[0] * cf.force[1] - q[1] * cf.force[0]), delta)
+            }
+            None => {
+                *bh = [0.0; 3];
+                (0.0, 0.0)
+            }
+        }
     }
 }

@@ -101,4 +101,27 @@ impl Cone {
             }
         }
     }
+
+    /// Whether `part` can touch a grain of radius r whose centre is within distance
+    /// `reach - r` of p (`reach` = r + the largest relative displacement): a lower bound of
+    /// the distance to the part, less than reach. Each bound is 1-Lipschitz in the centre
+    /// (distances in the meridian half-plane (rho, z), which is 1-Lipschitz in space):
+    /// cap: rho <= cap + margin and z - z_c < reach; slope: distance to its whole line;
+    /// ridge: distance to the ridge circle.
+    pub fn near(&self, part: Part, p: V3, r: f64, reach: f64) -> bool {
+        if p[2] >= self.top + reach {
+            return false;
+        }
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let (s, c) = (self.s, self.c);
+        let zc = if self.up { self.h } else { 0.0 };
+        match part {
+            Part::Cap => rho <= self.cap + (reach - r) && p[2] - zc < reach,
+            Part::Slope => {
+                let nr = if self.up { s * c } else { -s * c };
+                (rho - self.cap) * nr + (p[2] - zc) * c < reach
+            }
+            Part::Ridge => self.up && (rho - self.cap).hypot(p[2] - zc) < reach,
+        }
+    }
 }

@@ -63,26 +63,89 @@ pub fn faces(c: &Container) -> Vec<Face> {
 
 /// Faces that a grain of radius `r` centred at `p` (container frame) can touch after it and
 /// the walls have moved relative to each other by at most `margin`: bit k is set when face k
-/// is within r + margin of the centre (its `hit` with the radius r + margin). Every face's
-/// `hit` measures the exact distance to it, which changes by at most the relative
-/// displacement, except that the cone's cap, slope and ridge split the floor by where the
-/// centre projects; they are therefore flagged together when any of them is near.
+/// may be within r + margin of the centre. Planes and the cylinder use their exact distance
+/// (`hit` with the radius r + margin); the cone parts use [`cone::Cone::near`], because their
+/// `hit` also depends on where the centre projects.
 pub fn near_mask(faces: &[Face], p: V3, r: f64, margin: f64) -> u8 {
     let reach = r + margin;
     let mut mask = 0u8;
-    let mut cone = 0u8;
-    let mut cone_near = false;
     for (k, face) in faces.iter().enumerate() {
-        let near = face.hit(p, reach).is_some();
-        if matches!(face, Face::Cone(..)) {
-            cone |= 1 << k;
-            cone_near |= near;
-        } else if near {
+        let near = match face {
+            Face::Cone(c, part) => c.near(*part, p, r, reach),
+            _ => face.hit(p, reach).is_some(),
+        };
+        if near {
             mask |= 1 << k;
         }
     }
-    if cone_near {
-        mask |= cone;
-    }
     mask
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// No false negative: whenever a grain displaced by at most the margin touches a face, the
+    /// mask at its old position has that face (sampled densely around the cap, ridge and
+    /// valley of both cone orientations, and the side wall).
+    #[test]
+    fn near_mask_covers_every_reachable_contact() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let (r, margin) = (0.002, 0.0007);
+        for floor in [
+            Floor::Up {
+                h: 0.006,
+                cap: 0.003,
+            },
+            Floor::Down {
+                h: 0.006,
+                cap: 0.003,
+            },
+        ] {
+            let c = Container {
+                radius: 0.045,
+                height: 0.2,
+                floor,
+                side_and_lid: true,
+                has_floor: true,
+            };
+            let f = faces(&c);
+            let (mut hits, mut culled) = (0, 0);
+            for s in 0..400_000 {
+                // half the samples near the axis (cap, ridge), half anywhere up to the side
+                let rho_max = if s % 2 == 0 { 0.008 } else { 0.045 };
+                let (rho, phi): (f64, f64) = (
+                    rng.random_range(0.0..rho_max),
+                    rng.random_range(0.0..std::f64::consts::TAU),
+                );
+                let p = [
+                    rho * phi.cos(),
+                    rho * phi.sin(),
+                    rng.random_range(-0.002..0.012),
+                ];
+                let m = near_mask(&f, p, r, margin);
+                let dir: V3 = [
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                ];
+                let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+                let u = margin * rng.random_range(0.0..1.0f64).sqrt() / len;
+                let q = [p[0] + u * dir[0], p[1] + u * dir[1], p[2] + u * dir[2]];
+                for (k, face) in f.iter().enumerate() {
+                    if face.hit(q, r).is_some() {
+                        hits += 1;
+                        assert!(m & (1 << k) != 0, "{face:?}: hit at {q:?}, not near {p:?}");
+                    } else if m & (1 << k) == 0 {
+                        culled += 1;
+                    }
+                }
+            }
+            assert!(
+                hits > 1000 && culled > 100_000,
+                "{hits} hits, {culled} culled"
+            );
+        }
+    }
 }

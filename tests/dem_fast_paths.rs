@@ -1,0 +1,61 @@
+//! The fast paths of the native DEM change no bit of the result: testing only the wall faces
+//! a grain can reach before the next list rebuild gives the same trajectory as testing every
+//! face of every grain, in the lab frame (moving walls) and the container frame, over a
+//! shaken bed on a raised cone floor with a cap (cap, slope and ridge contacts).
+
+mod dem_support;
+use dem_support::*;
+use shaker::dem::contact::damping::Damping;
+use shaker::dem::{Container, Drive, Floor, Frame, Simulation, State};
+
+fn bed(frame: Frame, every_face: bool) -> Simulation {
+    let (g, f, gamma) = (9.81, 200.0, 40.0);
+    let w = 2.0 * std::f64::consts::PI * f;
+    let drive = Drive {
+        gravity: g,
+        amplitude: gamma * g / (w * w),
+        omega: w,
+        start: 0.0,
+        frame,
+    };
+    let container = Container {
+        radius: 0.012,
+        height: 0.06,
+        floor: Floor::Up {
+            h: 0.0016,
+            cap: 0.003,
+        },
+        side_and_lid: true,
+        has_floor: true,
+    };
+    let p = params(
+        1e-6,
+        0.4,
+        Damping::tsuji_for_restitution(0.8),
+        container,
+        drive,
+    );
+    let s = State::lattice_in_container(&container, None, 150, R, RHO, 0.3, 11).expect("bed");
+    let mut sim = Simulation::new(p, s, 0.0).expect("setup");
+    sim.set_every_face(every_face);
+    sim
+}
+
+#[test]
+fn wall_culling_changes_no_bit() {
+    for frame in [Frame::Lab, Frame::Container] {
+        let mut a = bed(frame, false);
+        let mut b = bed(frame, true);
+        let mut wall_contacts = 0;
+        for _ in 0..20 {
+            a.run(1_000).expect("culled");
+            b.run(1_000).expect("every face");
+            assert_eq!(a.state, b.state, "{frame:?} at step {}", a.step);
+            assert_eq!(a.wall_hist, b.wall_hist, "{frame:?} at step {}", a.step);
+            assert_eq!(a.nbr.hist, b.nbr.hist, "{frame:?} at step {}", a.step);
+            wall_contacts += a.wall_hist.iter().filter(|h| **h != [0.0; 3]).count();
+        }
+        assert!(a.nbr.builds > 3, "no list rebuild in {frame:?}");
+        assert!(wall_contacts > 0, "no wall contact in {frame:?}");
+    }
+}
