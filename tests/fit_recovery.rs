@@ -324,3 +324,48 @@ fn bad_input_is_a_clear_error() {
     .unwrap_err();
     assert!(e.to_string().contains("usable"), "{e}");
 }
+
+/// Two independent computations of the standard errors agree: the expected (Fisher)
+/// information the fitter reports and the observed information (the finite-difference
+/// Hessian of the objective at the optimum, `uncertainty::hessian`), to 2% (measured: 0.05%;
+/// a wrong Jacobian, a missing factor 1/2 of the dof or a wrong delta method shows at O(1)).
+#[test]
+fn fisher_and_observed_information_agree() {
+    use shaker::fit::uncertainty::hessian;
+    let truth = [1.1e-2, 1.4e-3, 5.0, 9.9e-5 * 3.9e3 / 5.0];
+    let (dt, n) = (1e-3, 1_000_000);
+    let m = by_name("two-ou").unwrap();
+    let y = observe(
+        m.as_ref(),
+        &m.build(&truth).unwrap().simulate(dt, n, 21).unwrap(),
+    );
+    let data = SpectrumData::periodogram(&y, dt);
+    let opts = FitOptions {
+        sampling: Some(dt),
+        ..Default::default()
+    };
+    let r = fit(m.as_ref(), &data, &opts).unwrap();
+    let sel = data.select(None, None, &[]).compress(50.0);
+    let prob = Problem::new(
+        m.as_ref(),
+        &sel,
+        r.params.clone(),
+        vec![0, 1, 2, 3],
+        Objective::Whittle,
+        Some(dt),
+        None,
+    );
+    let x = prob.to_x(&r.params);
+    let h = hessian(&prob, &x, prob.cost(&x), 1e-3);
+    let cov = h.try_inverse().expect("positive definite at the optimum");
+    for i in 0..4 {
+        let obs = cov[(i, i)].sqrt();
+        let exp = r.log_stderr[i];
+        println!("{}: observed {obs:.4e} expected {exp:.4e}", r.names[i]);
+        assert!(
+            (obs / exp - 1.0).abs() < 0.02,
+            "{}: log stderr observed {obs:.4e}, Fisher {exp:.4e}",
+            r.names[i]
+        );
+    }
+}

@@ -415,3 +415,50 @@ fn back_scattering_needs_positive_alpha() {
         assert_eq!(extrema(&s).1, 0, "{p:?}: a maximum with alpha <= 0");
     }
 }
+
+/// The tracer's flat direction (Eq. A7 has six coefficients for seven parameters): moving
+/// q along it (`Model::along_flat`) leaves the spectrum unchanged, by the closed form and by
+/// the matrix formula of the new SDE, to 1e-10; the new set has the asked q and is a
+/// different model (the test can fail: a wrong map changes the spectrum at O(1)).
+#[test]
+fn tracer_flat_direction_keeps_the_spectrum() {
+    let m = model("tracer3");
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(77);
+    let mut moved = 0;
+    for _ in 0..200 {
+        let p = random_params("tracer3", &mut rng);
+        // q moved by 0.2 to 2%, either way (further moves often leave the valid domain:
+        // q_1 or q_2 would turn negative)
+        let factor = logu(&mut rng, 1.002, 1.02);
+        let q_new = p[5]
+            * if rng.random::<bool>() {
+                factor
+            } else {
+                1.0 / factor
+            };
+        let Some(p2) = m.along_flat(&p, q_new) else {
+            continue;
+        };
+        moved += 1;
+        assert_eq!(p2[5], q_new);
+        // tau scales with q (the high-frequency level q / tau is kept)
+        assert!(rel(p2[4], p[4]) > 1e-3, "tau did not move: {p:?} -> {p2:?}");
+        assert!(rel(p2[4] / p[4], q_new / p[5]) < 1e-12);
+        let sde = m.build(&p2).unwrap();
+        for f in freqs() {
+            let s0 = m.closed_spectrum(&p, f).unwrap();
+            let s1 = m.closed_spectrum(&p2, f).unwrap();
+            let s2 = sde.spectrum(m.observable(), f);
+            assert!(
+                rel(s0, s1) < 1e-10 && rel(s0, s2) < 1e-10,
+                "f {f}: {s0} {s1} {s2}"
+            );
+        }
+    }
+    println!("{moved} of 200 sets moved");
+    assert!(moved >= 50, "only {moved} of 200 sets could be moved");
+    // models without a redundant parameter have no flat direction to follow
+    assert!(model("two-ou")
+        .along_flat(&[0.01, 1e-3, 5.0, 1e-4], 1.0)
+        .is_none());
+}

@@ -3,7 +3,7 @@
 //! Pipeline of [`fit`]: select the band (`fmin..fmax`, minus excluded bands such as the
 //! driving peak) -> compress into log bins summing the degrees of freedom ([`data`]) ->
 //! data-driven starting points ([`start`]) -> Nelder-Mead from the best few -> L-BFGS polish
-//! ([`optimize`]) -> standard errors from the observed Fisher information ([`uncertainty`]).
+//! ([`optimize`]) -> standard errors from the Fisher information at the optimum ([`uncertainty`]).
 //! All free parameters are searched in log space (so they must be > 0; hold a parameter of
 //! either sign, such as `alpha`, fixed with `fixed` if it must be <= 0).
 //!
@@ -125,10 +125,10 @@ pub struct FitResult {
     pub model: String,
     pub names: Vec<String>,
     pub params: Vec<f64>,
-    /// Standard errors (delta method from log space; 0 for fixed parameters, NaN when the
-    /// Hessian is not positive definite).
+    /// Standard errors (from the Fisher information, [`uncertainty`]; 0 for fixed parameters,
+    /// infinite for a parameter the data do not determine).
     pub stderr: Vec<f64>,
-    /// Standard errors of `ln p` (the search variables).
+    /// Standard errors of `ln p` (`stderr / p`).
     pub log_stderr: Vec<f64>,
     pub fixed: Vec<bool>,
     /// Covariance of the parameters (all of them; rows/columns of fixed ones are 0).
@@ -214,38 +214,74 @@ pub fn fit(
     // exploration on a coarser compression (10 bins per decade: the same optimum to within
     // the binning bias, a few times cheaper), refinement on the fitted data
     let coarse_data = sel.compress(10.0);
-    let coarse = Problem::new(
-        model,
-        &coarse_data,
-        base,
-        free.clone(),
-        opts.objective,
-        opts.sampling,
-        opts.msd.as_ref(),
-    );
-
-    let starts = start::starts(&coarse, &scales, opts.n_starts.max(1));
-    if starts.is_empty() {
+    let k = free.len();
+    let mut explore_evals = 0;
+    let mut explore = |free: Vec<usize>| -> Vec<(f64, Vec<f64>)> {
+        let coarse = Problem::new(
+            model,
+            &coarse_data,
+            base.clone(),
+            free,
+            opts.objective,
+            opts.sampling,
+            opts.msd.as_ref(),
+        );
+        let starts = start::starts(&coarse, &scales, opts.n_starts.max(1));
+        // Nelder-Mead from every start on the coarse data
+        let out = starts
+            .iter()
+            .map(|s| {
+                let l = optimize::nelder_mead(
+                    &coarse,
+                    &coarse.to_x(s),
+                    0.5,
+                    300 * coarse.free.len() as u64,
+                );
+                (l.cost, coarse.full(&l.x))
+            })
+            .collect();
+        explore_evals += coarse.evals.load(std::sync::atomic::Ordering::Relaxed);
+        out
+    };
+    // A held redundant parameter (the paper's q of tracer3): explore with it free, where the
+    // intensities' least squares set the spectrum's level and the search is well posed up
+    // to the flat direction, then move each candidate along that direction onto the held
+    // value (Model::along_flat). With q held a start's tau must match the high-frequency
+    // level q / tau by itself, and a grid of starts misses that often enough to send every
+    // search into the basin of a spurious slow mode (alpha -> 0).
+    let mut local: Vec<(f64, Vec<f64>)> = vec![];
+    if let Some(i) = model
+        .redundant()
+        .and_then(|n| model.param_index(n))
+        .filter(|&i| fixed[i])
+    {
+        let mut wider = free.clone();
+        wider.push(i);
+        wider.sort_unstable();
+        local = explore(wider)
+            .into_iter()
+            .filter_map(|(c, p)| model.along_flat(&p, base[i]).map(|q| (c, q)))
+            .collect();
+    }
+    if local.is_empty() {
+        local = explore(free.clone());
+    }
+    if local.is_empty() {
         return Err(FitError::NoStart {
             model: model.name().into(),
             fmin: scales.fmin,
             fmax: scales.fmax,
         });
     }
-    let k = free.len();
-    // Nelder-Mead from every start on the coarse data
-    let mut local: Vec<optimize::Local> = starts
-        .iter()
-        .map(|s| optimize::nelder_mead(&coarse, &coarse.to_x(s), 0.5, 300 * k as u64))
-        .collect();
-    local.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+    local.sort_by(|a, b| a.0.total_cmp(&b.0));
     // the best few are refined on the fitted data (a coarse optimum can sit in the wrong
     // basin of the fine objective), each restarted once with a fresh, smaller simplex
     let mut nm: Option<optimize::Local> = None;
-    for l in local.iter().take(REFINED) {
+    for (_, lp) in local.iter().take(REFINED) {
+        let x = problem.to_x(lp);
         let mut r = optimize::Local {
-            cost: problem.cost(&l.x),
-            x: l.x.clone(),
+            cost: problem.cost(&x),
+            x,
             converged: false,
         };
         for step in [0.2, 0.05] {
@@ -270,7 +306,9 @@ pub fn fit(
     let mut params = problem.full(&x);
     model.canonical(&mut params, &fixed);
     let x = problem.to_x(&params);
-    let unc = uncertainty::from_hessian(&problem, &x, cost);
+    let unc = uncertainty::from_fisher(&problem, &x, cost);
+    // the reported objective is the full one (the optimisers saw it centred)
+    let cost = cost + problem.offset;
     let mut warnings = unc.warnings.clone();
     if !converged {
         warnings.push("the optimiser stopped at its iteration limit".into());
@@ -305,10 +343,10 @@ pub fn fit(
     let mut log_stderr = vec![0.0; nfull];
     let mut covariance = vec![vec![0.0; nfull]; nfull];
     for (a, &i) in free.iter().enumerate() {
-        log_stderr[i] = unc.cov[(a, a)].sqrt();
-        stderr[i] = params[i] * log_stderr[i];
+        stderr[i] = unc.cov[(a, a)].sqrt();
+        log_stderr[i] = stderr[i] / params[i];
         for (b, &j) in free.iter().enumerate() {
-            covariance[i][j] = params[i] * params[j] * unc.cov[(a, b)];
+            covariance[i][j] = unc.cov[(a, b)];
         }
     }
     Ok(FitResult {
@@ -329,8 +367,7 @@ pub fn fit(
         n_effective: n_eff,
         n_free: k,
         sampling: opts.sampling,
-        n_evals: problem.evals.load(std::sync::atomic::Ordering::Relaxed)
-            + coarse.evals.load(std::sync::atomic::Ordering::Relaxed),
+        n_evals: problem.evals.load(std::sync::atomic::Ordering::Relaxed) + explore_evals,
         converged,
         warnings,
     })

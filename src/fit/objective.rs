@@ -1,7 +1,12 @@
 //! Objectives over the free parameters in log space, `x = ln p_free`.
 //!
 //! - Whittle (default, periodogram/Welch data): `-ln L = sum (nu/2) [ln S_model + S_hat / S_model]`
-//!   (the data-only constant dropped), exact for independent `S_hat ~ S chi^2_nu / nu`.
+//!   (the data-only constant dropped), exact for independent `S_hat ~ S chi^2_nu / nu` (a Gamma
+//!   likelihood, so a bin of many ordinates costs one term). The optimisers see it centred,
+//!   `sum (nu/2) [r - ln(1 + r)]`, `r = S_hat / S_model - 1` (half the Gamma deviance, >= 0,
+//!   O(number of bins) at the optimum): the same minimiser, without the `O(n)` constant
+//!   `sum (nu/2)(ln S_hat + 1)` that would swamp differences of order 1e-9 for a 10^7-sample
+//!   series.
 //! - Log least squares (log-binned spectra, the paper's practice):
 //!   `sum w (ln S_hat - b(nu) - ln S_model)^2` with the bias of the log of a chi-square
 //!   `b(nu) = psi(nu/2) - ln(nu/2)` removed and weights `w = 1 / psi_1(nu/2)` (the inverse
@@ -31,6 +36,8 @@ pub struct Problem<'a> {
     /// Log-lsq targets `ln S_hat - b(nu)` and weights (empty for Whittle).
     lsq_target: Vec<f64>,
     lsq_weight: Vec<f64>,
+    /// `cost_full - cost`: `sum (nu/2)(ln S_hat + 1)` for Whittle, 0 for log least squares.
+    pub offset: f64,
     pub evals: AtomicU64,
 }
 
@@ -59,7 +66,17 @@ impl<'a> Problem<'a> {
                 })
                 .unzip(),
         };
+        let offset = match objective {
+            Objective::Whittle => data
+                .s
+                .iter()
+                .zip(&data.dof)
+                .map(|(s, nu)| 0.5 * nu * (s.ln() + 1.0))
+                .sum(),
+            Objective::LogLsq => 0.0,
+        };
         Self {
+            offset,
             model,
             data,
             base,
@@ -71,6 +88,11 @@ impl<'a> Problem<'a> {
             lsq_weight,
             evals: AtomicU64::new(0),
         }
+    }
+
+    /// Log-least-squares weights `1 / psi_1(nu/2)` (empty for Whittle).
+    pub fn lsq_weights(&self) -> &[f64] {
+        &self.lsq_weight
     }
 
     /// Full parameters from the free log-parameters.
@@ -96,8 +118,18 @@ impl<'a> Problem<'a> {
         out.iter().all(|v| v.is_finite() && *v > 0.0).then_some(out)
     }
 
-    /// Objective at full parameters `p`.
+    /// Objective at full parameters `p` (for Whittle the negative log-likelihood of the
+    /// module doc, [`PENALTY`] for rejected parameters).
     pub fn cost_full(&self, p: &[f64]) -> f64 {
+        match self.centred_full(p) {
+            c if c >= PENALTY => PENALTY,
+            c => c + self.offset,
+        }
+    }
+
+    /// Objective minus its data-only constant [`Problem::offset`] (what the optimisers
+    /// minimise).
+    pub fn centred_full(&self, p: &[f64]) -> f64 {
         self.evals.fetch_add(1, Ordering::Relaxed);
         let Some(m) = self.predict(p) else {
             return PENALTY;
@@ -105,7 +137,10 @@ impl<'a> Problem<'a> {
         let d = self.data;
         let mut c = match self.objective {
             Objective::Whittle => (0..m.len())
-                .map(|i| 0.5 * d.dof[i] * (m[i].ln() + d.s[i] / m[i]))
+                .map(|i| {
+                    let r = (d.s[i] - m[i]) / m[i];
+                    0.5 * d.dof[i] * (r - r.ln_1p())
+                })
                 .sum::<f64>(),
             Objective::LogLsq => (0..m.len())
                 .map(|i| self.lsq_weight[i] * (self.lsq_target[i] - m[i].ln()).powi(2))
@@ -131,9 +166,9 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// Objective at free log-parameters `x`.
+    /// Centred objective ([`Problem::centred_full`]) at free log-parameters `x`.
     pub fn cost(&self, x: &[f64]) -> f64 {
-        self.cost_full(&self.full(x))
+        self.centred_full(&self.full(x))
     }
 
     /// Central-difference gradient in log space.

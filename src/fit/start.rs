@@ -40,18 +40,27 @@ pub fn starts(p: &Problem, scales: &SpectrumScales, n: usize) -> Vec<Vec<f64>> {
                 v[i] = a[k];
             }
         }
-        let c = p.cost_full(&v);
+        let c = p.centred_full(&v);
         if c.is_finite() && c < super::objective::PENALTY {
             cands.push((c, v));
         }
     }
     cands.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // keep distinct starts: skip one whose rates all lie within 30% of a kept one
+    // keep distinct starts: skip one that differs from a kept one by more than 30% in at
+    // most one of its rates (a start that only moves a parameter the data hardly see, such
+    // as the time of a slow mode below the band, is no new start)
     let mut out: Vec<Vec<f64>> = vec![];
     for (_, v) in cands {
-        let close = out
-            .iter()
-            .any(|o| o.iter().zip(&v).all(|(a, b)| (a / b).ln().abs() < 0.26));
+        let close = out.iter().any(|o| {
+            o.iter()
+                .zip(&v)
+                .enumerate()
+                .filter(|(i, (a, b))| {
+                    info[*i].kind != ParamKind::Amplitude && (*a / *b).ln().abs() >= 0.26
+                })
+                .count()
+                <= 1
+        });
         if !close {
             out.push(v);
         }

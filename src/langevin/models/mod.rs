@@ -78,6 +78,13 @@ impl SpectrumScales {
             .map(|i| (a + (b - a) * i as f64 / (n.max(2) - 1) as f64).exp())
             .collect()
     }
+
+    /// Log-spaced frequencies from `fmin * lo` to `fmax * hi`, `per_decade` of them per
+    /// decade (at least 2): a grid as fine for a 10^7-sample series as for a short one.
+    pub fn freq_grid_per_decade(&self, lo: f64, hi: f64, per_decade: f64) -> Vec<f64> {
+        let decades = (self.fmax * hi / (self.fmin * lo)).log10();
+        self.freq_grid(lo, hi, ((decades * per_decade).ceil() as usize + 1).max(2))
+    }
 }
 
 /// A named linear Langevin model.
@@ -113,6 +120,14 @@ pub trait Model: Send + Sync {
     /// (the model has more parameters than the spectrum has independent coefficients); the
     /// fitter warns when it is left free.
     fn redundant(&self) -> Option<&'static str> {
+        None
+    }
+    /// For a model with a [`Model::redundant`] parameter: the parameters with the same
+    /// observable spectrum and the redundant one set to `value` (a move along the flat
+    /// direction), `None` where no valid such set exists. The fitter explores with the
+    /// redundant parameter free (a well-posed search up to that direction) and moves each
+    /// candidate onto a user's fixed value with this.
+    fn along_flat(&self, _p: &[f64], _value: f64) -> Option<Vec<f64>> {
         None
     }
     /// Put fitted parameters in canonical order (e.g. the fast OU first); `fixed` marks the

@@ -133,9 +133,43 @@ impl Model for Tracer3 {
     fn redundant(&self) -> Option<&'static str> {
         Some("q")
     }
-    /// `tau < tau1 < tau2` from a log grid of corner frequencies, `alpha tau1` in 0.1..3.
+    /// The flat direction of Eq. A7 in closed form. The denominator is `|det(A + iF)|^2`, fixed
+    /// by the eigenvalues of `A`: `mu_2` and those of `[[mu, -mu], [alpha, mu_1]]`, i.e. the
+    /// trace `mu + mu_1` and determinant `mu (mu_1 + alpha)`. The numerator times `mu` has the
+    /// coefficients `m_2 = mu q`, `m_1 = mu (mu_1^2 q + mu_1 mu q_1 + mu_2^2 q + mu_2 mu q_2)`,
+    /// `m_0 = mu (mu_1^2 mu_2^2 q + mu_1^2 mu_2 mu q_2 + mu_1 mu_2^2 mu q_1)`. With `q' = value`:
+    /// `mu' = m_2 / q'`, `mu_1' = mu + mu_1 - mu'`, `alpha' = mu (mu_1 + alpha) / mu' - mu_1'`,
+    /// `mu_2' = mu_2`, and `(q_1', q_2')` from the two linear equations for `m_1`, `m_0`.
+    fn along_flat(&self, p: &[f64], value: f64) -> Option<Vec<f64>> {
+        let (mu1, q1, mu2, q2, mu, q, al) =
+            (1.0 / p[0], p[1], 1.0 / p[2], p[3], 1.0 / p[4], p[5], p[6]);
+        let m1 = mu * (mu1 * mu1 * q + mu1 * mu * q1 + mu2 * mu2 * q + mu2 * mu * q2);
+        let m0 = mu
+            * (mu1 * mu1 * mu2 * mu2 * q + mu1 * mu1 * mu2 * mu * q2 + mu1 * mu2 * mu2 * mu * q1);
+        let qn = value;
+        let mun = mu * q / qn;
+        let mu1n = mu + mu1 - mun;
+        let aln = mu * (mu1 + al) / mun - mu1n;
+        // a q1' + b q2' = r1, a mu2^2 q1' + b mu1'^2 q2' = r2
+        let (a, b) = (mun * mun * mu1n, mun * mun * mu2);
+        let r1 = m1 - mun * qn * (mu1n * mu1n + mu2 * mu2);
+        let r2 = m0 - mun * qn * mu1n * mu1n * mu2 * mu2;
+        let det = a * b * (mu1n * mu1n - mu2 * mu2);
+        let q1n = b * (r1 * mu1n * mu1n - r2) / det;
+        let q2n = a * (r2 - mu2 * mu2 * r1) / det;
+        let out = vec![1.0 / mu1n, q1n, p[2], q2n, 1.0 / mun, qn, aln];
+        let ok = mun > 0.0
+            && mu1n > 0.0
+            && q1n >= 0.0
+            && q2n >= 0.0
+            && out.iter().all(|v| v.is_finite());
+        (ok && self.build(&out).is_ok()).then_some(out)
+    }
+    /// `tau < tau1 < tau2` from a log grid of corner frequencies (two per decade: with `q`
+    /// held the intensities cannot make up for a `tau` far from the truth, and a coarser grid
+    /// lets every start fall into the basin of a spurious slow mode), `alpha tau1` in 0.1..3.
     fn start_grid(&self, s: &SpectrumScales) -> Vec<Vec<f64>> {
-        let r = rates(&s.freq_grid(0.1, 3.0, 8));
+        let r = rates(&s.freq_grid_per_decade(0.1, 3.0, 2.0));
         let mut out = vec![];
         for v in product(&[r.clone(), r.clone(), r]) {
             let (mu, mu1, mu2) = (v[0], v[1], v[2]);
