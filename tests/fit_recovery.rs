@@ -290,6 +290,7 @@ fn bad_input_is_a_clear_error() {
         f: vec![1.0, 2.0],
         s: vec![1.0],
         dof: vec![2.0, 2.0],
+        spread: vec![],
     };
     assert!(fit(m.as_ref(), &data, &FitOptions::default())
         .unwrap_err()
@@ -299,6 +300,7 @@ fn bad_input_is_a_clear_error() {
         f: vec![1.0, 2.0, 3.0, 4.0],
         s: vec![1.0; 4],
         dof: vec![2.0; 4],
+        spread: vec![],
     };
     let e = fit(
         m.as_ref(),
@@ -368,4 +370,47 @@ fn fisher_and_observed_information_agree() {
             r.names[i]
         );
     }
+}
+
+/// The binned (Gamma) likelihood is unbiased: fitted to the exact expected periodogram of a
+/// 10^7-sample OU series (every ordinate at its mean), the 50-bins-per-decade fit returns the
+/// truth to < 0.05 standard errors (measured 0.000) when each bin is compared with the
+/// model's mean over it (the `spread` nodes), and is off by > 0.15 standard errors in tau
+/// (measured 0.26) when the model is taken at the bin's mean frequency (the bias the spread
+/// removes; so the test has power).
+#[test]
+fn binned_likelihood_is_unbiased() {
+    let (tau, q, dt, n) = (3e-3, 0.62, 1e-3, 10_000_000usize);
+    let m = by_name("ou").unwrap();
+    let ev = m
+        .build(&[tau, q])
+        .unwrap()
+        .evaluator(m.observable(), Some(dt));
+    let f: Vec<f64> = (1..n / 2).map(|k| k as f64 / (n as f64 * dt)).collect();
+    let mut s = vec![0.0; f.len()];
+    ev.eval_into(&f, &mut s);
+    let exact = SpectrumData {
+        dof: vec![2.0; f.len()],
+        f,
+        s,
+        spread: vec![],
+    }
+    .compress(50.0);
+    let opts = FitOptions {
+        sampling: Some(dt),
+        bins_per_decade: None,
+        ..Default::default()
+    };
+    let z = |data: &SpectrumData| {
+        let r = fit(m.as_ref(), data, &opts).unwrap();
+        (r.params[0] - tau) / r.stderr[0]
+    };
+    let with_spread = z(&exact);
+    let midpoint = z(&SpectrumData {
+        spread: vec![],
+        ..exact.clone()
+    });
+    println!("tau bias / stderr: bin mean {with_spread:.3}, bin midpoint {midpoint:.3}");
+    assert!(with_spread.abs() < 0.05, "bias {with_spread} stderr");
+    assert!(midpoint.abs() > 0.15, "midpoint bias {midpoint} stderr");
 }

@@ -20,6 +20,12 @@ pub struct SpectrumData {
     pub f: Vec<f64>,
     pub s: Vec<f64>,
     pub dof: Vec<f64>,
+    /// Dof-weighted standard deviation [Hz] of the ordinate frequencies merged into each
+    /// value (set by [`SpectrumData::compress`]; empty for single ordinates). The fitter
+    /// compares a bin with the model's mean over it (two nodes `f +- spread`), not with the
+    /// model at the mean frequency: the latter is biased by `(S''/2) spread^2` (5e-4 relative
+    /// for `S ~ f^-2` at 50 bins per decade, one standard error of tau at 10^7 samples).
+    pub spread: Vec<f64>,
 }
 
 impl SpectrumData {
@@ -31,6 +37,13 @@ impl SpectrumData {
                 self.f.len(),
                 self.s.len(),
                 self.dof.len()
+            )));
+        }
+        if !(self.spread.is_empty() || self.spread.len() == self.f.len()) {
+            return Err(FitError::Data(format!(
+                "{} frequency spreads for {} ordinates",
+                self.spread.len(),
+                self.f.len()
             )));
         }
         for i in 0..self.f.len() {
@@ -68,7 +81,17 @@ impl SpectrumData {
             f: idx.iter().map(|&i| self.f[i]).collect(),
             s: idx.iter().map(|&i| self.s[i]).collect(),
             dof: idx.iter().map(|&i| self.dof[i]).collect(),
+            spread: if self.spread.is_empty() {
+                vec![]
+            } else {
+                idx.iter().map(|&i| self.spread[i]).collect()
+            },
         }
+    }
+
+    /// The spread of ordinate `i` (0 for a single ordinate).
+    pub fn spread_at(&self, i: usize) -> f64 {
+        self.spread.get(i).copied().unwrap_or(0.0)
     }
 
     /// Merge ordinates into log bins of `per_decade` bins per decade (see the module doc).
@@ -79,16 +102,19 @@ impl SpectrumData {
         let n = self.f.len();
         while i < n {
             let bin = (self.f[i].log10() * per_decade).floor();
-            let (mut nu, mut sf, mut ss) = (0.0, 0.0, 0.0);
+            let (mut nu, mut sf, mut sf2, mut ss) = (0.0, 0.0, 0.0, 0.0);
             while i < n && (self.f[i].log10() * per_decade).floor() == bin {
                 nu += self.dof[i];
                 sf += self.dof[i] * self.f[i];
+                sf2 += self.dof[i] * (self.f[i] * self.f[i] + self.spread_at(i).powi(2));
                 ss += self.dof[i] * self.s[i];
                 i += 1;
             }
-            out.f.push(sf / nu);
+            let fm = sf / nu;
+            out.f.push(fm);
             out.s.push(ss / nu);
             out.dof.push(nu);
+            out.spread.push((sf2 / nu - fm * fm).max(0.0).sqrt());
         }
         out
     }
@@ -124,6 +150,7 @@ impl From<&crate::spectra::Spectrum> for SpectrumData {
             f: s.f.clone(),
             s: s.s.clone(),
             dof: s.dof.clone(),
+            spread: vec![],
         }
     }
 }

@@ -113,7 +113,7 @@ impl Default for FitOptions {
             fixed: vec![],
             sampling: None,
             bins_per_decade: Some(50.0),
-            n_starts: 6,
+            n_starts: 10,
             msd: None,
         }
     }

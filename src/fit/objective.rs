@@ -15,7 +15,7 @@
 
 use super::special::{digamma, trigamma};
 use super::{MsdData, Objective, SpectrumData};
-use crate::langevin::Model;
+use crate::langevin::{Model, SpectrumEvaluator};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Cost of parameters the model rejects (unstable, out of domain) or that give S <= 0.
@@ -38,6 +38,8 @@ pub struct Problem<'a> {
     lsq_weight: Vec<f64>,
     /// `cost_full - cost`: `sum (nu/2)(ln S_hat + 1)` for Whittle, 0 for log least squares.
     pub offset: f64,
+    /// Frequencies at which the model is evaluated ([`Problem::eval_bins`]).
+    nodes: Vec<f64>,
     pub evals: AtomicU64,
 }
 
@@ -75,7 +77,15 @@ impl<'a> Problem<'a> {
                 .sum(),
             Objective::LogLsq => 0.0,
         };
+        let mut nodes = Vec::with_capacity(data.f.len());
+        for (i, &f) in data.f.iter().enumerate() {
+            match data.spread_at(i) {
+                d if d > 0.0 => nodes.extend([f - d, f + d]),
+                _ => nodes.push(f),
+            }
+        }
         Self {
+            nodes,
             offset,
             model,
             data,
@@ -112,10 +122,28 @@ impl<'a> Problem<'a> {
     /// Model spectrum at the data frequencies, `None` when the parameters are rejected.
     pub fn predict(&self, p: &[f64]) -> Option<Vec<f64>> {
         let sde = self.model.build(p).ok()?;
-        let ev = sde.evaluator(self.model.observable(), self.sampling);
-        let mut out = vec![0.0; self.data.f.len()];
-        ev.eval_into(&self.data.f, &mut out);
+        let out = self.eval_bins(&sde.evaluator(self.model.observable(), self.sampling));
         out.iter().all(|v| v.is_finite() && *v > 0.0).then_some(out)
+    }
+
+    /// An evaluator's spectrum for each data value: at `f` for a single ordinate, the mean of
+    /// the two nodes `f +- spread` for a bin (exact for a spectrum quadratic across the bin,
+    /// so the binned likelihood compares a bin with its expectation to `O(spread^4)`).
+    pub fn eval_bins(&self, ev: &SpectrumEvaluator) -> Vec<f64> {
+        let mut at = vec![0.0; self.nodes.len()];
+        ev.eval_into(&self.nodes, &mut at);
+        let mut out = Vec::with_capacity(self.data.f.len());
+        let mut k = 0;
+        for i in 0..self.data.f.len() {
+            if self.data.spread_at(i) > 0.0 {
+                out.push(0.5 * (at[k] + at[k + 1]));
+                k += 2;
+            } else {
+                out.push(at[k]);
+                k += 1;
+            }
+        }
+        out
     }
 
     /// Objective at full parameters `p` (for Whittle the negative log-likelihood of the

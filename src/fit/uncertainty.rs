@@ -101,9 +101,7 @@ fn jacobian(p: &Problem, x: &[f64]) -> Option<Jacobian> {
                 q[k] = if k == i { 1.0 } else { 0.0 };
             }
             let sde = p.model.build(&q).ok()?;
-            let ev = sde.evaluator(obs, p.sampling);
-            let mut b = vec![0.0; p.data.f.len()];
-            ev.eval_into(&p.data.f, &mut b);
+            let b = p.eval_bins(&sde.evaluator(obs, p.sampling));
             js.push(b.iter().zip(&s0).map(|(b, s)| b / s).collect());
             // the MSD is linear in the intensities too
             let mm = if p.msd.is_some() {
