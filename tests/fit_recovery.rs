@@ -290,6 +290,7 @@ fn bad_input_is_a_clear_error() {
         f: vec![1.0, 2.0],
         s: vec![1.0],
         dof: vec![2.0, 2.0],
+        spread: vec![],
     };
     assert!(fit(m.as_ref(), &data, &FitOptions::default())
         .unwrap_err()
@@ -299,6 +300,7 @@ fn bad_input_is_a_clear_error() {
         f: vec![1.0, 2.0, 3.0, 4.0],
         s: vec![1.0; 4],
         dof: vec![2.0; 4],
+        spread: vec![],
     };
     let e = fit(
         m.as_ref(),
@@ -323,4 +325,92 @@ fn bad_input_is_a_clear_error() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("usable"), "{e}");
+}
+
+/// Two independent computations of the standard errors agree: the expected (Fisher)
+/// information the fitter reports and the observed information (the finite-difference
+/// Hessian of the objective at the optimum, `uncertainty::hessian`), to 2% (measured: 0.05%;
+/// a wrong Jacobian, a missing factor 1/2 of the dof or a wrong delta method shows at O(1)).
+#[test]
+fn fisher_and_observed_information_agree() {
+    use shaker::fit::uncertainty::hessian;
+    let truth = [1.1e-2, 1.4e-3, 5.0, 9.9e-5 * 3.9e3 / 5.0];
+    let (dt, n) = (1e-3, 1_000_000);
+    let m = by_name("two-ou").unwrap();
+    let y = observe(
+        m.as_ref(),
+        &m.build(&truth).unwrap().simulate(dt, n, 21).unwrap(),
+    );
+    let data = SpectrumData::periodogram(&y, dt);
+    let opts = FitOptions {
+        sampling: Some(dt),
+        ..Default::default()
+    };
+    let r = fit(m.as_ref(), &data, &opts).unwrap();
+    let sel = data.select(None, None, &[]).compress(50.0);
+    let prob = Problem::new(
+        m.as_ref(),
+        &sel,
+        r.params.clone(),
+        vec![0, 1, 2, 3],
+        Objective::Whittle,
+        Some(dt),
+        None,
+    );
+    let x = prob.to_x(&r.params);
+    let h = hessian(&prob, &x, prob.cost(&x), 1e-3);
+    let cov = h.try_inverse().expect("positive definite at the optimum");
+    for i in 0..4 {
+        let obs = cov[(i, i)].sqrt();
+        let exp = r.log_stderr[i];
+        println!("{}: observed {obs:.4e} expected {exp:.4e}", r.names[i]);
+        assert!(
+            (obs / exp - 1.0).abs() < 0.02,
+            "{}: log stderr observed {obs:.4e}, Fisher {exp:.4e}",
+            r.names[i]
+        );
+    }
+}
+
+/// The binned (Gamma) likelihood is unbiased: fitted to the exact expected periodogram of a
+/// 10^7-sample OU series (every ordinate at its mean), the 50-bins-per-decade fit returns the
+/// truth to < 0.05 standard errors (measured 0.000) when each bin is compared with the
+/// model's mean over it (the `spread` nodes), and is off by > 0.15 standard errors in tau
+/// (measured 0.26) when the model is taken at the bin's mean frequency (the bias the spread
+/// removes; so the test has power).
+#[test]
+fn binned_likelihood_is_unbiased() {
+    let (tau, q, dt, n) = (3e-3, 0.62, 1e-3, 10_000_000usize);
+    let m = by_name("ou").unwrap();
+    let ev = m
+        .build(&[tau, q])
+        .unwrap()
+        .evaluator(m.observable(), Some(dt));
+    let f: Vec<f64> = (1..n / 2).map(|k| k as f64 / (n as f64 * dt)).collect();
+    let mut s = vec![0.0; f.len()];
+    ev.eval_into(&f, &mut s);
+    let exact = SpectrumData {
+        dof: vec![2.0; f.len()],
+        f,
+        s,
+        spread: vec![],
+    }
+    .compress(50.0);
+    let opts = FitOptions {
+        sampling: Some(dt),
+        bins_per_decade: None,
+        ..Default::default()
+    };
+    let z = |data: &SpectrumData| {
+        let r = fit(m.as_ref(), data, &opts).unwrap();
+        (r.params[0] - tau) / r.stderr[0]
+    };
+    let with_spread = z(&exact);
+    let midpoint = z(&SpectrumData {
+        spread: vec![],
+        ..exact.clone()
+    });
+    println!("tau bias / stderr: bin mean {with_spread:.3}, bin midpoint {midpoint:.3}");
+    assert!(with_spread.abs() < 0.05, "bias {with_spread} stderr");
+    assert!(midpoint.abs() > 0.15, "midpoint bias {midpoint} stderr");
 }
