@@ -1,5 +1,6 @@
 //! `shaker report WORKFLOW`: the HTML/Markdown report of a built workflow;
-//! `shaker report --validate WORKFLOW`: LAMMPS against the native DEM (non-zero exit on failure).
+//! `shaker report --validate WORKFLOW`: LAMMPS and LIGGGHTS against the native DEM (non-zero
+//! exit on failure, naming the failed checks).
 
 use crate::report::validate::{validate, ValidateOptions};
 use crate::workflow::Workspace;
@@ -19,6 +20,20 @@ pub struct Args {
     /// With --validate: bulk statistics only, no contact-level audit.
     #[arg(long, requires = "validate")]
     pub skip_audit: bool,
+    /// With --validate: inject a disagreement (LAMMPS's damping tsuji given the restitution
+    /// without the tsuji conversion, PITFALLS item 4).
+    #[arg(long, requires = "validate")]
+    pub inject_restitution: bool,
+    /// With --validate: native against LAMMPS only.
+    #[arg(long, requires = "validate")]
+    pub skip_liggghts: bool,
+    /// With --validate: shaken duration of the validation runs [s] (default: the larger of the
+    /// workflow's run.run_time and 0.4 s).
+    #[arg(long, requires = "validate")]
+    pub run_time: Option<f64>,
+    /// With --validate: part of the shaken run dropped before the statistics [s] (default 0.1).
+    #[arg(long, requires = "validate")]
+    pub warmup: Option<f64>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -28,7 +43,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             &ws,
             &ValidateOptions {
                 inject_wall_modulus: a.inject_wall_modulus,
+                inject_restitution: a.inject_restitution,
                 skip_audit: a.skip_audit,
+                skip_liggghts: a.skip_liggghts,
+                run_time: a.run_time,
+                warmup: a.warmup,
             },
         )?;
         print!("{}", crate::audit::table(&v.checks));
@@ -37,11 +56,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             print!("{}", crate::audit::table(&v.informational));
         }
         println!("written: {}, {}", v.markdown.display(), v.json.display());
-        let fails = v.checks.iter().filter(|c| !c.pass).count();
+        let fails = v.failures();
         anyhow::ensure!(
-            fails == 0,
-            "validation failed: {fails} of {} checks outside tolerance",
-            v.checks.len()
+            fails.is_empty(),
+            "validation failed: {} of {} checks outside tolerance: {}",
+            fails.len(),
+            v.checks.len(),
+            fails.join(", ")
         );
         return Ok(());
     }

@@ -8,7 +8,8 @@
 //!   and the runs left.
 //!
 //! Outputs of segment k (0 = fresh start, k = k-th resume): `series.k.dat` (fix ave/time: step,
-//! Omega, Omega_I, blade omega, wall position), `dump.k.bin` / `dump.k.txt`, `restart.<step>`.
+//! Omega, Omega_I, blade omega, wall position, kinetic energy, bed height; [`bulk_series`]),
+//! `dump.k.bin` / `dump.k.txt` (with the text dump also `spin.k.txt`: id radius omega, %.17g), `restart.<step>`.
 //!
 //! The drive (physics.md section 1; time origin at the end of settling t_s = settle_time):
 //! lab frame z_w(t) = A sin(w (t - t_s)) for t > t_s; container frame g_eff(t) = -g + A w^2
@@ -465,6 +466,44 @@ fn runs(s: &mut String, p: &Plan, from_step: u64) {
     let _ = writeln!(s, "run         {} upto    # shaking", p.total_steps);
 }
 
+/// On-the-fly kinetic energy and bed height of the grains (needs `v_t`, `v_zw`), the same
+/// estimators as `engine::native::{kinetic_energy, bed_height}`, shared with the LIGGGHTS deck:
+/// - `v_KE` [J]: container frame, `sum (1/2) m |v - v_w e_z|^2` (`v_w` = A w cos(w (t - t_s))
+///   in the lab frame, 0 in the container frame) plus `compute erotate/sphere`
+///   (`sum (1/2)(2/5) m r^2 |w|^2`);
+/// - `v_hbed` [m]: mean grain z minus z_w (lab frame) minus the floor top `floor_top`.
+pub(crate) fn bulk_series(s: &mut String, point: &Point, p: &Plan) {
+    let lab = p.frame == Frame::Lab;
+    let ts = num(p.settle_time);
+    let w = num(p.omega);
+    s.push_str(
+        "# kinetic energy of the grains in the container frame [J]: translational + rotational\n",
+    );
+    if lab {
+        let _ = writeln!(
+            s,
+            "variable    vw equal \"(v_t > {ts}) * {} * cos({w} * (v_t - {ts}))\"    # wall velocity",
+            num(p.amplitude * p.omega)
+        );
+        s.push_str("variable    ket atom 0.5*mass*(vx*vx+vy*vy+(vz-v_vw)*(vz-v_vw))\n");
+    } else {
+        s.push_str("variable    ket atom 0.5*mass*(vx*vx+vy*vy+vz*vz)\n");
+    }
+    s.push_str("compute     KEt grains reduce sum v_ket\ncompute     KEr grains erotate/sphere\n");
+    s.push_str("variable    KE equal c_KEt+c_KEr\n");
+    let top = num(point.derived().floor_top);
+    let _ = writeln!(
+        s,
+        "# bed height [m]: mean grain z above the floor top ({top} m), container frame"
+    );
+    s.push_str("compute     zbed grains reduce ave z\n");
+    let _ = writeln!(
+        s,
+        "variable    hbed equal c_zbed-{top}{}",
+        if lab { "-v_zw" } else { "" }
+    );
+}
+
 /// `in.model`: contacts, walls, drive, blade, outputs.
 fn model(point: &Point, p: &Plan, opts: &Options) -> String {
     let cfg = &point.config;
@@ -637,12 +676,13 @@ fn model(point: &Point, p: &Plan, opts: &Options) -> String {
     s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
     s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI grains reduce sum v_lzi v_r2\n");
     s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
+    bulk_series(&mut s, point, p);
     s.push_str("thermo_style custom step time atoms c_Om v_OmI ke\n");
     s.push_str("thermo_modify lost error norm no flush yes\n");
     let _ = writeln!(s, "thermo      {}", p.thermo_every);
     let _ = writeln!(
         s,
-        "fix         series all ave/time {0} 1 {0} c_Om v_OmI{blade_col} v_zw file series.${{seg}}.dat format \" %.17g\"",
+        "fix         series all ave/time {0} 1 {0} c_Om v_OmI{blade_col} v_zw v_KE v_hbed file series.${{seg}}.dat format \" %.17g\"",
         p.output_every
     );
     if let Some(n) = p.dump_every {
@@ -662,6 +702,12 @@ fn model(point: &Point, p: &Plan, opts: &Options) -> String {
                 "dump        dtxt grains custom {n} dump.${{seg}}.txt id type x y z vx vy vz"
             );
             s.push_str("dump_modify dtxt format float %.10g\n");
+            s.push_str("# spins and radii, full precision (checks of the kinetic energy series)\n");
+            let _ = writeln!(
+                s,
+                "dump        dspin grains custom {n} spin.${{seg}}.txt id radius omegax omegay omegaz"
+            );
+            s.push_str("dump_modify dspin format float %.17g\n");
         }
     }
     if let Some(n) = p.restart_every {

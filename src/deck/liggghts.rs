@@ -5,8 +5,10 @@
 //! Files of a run directory: `in.shaker` (the deck), `grains.data` (atom_style granular: the
 //! grains on a random subset of the insertion lattice, small random velocities with zero total
 //! momentum and zero L_z), `side.stl`, `floor.stl`, `lid.stl` (walls, `deck::stl`). Outputs:
-//! `series.dat` (fix print: step, Omega, Omega_I, z_w, `%.15g`), `dump.bin` (binary, old
-//! header without magic), optionally `dump.txt`, and `log.liggghts`.
+//! `series.dat` (fix print: step, Omega, Omega_I, z_w, kinetic energy, bed height
+//! (`deck::lammps::bulk_series`)[, blade omega], `%.15g`), `dump.bin` (binary, old
+//! header without magic), optionally `dump.txt` and `spin.txt` (id radius omega, `%.17g`), and
+//! `log.liggghts`.
 //!
 //! Physics (physics.md section 5): `pair_style gran model hertz tangential history`: Hertz
 //! normal force k_n = (4/3) E* sqrt(R* delta) with LIGGGHTS's restitution damping
@@ -61,6 +63,10 @@ pub const DUMP_BIN: &str = "dump.bin";
 pub const DUMP_TXT: &str = "dump.txt";
 /// Columns of the dumps (the old binary header does not name them).
 pub const DUMP_COLUMNS: [&str; 8] = ["id", "type", "x", "y", "z", "vx", "vy", "vz"];
+/// Name of the spin dump (with the text dump): [`SPIN_COLUMNS`], `%.17g`.
+pub const SPIN_TXT: &str = "spin.txt";
+/// Columns of the spin dump.
+pub const SPIN_COLUMNS: [&str; 5] = ["id", "radius", "omegax", "omegay", "omegaz"];
 /// Name of the blade's binary dump.
 pub const BLADE_BIN: &str = "blade.bin";
 /// Columns of the blade's dump.
@@ -415,13 +421,14 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
     s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI grains reduce sum v_lzi v_r2\n");
     s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
+    super::lammps::bulk_series(&mut s, point, &p);
     s.push_str("variable    step equal step\n");
     s.push_str(
         "# fix ave/time of LIGGGHTS 3.8.0 has no `format` (6 digits); fix print writes %.15g\n",
     );
     let _ = writeln!(
         s,
-        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}}{}\" file {SERIES} screen no title \"# step Om OmI zw{}\"",
+        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}} ${{KE}} ${{hbed}}{}\" file {SERIES} screen no title \"# step Om OmI zw KE hbed{}\"",
         p.output_every, blade_col.0, blade_col.1
     );
     s.push_str("thermo_style custom step atoms ke c_Om\n");
@@ -444,6 +451,13 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
             let _ = writeln!(s, "dump        dtxt grains custom {n} {DUMP_TXT} {cols}");
             // 3.8.0 knows only the whole-line form of `dump_modify format` (not `format float`)
             s.push_str("dump_modify dtxt format \"%d %d %.10g %.10g %.10g %.10g %.10g %.10g\"\n");
+            s.push_str("# spins and radii, full precision (checks of the kinetic energy series)\n");
+            let _ = writeln!(
+                s,
+                "dump        dspin grains custom {n} {SPIN_TXT} {}",
+                SPIN_COLUMNS.join(" ")
+            );
+            s.push_str("dump_modify dspin format \"%d %.17g %.17g %.17g %.17g\"\n");
         }
     }
     let _ = writeln!(

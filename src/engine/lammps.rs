@@ -97,6 +97,7 @@ fn clear_outputs(dir: &Path) -> Result<()> {
         if ours("series.", ".dat")
             || ours("dump.", ".bin")
             || ours("dump.", ".txt")
+            || ours("spin.", ".txt")
             || ours("restart.", "")
             || ours("log.", ".lammps")
         {
@@ -295,7 +296,7 @@ impl Lammps {
 }
 
 /// The rows of all fix ave/time segments of a run, later segments replacing the steps they
-/// repeat. Columns: TimeStep, c_Om, v_OmI, [c_bomega,] v_zw.
+/// repeat. Columns: TimeStep, c_Om, v_OmI, [c_bomega,] v_zw, v_KE, v_hbed.
 pub fn merged_series(dir: &Path, nseg: u32) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let mut columns = vec![];
     let mut rows: Vec<Vec<f64>> = vec![];
@@ -394,6 +395,8 @@ fn write_series_file(
         ("omega_i", "v_OmI", "rad/s", n_grains),
         ("blade", "c_bomega", "rad/s", 0),
         ("wall_z", "v_zw", "m", 0),
+        ("ke", "v_KE", "J", n_grains),
+        ("bed_height", "v_hbed", "m", n_grains),
     ]
     .into_iter()
     .filter_map(|(name, c, units, n)| {

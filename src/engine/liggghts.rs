@@ -4,7 +4,7 @@
 //! `run.mpi_ranks` > 1), with the same failure detection (exit status, `ERROR:` lines, lost
 //! atoms, NaN thermo, a log that ends before the run completed, e.g. a silent abort on a mesh).
 //! The fix print file `series.dat` (step, Omega, Omega_I, z_w) becomes `series.h5`:
-//! /series/omega, /series/omega_i, /series/wall_z (and /series/blade with a blade), sampled every `run.output_interval` over
+//! /series/omega, /series/omega_i, /series/wall_z, /series/ke (J), /series/bed_height (m) (and /series/blade with a blade), sampled every `run.output_interval` over
 //! the shaken time, t0 the absolute simulated time of the first sample. Every run starts afresh
 //! (no restarts).
 
@@ -12,7 +12,9 @@ use super::lammps::{write_shaken_series, Lammps, SeriesColumn};
 use super::{Engine, RunOptions, RunOutput, SERIES_FILE};
 use crate::config::{Engines, LoadedWorkflow, Point};
 use crate::deck::lammps::{plan, Options as LammpsOptions, Plan};
-use crate::deck::liggghts::{self as deck, Options, BLADE_BIN, DUMP_BIN, DUMP_TXT, MAIN, SERIES};
+use crate::deck::liggghts::{
+    self as deck, Options, BLADE_BIN, DUMP_BIN, DUMP_TXT, MAIN, SERIES, SPIN_TXT,
+};
 use crate::store::Provenance;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
@@ -50,7 +52,7 @@ pub fn parse_version(banner: &str) -> Option<String> {
     Some(inner.strip_suffix(')').unwrap_or(inner).trim().to_string())
 }
 
-/// Rows (step, Omega, Omega_I, z_w[, blade omega]) of a fix print file, `ncols` values each;
+/// Rows (step, Omega, Omega_I, z_w, KE, bed height[, blade omega]) of a fix print file, `ncols` values each;
 /// a malformed line is an error naming the file and line.
 pub fn read_series_dat(path: &Path, ncols: usize) -> Result<Vec<Vec<f64>>> {
     let text =
@@ -68,7 +70,7 @@ pub fn read_series_dat(path: &Path, ncols: usize) -> Result<Vec<Vec<f64>>> {
             .with_context(|| format!("{}:{}: not a number in {l:?}", path.display(), i + 1))?;
         if v.len() != ncols {
             bail!(
-                "{}:{}: {} values, {ncols} expected (step Om OmI zw [bomega])",
+                "{}:{}: {} values, {ncols} expected (step Om OmI zw KE hbed [bomega])",
                 path.display(),
                 i + 1,
                 v.len()
@@ -81,7 +83,15 @@ pub fn read_series_dat(path: &Path, ncols: usize) -> Result<Vec<Vec<f64>>> {
 
 /// Remove the outputs of an earlier run (only the names this engine writes).
 fn clear_outputs(dir: &Path) -> Result<()> {
-    for name in [SERIES, DUMP_BIN, DUMP_TXT, BLADE_BIN, LOG, SERIES_FILE] {
+    for name in [
+        SERIES,
+        DUMP_BIN,
+        DUMP_TXT,
+        SPIN_TXT,
+        BLADE_BIN,
+        LOG,
+        SERIES_FILE,
+    ] {
         let f = dir.join(name);
         if f.exists() {
             std::fs::remove_file(&f).with_context(|| format!("cannot remove {}", f.display()))?;
@@ -92,13 +102,15 @@ fn clear_outputs(dir: &Path) -> Result<()> {
 
 fn write_series_file(dir: &Path, p: &Plan, prov: &Provenance, n_grains: u64) -> Result<PathBuf> {
     let src = dir.join(SERIES);
-    let ncols = if p.blade.is_some() { 5 } else { 4 };
+    let ncols = if p.blade.is_some() { 7 } else { 6 };
     let rows = read_series_dat(&src, ncols)?;
     let columns: Vec<SeriesColumn> = [
         ("omega", 1, "rad/s", n_grains),
         ("omega_i", 2, "rad/s", n_grains),
         ("wall_z", 3, "m", 0),
-        ("blade", 4, "rad/s", 0),
+        ("ke", 4, "J", n_grains),
+        ("bed_height", 5, "m", n_grains),
+        ("blade", 6, "rad/s", 0),
     ]
     .into_iter()
     .filter(|&(_, j, _, _)| j < ncols)

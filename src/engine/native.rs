@@ -3,7 +3,9 @@
 //! samples on the fly, every `run.output_interval`:
 //! /series/omega (paper's Omega), /series/omega_i (sum L_z / sum r^2), /series/blade (blade
 //! angular velocity, with a blade) and /series/z_wall (container displacement
-//! A sin(w (t - t_s)), both frames), written to `series.h5` atomically.
+//! A sin(w (t - t_s)), both frames), /series/ke (grains' kinetic energy in the container frame,
+//! [`kinetic_energy`], J) and /series/bed_height ([`bed_height`], m), written to `series.h5`
+//! atomically.
 //!
 //! Optional outputs: LAMMPS-format text dumps (`dump.native.txt`, every `run.dump_interval`
 //! after settling) and checkpoints (`checkpoint.dem`, every `run.restart_interval`) from which
@@ -195,10 +197,43 @@ pub struct Samples {
     pub omega_i: Vec<f64>,
     pub blade: Vec<f64>,
     pub z_wall: Vec<f64>,
+    /// Kinetic energy of the grains in the container frame [J], see [`kinetic_energy`].
+    pub ke: Vec<f64>,
+    /// Bed height [m], see [`bed_height`].
+    pub bed_height: Vec<f64>,
+}
+
+/// Kinetic energy of the grains in the container frame [J]: translational plus rotational,
+/// `sum_i (1/2) m_i |v_i - v_w e_z|^2 + (1/2) (2/5) m_i r_i^2 |w_i|^2` (solid spheres,
+/// [`dem::state::INERTIA_SPHERE`]), `v_w` the wall velocity (lab frame; 0 in the container frame).
+pub fn kinetic_energy(s: &State, wall_vz: f64) -> f64 {
+    (0..s.len())
+        .map(|i| {
+            let [vx, vy, vz] = s.v[i];
+            let w = s.omega[i];
+            let m = s.mass[i];
+            let r = s.radius[i];
+            0.5 * m * (vx * vx + vy * vy + (vz - wall_vz).powi(2))
+                + 0.5
+                    * dem::state::INERTIA_SPHERE
+                    * m
+                    * r
+                    * r
+                    * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        })
+        .sum()
+}
+
+/// Bed height [m]: mean grain centre height above the floor top in the container frame,
+/// `(1/N) sum_i (z_i - z_w) - z_floor` (`z_w` the wall displacement, 0 in the container frame;
+/// `z_floor` the floor's highest point, config `floor_top`).
+pub fn bed_height(s: &State, wall_z: f64, floor_top: f64) -> f64 {
+    let n = s.len().max(1) as f64;
+    s.x.iter().map(|x| x[2]).sum::<f64>() / n - wall_z - floor_top
 }
 
 impl Samples {
-    fn take(&mut self, sim: &Simulation) {
+    fn take(&mut self, sim: &Simulation, floor_top: f64) {
         let s = &sim.state;
         let n = s.len();
         // reuse no buffers here: sampling is every >= 1 step and O(N)
@@ -222,6 +257,10 @@ impl Samples {
             self.blade.push(b.omega);
         }
         self.z_wall.push(sim.params.drive.container_z(sim.time()));
+        let d = &sim.params.drive;
+        self.ke.push(kinetic_energy(s, d.wall_vz(sim.time())));
+        self.bed_height
+            .push(bed_height(s, d.wall_z(sim.time()), floor_top));
     }
 }
 
@@ -245,6 +284,7 @@ pub fn run_point(
     let params = dem_params(point)?;
     let sched = Schedule::of(point, params.dt)?;
     let state = initial_state(point, &params)?;
+    let floor_top = point.derived().floor_top;
     let mut sim = Simulation::new(params, state, 0.0)
         .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
     let ck_path = dir.join(CHECKPOINT_FILE);
@@ -255,13 +295,15 @@ pub fn run_point(
     let mut skip_dump_at = None;
     if opts.resume && ck_path.exists() {
         let extra = dem::checkpoint::load(&ck_path, &mut sim, tag).map_err(anyhow::Error::msg)?;
-        let [o, oi, b, z, dl] = <[Vec<f64>; 5]>::try_from(extra)
+        let [o, oi, b, z, dl, ke, h] = <[Vec<f64>; 7]>::try_from(extra)
             .map_err(|_| anyhow::anyhow!("{}: unexpected sections", ck_path.display()))?;
         samples = Samples {
             omega: o,
             omega_i: oi,
             blade: b,
             z_wall: z,
+            ke,
+            bed_height: h,
         };
         dump_len = dl.first().copied().unwrap_or(0.0) as u64;
         skip_dump_at = Some(sim.step);
@@ -304,7 +346,7 @@ pub fn run_point(
         if on_step(step, Some(sched.sample_every))
             && samples.omega.len() as u64 == (step - sched.settle_steps) / sched.sample_every
         {
-            samples.take(&sim);
+            samples.take(&sim, floor_top);
         }
         if let (Some(w), true) = (
             dump.as_mut(),
@@ -323,12 +365,14 @@ pub fn run_point(
                     w.flush()?;
                     dump_len = w.get_ref().metadata()?.len();
                 }
-                let extra: [&[f64]; 5] = [
+                let extra: [&[f64]; 7] = [
                     &samples.omega,
                     &samples.omega_i,
                     &samples.blade,
                     &samples.z_wall,
                     &[dump_len as f64],
+                    &samples.ke,
+                    &samples.bed_height,
                 ];
                 dem::checkpoint::save(&ck_path, &sim, tag, &extra)
                     .with_context(|| format!("writing {}", ck_path.display()))?;
@@ -389,6 +433,10 @@ pub fn write_output(
             .with_context(|| format!("writing {}", target.display()))?;
     }
     write_series(f, "z_wall", &s.z_wall, &meta("m"))
+        .with_context(|| format!("writing {}", target.display()))?;
+    write_series(f, "ke", &s.ke, &meta("J"))
+        .with_context(|| format!("writing {}", target.display()))?;
+    write_series(f, "bed_height", &s.bed_height, &meta("m"))
         .with_context(|| format!("writing {}", target.display()))?;
     let path = out.commit()?;
     Ok(RunOutput {

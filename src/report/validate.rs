@@ -1,26 +1,58 @@
-//! Validation of one engine against another: contact-level checks (the engine audit,
-//! [`crate::audit`]) and bulk statistics of the same small vibrated bed run by both.
+//! Validation of the external engines (LAMMPS, LIGGGHTS) against the native DEM:
+//! contact-level checks (the engine audit, [`crate::audit`]; the wall modulus of the deck
+//! LAMMPS ran) and bulk statistics of the same small vibrated bed run by each engine.
 //!
-//! Bulk statistics of a series x (Omega, Omega_I), each with a statistical error from
-//! `K` = [`BLOCKS`] non-overlapping blocks (block estimate spread / sqrt(K)):
-//! - variance `<(x - <x>)^2>`;
-//! - PSD ratio in a low and a high band: the band power `P = sum S(f) df` over the
-//!   periodograms of the blocks (paper convention Eq. 3), ratio `P_a / P_b` with its error
-//!   from the two relative errors in quadrature;
+//! The validation runs shake for [`ValidateOptions::run_time`] (default
+//! max(`run.run_time`, [`RUN_TIME`])); the first [`ValidateOptions::warmup`] (default
+//! [`WARMUP`]) after the start of shaking (the bed's collapse from the insertion lattice and its
+//! fluidisation) is dropped. The rest of each series is cut into `K` = [`BLOCKS`]
+//! non-overlapping blocks whose length is a whole number of drive periods (so that every block
+//! sees the same drive phases); a statistic's value is the mean of its per-block estimates and
+//! its standard error the block spread / sqrt(K) (batch means; the blocks, a few drive periods
+//! long, are longer than the correlation time of the fast observables, which makes the error of
+//! the slow ones, Omega's variance, conservative rather than optimistic).
+//!
+//! Statistics of a fluctuating series x (Omega, Omega_I, blade omega):
+//! - variance `<(x - <x>_block)^2>` within blocks;
+//! - PSD ratio in a low and a high band: the band power `P = sum S(f) df` of the block
+//!   periodograms (paper convention Eq. 3), ratio `P_a / P_b` with its error from the two
+//!   relative errors in quadrature (the confidence band is `1 +- Z` times that error);
 //! - MSD of Theta = int x dt at the lag `T_block / 4`.
 //!
-//! Rule: a check passes when `|a - b| <= Z sqrt(se_a^2 + se_b^2)` (`Z` = [`Z_TOL`], i.e. a
-//! 3-sigma band; the ratio passes when `|P_a/P_b - 1|` is within `Z` times its error).
-//! Kinetic energy and bed height are not in the engines' series files (only omega, omega_i,
-//! z_wall are), so they are reported as not available.
+//! Statistics of a level series: the mean of the kinetic energy (translational + rotational,
+//! container frame, J) and of the bed height (mean grain z above the floor top, container
+//! frame, m), `engine::native::{kinetic_energy, bed_height}` and their deck twins
+//! (`deck::lammps::bulk_series`).
+//!
+//! Rule: a check passes when `|a - b| <= Z sqrt(se_a^2 + se_b^2)` (`Z` = [`Z_TOL`]; the ratio
+//! passes when `|P_a/P_b - 1|` is within `Z` times its error). `Z` = 4 with `K` = 20 blocks
+//! keeps the false-alarm rate of the ~30 bulk checks of a run near 1 % (Student t, 19 degrees
+//! of freedom, two-sided 4-sigma tail 8e-4 per check).
 
 use crate::audit::Check;
 use crate::spectra::{periodogram, PeriodogramOpts};
 
 /// Number of blocks for the statistical errors.
-pub const BLOCKS: usize = 8;
+pub const BLOCKS: usize = 20;
 /// Width of the pass band in standard errors.
-pub const Z_TOL: f64 = 3.0;
+pub const Z_TOL: f64 = 4.0;
+/// Default shaken duration of a validation run [s] (at least the workflow's `run.run_time`).
+pub const RUN_TIME: f64 = 0.4;
+/// Default part of a validation run dropped after the start of shaking [s].
+pub const WARMUP: f64 = 0.1;
+/// Series compared through their mean (name, unit, what).
+pub const LEVEL_SERIES: [(&str, &str, &str); 2] = [
+    (
+        "ke",
+        "J",
+        "kinetic energy of the grains, translational + rotational, container frame",
+    ),
+    (
+        "bed_height",
+        "m",
+        "bed height: mean grain z above the floor top, container frame",
+    ),
+];
 
 /// Mean and standard error of per-block estimates.
 fn mean_se(v: &[f64]) -> (f64, f64) {
@@ -30,9 +62,8 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
     (m, (var / k).sqrt())
 }
 
-/// Per-block estimates of one statistic.
-fn per_block(x: &[f64], f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
-    let n = x.len() / BLOCKS;
+/// Per-block estimates of one statistic over [`BLOCKS`] blocks of `n` samples.
+fn per_block(x: &[f64], n: usize, f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
     (0..BLOCKS).map(|k| f(&x[k * n..(k + 1) * n])).collect()
 }
 
@@ -40,6 +71,10 @@ fn variance(x: &[f64]) -> f64 {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;
     x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len() as f64
 }
 
 /// Band power `sum S df` of the block periodogram between `lo` and `hi` [Hz].
@@ -58,31 +93,80 @@ fn msd_at(x: &[f64], dt: f64, lag: usize) -> f64 {
     crate::spectra::msd_fft(&theta, lag)[lag]
 }
 
-/// Bulk checks of series `name` from engine `a` against engine `b`, both sampled at `dt`.
-/// Errors when a series is too short for [`BLOCKS`] blocks of 16 samples.
-pub fn bulk_checks(name: &str, a: &[f64], b: &[f64], dt: f64) -> anyhow::Result<Vec<Check>> {
-    let n = a.len().min(b.len()) / BLOCKS;
-    anyhow::ensure!(
-        n >= 16,
-        "series {name}: {} samples are too few for {BLOCKS} blocks of 16",
-        a.len().min(b.len())
-    );
-    let (a, b) = (&a[..n * BLOCKS], &b[..n * BLOCKS]);
-    let two = |f: &dyn Fn(&[f64]) -> f64| (mean_se(&per_block(a, f)), mean_se(&per_block(b, f)));
-    let diff = |label: String,
-                unit: &str,
-                ((ma, sa), (mb, sb)): ((f64, f64), (f64, f64)),
-                what: &str| {
-        let tol = Z_TOL * (sa * sa + sb * sb).sqrt();
-        Check::new(label, ma - mb, 0.0, tol, unit)
-            .detail(format!("a = {ma:.4e} ± {sa:.1e}, b = {mb:.4e} ± {sb:.1e} ({what})"))
-            .meaning("the two engines do not produce the same bulk dynamics of the bed within the statistical error")
-    };
-    let mut out = vec![diff(
-        format!("bulk/{name}/variance"),
+/// How the bulk statistics of two series are cut: samples dropped at the start, block length.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Blocking {
+    /// Sampling step [s].
+    pub dt: f64,
+    /// Samples dropped at the start (warm-up).
+    pub skip: usize,
+    /// Samples per block: a whole number of drive periods when a period is at least one sample.
+    pub block: usize,
+}
+
+impl Blocking {
+    /// Blocks for series of `len` samples at `dt`, dropping `warmup` seconds and, when
+    /// `period` [s] spans at least one sample, rounding the block down to whole periods.
+    /// Errors when fewer than 16 samples per block remain.
+    pub fn new(len: usize, dt: f64, warmup: f64, period: Option<f64>) -> anyhow::Result<Self> {
+        let skip = ((warmup / dt).round().max(0.0) as usize).min(len);
+        let mut block = (len - skip) / BLOCKS;
+        if let Some(p) = period.map(|p| (p / dt).round() as usize) {
+            if p >= 1 && block >= p {
+                block = block / p * p;
+            }
+        }
+        anyhow::ensure!(
+            block >= 16,
+            "{} samples after a warm-up of {warmup} s are too few for {BLOCKS} blocks of 16",
+            len - skip
+        );
+        Ok(Self { dt, skip, block })
+    }
+    fn cut<'a>(&self, x: &'a [f64]) -> &'a [f64] {
+        &x[self.skip..self.skip + self.block * BLOCKS]
+    }
+    /// Duration the statistics cover [s].
+    pub fn span(&self) -> f64 {
+        (self.block * BLOCKS) as f64 * self.dt
+    }
+}
+
+fn bulk_meaning(c: Check) -> Check {
+    c.meaning("the two engines do not produce the same bulk dynamics of the bed within the statistical error")
+}
+
+/// `|a - b| <= Z sqrt(se_a^2 + se_b^2)` of two (mean, se) pairs.
+fn diff_check(
+    label: String,
+    unit: &str,
+    ((ma, sa), (mb, sb)): ((f64, f64), (f64, f64)),
+    what: &str,
+) -> Check {
+    let tol = Z_TOL * (sa * sa + sb * sb).sqrt();
+    bulk_meaning(Check::new(label, ma - mb, 0.0, tol, unit).detail(format!(
+        "a = {ma:.4e} ± {sa:.1e}, b = {mb:.4e} ± {sb:.1e} ({what})"
+    )))
+}
+
+/// Bulk checks of the fluctuating series `name` (label prefix `prefix`) of engine `a` against
+/// engine `b`: variance, PSD ratio in two bands, MSD of Theta.
+pub fn bulk_checks(
+    prefix: &str,
+    name: &str,
+    a: &[f64],
+    b: &[f64],
+    bl: &Blocking,
+) -> anyhow::Result<Vec<Check>> {
+    let (a, b) = pair(name, a, b, bl)?;
+    let (n, dt) = (bl.block, bl.dt);
+    let two =
+        |f: &dyn Fn(&[f64]) -> f64| (mean_se(&per_block(a, n, f)), mean_se(&per_block(b, n, f)));
+    let mut out = vec![diff_check(
+        format!("{prefix}/{name}/variance"),
         "(rad/s)^2",
         two(&variance),
-        "block means",
+        "variance within blocks",
     )];
     let fnyq = 0.5 / dt;
     let f0 = 1.0 / (n as f64 * dt);
@@ -92,19 +176,60 @@ pub fn bulk_checks(name: &str, a: &[f64], b: &[f64], dt: f64) -> anyhow::Result<
         let ratio = pa / pb;
         let se = ratio * ((sa / pa).powi(2) + (sb / pb).powi(2)).sqrt();
         out.push(
-            Check::new(format!("bulk/{name}/psd-ratio-{band}"), ratio, 1.0, Z_TOL * se, "1")
-                .detail(format!("band {lo:.1}..{hi:.1} Hz; P_a = {pa:.3e} ± {sa:.1e}, P_b = {pb:.3e} ± {sb:.1e}; ratio ± {se:.2e}"))
+            Check::new(format!("{prefix}/{name}/psd-ratio-{band}"), ratio, 1.0, Z_TOL * se, "1")
+                .detail(format!("band {lo:.1}..{hi:.1} Hz; P_a = {pa:.3e} ± {sa:.1e}, P_b = {pb:.3e} ± {sb:.1e}; ratio ± {se:.2e}, band 1 ± {:.2e}", Z_TOL * se))
                 .meaning("the engines' spectra of the collective rotation differ beyond their confidence band"),
         );
     }
     let lag = (n / 4).max(1);
-    out.push(diff(
-        format!("bulk/{name}/msd@{:.3e}s", lag as f64 * dt),
+    out.push(diff_check(
+        format!("{prefix}/{name}/msd@{:.3e}s", lag as f64 * dt),
         "rad^2",
         two(&|x| msd_at(x, dt, lag)),
         "MSD of Theta per block",
     ));
     Ok(out)
+}
+
+/// Bulk check of the mean of the level series `name` (kinetic energy, bed height).
+pub fn level_check(
+    prefix: &str,
+    name: &str,
+    unit: &str,
+    what: &str,
+    a: &[f64],
+    b: &[f64],
+    bl: &Blocking,
+) -> anyhow::Result<Check> {
+    let (a, b) = pair(name, a, b, bl)?;
+    let n = bl.block;
+    Ok(diff_check(
+        format!("{prefix}/{name}/mean"),
+        unit,
+        (
+            mean_se(&per_block(a, n, mean)),
+            mean_se(&per_block(b, n, mean)),
+        ),
+        what,
+    ))
+}
+
+fn pair<'a>(
+    name: &str,
+    a: &'a [f64],
+    b: &'a [f64],
+    bl: &Blocking,
+) -> anyhow::Result<(&'a [f64], &'a [f64])> {
+    let need = bl.skip + bl.block * BLOCKS;
+    anyhow::ensure!(
+        a.len() >= need && b.len() >= need,
+        "series {name}: {} and {} samples, {need} needed ({} warm-up + {BLOCKS} blocks of {})",
+        a.len(),
+        b.len(),
+        bl.skip,
+        bl.block
+    );
+    Ok((bl.cut(a), bl.cut(b)))
 }
 
 /// Contact-level check of the deck LAMMPS actually ran: the effective Hertz modulus of every
@@ -156,20 +281,55 @@ pub struct ValidateOptions {
     /// Inject a disagreement: give the stock LAMMPS walls the grains' modulus E instead of the
     /// E / (1 + nu) workaround (PITFALLS item 1), so its walls are (1 + nu) times too stiff.
     pub inject_wall_modulus: bool,
+    /// Inject a disagreement: give LAMMPS's `damping tsuji` the configured restitution e itself,
+    /// without the conversion `deck::restitution::tsuji_input` (PITFALLS item 4), so that its
+    /// contacts restitute `hertz_restitution(tsuji_alpha(e))` (0.928 for e = 0.9).
+    pub inject_restitution: bool,
     /// Skip the contact-level audit (bulk statistics only).
     pub skip_audit: bool,
+    /// Skip LIGGGHTS (native against LAMMPS only).
+    pub skip_liggghts: bool,
+    /// Shaken duration of the validation runs [s]; `None`: max(`run.run_time`, [`RUN_TIME`]).
+    pub run_time: Option<f64>,
+    /// Part of the shaken run dropped before the statistics [s]; `None`: [`WARMUP`].
+    pub warmup: Option<f64>,
+}
+
+/// What one validation run was: engine, version, seed, lengths, files.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct RunInfo {
+    pub engine: String,
+    pub version: String,
+    pub seed: u64,
+    pub config_hash: String,
+    pub n_grains: u64,
+    pub timestep: f64,
+    pub settle_time: f64,
+    pub run_time: f64,
+    pub samples: usize,
+    pub sample_dt: f64,
+    pub series_file: std::path::PathBuf,
+    /// How this run's configuration differs from the workflow point's (the validation length,
+    /// an injected fault).
+    pub changes: Vec<String>,
 }
 
 /// Outcome of [`validate`]: every check, and the report files written.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Validation {
+    pub workflow: String,
+    pub workflow_hash: String,
     pub point: String,
+    pub gamma: f64,
     pub engines: Vec<String>,
+    pub runs: Vec<RunInfo>,
+    pub blocking: Blocking,
     pub checks: Vec<Check>,
     /// Audit checks shown but not gated (see [`informational`]); a stock-build defect the deck
     /// does not work around (the wall torque lever arm) is listed here too, with its meaning.
     pub informational: Vec<Check>,
-    pub not_available: Vec<String>,
+    /// What the engines do differently and is therefore not compared.
+    pub not_comparable: Vec<String>,
     pub markdown: std::path::PathBuf,
     pub json: std::path::PathBuf,
 }
@@ -178,16 +338,48 @@ impl Validation {
     pub fn pass(&self) -> bool {
         self.checks.iter().all(|c| c.pass)
     }
+    /// Names of the failed gated checks.
+    pub fn failures(&self) -> Vec<&str> {
+        self.checks
+            .iter()
+            .filter(|c| !c.pass)
+            .map(|c| c.name.as_str())
+            .collect()
+    }
 }
 
-/// Run the first (lowest-Gamma) point of `ws` with the native DEM and with LAMMPS (the
-/// workflow's `[engines] lammps`) under `ws.dir/validate/`, compare the bulk statistics of
-/// every analysed series, and run the engine audit of both; write `validate/validate.{md,json}`.
+/// What the validation cannot compare between the native DEM and `engine`.
+fn not_comparable(engine: &str, p: &crate::config::Point) -> Vec<String> {
+    let common = format!("{engine}: trajectories (each engine draws its own insertion from the seed and the dynamics is chaotic): only statistics are compared");
+    match engine {
+        "lammps" => vec![
+            common,
+            "lammps: wall torque lever arm R (native and LIGGGHTS R - delta/2; stock audit item wall/torque-lever-arm, reported not gated)".into(),
+        ],
+        "liggghts" => vec![
+            common,
+            format!(
+                "liggghts: walls are STL meshes ({} segments per circle, radial sag {:.2e} m) instead of analytic cylinder and cone: no deck wall-modulus check (the meshes take the grains' material in the type pair)",
+                crate::deck::stl::DEFAULT_SEGMENTS,
+                crate::deck::stl::radial_sag(p.config.system.container.radius, crate::deck::stl::DEFAULT_SEGMENTS)
+            ),
+            "liggghts: normal damping by LIGGGHTS's restitution law, input chosen to restitute the same head-on e (deck::liggghts::input_restitution); tangential force hertz/history with its own tangential damping, not Mindlin with tsuji damping".into(),
+            "liggghts: no restarts (every run starts afresh)".into(),
+        ],
+        _ => vec![common],
+    }
+}
+
+/// Run the first (lowest-Gamma) point of `ws` with the native DEM, LAMMPS (the workflow's
+/// `[engines] lammps`) and LIGGGHTS under `ws.dir/validate/`, each for the validation length;
+/// compare the bulk statistics of every analysed series and of the kinetic energy and bed
+/// height of each external engine with the native ones, check the wall modulus of the deck
+/// LAMMPS ran, and run the engine audit of all three; write `validate/validate.{md,json}`.
 pub fn validate(
     ws: &crate::workflow::Workspace,
     opts: &ValidateOptions,
 ) -> anyhow::Result<Validation> {
-    use crate::config::EngineKind;
+    use crate::config::{Damping, EngineKind};
     use crate::engine::{Engine, RunOptions};
     use anyhow::Context;
     let p = ws
@@ -195,6 +387,12 @@ pub fn validate(
         .iter()
         .min_by(|a, b| a.gamma.total_cmp(&b.gamma))
         .ok_or_else(|| anyhow::anyhow!("{}: no points", ws.workflow.path.display()))?;
+    let run_time = opts.run_time.unwrap_or(p.config.run.run_time.max(RUN_TIME));
+    let warmup = opts.warmup.unwrap_or(WARMUP);
+    anyhow::ensure!(
+        run_time > warmup && warmup >= 0.0,
+        "validate: run time {run_time} s must exceed the warm-up {warmup} s"
+    );
     let out = ws.dir.join("validate");
     let ropts = RunOptions {
         progress: true,
@@ -204,15 +402,45 @@ pub fn validate(
     if opts.inject_wall_modulus {
         lmp.deck.patched_walls = true;
     }
-    let engines: [(EngineKind, Box<dyn Engine>); 2] = [
+    let mut engines: Vec<(EngineKind, Box<dyn Engine>)> = vec![
         (EngineKind::Native, Box::new(crate::engine::native::Native)),
         (EngineKind::Lammps, Box::new(lmp.clone())),
     ];
-    let mut files = Vec::new();
-    let mut names = Vec::new();
+    if !opts.skip_liggghts {
+        engines.push((
+            EngineKind::Liggghts,
+            Box::new(crate::engine::liggghts::Liggghts::new(
+                &ws.workflow.workflow.engines,
+            )),
+        ));
+    }
+    let mut runs = Vec::new();
     for (kind, eng) in &engines {
         let mut q = p.clone();
         q.config.run.engine = *kind;
+        q.config.run.run_time = run_time;
+        let mut changes = vec![format!(
+            "run.run_time = {run_time} s (validation length; the point has {} s)",
+            p.config.run.run_time
+        )];
+        if *kind == EngineKind::Lammps && opts.inject_wall_modulus {
+            changes.push("INJECTED: stock walls given E instead of E/(1+nu)".into());
+        }
+        if *kind == EngineKind::Lammps && opts.inject_restitution {
+            let g = &mut q.config.system.grains;
+            anyhow::ensure!(
+                g.damping == Damping::Tsuji,
+                "--inject-restitution needs system.grains.damping = \"tsuji\""
+            );
+            let raw = crate::deck::restitution::hertz_restitution(
+                crate::deck::restitution::tsuji_alpha(g.restitution),
+            );
+            changes.push(format!(
+                "INJECTED: damping tsuji given e = {} unconverted (contacts restitute {raw:.4})",
+                g.restitution
+            ));
+            g.restitution = raw;
+        }
         let dir = out.join(eng.name());
         if dir.exists() {
             std::fs::remove_dir_all(&dir).with_context(|| dir.display().to_string())?;
@@ -220,8 +448,22 @@ pub fn validate(
         let r = eng
             .run(&ws.workflow, &q, &dir, &ropts)
             .with_context(|| format!("validate: running {} on point {}", eng.name(), p.id))?;
-        names.push(format!("{} {}", r.engine, r.engine_version));
-        files.push(r.series_file);
+        let om = crate::store::read_series(&r.series_file, "omega")
+            .with_context(|| format!("{}: /series/omega", r.series_file.display()))?;
+        runs.push(RunInfo {
+            engine: r.engine,
+            version: r.engine_version,
+            seed: q.seed,
+            config_hash: q.config_hash(),
+            n_grains: q.config.run.n_grains,
+            timestep: q.derived().timestep,
+            settle_time: q.config.run.settle_time,
+            run_time,
+            samples: om.values.len(),
+            sample_dt: om.meta.dt,
+            series_file: r.series_file,
+            changes,
+        });
     }
     let patched_binary = lmp.lmp == "patched";
     let mut checks = Vec::new();
@@ -243,76 +485,151 @@ pub fn validate(
         deck_path.display()
     );
     checks.extend(wall);
-    for name in &p.config.analysis.series {
-        let (Ok(a), Ok(b)) = (
-            crate::store::read_series(&files[0], name),
-            crate::store::read_series(&files[1], name),
-        ) else {
-            continue;
-        };
-        anyhow::ensure!(
-            (a.meta.dt - b.meta.dt).abs() <= 1e-9 * a.meta.dt,
-            "series {name}: sampling steps differ ({} vs {})",
-            a.meta.dt,
-            b.meta.dt
-        );
-        checks.extend(bulk_checks(name, &a.values, &b.values, a.meta.dt)?);
+    let native = &runs[0];
+    let blocking = Blocking::new(
+        native.samples,
+        native.sample_dt,
+        warmup,
+        Some(1.0 / p.config.drive.frequency),
+    )?;
+    let read = |r: &RunInfo, name: &str| crate::store::read_series(&r.series_file, name);
+    for r in &runs[1..] {
+        let prefix = format!("bulk/{}", r.engine);
+        for name in &p.config.analysis.series {
+            let (Ok(a), Ok(b)) = (read(native, name), read(r, name)) else {
+                continue;
+            };
+            anyhow::ensure!(
+                (a.meta.dt - b.meta.dt).abs() <= 1e-9 * a.meta.dt,
+                "series {name}: sampling steps differ ({} vs {})",
+                a.meta.dt,
+                b.meta.dt
+            );
+            checks.extend(bulk_checks(&prefix, name, &a.values, &b.values, &blocking)?);
+        }
+        for (name, unit, what) in LEVEL_SERIES {
+            let a = read(native, name)
+                .with_context(|| format!("{}: /series/{name}", native.series_file.display()))?;
+            let b = read(r, name)
+                .with_context(|| format!("{}: /series/{name}", r.series_file.display()))?;
+            checks.push(level_check(
+                &prefix, name, unit, what, &a.values, &b.values, &blocking,
+            )?);
+        }
     }
     if !opts.skip_audit {
+        use crate::audit::Target;
         let work = crate::audit::Workdir::new(Some(&out.join("audit")))?;
-        for c in crate::audit::run(&crate::audit::Target::Native, &work.path)? {
-            checks.push(Check {
-                name: format!("audit/native/{}", c.name),
-                ..c
-            });
+        let mut targets = vec![
+            ("native", Target::Native),
+            (
+                "lammps",
+                Target::Lammps(crate::engine::patched::resolve_lammps_binary(&lmp.lmp)?),
+            ),
+        ];
+        if !opts.skip_liggghts {
+            let lig = crate::engine::liggghts::Liggghts::new(&ws.workflow.workflow.engines);
+            targets.push(("liggghts", Target::Liggghts(lig.bin.into())));
         }
-        let bin = crate::engine::patched::resolve_lammps_binary(&lmp.lmp)?;
-        for c in crate::audit::run(&crate::audit::Target::Lammps(bin), &work.path)? {
-            let c = Check {
-                name: format!("audit/lammps/{}", c.name),
-                ..c
-            };
-            if informational(&c.name, patched_binary) {
-                info.push(c);
-            } else {
-                checks.push(c);
+        for (engine, target) in &targets {
+            for c in crate::audit::run(target, &work.path)? {
+                let c = Check {
+                    name: format!("audit/{engine}/{}", c.name),
+                    ..c
+                };
+                if informational(&c.name, patched_binary) {
+                    info.push(c);
+                } else {
+                    checks.push(c);
+                }
             }
         }
     }
-    let not_available = vec![
-        "kinetic energy: not in the engines' series.h5 (omega, omega_i, z_wall only)".to_string(),
-        "bed height: not in the engines' series.h5".to_string(),
-        "LIGGGHTS: no engine in this build".to_string(),
-    ];
+    let not_comparable: Vec<String> = runs[1..]
+        .iter()
+        .flat_map(|r| not_comparable(&r.engine, p))
+        .collect();
     let md_path = out.join("validate.md");
     let json_path = out.join("validate.json");
     let v = Validation {
+        workflow: ws.workflow.path.display().to_string(),
+        workflow_hash: ws.workflow.hash(),
         point: p.id.clone(),
-        engines: names,
+        gamma: p.gamma,
+        engines: runs
+            .iter()
+            .map(|r| format!("{} {}", r.engine, r.version))
+            .collect(),
+        runs,
+        blocking,
         checks,
         informational: info,
-        not_available,
+        not_comparable,
         markdown: md_path.clone(),
         json: json_path.clone(),
     };
-    let md = format!(
-        "# Validation: {} vs {}\n\nworkflow `{}` (hash {}), point {} (Gamma = {}, seed {}), engines' series in `{}`.\n\nRule: bulk checks pass when |a - b| <= {Z_TOL} sqrt(se_a^2 + se_b^2), se from {BLOCKS} blocks; audit checks as in `shaker engine audit`; deck checks 1e-9 relative.{}\n\n```\n{}```\n\nReported, not gated (stock-build defects the deck does not use or works around):\n\n```\n{}```\n\nNot compared:\n{}\n",
-        v.engines[0],
-        v.engines[1],
-        ws.workflow.path.display(),
-        ws.workflow.hash(),
-        p.id,
-        p.gamma,
-        p.seed,
-        out.display(),
-        if opts.inject_wall_modulus { "\n\nINJECTED: LAMMPS walls given E instead of E/(1+nu)." } else { "" },
-        crate::audit::table(&v.checks),
-        crate::audit::table(&v.informational),
-        v.not_available.iter().map(|s| format!("- {s}")).collect::<Vec<_>>().join("\n")
-    );
-    crate::workflow::write_atomic(&md_path, md.as_bytes())?;
+    crate::workflow::write_atomic(&md_path, markdown(&v).as_bytes())?;
     crate::workflow::write_atomic(&json_path, serde_json::to_string_pretty(&v)?.as_bytes())?;
     Ok(v)
+}
+
+/// The Markdown report of a validation.
+fn markdown(v: &Validation) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# Validation: {}\n\nworkflow `{}` (hash {}), point {} (Gamma = {}).\n\nResult: **{}**{}\n",
+        v.engines.join(" / "),
+        v.workflow,
+        v.workflow_hash,
+        v.point,
+        v.gamma,
+        if v.pass() { "pass" } else { "FAIL" },
+        if v.pass() {
+            String::new()
+        } else {
+            format!(" ({})", v.failures().join(", "))
+        }
+    );
+    s.push_str("## Runs\n\n| engine | version | seed | config hash | N | dt [s] | settle [s] | shaken [s] | samples | sample dt [s] | changes |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in &v.runs {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {:e} | {} | {} | {} | {:e} | {} |",
+            r.engine,
+            r.version,
+            r.seed,
+            r.config_hash,
+            r.n_grains,
+            r.timestep,
+            r.settle_time,
+            r.run_time,
+            r.samples,
+            r.sample_dt,
+            r.changes.join("; ")
+        );
+    }
+    let b = &v.blocking;
+    let _ = writeln!(
+        s,
+        "\n## Rule\n\nBulk statistics (each external engine a against native b): the first {} samples ({:.3} s of shaking) dropped, then {BLOCKS} blocks of {} samples ({:.4} s, whole drive periods), {:.3} s in all; value = mean of the block estimates, se = block spread / sqrt({BLOCKS}); pass when |a - b| <= {Z_TOL} sqrt(se_a^2 + se_b^2) (PSD ratios: |ratio - 1| <= {Z_TOL} se). Audit checks as in `shaker engine audit`; deck checks 1e-9 relative.\n",
+        b.skip,
+        b.skip as f64 * b.dt,
+        b.block,
+        b.block as f64 * b.dt,
+        b.span()
+    );
+    let _ = writeln!(
+        s,
+        "## Checks\n\n```\n{}```\n\nReported, not gated (stock-build defects the deck does not use or works around):\n\n```\n{}```\n\n## Not comparable\n",
+        crate::audit::table(&v.checks),
+        crate::audit::table(&v.informational)
+    );
+    for n in &v.not_comparable {
+        let _ = writeln!(s, "- {n}");
+    }
+    s
 }
 
 #[cfg(test)]
@@ -337,9 +654,12 @@ mod tests {
     #[test]
     fn same_process_passes_scaled_process_fails() {
         let dt = 1e-4;
+        let bl = Blocking::new(16_000, dt, 0.0, Some(5e-3)).unwrap();
+        // 800 samples per block: a whole number of 50-sample drive periods
+        assert_eq!((bl.skip, bl.block), (0, 800));
         let a = ar1(16_000, 0.9, 1.0, 1);
         let b = ar1(16_000, 0.9, 1.0, 2);
-        let same = bulk_checks("omega", &a, &b, dt).unwrap();
+        let same = bulk_checks("bulk/x", "omega", &a, &b, &bl).unwrap();
         assert!(
             same.iter().all(|c| c.pass),
             "{}",
@@ -347,7 +667,7 @@ mod tests {
         );
         // A stiffer wall: the bed rotates with 30 % more amplitude (variance x 1.69).
         let c: Vec<f64> = ar1(16_000, 0.9, 1.3, 3);
-        let diff = bulk_checks("omega", &a, &c, dt).unwrap();
+        let diff = bulk_checks("bulk/x", "omega", &a, &c, &bl).unwrap();
         for name in ["variance", "psd-ratio-low", "psd-ratio-high"] {
             let ch = diff.iter().find(|c| c.name.contains(name)).unwrap();
             assert!(
@@ -356,6 +676,24 @@ mod tests {
                 crate::audit::table(&diff)
             );
         }
+    }
+
+    #[test]
+    fn level_mean_catches_a_shift_of_a_few_standard_errors() {
+        let dt = 1e-4;
+        let bl = Blocking::new(4_000, dt, 0.05, Some(5e-3)).unwrap();
+        // 500 samples dropped, 3500 / 20 = 175 -> 150 (3 periods of 50)
+        assert_eq!((bl.skip, bl.block), (500, 150));
+        let noise = |seed| ar1(4_000, 0.5, 1e-4, seed);
+        let a: Vec<f64> = noise(4).iter().map(|x| 1e-3 + x).collect();
+        let b: Vec<f64> = noise(5).iter().map(|x| 1e-3 + x).collect();
+        let ok = level_check("bulk/x", "ke", "J", "", &a, &b, &bl).unwrap();
+        assert!(ok.pass, "{ok:?}");
+        // the standard error of a block mean of 3000 samples of sd 1e-4 is ~ 3e-6
+        let shifted: Vec<f64> = b.iter().map(|x| x * 1.05).collect();
+        let bad = level_check("bulk/x", "ke", "J", "", &a, &shifted, &bl).unwrap();
+        assert!(!bad.pass, "{bad:?}");
+        assert!((bad.measured + 5e-5).abs() < 1e-5, "{bad:?}");
     }
 
     #[test]
@@ -377,6 +715,8 @@ mod tests {
 
     #[test]
     fn too_short_is_an_error() {
-        assert!(bulk_checks("omega", &[0.0; 50], &[0.0; 50], 1e-4).is_err());
+        assert!(Blocking::new(300, 1e-4, 0.0, None).is_err());
+        let bl = Blocking::new(400, 1e-4, 0.0, None).unwrap();
+        assert!(bulk_checks("bulk/x", "omega", &[0.0; 399], &[0.0; 400], &bl).is_err());
     }
 }
