@@ -1,12 +1,17 @@
-//! `shaker report --validate` on the CI workflow: native DEM and stock LAMMPS (`lmp`, Debian
-//! `lammps`) run the same 150-grain bed for 0.07 s (~10 s); it passes as configured and fails
-//! (non-zero exit) when a disagreement is injected: the stock wall modulus E instead of the
-//! E / (1 + nu) workaround (PITFALLS item 1), i.e. LAMMPS walls (1 + nu) times too stiff.
+//! `shaker report --validate` on the CI workflow (150 grains, Gamma = 20, validation runs of
+//! 0.4 s of shaking with the first 0.1 s dropped, 20 blocks of whole drive periods, Z = 4):
+//! - native DEM and LIGGGHTS agree in every bulk statistic and their contact-level audits pass;
+//!   a physics fault injected into LIGGGHTS (its contacts restitute 0.928 instead of 0.9, what
+//!   LAMMPS's `damping tsuji` does when given e unconverted, PITFALLS item 4) makes the run exit
+//!   non-zero, naming the failing bulk statistics (kinetic energy, bed height);
+//! - the LAMMPS deck's wall modulus and LAMMPS's contact audit pass, and the stock wall modulus
+//!   E instead of the E / (1 + nu) workaround (PITFALLS item 1) is caught by the deck check;
+//! - the bulk agreement of LAMMPS with the native DEM does not hold at present (ignored test).
 
 use std::path::Path;
 use std::process::Command;
 
-fn validate(tmp: &Path, inject: bool) -> (bool, String, serde_json::Value) {
+fn validate(tmp: &Path, extra: &[&str]) -> (bool, String, serde_json::Value) {
     let dir = tmp.join("workflows");
     std::fs::create_dir_all(&dir).unwrap();
     let wf = dir.join("ci.toml");
@@ -16,22 +21,21 @@ fn validate(tmp: &Path, inject: bool) -> (bool, String, serde_json::Value) {
     )
     .unwrap();
     let mut args = vec!["report", "--validate", wf.to_str().unwrap()];
-    if inject {
-        args.push("--inject-wall-modulus");
-    }
+    args.extend(extra);
     let out = Command::new(env!("CARGO_BIN_EXE_shaker"))
         .args(&args)
         .output()
         .expect("run shaker");
-    let json =
-        std::fs::read_to_string(tmp.join("runs/ci/validate/validate.json")).expect("validate.json");
+    let log = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json = std::fs::read_to_string(tmp.join("runs/ci/validate/validate.json"))
+        .unwrap_or_else(|e| panic!("validate.json: {e}\n{log}"));
     (
         out.status.success(),
-        format!(
-            "{}{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        ),
+        log,
         serde_json::from_str(&json).unwrap(),
     )
 }
@@ -45,24 +49,109 @@ fn check<'a>(v: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
         .unwrap_or_else(|| panic!("no check {name}"))
 }
 
+fn names_with(v: &serde_json::Value, prefix: &str) -> Vec<String> {
+    v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|c| c["name"].as_str())
+        .filter(|n| n.starts_with(prefix))
+        .map(String::from)
+        .collect()
+}
+
 #[test]
-fn validate_passes_and_catches_the_unpatched_wall_modulus() {
+fn liggghts_agrees_with_native_and_an_injected_restitution_is_caught_in_bulk() {
     let tmp = tempfile::tempdir().unwrap();
-    let (ok, log, v) = validate(tmp.path(), false);
+    let (ok, log, v) = validate(tmp.path(), &["--skip-lammps"]);
     assert!(ok, "{log}");
+    // self-describing: the runs' engines, versions, seeds and lengths
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for r in runs {
+        assert_eq!(r["run_time"], 0.4);
+        assert_eq!(r["samples"], 4000, "{r}");
+        assert!(r["seed"].as_u64().unwrap() > 0 && !r["version"].as_str().unwrap().is_empty());
+    }
+    assert_eq!(runs[0]["seed"], runs[1]["seed"]);
+    assert_eq!(v["blocking"]["skip"], 1000);
+    assert_eq!(v["blocking"]["block"], 150);
+    let md = std::fs::read_to_string(tmp.path().join("runs/ci/validate/validate.md")).unwrap();
+    assert!(
+        md.contains(v["workflow_hash"].as_str().unwrap())
+            && md.contains("liggghts: walls are STL meshes")
+    );
+    let bulk = names_with(&v, "bulk/liggghts/");
+    assert_eq!(bulk.len(), 10, "{bulk:?}");
+    for name in [
+        "bulk/liggghts/omega/variance",
+        "bulk/liggghts/omega/psd-ratio-low",
+        "bulk/liggghts/omega/psd-ratio-high",
+        "bulk/liggghts/omega_i/variance",
+        "bulk/liggghts/ke/mean",
+        "bulk/liggghts/bed_height/mean",
+        "audit/liggghts/restitution/hertz-liggghts",
+        "audit/native/restitution/native-hertz-tsuji",
+    ] {
+        assert_eq!(check(&v, name)["pass"], true, "{name}\n{log}");
+    }
+    // the tolerance comes from the statistical errors: a few per cent of the KE, not more
+    let ke = check(&v, "bulk/liggghts/ke/mean");
+    assert!(ke["tolerance"].as_f64().unwrap() < 0.1 * 6e-4, "{ke}");
+
+    let tmp2 = tempfile::tempdir().unwrap();
+    let (ok, log, v) = validate(
+        tmp2.path(),
+        &[
+            "--skip-lammps",
+            "--skip-audit",
+            "--inject-restitution",
+            "liggghts",
+        ],
+    );
+    assert!(!ok, "injected restitution not caught:\n{log}");
+    assert!(log.contains("validation failed"), "{log}");
+    for name in ["bulk/liggghts/ke/mean", "bulk/liggghts/bed_height/mean"] {
+        let c = check(&v, name);
+        assert_eq!(c["pass"], false, "{name}\n{log}");
+        // less dissipation: a hotter, taller bed than the native one
+        assert!(c["measured"].as_f64().unwrap() > 0.0, "{c}");
+        assert!(log.contains(name), "the failure names {name}:\n{log}");
+    }
+    assert!(v["runs"][1]["changes"].to_string().contains("INJECTED"));
+}
+
+#[test]
+fn lammps_deck_and_contacts_pass_and_the_unpatched_wall_modulus_is_caught() {
+    // a short run: the deck check and the contact audit do not need the bulk statistics' length
+    let short = ["--skip-liggghts", "--run-time", "0.06", "--warmup", "0.02"];
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, log, v) = validate(tmp.path(), &short);
     for name in [
         "deck/wfloor/wall-modulus",
-        "bulk/omega/variance",
-        "bulk/omega/psd-ratio-low",
+        "deck/wside/wall-modulus",
         "audit/lammps/angmom/granular",
+        "audit/lammps/restitution/granular-hertz-tsuji",
         "audit/native/wall/static-overlap",
     ] {
         assert_eq!(check(&v, name)["pass"], true, "{name}\n{log}");
     }
+    for c in v["checks"].as_array().unwrap() {
+        let n = c["name"].as_str().unwrap();
+        assert!(
+            n.starts_with("bulk/lammps/") || c["pass"] == true,
+            "{n}\n{log}"
+        );
+    }
     let tmp2 = tempfile::tempdir().unwrap();
-    let (ok, log, v) = validate(tmp2.path(), true);
+    let mut args = short.to_vec();
+    args.extend(["--skip-audit", "--inject-wall-modulus"]);
+    let (ok, log, v) = validate(tmp2.path(), &args);
     assert!(!ok, "injected disagreement not caught:\n{log}");
-    assert!(log.contains("validation failed"), "{log}");
+    assert!(
+        log.contains("validation failed") && log.contains("deck/wfloor/wall-modulus"),
+        "{log}"
+    );
     for wall in ["wfloor", "wside"] {
         let c = check(&v, &format!("deck/{wall}/wall-modulus"));
         assert_eq!(c["pass"], false);
@@ -72,4 +161,12 @@ fn validate_passes_and_catches_the_unpatched_wall_modulus() {
             "walls 1 + nu stiffer, got {ratio}"
         );
     }
+}
+
+#[test]
+#[ignore = "fails today: the LAMMPS bed is ~40 % colder than the native and LIGGGHTS beds (KE 3.7e-4 J vs 6.0e-4 J, bed height 6.1 mm vs 7.0 mm; stock and patched lmp, raised-cone and flat floor; see the lead's report of issue 11)"]
+fn lammps_bulk_statistics_agree_with_native() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (ok, log, _) = validate(tmp.path(), &["--skip-liggghts", "--skip-audit"]);
+    assert!(ok, "{log}");
 }

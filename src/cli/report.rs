@@ -20,13 +20,17 @@ pub struct Args {
     /// With --validate: bulk statistics only, no contact-level audit.
     #[arg(long, requires = "validate")]
     pub skip_audit: bool,
-    /// With --validate: inject a disagreement (LAMMPS's damping tsuji given the restitution
-    /// without the tsuji conversion, PITFALLS item 4).
-    #[arg(long, requires = "validate")]
-    pub inject_restitution: bool,
-    /// With --validate: native against LAMMPS only.
+    /// With --validate: inject a disagreement into ENGINE (lammps or liggghts): its contacts
+    /// restitute 0.928 instead of 0.9, as LAMMPS's damping tsuji given e without the tsuji
+    /// conversion (PITFALLS item 4).
+    #[arg(long, requires = "validate", value_name = "ENGINE")]
+    pub inject_restitution: Option<String>,
+    /// With --validate: no LIGGGHTS run.
     #[arg(long, requires = "validate")]
     pub skip_liggghts: bool,
+    /// With --validate: no LAMMPS run.
+    #[arg(long, requires = "validate")]
+    pub skip_lammps: bool,
     /// With --validate: shaken duration of the validation runs [s] (default: the larger of the
     /// workflow's run.run_time and 0.4 s).
     #[arg(long, requires = "validate")]
@@ -43,9 +47,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             &ws,
             &ValidateOptions {
                 inject_wall_modulus: a.inject_wall_modulus,
-                inject_restitution: a.inject_restitution,
+                inject_restitution: match a.inject_restitution.as_deref() {
+                    None => None,
+                    Some("lammps") => Some(crate::config::EngineKind::Lammps),
+                    Some("liggghts") => Some(crate::config::EngineKind::Liggghts),
+                    Some(e) => {
+                        anyhow::bail!("--inject-restitution {e}: expected lammps or liggghts")
+                    }
+                },
                 skip_audit: a.skip_audit,
                 skip_liggghts: a.skip_liggghts,
+                skip_lammps: a.skip_lammps,
                 run_time: a.run_time,
                 warmup: a.warmup,
             },

@@ -15,8 +15,8 @@
 //! Statistics of a fluctuating series x (Omega, Omega_I, blade omega):
 //! - variance `<(x - <x>_block)^2>` within blocks;
 //! - PSD ratio in a low and a high band: the band power `P = sum S(f) df` of the block
-//!   periodograms (paper convention Eq. 3), ratio `P_a / P_b` with its error from the two
-//!   relative errors in quadrature (the confidence band is `1 +- Z` times that error);
+//!   periodograms (paper convention Eq. 3), ratio `P_a / P_b` with the confidence band
+//!   `1 +- Z sqrt(se_a^2 + se_b^2) / P_b` (the difference test below in units of `P_b`);
 //! - MSD of Theta = int x dt at the lag `T_block / 4`.
 //!
 //! Statistics of a level series: the mean of the kinetic energy (translational + rotational,
@@ -24,8 +24,8 @@
 //! frame, m), `engine::native::{kinetic_energy, bed_height}` and their deck twins
 //! (`deck::lammps::bulk_series`).
 //!
-//! Rule: a check passes when `|a - b| <= Z sqrt(se_a^2 + se_b^2)` (`Z` = [`Z_TOL`]; the ratio
-//! passes when `|P_a/P_b - 1|` is within `Z` times its error). `Z` = 4 with `K` = 20 blocks
+//! Rule: a check passes when `|a - b| <= Z sqrt(se_a^2 + se_b^2)` (`Z` = [`Z_TOL`]; for the
+//! PSD ratio this is `|P_a/P_b - 1|` within its confidence band). `Z` = 4 with `K` = 20 blocks
 //! keeps the false-alarm rate of the ~30 bulk checks of a run near 1 % (Student t, 19 degrees
 //! of freedom, two-sided 4-sigma tail 8e-4 per check).
 
@@ -173,11 +173,14 @@ pub fn bulk_checks(
     let split = (f0 * fnyq).sqrt();
     for (band, lo, hi) in [("low", f0, split), ("high", split, fnyq)] {
         let ((pa, sa), (pb, sb)) = two(&|x| band_power(x, dt, lo, hi));
+        // the band of the ratio is that of the difference P_a - P_b in units of P_b: first-order
+        // propagation of relative errors fails for the heavy-tailed band powers of Omega (one
+        // grain passing near the axis), the difference of two block means does not
         let ratio = pa / pb;
-        let se = ratio * ((sa / pa).powi(2) + (sb / pb).powi(2)).sqrt();
+        let band_half = Z_TOL * (sa * sa + sb * sb).sqrt() / pb;
         out.push(
-            Check::new(format!("{prefix}/{name}/psd-ratio-{band}"), ratio, 1.0, Z_TOL * se, "1")
-                .detail(format!("band {lo:.1}..{hi:.1} Hz; P_a = {pa:.3e} ± {sa:.1e}, P_b = {pb:.3e} ± {sb:.1e}; ratio ± {se:.2e}, band 1 ± {:.2e}", Z_TOL * se))
+            Check::new(format!("{prefix}/{name}/psd-ratio-{band}"), ratio, 1.0, band_half, "1")
+                .detail(format!("band {lo:.1}..{hi:.1} Hz; P_a = {pa:.3e} ± {sa:.1e}, P_b = {pb:.3e} ± {sb:.1e}; confidence band of the ratio 1 ± {band_half:.2e}"))
                 .meaning("the engines' spectra of the collective rotation differ beyond their confidence band"),
         );
     }
@@ -281,14 +284,17 @@ pub struct ValidateOptions {
     /// Inject a disagreement: give the stock LAMMPS walls the grains' modulus E instead of the
     /// E / (1 + nu) workaround (PITFALLS item 1), so its walls are (1 + nu) times too stiff.
     pub inject_wall_modulus: bool,
-    /// Inject a disagreement: give LAMMPS's `damping tsuji` the configured restitution e itself,
-    /// without the conversion `deck::restitution::tsuji_input` (PITFALLS item 4), so that its
-    /// contacts restitute `hertz_restitution(tsuji_alpha(e))` (0.928 for e = 0.9).
-    pub inject_restitution: bool,
+    /// Inject a disagreement into this external engine: its contacts restitute
+    /// `hertz_restitution(tsuji_alpha(e))` (0.928 for e = 0.9) instead of e, what LAMMPS's
+    /// `damping tsuji` does when given e without the conversion `deck::restitution::tsuji_input`
+    /// (PITFALLS item 4); done by giving the engine's deck that restitution.
+    pub inject_restitution: Option<crate::config::EngineKind>,
     /// Skip the contact-level audit (bulk statistics only).
     pub skip_audit: bool,
-    /// Skip LIGGGHTS (native against LAMMPS only).
+    /// Skip LIGGGHTS.
     pub skip_liggghts: bool,
+    /// Skip LAMMPS (and the check of its deck).
+    pub skip_lammps: bool,
     /// Shaken duration of the validation runs [s]; `None`: max(`run.run_time`, [`RUN_TIME`]).
     pub run_time: Option<f64>,
     /// Part of the shaken run dropped before the statistics [s]; `None`: [`WARMUP`].
@@ -402,10 +408,11 @@ pub fn validate(
     if opts.inject_wall_modulus {
         lmp.deck.patched_walls = true;
     }
-    let mut engines: Vec<(EngineKind, Box<dyn Engine>)> = vec![
-        (EngineKind::Native, Box::new(crate::engine::native::Native)),
-        (EngineKind::Lammps, Box::new(lmp.clone())),
-    ];
+    let mut engines: Vec<(EngineKind, Box<dyn Engine + Send + Sync>)> =
+        vec![(EngineKind::Native, Box::new(crate::engine::native::Native))];
+    if !opts.skip_lammps {
+        engines.push((EngineKind::Lammps, Box::new(lmp.clone())));
+    }
     if !opts.skip_liggghts {
         engines.push((
             EngineKind::Liggghts,
@@ -414,7 +421,12 @@ pub fn validate(
             )),
         ));
     }
-    let mut runs = Vec::new();
+    anyhow::ensure!(
+        engines.len() > 1,
+        "validate: no engine to compare with the native one (--skip-lammps and --skip-liggghts)"
+    );
+    // the points each engine runs: the validation length, and an injected fault
+    let mut jobs = Vec::new();
     for (kind, eng) in &engines {
         let mut q = p.clone();
         q.config.run.engine = *kind;
@@ -426,17 +438,17 @@ pub fn validate(
         if *kind == EngineKind::Lammps && opts.inject_wall_modulus {
             changes.push("INJECTED: stock walls given E instead of E/(1+nu)".into());
         }
-        if *kind == EngineKind::Lammps && opts.inject_restitution {
+        if opts.inject_restitution == Some(*kind) {
             let g = &mut q.config.system.grains;
             anyhow::ensure!(
-                g.damping == Damping::Tsuji,
-                "--inject-restitution needs system.grains.damping = \"tsuji\""
+                g.damping == Damping::Tsuji && *kind != EngineKind::Native,
+                "--inject-restitution: needs system.grains.damping = \"tsuji\" and an external engine"
             );
             let raw = crate::deck::restitution::hertz_restitution(
                 crate::deck::restitution::tsuji_alpha(g.restitution),
             );
             changes.push(format!(
-                "INJECTED: damping tsuji given e = {} unconverted (contacts restitute {raw:.4})",
+                "INJECTED: contacts restitute {raw:.4} instead of e = {} (LAMMPS's damping tsuji given e unconverted)",
                 g.restitution
             ));
             g.restitution = raw;
@@ -445,9 +457,33 @@ pub fn validate(
         if dir.exists() {
             std::fs::remove_dir_all(&dir).with_context(|| dir.display().to_string())?;
         }
-        let r = eng
-            .run(&ws.workflow, &q, &dir, &ropts)
-            .with_context(|| format!("validate: running {} on point {}", eng.name(), p.id))?;
+        jobs.push((eng, q, dir, changes));
+    }
+    // the engines run side by side (each is serial), the reports keep their order
+    let results: Vec<anyhow::Result<crate::engine::RunOutput>> = std::thread::scope(|sc| {
+        let handles: Vec<_> = jobs
+            .iter()
+            .map(|(eng, q, dir, _)| {
+                let wf = &ws.workflow;
+                let ropts = &ropts;
+                sc.spawn(move || {
+                    eng.run(wf, q, dir, ropts).with_context(|| {
+                        format!("validate: running {} on point {}", eng.name(), q.id)
+                    })
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("validate: an engine thread panicked")))
+            })
+            .collect()
+    });
+    let mut runs = Vec::new();
+    for ((_, q, _, changes), r) in jobs.into_iter().zip(results) {
+        let r = r?;
         let om = crate::store::read_series(&r.series_file, "omega")
             .with_context(|| format!("{}: /series/omega", r.series_file.display()))?;
         runs.push(RunInfo {
@@ -468,23 +504,25 @@ pub fn validate(
     let patched_binary = lmp.lmp == "patched";
     let mut checks = Vec::new();
     let mut info = Vec::new();
-    let deck_path = out.join("lammps").join("in.model");
-    let deck = std::fs::read_to_string(&deck_path)
-        .with_context(|| format!("{}: read", deck_path.display()))?;
-    let g = &p.config.system.grains;
-    let wall = deck_wall_checks(
-        &deck,
-        &deck_path.display().to_string(),
-        g.young_modulus,
-        g.poisson_ratio,
-        patched_binary,
-    );
-    anyhow::ensure!(
-        !wall.is_empty(),
-        "{}: no wall/gran hertz/material line",
-        deck_path.display()
-    );
-    checks.extend(wall);
+    if !opts.skip_lammps {
+        let deck_path = out.join("lammps").join("in.model");
+        let deck = std::fs::read_to_string(&deck_path)
+            .with_context(|| format!("{}: read", deck_path.display()))?;
+        let g = &p.config.system.grains;
+        let wall = deck_wall_checks(
+            &deck,
+            &deck_path.display().to_string(),
+            g.young_modulus,
+            g.poisson_ratio,
+            patched_binary,
+        );
+        anyhow::ensure!(
+            !wall.is_empty(),
+            "{}: no wall/gran hertz/material line",
+            deck_path.display()
+        );
+        checks.extend(wall);
+    }
     let native = &runs[0];
     let blocking = Blocking::new(
         native.samples,
@@ -496,37 +534,50 @@ pub fn validate(
     for r in &runs[1..] {
         let prefix = format!("bulk/{}", r.engine);
         for name in &p.config.analysis.series {
-            let (Ok(a), Ok(b)) = (read(native, name), read(r, name)) else {
+            let (Ok(nat), Ok(ext)) = (read(native, name), read(r, name)) else {
                 continue;
             };
             anyhow::ensure!(
-                (a.meta.dt - b.meta.dt).abs() <= 1e-9 * a.meta.dt,
+                (nat.meta.dt - ext.meta.dt).abs() <= 1e-9 * nat.meta.dt,
                 "series {name}: sampling steps differ ({} vs {})",
-                a.meta.dt,
-                b.meta.dt
+                nat.meta.dt,
+                ext.meta.dt
             );
-            checks.extend(bulk_checks(&prefix, name, &a.values, &b.values, &blocking)?);
+            // a = the external engine, b = the native reference
+            checks.extend(bulk_checks(
+                &prefix,
+                name,
+                &ext.values,
+                &nat.values,
+                &blocking,
+            )?);
         }
         for (name, unit, what) in LEVEL_SERIES {
-            let a = read(native, name)
+            let nat = read(native, name)
                 .with_context(|| format!("{}: /series/{name}", native.series_file.display()))?;
-            let b = read(r, name)
+            let ext = read(r, name)
                 .with_context(|| format!("{}: /series/{name}", r.series_file.display()))?;
             checks.push(level_check(
-                &prefix, name, unit, what, &a.values, &b.values, &blocking,
+                &prefix,
+                name,
+                unit,
+                what,
+                &ext.values,
+                &nat.values,
+                &blocking,
             )?);
         }
     }
     if !opts.skip_audit {
         use crate::audit::Target;
         let work = crate::audit::Workdir::new(Some(&out.join("audit")))?;
-        let mut targets = vec![
-            ("native", Target::Native),
-            (
+        let mut targets = vec![("native", Target::Native)];
+        if !opts.skip_lammps {
+            targets.push((
                 "lammps",
                 Target::Lammps(crate::engine::patched::resolve_lammps_binary(&lmp.lmp)?),
-            ),
-        ];
+            ));
+        }
         if !opts.skip_liggghts {
             let lig = crate::engine::liggghts::Liggghts::new(&ws.workflow.workflow.engines);
             targets.push(("liggghts", Target::Liggghts(lig.bin.into())));
@@ -613,7 +664,7 @@ fn markdown(v: &Validation) -> String {
     let b = &v.blocking;
     let _ = writeln!(
         s,
-        "\n## Rule\n\nBulk statistics (each external engine a against native b): the first {} samples ({:.3} s of shaking) dropped, then {BLOCKS} blocks of {} samples ({:.4} s, whole drive periods), {:.3} s in all; value = mean of the block estimates, se = block spread / sqrt({BLOCKS}); pass when |a - b| <= {Z_TOL} sqrt(se_a^2 + se_b^2) (PSD ratios: |ratio - 1| <= {Z_TOL} se). Audit checks as in `shaker engine audit`; deck checks 1e-9 relative.\n",
+        "\n## Rule\n\nBulk statistics (a = the external engine, b = native; measured = a - b, PSD ratio = P_a / P_b): the first {} samples ({:.3} s of shaking) dropped, then {BLOCKS} blocks of {} samples ({:.4} s, whole drive periods), {:.3} s in all; value = mean of the block estimates, se = block spread / sqrt({BLOCKS}); pass when |a - b| <= {Z_TOL} sqrt(se_a^2 + se_b^2) (PSD ratios: |P_a/P_b - 1| <= {Z_TOL} sqrt(se_a^2 + se_b^2) / P_b). Audit checks as in `shaker engine audit`; deck checks 1e-9 relative.\n",
         b.skip,
         b.skip as f64 * b.dt,
         b.block,
