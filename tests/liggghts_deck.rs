@@ -47,7 +47,9 @@ fn deck_is_deterministic_and_names_every_file() {
     let data = &a.files[1].1;
     assert!(data.contains("\n150 atoms\n3 atom types\n"));
     // the on-the-fly series has the six columns the engine reads
-    assert!(a.files[0].1.contains("\"${step} ${Om} ${OmI} ${zw} ${KE} ${hbed}\""));
+    assert!(a.files[0]
+        .1
+        .contains("\"${step} ${Om} ${OmI} ${zw} ${KE} ${hbed}\""));
 }
 
 #[test]

@@ -314,6 +314,9 @@ pub struct RunInfo {
     pub run_time: f64,
     pub samples: usize,
     pub sample_dt: f64,
+    /// Time of the first sample [s] (the native engine samples t_s itself, LAMMPS and LIGGGHTS
+    /// start one interval later: a shift of one sample, immaterial to stationary statistics).
+    pub t0: f64,
     pub series_file: std::path::PathBuf,
     /// How this run's configuration differs from the workflow point's (the validation length,
     /// an injected fault).
@@ -497,6 +500,7 @@ pub fn validate(
             run_time,
             samples: om.values.len(),
             sample_dt: om.meta.dt,
+            t0: om.meta.t0,
             series_file: r.series_file,
             changes,
         });
@@ -643,11 +647,11 @@ fn markdown(v: &Validation) -> String {
             format!(" ({})", v.failures().join(", "))
         }
     );
-    s.push_str("## Runs\n\n| engine | version | seed | config hash | N | dt [s] | settle [s] | shaken [s] | samples | sample dt [s] | changes |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("## Runs\n\n| engine | version | seed | config hash | N | dt [s] | settle [s] | shaken [s] | samples | sample dt [s] | t0 [s] | changes |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &v.runs {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {:e} | {} | {} | {} | {:e} | {} |",
+            "| {} | {} | {} | {} | {} | {:e} | {} | {} | {} | {:e} | {} | {} |",
             r.engine,
             r.version,
             r.seed,
@@ -658,6 +662,7 @@ fn markdown(v: &Validation) -> String {
             r.run_time,
             r.samples,
             r.sample_dt,
+            r.t0,
             r.changes.join("; ")
         );
     }
