@@ -143,15 +143,23 @@ fn liggghts_ke_and_height_equal_the_dump() {
 
 #[test]
 fn native_ke_and_height_equal_the_dump_and_the_final_state() {
-    use shaker::engine::native::{run_point, write_output, DUMP_FILE};
+    use shaker::engine::native::{provenance, run_point, DUMP_FILE};
     let tmp = tempfile::tempdir().unwrap();
     let (w, p) = workflow(tmp.path());
     let dir = tmp.path().join("native");
-    let (samples, sim) = run_point(&p, &dir, &Default::default(), "t").unwrap();
-    let out = write_output(&w, &p, &dir, &samples, "test").unwrap();
-    let ke = read_series(&out.series_file, "ke").unwrap();
-    let h = read_series(&out.series_file, "bed_height").unwrap();
-    assert_eq!(ke.values, samples.ke);
+    let report = run_point(
+        &p,
+        &dir,
+        &Default::default(),
+        "t",
+        &provenance(&w, &p, "test"),
+    )
+    .unwrap();
+    let series_file = report.series_file.expect("finished run");
+    let sim = report.sim;
+    let ke = read_series(&series_file, "ke").unwrap();
+    let h = read_series(&series_file, "bed_height").unwrap();
+    assert_eq!(ke.values.len(), report.samples);
     let snaps = dump::read_file(&dir.join(DUMP_FILE), None)
         .into_result()
         .unwrap();
@@ -181,13 +189,8 @@ fn native_ke_and_height_equal_the_dump_and_the_final_state() {
                 + 0.2 * m * r * r * (o[0] * o[0] + o[1] * o[1] + o[2] * o[2])
         })
         .sum();
-    close(*samples.ke.last().unwrap(), full, 1e-12, "native final KE");
+    close(*ke.values.last().unwrap(), full, 1e-12, "native final KE");
     let zm = st.x.iter().map(|x| x[2]).sum::<f64>() / st.len() as f64 - FLOOR_TOP;
-    close(
-        *samples.bed_height.last().unwrap(),
-        zm,
-        1e-12,
-        "native final height",
-    );
+    close(*h.values.last().unwrap(), zm, 1e-12, "native final height");
     assert!((mass(DIAMETER / 2.0) - st.mass[0]).abs() < 1e-12 * st.mass[0]);
 }
