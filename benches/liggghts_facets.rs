@@ -52,6 +52,7 @@ fn main() {
         e.deck = Options {
             segments: n,
             text_dump: false,
+            initial_state: None,
         };
         let run_dir = dir.path().join(format!("n{n}"));
         e.run(&w, &point, &run_dir, &RunOptions::default())

@@ -6,7 +6,8 @@
 //!   non-zero, naming the failing bulk statistics (kinetic energy, bed height);
 //! - the LAMMPS deck's wall modulus and LAMMPS's contact audit pass, and the stock wall modulus
 //!   E instead of the E / (1 + nu) workaround (PITFALLS item 1) is caught by the deck check;
-//! - the bulk agreement of LAMMPS with the native DEM does not hold at present (ignored test).
+//! - LAMMPS and the native DEM, started from the same state (the native insertion), agree in
+//!   every bulk statistic.
 
 use std::path::Path;
 use std::process::Command;
@@ -164,9 +165,23 @@ fn lammps_deck_and_contacts_pass_and_the_unpatched_wall_modulus_is_caught() {
 }
 
 #[test]
-#[ignore = "fails today: the LAMMPS bed is ~40 % colder than the native and LIGGGHTS beds (KE 3.7e-4 J vs 6.0e-4 J, bed height 6.1 mm vs 7.0 mm; stock and patched lmp, raised-cone and flat floor; see the lead's report of issue 11)"]
 fn lammps_bulk_statistics_agree_with_native() {
+    // every engine starts from the native engine's insertion; the LAMMPS deck continues its
+    // settling run into the shaking run without a second setup (which left the bed 40 % colder)
     let tmp = tempfile::tempdir().unwrap();
-    let (ok, log, _) = validate(tmp.path(), &["--skip-liggghts", "--skip-audit"]);
+    let (ok, log, v) = validate(tmp.path(), &["--skip-liggghts", "--skip-audit"]);
     assert!(ok, "{log}");
+    assert_eq!(names_with(&v, "bulk/lammps/").len(), 10, "{log}");
+    let init = v["initial_state"].as_str().unwrap();
+    assert!(init.contains("native engine's insertion"), "{init}");
+    let data = tmp.path().join("runs/ci/validate/initial_state.data");
+    let deck = tmp.path().join("runs/ci/validate/lammps/initial.data");
+    assert_eq!(
+        std::fs::read(&data).unwrap(),
+        std::fs::read(&deck).unwrap(),
+        "LAMMPS reads the very state the native engine starts from"
+    );
+    // the tolerance of the kinetic energy is a few per cent of it
+    let ke = check(&v, "bulk/lammps/ke/mean");
+    assert!(ke["tolerance"].as_f64().unwrap() < 0.1 * 6e-4, "{ke}");
 }

@@ -52,7 +52,16 @@ pub struct Options {
     /// (`shaker engine build --patched`): its walls already use E / (2 (1 - nu^2)), so E itself
     /// is passed instead of the stock build's workaround E / (1 + nu) (PITFALLS item 1).
     pub patched_walls: bool,
+    /// Start from this state instead of inserting grains: an `atom_style sphere` data file
+    /// (type-1 grains, 2 atom types, the box of [`plan`]; `engine::bed::write_lammps_data`).
+    /// The deck carries a verbatim copy as [`INITIAL_DATA`] and `read_data`s it in place of
+    /// the lattice, `create_atoms ... subset` and `velocity create` lines; settling, the
+    /// container-frame kick, shaking and the outputs are unchanged.
+    pub initial_state: Option<std::path::PathBuf>,
 }
+
+/// Name of the deck's copy of [`Options::initial_state`].
+pub const INITIAL_DATA: &str = "initial.data";
 
 /// The blade as the deck builds it: a single row of fused spheres in the x-z plane.
 #[derive(Debug, Clone, PartialEq)]
@@ -332,7 +341,27 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     let mut s = String::new();
     header(&mut s, point, "LAMMPS fresh start (segment 0)");
     settings(&mut s, 0);
-    let _ = writeln!(
+    let initial = opts
+        .initial_state
+        .as_ref()
+        .map(|path| {
+            std::fs::read_to_string(path).map_err(|e| {
+                anyhow::anyhow!("{}: cannot read the initial state: {e}", path.display())
+            })
+        })
+        .transpose()?;
+    if let Some(path) = &opts.initial_state {
+        let _ = writeln!(
+            s,
+            "# grains: the given initial state ({}), copied verbatim as {INITIAL_DATA}",
+            path.display()
+        );
+        let _ = writeln!(
+            s,
+            "read_data   {INITIAL_DATA}    # box, 2 atom types, type 1 grains with velocities"
+        );
+    } else {
+        let _ = writeln!(
         s,
         "region      box block {} {} {} {} {} {} units box    # regions in box units, not lattice units (PITFALLS)",
         num(p.box_lo[0]),
@@ -342,7 +371,8 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
         num(p.box_lo[2]),
         num(p.box_hi[2])
     );
-    s.push_str("create_box  2 box    # type 1 grains, type 2 blade spheres\n");
+        s.push_str("create_box  2 box    # type 1 grains, type 2 blade spheres\n");
+    }
     if let Some(b) = &p.blade {
         let _ = writeln!(s, "# blade: {} fused spheres in the x-z plane, symmetric about the axis (centre of mass on it)", b.centres.len());
         for (x, z) in &b.centres {
@@ -360,24 +390,25 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
             num(b.density)
         );
     }
-    let _ = writeln!(s, "# grains: a random subset of the sites of a simple cubic lattice (spacing 1.05 d) above the floor,");
-    let _ = writeln!(
-        s,
-        "# no overlap; sites at (i + 1/2) a in x and y, so none is on the axis"
-    );
-    let _ = writeln!(s, "lattice     sc {} origin 0.5 0.5 0.0", num(p.lattice));
-    let ins0 = if p.blade.is_some() { "ins0" } else { "ins" };
-    let _ = writeln!(
-        s,
-        "region      {ins0} cylinder z 0e0 0e0 {} {} {} units box",
-        num(p.ins_radius),
-        num(p.ins_z[0]),
-        num(p.ins_z[1])
-    );
-    if let Some(b) = &p.blade {
-        let bl = &cfg.system.blade;
-        let m = 0.6 * g.diameter;
+    if initial.is_none() {
+        let _ = writeln!(s, "# grains: a random subset of the sites of a simple cubic lattice (spacing 1.05 d) above the floor,");
         let _ = writeln!(
+            s,
+            "# no overlap; sites at (i + 1/2) a in x and y, so none is on the axis"
+        );
+        let _ = writeln!(s, "lattice     sc {} origin 0.5 0.5 0.0", num(p.lattice));
+        let ins0 = if p.blade.is_some() { "ins0" } else { "ins" };
+        let _ = writeln!(
+            s,
+            "region      {ins0} cylinder z 0e0 0e0 {} {} {} units box",
+            num(p.ins_radius),
+            num(p.ins_z[0]),
+            num(p.ins_z[1])
+        );
+        if let Some(b) = &p.blade {
+            let bl = &cfg.system.blade;
+            let m = 0.6 * g.diameter;
+            let _ = writeln!(
             s,
             "region      slot block {} {} {} {} {} {} side out units box    # keep the blade free",
             num(-0.5 * bl.length - m),
@@ -387,34 +418,37 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
             num(b.z_bottom - m),
             num(b.z_top + m)
         );
-        s.push_str("region      ins intersect 2 ins0 slot\n");
-    }
-    let _ = writeln!(
-        s,
-        "create_atoms 1 region ins subset {} {}",
-        cfg.run.n_grains, p.seed
-    );
-    let _ = writeln!(s, "set         type 1 diameter {}", num(g.diameter));
-    let _ = writeln!(s, "set         type 1 density {}", num(g.density));
-    // small random velocities (rms 5 cm/s) break the lattice's symmetry; `loop geom` makes them
-    // independent of the MPI split, `mom yes rot yes` removes total momentum and angular momentum
-    let v_rms: f64 = 0.05;
-    let temp = crate::config::grain_mass(g) * v_rms * v_rms / (3.0 * BOLTZ_SI);
-    if cfg.run.n_grains >= 3 {
-        let _ = writeln!(s, "group       grains type 1");
+            s.push_str("region      ins intersect 2 ins0 slot\n");
+        }
         let _ = writeln!(
+            s,
+            "create_atoms 1 region ins subset {} {}",
+            cfg.run.n_grains, p.seed
+        );
+        let _ = writeln!(s, "set         type 1 diameter {}", num(g.diameter));
+        let _ = writeln!(s, "set         type 1 density {}", num(g.density));
+        // small random velocities (rms 5 cm/s) break the lattice's symmetry; `loop geom` makes them
+        // independent of the MPI split, `mom yes rot yes` removes total momentum and angular momentum
+        let v_rms: f64 = 0.05;
+        let temp = crate::config::grain_mass(g) * v_rms * v_rms / (3.0 * BOLTZ_SI);
+        if cfg.run.n_grains >= 3 {
+            let _ = writeln!(s, "group       grains type 1");
+            let _ = writeln!(
             s,
             "velocity    grains create {} {} dist uniform loop geom mom yes rot yes    # rms speed {} m/s",
             num(temp),
             p.seed,
             num(v_rms)
         );
+        }
     }
     let _ = writeln!(s, "include     {MODEL}");
     runs(&mut s, &p, 0);
-    Ok(Deck {
-        files: vec![(MAIN.into(), s), (MODEL.into(), model(point, &p, opts))],
-    })
+    let mut files = vec![(MAIN.into(), s), (MODEL.into(), model(point, &p, opts))];
+    if let Some(text) = initial {
+        files.push((INITIAL_DATA.into(), text));
+    }
+    Ok(Deck { files })
 }
 
 /// The resume deck (`in.resume`): continue from `restart.<step>` as output segment `seg`.
@@ -463,7 +497,20 @@ fn runs(s: &mut String, p: &Plan, from_step: u64) {
             num(-p.amplitude * p.omega)
         );
     }
-    let _ = writeln!(s, "run         {} upto    # shaking", p.total_steps);
+    if from_step < p.settle_steps {
+        // PITFALLS (found here): the setup of a second `run` in the same input leaves the bed
+        // of this deck about 40 % colder for the rest of the run (KE 3.6e-4 J vs 5.9e-4 J, bed
+        // height 6.0 vs 7.0 mm on workflows/ci.toml, with or without the kick; one `run` or
+        // `pre no` give 5.9e-4 J and 7.0 mm, as the native engine), so the shaking continues
+        // the settling run without a new setup (the kick changes velocities only)
+        let _ = writeln!(
+            s,
+            "run         {} upto pre no    # shaking (continues the settling run: no setup)",
+            p.total_steps
+        );
+    } else {
+        let _ = writeln!(s, "run         {} upto    # shaking", p.total_steps);
+    }
 }
 
 /// On-the-fly kinetic energy and bed height of the grains (needs `v_t`, `v_zw`), the same

@@ -83,6 +83,12 @@ pub struct Options {
     pub segments: u32,
     /// Also write a text dump (`%.10g`).
     pub text_dump: bool,
+    /// Start from this state instead of the deck's own lattice insertion ([`grains`]): an
+    /// `atom_style sphere` data file (`engine::bed::write_lammps_data`); its type-1 grains
+    /// (positions, velocities, angular velocities) become the grains of [`DATA`], whose
+    /// `atom_style granular` columns are the same (id type diameter density x y z;
+    /// id vx vy vz wx wy wz), diameter and density from the configuration.
+    pub initial_state: Option<std::path::PathBuf>,
 }
 
 impl Default for Options {
@@ -90,6 +96,7 @@ impl Default for Options {
         Self {
             segments: stl::DEFAULT_SEGMENTS,
             text_dump: false,
+            initial_state: None,
         }
     }
 }
@@ -179,9 +186,32 @@ pub fn grains(point: &Point, p: &Plan) -> Vec<([f64; 3], [f64; 3])> {
     sites.into_iter().zip(v).collect()
 }
 
-fn data_file(point: &Point, p: &Plan) -> Result<String> {
+/// Grains (position, velocity, angular velocity) of the data file: the given initial state,
+/// or the deck's own insertion ([`grains`], at rest).
+fn data_grains(point: &Point, p: &Plan, opts: &Options) -> Result<Vec<[[f64; 3]; 3]>> {
+    let Some(path) = &opts.initial_state else {
+        return Ok(grains(point, p)
+            .into_iter()
+            .map(|(x, v)| [x, v, [0.0; 3]])
+            .collect());
+    };
+    let st = crate::engine::bed::read_lammps_data(path)?;
+    if st.len() as u64 != point.config.run.n_grains {
+        bail!(
+            "{}: {} grains, run.n_grains is {}",
+            path.display(),
+            st.len(),
+            point.config.run.n_grains
+        );
+    }
+    Ok((0..st.len())
+        .map(|i| [st.x[i], st.v[i], st.omega[i]])
+        .collect())
+}
+
+fn data_file(point: &Point, p: &Plan, opts: &Options) -> Result<String> {
     let g = &point.config.system.grains;
-    let atoms = grains(point, p);
+    let atoms = data_grains(point, p, opts)?;
     let blade: Vec<(f64, f64)> = p
         .blade
         .as_ref()
@@ -205,7 +235,7 @@ fn data_file(point: &Point, p: &Plan) -> Result<String> {
         let _ = writeln!(s, "{} {} {ax}lo {ax}hi", num(p.box_lo[k]), num(p.box_hi[k]));
     }
     s.push_str("\nAtoms\n\n");
-    for (i, (x, _)) in atoms.iter().enumerate() {
+    for (i, [x, _, _]) in atoms.iter().enumerate() {
         let _ = writeln!(
             s,
             "{} 1 {} {} {} {} {}",
@@ -234,14 +264,17 @@ fn data_file(point: &Point, p: &Plan) -> Result<String> {
         );
     }
     s.push_str("\nVelocities\n\n");
-    for (i, (_, v)) in atoms.iter().enumerate() {
+    for (i, [_, v, w]) in atoms.iter().enumerate() {
         let _ = writeln!(
             s,
-            "{} {} {} {} 0e0 0e0 0e0",
+            "{} {} {} {} {} {} {}",
             i + 1,
             num(v[0]),
             num(v[1]),
-            num(v[2])
+            num(v[2]),
+            num(w[0]),
+            num(w[1]),
+            num(w[2])
         );
     }
     for k in 0..blade.len() {
@@ -488,7 +521,7 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     );
     let mut files = vec![
         (MAIN.to_string(), s),
-        (DATA.to_string(), data_file(point, &p)?),
+        (DATA.to_string(), data_file(point, &p, opts)?),
     ];
     for (name, m) in &meshes {
         files.push((format!("{name}.stl"), m.to_stl(name)));

@@ -51,6 +51,7 @@ pub fn for_point(
             &liggghts::Options {
                 text_dump: opts.text_dump,
                 segments: opts.segments,
+                initial_state: None,
             },
         )?),
         EngineKind::Lammps => Some(lammps::render(
@@ -58,6 +59,7 @@ pub fn for_point(
             &lammps::Options {
                 text_dump: opts.text_dump,
                 patched_walls: opts.patched || engines.lammps == "patched",
+                initial_state: None,
             },
         )?),
     })

@@ -23,7 +23,8 @@
 //! - walls and blade: rigid, same material, E* = E/(1 - nu^2), 8G* = 4E/((2-nu)(1+nu)),
 //!   torque lever R - delta/2 (LIGGGHTS; LAMMPS walls use R);
 //! - shaking starts at t_s = settle_time with phase 0: g_eff = -g + A w^2 sin(w (t - t_s))
-//!   (container frame) or z_w = A sin(w (t - t_s)) (lab frame; blade axle moves with the walls);
+//!   (container frame; the grains get the velocity -A w at t_s, [`container_kick`], as in the
+//!   decks) or z_w = A sin(w (t - t_s)) (lab frame; blade axle moves with the walls);
 //! - Verlet skin 0.1 d; guard rails: overlap > 10 % of d, NaN, a grain centre more than d
 //!   outside the container.
 
@@ -444,6 +445,10 @@ pub fn run_point_limited(
     // sample (and dump) the state the loop is at before it advances
     loop {
         let step = sim.step;
+        // a checkpoint written at t_s holds the kicked state
+        if step == sched.settle_steps && skip_dump_at != Some(step) {
+            container_kick(&mut sim);
+        }
         if on_step(step, Some(sched.sample_every))
             && (out.len() + sampler.buffered()) as u64
                 == (step - sched.settle_steps) / sched.sample_every
@@ -518,6 +523,22 @@ pub fn run_point_limited(
         max_buffered: sampler.max_buffered,
         sim,
     })
+}
+
+/// The container-frame kick at the start of shaking t_s (physics.md section 1; the decks'
+/// `velocity grains set NULL NULL -A w sum yes`): the lab wall starts at speed +A w, so every
+/// grain's container-frame velocity changes by `dv_z = -A w` and `v_lab = v + A w cos(w (t -
+/// t_s))` is continuous at t_s. The next step starts from the stored forces (as the deck's
+/// shaking run, `pre no`). Nothing in the lab frame.
+pub fn container_kick(sim: &mut Simulation) {
+    let d = &sim.params.drive;
+    if d.frame != Frame::Container {
+        return;
+    }
+    let dv = -d.amplitude * d.omega;
+    for v in &mut sim.state.v {
+        v[2] += dv;
+    }
 }
 
 /// Checkpoint tag of a point: its configuration hash (a checkpoint of another configuration is

@@ -278,6 +278,9 @@ fn informational(name: &str, patched_binary: bool) -> bool {
             || n == "wall/torque-lever-arm")
 }
 
+/// File name (under `<workspace>/validate/`) of the initial state all engines start from.
+pub const INITIAL_STATE: &str = "initial_state.data";
+
 /// Options of [`validate`].
 #[derive(Debug, Clone, Default)]
 pub struct ValidateOptions {
@@ -330,6 +333,8 @@ pub struct Validation {
     pub workflow_hash: String,
     pub point: String,
     pub gamma: f64,
+    /// The one state every engine started from, in words.
+    pub initial_state: String,
     pub engines: Vec<String>,
     pub runs: Vec<RunInfo>,
     pub blocking: Blocking,
@@ -359,7 +364,7 @@ impl Validation {
 
 /// What the validation cannot compare between the native DEM and `engine`.
 fn not_comparable(engine: &str, p: &crate::config::Point) -> Vec<String> {
-    let common = format!("{engine}: trajectories (each engine draws its own insertion from the seed and the dynamics is chaotic): only statistics are compared");
+    let common = format!("{engine}: trajectories (the engines start from the same state, but the dynamics is chaotic and round-off differs): only statistics are compared");
     match engine {
         "lammps" => vec![
             common,
@@ -407,7 +412,31 @@ pub fn validate(
         progress: true,
         resume: false,
     };
+    // one initial state for every engine: the native engine's insertion of the point
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let initial_path = out.join(INITIAL_STATE);
+    let initial = {
+        let params = crate::engine::native::dem_params(p)?;
+        let st = crate::engine::native::initial_state(p, &params)?;
+        let plan = crate::deck::lammps::plan(p)?;
+        crate::engine::bed::write_lammps_data(
+            &initial_path,
+            &st,
+            p.config.system.grains.density,
+            plan.box_lo,
+            plan.box_hi,
+        )?;
+        format!(
+            "every engine started from the native engine's insertion of point {} (engine::native::initial_state, seed {}: {} grains, net momentum and angular momentum zero), written as {} and read by LAMMPS (read_data) and LIGGGHTS (its grains.data); then settle {} s, the container-frame kick -A w at t_s, shake",
+            p.id,
+            p.seed,
+            st.len(),
+            initial_path.display(),
+            p.config.run.settle_time
+        )
+    };
     let mut lmp = crate::engine::lammps::Lammps::new(&ws.workflow.workflow.engines);
+    lmp.deck.initial_state = Some(initial_path.clone());
     if opts.inject_wall_modulus {
         lmp.deck.patched_walls = true;
     }
@@ -419,9 +448,11 @@ pub fn validate(
     if !opts.skip_liggghts {
         engines.push((
             EngineKind::Liggghts,
-            Box::new(crate::engine::liggghts::Liggghts::new(
-                &ws.workflow.workflow.engines,
-            )),
+            Box::new({
+                let mut lig = crate::engine::liggghts::Liggghts::new(&ws.workflow.workflow.engines);
+                lig.deck.initial_state = Some(initial_path.clone());
+                lig
+            }),
         ));
     }
     anyhow::ensure!(
@@ -611,6 +642,7 @@ pub fn validate(
         workflow_hash: ws.workflow.hash(),
         point: p.id.clone(),
         gamma: p.gamma,
+        initial_state: initial,
         engines: runs
             .iter()
             .map(|r| format!("{} {}", r.engine, r.version))
@@ -647,6 +679,7 @@ fn markdown(v: &Validation) -> String {
             format!(" ({})", v.failures().join(", "))
         }
     );
+    let _ = writeln!(s, "Initial state: {}.\n", v.initial_state);
     s.push_str("## Runs\n\n| engine | version | seed | config hash | N | dt [s] | settle [s] | shaken [s] | samples | sample dt [s] | t0 [s] | changes |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &v.runs {
         let _ = writeln!(
