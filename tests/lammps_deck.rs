@@ -258,3 +258,62 @@ fn floors_of_every_orientation_hold_the_grains() {
         );
     }
 }
+
+#[test]
+fn a_given_initial_state_replaces_the_insertion_and_travels_verbatim() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (_, points) = lammps_util::workflow(
+        tmp.path(),
+        &format!(
+            "{}settle_time = 0.01\nrun_time = 0.01\noutput_interval = 1e-4\n",
+            lammps_util::BASE
+        ),
+    );
+    let p = &points[0];
+    let params = shaker::engine::native::dem_params(p).unwrap();
+    let st = shaker::engine::native::initial_state(p, &params).unwrap();
+    let plan = lammps::plan(p).unwrap();
+    let data = tmp.path().join("bed.data");
+    let g = &p.config.system.grains;
+    shaker::engine::bed::write_lammps_data(&data, &st, g.density, plan.box_lo, plan.box_hi)
+        .unwrap();
+    let own = lammps::render(p, &Default::default()).unwrap();
+    let opts = lammps::Options {
+        initial_state: Some(data.clone()),
+        ..Default::default()
+    };
+    let d = lammps::render(p, &opts).unwrap();
+    let main = &d.files[0].1;
+    assert!(main.contains(&format!("read_data   {}", lammps::INITIAL_DATA)));
+    for gone in [
+        "create_atoms 1 ",
+        "velocity    grains create",
+        "lattice     sc",
+    ] {
+        assert!(
+            own.files[0].1.contains(gone) && !main.contains(gone),
+            "{gone}\n{main}"
+        );
+    }
+    // settling, kick and shaking as without the option; in.model unchanged
+    let tail = |s: &str| s[s.find("include     in.model").unwrap()..].to_string();
+    assert_eq!(tail(main), tail(&own.files[0].1));
+    assert!(main.contains("velocity    grains set NULL NULL") && main.contains("upto pre no"));
+    assert_eq!(d.files[1], own.files[1]);
+    // the data file travels bit for bit and reads back as the native state
+    let copy = d
+        .files
+        .iter()
+        .find(|f| f.0 == lammps::INITIAL_DATA)
+        .unwrap();
+    assert_eq!(copy.1, std::fs::read_to_string(&data).unwrap());
+    let back = shaker::engine::bed::read_lammps_data(&data).unwrap();
+    assert_eq!((back.x, back.v), (st.x, st.v));
+    // a missing file is an error naming it
+    let bad = lammps::Options {
+        initial_state: Some(tmp.path().join("missing.data")),
+        ..Default::default()
+    };
+    let e = lammps::render(p, &bad).unwrap_err().to_string();
+    assert!(e.contains("missing.data"), "{e}");
+}

@@ -159,3 +159,37 @@ fn a_liggghts_error_is_reported_with_its_log_line() {
     // LIGGGHTS 3.8.0 prints no `Last command:` for errors raised at setup: the log line is named
     assert!(why.contains("log.liggghts:"), "no log line in: {why}");
 }
+
+#[test]
+fn a_given_initial_state_becomes_the_grains_of_the_data_file() {
+    let p = point("");
+    let params = shaker::engine::native::dem_params(&p).unwrap();
+    let mut st = shaker::engine::native::initial_state(&p, &params).unwrap();
+    for (i, w) in st.omega.iter_mut().enumerate() {
+        *w = [0.5 * i as f64, -1.0, 3.25]; // angular velocities travel too
+    }
+    let plan = shaker::deck::lammps::plan(&p).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("bed.data");
+    let g = &p.config.system.grains;
+    shaker::engine::bed::write_lammps_data(&data, &st, g.density, plan.box_lo, plan.box_hi)
+        .unwrap();
+    let opts = Options {
+        initial_state: Some(data),
+        ..Options::default()
+    };
+    let d = render(&p, &opts).unwrap();
+    assert_ne!(d, render(&p, &Options::default()).unwrap());
+    let grains = d
+        .files
+        .iter()
+        .find(|f| f.0 == shaker::deck::liggghts::DATA)
+        .unwrap();
+    // atom_style granular has the columns of atom_style sphere: read it back as such
+    let out = tmp.path().join("grains.data");
+    std::fs::write(&out, &grains.1).unwrap();
+    let back = shaker::engine::bed::read_lammps_data(&out).unwrap();
+    assert_eq!((&back.x, &back.v, &back.omega), (&st.x, &st.v, &st.omega));
+    assert!(back.radius.iter().all(|r| *r == 0.5 * g.diameter));
+    assert!(back.mass.iter().zip(&st.mass).all(|(a, b)| a == b));
+}

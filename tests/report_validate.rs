@@ -185,3 +185,35 @@ fn lammps_bulk_statistics_agree_with_native() {
     let ke = check(&v, "bulk/lammps/ke/mean");
     assert!(ke["tolerance"].as_f64().unwrap() < 0.1 * 6e-4, "{ke}");
 }
+
+#[test]
+fn native_container_frame_kick_is_minus_a_omega_as_in_the_decks() {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/workflows/ci.toml")).unwrap();
+    for (frame, kicked) in [("container", true), ("lab", false)] {
+        let t = text.replace("frame = \"container\"", &format!("frame = \"{frame}\""));
+        let w = shaker::config::parse(Path::new("ci.toml"), t).unwrap();
+        let p = w.points().unwrap().remove(0);
+        let params = shaker::engine::native::dem_params(&p).unwrap();
+        let st = shaker::engine::native::initial_state(&p, &params).unwrap();
+        let mut sim = shaker::dem::Simulation::new(params, st.clone(), 0.0).unwrap();
+        shaker::engine::native::container_kick(&mut sim);
+        let d = p.derived();
+        let dv = if kicked {
+            -d.amplitude * d.omega_drive
+        } else {
+            0.0
+        };
+        // -A w = -Gamma g / w: 0.156 m/s for Gamma = 20 at 200 Hz
+        assert!(!kicked || (dv + p.gamma * 9.81 / d.omega_drive).abs() < 1e-3 * dv.abs());
+        for (a, b) in sim.state.v.iter().zip(&st.v) {
+            assert_eq!([a[0], a[1]], [b[0], b[1]]);
+            assert!(
+                (a[2] - b[2] - dv).abs() <= 1e-15,
+                "{frame}: {} {}",
+                a[2],
+                b[2]
+            );
+        }
+    }
+}
