@@ -184,6 +184,24 @@ fn lammps_bulk_statistics_agree_with_native() {
     // the tolerance of the kinetic energy is a few per cent of it
     let ke = check(&v, "bulk/lammps/ke/mean");
     assert!(ke["tolerance"].as_f64().unwrap() < 0.1 * 6e-4, "{ke}");
+    // LAMMPS's contacts restituting 0.928 instead of 0.9 (damping tsuji given e unconverted):
+    // a hotter, taller bed, caught in bulk from the same initial state
+    let tmp2 = tempfile::tempdir().unwrap();
+    let (ok, log, v) = validate(
+        tmp2.path(),
+        &[
+            "--skip-liggghts",
+            "--skip-audit",
+            "--inject-restitution",
+            "lammps",
+        ],
+    );
+    assert!(!ok, "injected restitution not caught:\n{log}");
+    for name in ["bulk/lammps/ke/mean", "bulk/lammps/bed_height/mean"] {
+        let c = check(&v, name);
+        assert_eq!(c["pass"], false, "{name}\n{log}");
+        assert!(c["measured"].as_f64().unwrap() > 0.0, "{c}");
+    }
 }
 
 #[test]
