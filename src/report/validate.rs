@@ -2,6 +2,14 @@
 //! contact-level checks (the engine audit, [`crate::audit`]; the wall modulus of the deck
 //! LAMMPS ran) and bulk statistics of the same small vibrated bed run by each engine.
 //!
+//! Every engine starts from ONE state: the native engine's insertion of the point
+//! (`engine::native::initial_state`), written as [`INITIAL_STATE`] (`engine::bed::write_lammps_data`)
+//! and given to LAMMPS (`deck::lammps::Options::initial_state`: `read_data` in place of the
+//! lattice insertion) and LIGGGHTS (`deck::liggghts::Options::initial_state`: its grains.data);
+//! all three then settle, apply the container-frame kick -A w at t_s and shake (the bed keeps a
+//! memory of its initial packing for longer than a validation run, so separate insertions
+//! differ in bulk beyond the block errors).
+//!
 //! The validation runs shake for [`ValidateOptions::run_time`] (default
 //! max(`run.run_time`, [`RUN_TIME`])); the first [`ValidateOptions::warmup`] (default
 //! [`WARMUP`]) after the start of shaking (the bed's collapse from the insertion lattice and its
