@@ -5,8 +5,10 @@
 //! Files of a run directory: `in.shaker` (the deck), `grains.data` (atom_style granular: the
 //! grains on a random subset of the insertion lattice, small random velocities with zero total
 //! momentum and zero L_z), `side.stl`, `floor.stl`, `lid.stl` (walls, `deck::stl`). Outputs:
-//! `series.dat` (fix print: step, Omega, Omega_I, z_w, `%.15g`), `dump.bin` (binary, old
-//! header without magic), optionally `dump.txt`, and `log.liggghts`.
+//! `series.dat` (fix print: step, Omega, Omega_I, z_w, kinetic energy, bed height
+//! (`deck::lammps::bulk_series`)[, blade omega], `%.15g`), `dump.bin` (binary, old
+//! header without magic), optionally `dump.txt` and `spin.txt` (id radius omega, `%.17g`), and
+//! `log.liggghts`.
 //!
 //! Physics (physics.md section 5): `pair_style gran model hertz tangential history`: Hertz
 //! normal force k_n = (4/3) E* sqrt(R* delta) with LIGGGHTS's restitution damping
@@ -61,6 +63,10 @@ pub const DUMP_BIN: &str = "dump.bin";
 pub const DUMP_TXT: &str = "dump.txt";
 /// Columns of the dumps (the old binary header does not name them).
 pub const DUMP_COLUMNS: [&str; 8] = ["id", "type", "x", "y", "z", "vx", "vy", "vz"];
+/// Name of the spin dump (with the text dump): [`SPIN_COLUMNS`], `%.17g`.
+pub const SPIN_TXT: &str = "spin.txt";
+/// Columns of the spin dump.
+pub const SPIN_COLUMNS: [&str; 5] = ["id", "radius", "omegax", "omegay", "omegaz"];
 /// Name of the blade's binary dump.
 pub const BLADE_BIN: &str = "blade.bin";
 /// Columns of the blade's dump.
@@ -77,6 +83,12 @@ pub struct Options {
     pub segments: u32,
     /// Also write a text dump (`%.10g`).
     pub text_dump: bool,
+    /// Start from this state instead of the deck's own lattice insertion ([`grains`]): an
+    /// `atom_style sphere` data file (`engine::bed::write_lammps_data`); its type-1 grains
+    /// (positions, velocities, angular velocities) become the grains of [`DATA`], whose
+    /// `atom_style granular` columns are the same (id type diameter density x y z;
+    /// id vx vy vz wx wy wz), diameter and density from the configuration.
+    pub initial_state: Option<std::path::PathBuf>,
 }
 
 impl Default for Options {
@@ -84,6 +96,7 @@ impl Default for Options {
         Self {
             segments: stl::DEFAULT_SEGMENTS,
             text_dump: false,
+            initial_state: None,
         }
     }
 }
@@ -173,9 +186,32 @@ pub fn grains(point: &Point, p: &Plan) -> Vec<([f64; 3], [f64; 3])> {
     sites.into_iter().zip(v).collect()
 }
 
-fn data_file(point: &Point, p: &Plan) -> Result<String> {
+/// Grains (position, velocity, angular velocity) of the data file: the given initial state,
+/// or the deck's own insertion ([`grains`], at rest).
+fn data_grains(point: &Point, p: &Plan, opts: &Options) -> Result<Vec<[[f64; 3]; 3]>> {
+    let Some(path) = &opts.initial_state else {
+        return Ok(grains(point, p)
+            .into_iter()
+            .map(|(x, v)| [x, v, [0.0; 3]])
+            .collect());
+    };
+    let st = crate::engine::bed::read_lammps_data(path)?;
+    if st.len() as u64 != point.config.run.n_grains {
+        bail!(
+            "{}: {} grains, run.n_grains is {}",
+            path.display(),
+            st.len(),
+            point.config.run.n_grains
+        );
+    }
+    Ok((0..st.len())
+        .map(|i| [st.x[i], st.v[i], st.omega[i]])
+        .collect())
+}
+
+fn data_file(point: &Point, p: &Plan, opts: &Options) -> Result<String> {
     let g = &point.config.system.grains;
-    let atoms = grains(point, p);
+    let atoms = data_grains(point, p, opts)?;
     let blade: Vec<(f64, f64)> = p
         .blade
         .as_ref()
@@ -199,7 +235,7 @@ fn data_file(point: &Point, p: &Plan) -> Result<String> {
         let _ = writeln!(s, "{} {} {ax}lo {ax}hi", num(p.box_lo[k]), num(p.box_hi[k]));
     }
     s.push_str("\nAtoms\n\n");
-    for (i, (x, _)) in atoms.iter().enumerate() {
+    for (i, [x, _, _]) in atoms.iter().enumerate() {
         let _ = writeln!(
             s,
             "{} 1 {} {} {} {} {}",
@@ -228,14 +264,17 @@ fn data_file(point: &Point, p: &Plan) -> Result<String> {
         );
     }
     s.push_str("\nVelocities\n\n");
-    for (i, (_, v)) in atoms.iter().enumerate() {
+    for (i, [_, v, w]) in atoms.iter().enumerate() {
         let _ = writeln!(
             s,
-            "{} {} {} {} 0e0 0e0 0e0",
+            "{} {} {} {} {} {} {}",
             i + 1,
             num(v[0]),
             num(v[1]),
-            num(v[2])
+            num(v[2]),
+            num(w[0]),
+            num(w[1]),
+            num(w[2])
         );
     }
     for k in 0..blade.len() {
@@ -415,13 +454,14 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
     s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI grains reduce sum v_lzi v_r2\n");
     s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
+    super::lammps::bulk_series(&mut s, point, &p);
     s.push_str("variable    step equal step\n");
     s.push_str(
         "# fix ave/time of LIGGGHTS 3.8.0 has no `format` (6 digits); fix print writes %.15g\n",
     );
     let _ = writeln!(
         s,
-        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}}{}\" file {SERIES} screen no title \"# step Om OmI zw{}\"",
+        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}} ${{KE}} ${{hbed}}{}\" file {SERIES} screen no title \"# step Om OmI zw KE hbed{}\"",
         p.output_every, blade_col.0, blade_col.1
     );
     s.push_str("thermo_style custom step atoms ke c_Om\n");
@@ -444,6 +484,13 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
             let _ = writeln!(s, "dump        dtxt grains custom {n} {DUMP_TXT} {cols}");
             // 3.8.0 knows only the whole-line form of `dump_modify format` (not `format float`)
             s.push_str("dump_modify dtxt format \"%d %d %.10g %.10g %.10g %.10g %.10g %.10g\"\n");
+            s.push_str("# spins and radii, full precision (checks of the kinetic energy series)\n");
+            let _ = writeln!(
+                s,
+                "dump        dspin grains custom {n} {SPIN_TXT} {}",
+                SPIN_COLUMNS.join(" ")
+            );
+            s.push_str("dump_modify dspin format \"%d %.17g %.17g %.17g %.17g\"\n");
         }
     }
     let _ = writeln!(
@@ -474,7 +521,7 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     );
     let mut files = vec![
         (MAIN.to_string(), s),
-        (DATA.to_string(), data_file(point, &p)?),
+        (DATA.to_string(), data_file(point, &p, opts)?),
     ];
     for (name, m) in &meshes {
         files.push((format!("{name}.stl"), m.to_stl(name)));

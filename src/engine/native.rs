@@ -3,7 +3,8 @@
 //! samples on the fly, every `run.output_interval` ([`Sampler`]):
 //! /series/omega (paper's Omega), /series/omega_i (sum L_z / sum r^2), /series/blade (blade
 //! angular velocity, with a blade) and /series/z_wall (container displacement
-//! A sin(w (t - t_s)), both frames).
+//! A sin(w (t - t_s)), both frames), /series/ke (grains' kinetic energy in the container frame,
+//! [`kinetic_energy`], J) and /series/bed_height ([`bed_height`], m).
 //!
 //! Long runs (a day of wall time) keep constant memory and lose at most one checkpoint
 //! interval in a crash: the series are appended to chunked, resizable datasets of
@@ -22,7 +23,8 @@
 //! - walls and blade: rigid, same material, E* = E/(1 - nu^2), 8G* = 4E/((2-nu)(1+nu)),
 //!   torque lever R - delta/2 (LIGGGHTS; LAMMPS walls use R);
 //! - shaking starts at t_s = settle_time with phase 0: g_eff = -g + A w^2 sin(w (t - t_s))
-//!   (container frame) or z_w = A sin(w (t - t_s)) (lab frame; blade axle moves with the walls);
+//!   (container frame; the grains get the velocity -A w at t_s, [`container_kick`], as in the
+//!   decks) or z_w = A sin(w (t - t_s)) (lab frame; blade axle moves with the walls);
 //! - Verlet skin 0.1 d; guard rails: overlap > 10 % of d, NaN, a grain centre more than d
 //!   outside the container.
 
@@ -194,6 +196,35 @@ impl Schedule {
     }
 }
 
+/// Kinetic energy of the grains in the container frame [J]: translational plus rotational,
+/// `sum_i (1/2) m_i |v_i - v_w e_z|^2 + (1/2) (2/5) m_i r_i^2 |w_i|^2` (solid spheres,
+/// [`dem::state::INERTIA_SPHERE`]), `v_w` the wall velocity (lab frame; 0 in the container frame).
+pub fn kinetic_energy(s: &State, wall_vz: f64) -> f64 {
+    (0..s.len())
+        .map(|i| {
+            let [vx, vy, vz] = s.v[i];
+            let w = s.omega[i];
+            let m = s.mass[i];
+            let r = s.radius[i];
+            0.5 * m * (vx * vx + vy * vy + (vz - wall_vz).powi(2))
+                + 0.5
+                    * dem::state::INERTIA_SPHERE
+                    * m
+                    * r
+                    * r
+                    * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        })
+        .sum()
+}
+
+/// Bed height [m]: mean grain centre height above the floor top in the container frame,
+/// `(1/N) sum_i (z_i - z_w) - z_floor` (`z_w` the wall displacement, 0 in the container frame;
+/// `z_floor` the floor's highest point, config `floor_top`).
+pub fn bed_height(s: &State, wall_z: f64, floor_top: f64) -> f64 {
+    let n = s.len().max(1) as f64;
+    s.x.iter().map(|x| x[2]).sum::<f64>() / n - wall_z - floor_top
+}
+
 /// Most samples kept in memory between two writes to the series file (each checkpoint also
 /// writes the samples of its interval first).
 pub const FLUSH_SAMPLES: usize = 4096;
@@ -221,6 +252,8 @@ impl Sampler {
             names.push(("blade", "rad/s"));
         }
         names.push(("z_wall", "m"));
+        names.push(("ke", "J"));
+        names.push(("bed_height", "m"));
         Self {
             columns: vec![Vec::new(); names.len()],
             names,
@@ -253,7 +286,7 @@ impl Sampler {
     }
 
     /// Append one sample of every series for the state of `sim`.
-    fn take(&mut self, sim: &Simulation) {
+    fn take(&mut self, sim: &Simulation, floor_top: f64) {
         let s = &sim.state;
         let [x, y, vx, vy] = &mut self.xy;
         for b in [&mut *x, &mut *y, &mut *vx, &mut *vy] {
@@ -273,6 +306,9 @@ impl Sampler {
             row.push(b.omega);
         }
         row.push(sim.params.drive.container_z(sim.time()));
+        let d = &sim.params.drive;
+        row.push(kinetic_energy(s, d.wall_vz(sim.time())));
+        row.push(bed_height(s, d.wall_z(sim.time()), floor_top));
         debug_assert_eq!(row.len(), self.columns.len());
         for (c, v) in self.columns.iter_mut().zip(row) {
             c.push(v);
@@ -347,6 +383,7 @@ pub fn run_point_limited(
     let params = dem_params(point)?;
     let sched = Schedule::of(point, params.dt)?;
     let state = initial_state(point, &params)?;
+    let floor_top = point.derived().floor_top;
     let mut sim = Simulation::new(params, state, 0.0)
         .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
     let ck_path = dir.join(CHECKPOINT_FILE);
@@ -408,11 +445,15 @@ pub fn run_point_limited(
     // sample (and dump) the state the loop is at before it advances
     loop {
         let step = sim.step;
+        // a checkpoint written at t_s holds the kicked state
+        if step == sched.settle_steps && skip_dump_at != Some(step) {
+            container_kick(&mut sim);
+        }
         if on_step(step, Some(sched.sample_every))
             && (out.len() + sampler.buffered()) as u64
                 == (step - sched.settle_steps) / sched.sample_every
         {
-            sampler.take(&sim);
+            sampler.take(&sim, floor_top);
             if sampler.buffered() >= FLUSH_SAMPLES {
                 sampler.flush_to(&mut out)?;
             }
@@ -482,6 +523,22 @@ pub fn run_point_limited(
         max_buffered: sampler.max_buffered,
         sim,
     })
+}
+
+/// The container-frame kick at the start of shaking t_s (physics.md section 1; the decks'
+/// `velocity grains set NULL NULL -A w sum yes`): the lab wall starts at speed +A w, so every
+/// grain's container-frame velocity changes by `dv_z = -A w` and `v_lab = v + A w cos(w (t -
+/// t_s))` is continuous at t_s. The next step starts from the stored forces (as the deck's
+/// shaking run, `pre no`). Nothing in the lab frame.
+pub fn container_kick(sim: &mut Simulation) {
+    let d = &sim.params.drive;
+    if d.frame != Frame::Container {
+        return;
+    }
+    let dv = -d.amplitude * d.omega;
+    for v in &mut sim.state.v {
+        v[2] += dv;
+    }
 }
 
 /// Checkpoint tag of a point: its configuration hash (a checkpoint of another configuration is
