@@ -136,8 +136,11 @@ fn same_seed_same_bits_and_threads_do_not_matter() {
     let b1 = series_bits(r1.series_file.as_ref().expect("b file"));
     let b2 = series_bits(r2.series_file.as_ref().expect("c file"));
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(b1[0].0, "omega");
-    assert_eq!(bits(&a.values), b1[0].1);
+    let omega = b1
+        .iter()
+        .find(|s| s.0 == "omega")
+        .expect("omega in the file");
+    assert_eq!(bits(&a.values), omega.1);
     assert_eq!(b1, b2, "1 and 2 threads differ");
 }
 
@@ -154,7 +157,8 @@ fn resumed_run_equals_uninterrupted_run() {
     let full =
         native::run_point(&p, &full_dir, &RunOptions::default(), &tag, &prov()).expect("full run");
     let full_series = series_bits(full.series_file.as_ref().expect("file"));
-    assert_eq!(full_series.len(), 3);
+    // omega, omega_i, z_wall, ke, bed_height (no blade)
+    assert_eq!(full_series.len(), 5);
     assert!(full_series.iter().all(|(_, v)| v.len() == 40));
     // the run left checkpoints behind (the last at 0.012 s); resuming from it must reproduce
     // the end state and every sample bit for bit

@@ -498,11 +498,12 @@ fn runs(s: &mut String, p: &Plan, from_step: u64) {
         );
     }
     if from_step < p.settle_steps {
-        // PITFALLS (found here): the setup of a second `run` in the same input leaves the bed
-        // of this deck about 40 % colder for the rest of the run (KE 3.6e-4 J vs 5.9e-4 J, bed
-        // height 6.0 vs 7.0 mm on workflows/ci.toml, with or without the kick; one `run` or
-        // `pre no` give 5.9e-4 J and 7.0 mm, as the native engine), so the shaking continues
-        // the settling run without a new setup (the kick changes velocities only)
+        // PITFALLS (found here): `FixWallGran::init()` applies Tsuji's polynomial alpha(e) to
+        // the wall's damping coefficient on EVERY init, i.e. at the setup of every `run`
+        // without `pre no`: the second run's walls damp with alpha(alpha(e_in)) (the pair
+        // style converts once, in `coeff`). On workflows/ci.toml that left the bed 40 % colder
+        // (KE 3.6e-4 vs 5.9e-4 J, bed height 6.0 vs 7.0 mm). So the shaking continues the
+        // settling run with `pre no` (no init; the kick changes velocities only).
         let _ = writeln!(
             s,
             "run         {} upto pre no    # shaking (continues the settling run: no setup)",
