@@ -489,17 +489,10 @@ impl Simulation {
         l
     }
 
-    /// Kinetic energy, translational plus rotational [J].
+    /// Kinetic energy, translational plus rotational [J] (`State::kinetic_energy` in the frame of
+    /// the simulation).
     pub fn kinetic_energy(&self) -> f64 {
-        let s = &self.state;
-        (0..s.len())
-            .map(|i| {
-                let v2 = s.v[i].iter().map(|a| a * a).sum::<f64>();
-                let w2 = s.omega[i].iter().map(|a| a * a).sum::<f64>();
-                0.5 * s.mass[i] * v2
-                    + 0.5 * super::state::INERTIA_SPHERE * s.mass[i] * s.radius[i].powi(2) * w2
-            })
-            .sum()
+        self.state.kinetic_energy(0.0)
     }
 
     /// Rebuild the derived per-grain data after a checkpoint restore (wall masks from the

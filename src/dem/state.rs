@@ -100,6 +100,22 @@ impl State {
             .push(density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
     }
 
+    /// Kinetic energy of the grains relative to a frame moving with velocity `wall_vz` along z
+    /// [J]: `sum_i (1/2) m_i |v_i - v_w e_z|^2 + (1/2) (2/5) m_i r_i^2 |w_i|^2` (solid spheres,
+    /// [`INERTIA_SPHERE`]); `wall_vz = 0` gives the kinetic energy in the frame of the state.
+    pub fn kinetic_energy(&self, wall_vz: f64) -> f64 {
+        (0..self.len())
+            .map(|i| {
+                let [vx, vy, vz] = self.v[i];
+                let w = self.omega[i];
+                let m = self.mass[i];
+                let r = self.radius[i];
+                0.5 * m * (vx * vx + vy * vy + (vz - wall_vz).powi(2))
+                    + 0.5 * INERTIA_SPHERE * m * r * r * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+            })
+            .sum()
+    }
+
     /// Largest radius (0 when empty).
     pub fn max_radius(&self) -> f64 {
         self.radius.iter().copied().fold(0.0, f64::max)

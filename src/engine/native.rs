@@ -4,7 +4,7 @@
 //! /series/omega (paper's Omega), /series/omega_i (sum L_z / sum r^2), /series/blade (blade
 //! angular velocity, with a blade) and /series/z_wall (container displacement
 //! A sin(w (t - t_s)), both frames), /series/ke (grains' kinetic energy in the container frame,
-//! [`kinetic_energy`], J) and /series/bed_height ([`bed_height`], m).
+//! [`State::kinetic_energy`] relative to the wall velocity, J) and /series/bed_height ([`bed_height`], m).
 //!
 //! Long runs (a day of wall time) keep constant memory and lose at most one checkpoint
 //! interval in a crash: the series are appended to chunked, resizable datasets of
@@ -196,27 +196,6 @@ impl Schedule {
     }
 }
 
-/// Kinetic energy of the grains in the container frame [J]: translational plus rotational,
-/// `sum_i (1/2) m_i |v_i - v_w e_z|^2 + (1/2) (2/5) m_i r_i^2 |w_i|^2` (solid spheres,
-/// [`dem::state::INERTIA_SPHERE`]), `v_w` the wall velocity (lab frame; 0 in the container frame).
-pub fn kinetic_energy(s: &State, wall_vz: f64) -> f64 {
-    (0..s.len())
-        .map(|i| {
-            let [vx, vy, vz] = s.v[i];
-            let w = s.omega[i];
-            let m = s.mass[i];
-            let r = s.radius[i];
-            0.5 * m * (vx * vx + vy * vy + (vz - wall_vz).powi(2))
-                + 0.5
-                    * dem::state::INERTIA_SPHERE
-                    * m
-                    * r
-                    * r
-                    * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-        })
-        .sum()
-}
-
 /// Bed height [m]: mean grain centre height above the floor top in the container frame,
 /// `(1/N) sum_i (z_i - z_w) - z_floor` (`z_w` the wall displacement, 0 in the container frame;
 /// `z_floor` the floor's highest point, config `floor_top`).
@@ -307,7 +286,7 @@ impl Sampler {
         }
         row.push(sim.params.drive.container_z(sim.time()));
         let d = &sim.params.drive;
-        row.push(kinetic_energy(s, d.wall_vz(sim.time())));
+        row.push(s.kinetic_energy(d.wall_vz(sim.time())));
         row.push(bed_height(s, d.wall_z(sim.time()), floor_top));
         debug_assert_eq!(row.len(), self.columns.len());
         for (c, v) in self.columns.iter_mut().zip(row) {

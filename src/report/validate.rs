@@ -29,7 +29,7 @@
 //!
 //! Statistics of a level series: the mean of the kinetic energy (translational + rotational,
 //! container frame, J) and of the bed height (mean grain z above the floor top, container
-//! frame, m), `engine::native::{kinetic_energy, bed_height}` and their deck twins
+//! frame, m), `dem::State::kinetic_energy`, `engine::native::bed_height` and their deck twins
 //! (`deck::lammps::bulk_series`).
 //!
 //! Rule: a check passes when `|a - b| <= Z sqrt(se_a^2 + se_b^2)` (`Z` = [`Z_TOL`]; for the
