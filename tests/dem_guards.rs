@@ -106,3 +106,38 @@ fn non_finite_state_stops_the_run() {
         other => panic!("{other}"),
     }
 }
+
+/// A run that trips a guard in the middle (where the pass has already started the next step)
+/// stops in exactly the state of the failing step: the same bits as a run that stops there
+/// because it reached its end (the last step of a run works in place).
+#[test]
+fn a_tripped_guard_leaves_the_state_of_its_step() {
+    let mk = || {
+        let mut p = params(
+            1e-7,
+            0.3,
+            Damping::restitution(0.9),
+            Container::none(),
+            Drive::gravity(0.0),
+        );
+        p.guards.max_overlap_fraction = 0.05;
+        sim(
+            p,
+            &[
+                ([0.0; 3], [10.0, 0.0, 0.0], [0.0, 30.0, 0.0]),
+                ([2.0 * R + 1e-6, 1e-4, 0.0], [-10.0, 0.0, 0.0], [0.0; 3]),
+            ],
+        )
+    };
+    let mut a = mk();
+    let step = match a.run(100_000).unwrap_err() {
+        DemError::Guard { step, .. } => step,
+        other => panic!("{other}"),
+    };
+    assert!(step > 2);
+    let mut b = mk();
+    b.run(step - 1).expect("no guard before the failing step");
+    assert!(b.run(1).is_err());
+    assert_eq!((a.step, &a.state), (b.step, &b.state));
+    assert_eq!(a.nbr.hist, b.nbr.hist);
+}

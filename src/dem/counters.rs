@@ -6,11 +6,12 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, Default)]
 pub struct Counters {
     pub steps: u64,
-    /// Initial half kick and drift with the skin check.
+    /// The first step's initial half kick and drift (later ones are part of `grains`).
     pub integrate: Duration,
     pub neighbor: Duration,
     pub pairs: Duration,
-    /// Per grain: walls, blade, gravity and the final half kick.
+    /// Per grain: walls, blade, gravity, the final half kick and the next step's initial
+    /// half kick, drift and skin check.
     pub grains: Duration,
     pub guards: Duration,
     /// Listed pairs and touching pairs, summed over the force passes.
@@ -52,7 +53,7 @@ impl Counters {
             ("integrate", self.integrate),
             ("neighbor", self.neighbor),
             ("pairs", self.pairs),
-            ("grains+walls", self.grains),
+            ("grains", self.grains),
             ("guards", self.guards),
         ] {
             s += &format!(

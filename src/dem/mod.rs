@@ -25,12 +25,14 @@ pub mod checkpoint;
 pub mod contact;
 pub mod counters;
 pub mod dump;
+pub mod grains;
 pub mod integrate;
 pub mod neighbor;
 pub mod pairs;
 pub mod params;
 pub mod sim;
 pub mod state;
+pub mod team;
 pub mod vec3;
 pub mod walls;
 

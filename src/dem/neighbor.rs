@@ -17,7 +17,6 @@
 //! All buffers are kept between builds (no allocation once they have grown).
 
 use super::vec3::{sub, V3};
-use rayon::prelude::*;
 
 #[derive(Debug, Clone, Default)]
 pub struct Neighbor {
@@ -53,21 +52,6 @@ impl Neighbor {
             cutoff: 2.0 * max_radius + skin,
             ..Default::default()
         }
-    }
-
-    /// Whether some grain moved more than skin/2 since the last build.
-    pub fn needs_rebuild(&self, x: &[V3]) -> bool {
-        if self.x_ref.len() != x.len() {
-            return true;
-        }
-        let lim = 0.25 * self.skin * self.skin;
-        x.par_iter()
-            .zip(self.x_ref.par_iter())
-            .with_min_len(1024)
-            .any(|(a, b)| {
-                let d = sub(*a, *b);
-                d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > lim
-            })
     }
 
     /// Rebuild the pair list for positions `x`, carrying the history over.

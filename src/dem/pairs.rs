@@ -8,16 +8,16 @@
 //! point, physics.md section 5). A listed pair that does not touch only has its history
 //! zeroed (the test costs one distance; the contact law runs only for touching pairs).
 //!
-//! The pairs are processed by the blocks of [`Neighbor::blocks`]: even blocks in parallel,
-//! then odd blocks. Blocks of one phase write disjoint grain ranges and disjoint history
+//! The pairs are processed by the blocks of [`Neighbor::blocks`]: even blocks shared among the
+//! members of a [`Team`], then odd blocks. Blocks of one phase write disjoint grain ranges and disjoint history
 //! ranges, and each grain gets its terms in a fixed order, so the result is bitwise the same
 //! for any number of threads (the 1-thread path runs the same blocks in the same order).
 
 use super::contact::{self, Geometry};
 use super::neighbor::Neighbor;
 use super::params::ContactLaw;
+use super::team::{Disjoint, Team};
 use super::vec3::{add, scale, sub, V3};
-use rayon::prelude::*;
 
 /// The grain arrays the pair forces read.
 #[derive(Clone, Copy)]
@@ -38,23 +38,13 @@ pub struct PairStats {
     pub contacts: u64,
 }
 
-/// A raw pointer shared by the tasks of one phase, each writing its own disjoint range.
-#[derive(Clone, Copy)]
-struct Shared<T>(*mut T);
-// SAFETY: used only by `pass`, whose tasks write pairwise disjoint index ranges.
-unsafe impl<T: Send> Send for Shared<T> {}
-unsafe impl<T: Send> Sync for Shared<T> {}
-impl<T> Shared<T> {
-    /// The pointer (a method, so that closures capture the whole `Send` wrapper).
-    fn ptr(self) -> *mut T {
-        self.0
-    }
-}
-
 /// Add the pair forces and torques of every listed pair to `f` and `t` (which hold whatever
 /// the caller put there, normally zeros) and update (`update`) or keep the pair histories.
+/// The members of `team` share each phase's blocks (contiguous runs of nearly equal pair
+/// counts).
 #[allow(clippy::too_many_arguments)]
 pub fn pass(
+    team: &Team,
     nbr: &mut Neighbor,
     g: Grains<'_>,
     f: &mut [V3],
@@ -68,9 +58,9 @@ pub fn pass(
     assert!(nbr.hist.len() == nbr.pairs.len() && nbr.seg_start.len() == n + 1);
     let nb = nbr.blocks.len().saturating_sub(1);
     let (fp, tp, hp) = (
-        Shared(f.as_mut_ptr()),
-        Shared(t.as_mut_ptr()),
-        Shared(nbr.hist.as_mut_ptr()),
+        Disjoint::new(f),
+        Disjoint::new(t),
+        Disjoint::new(&mut nbr.hist),
     );
     let (pairs, seg, blocks) = (&nbr.pairs, &nbr.seg_start, &nbr.blocks);
     let run = |b: usize| -> PairStats {
@@ -80,15 +70,8 @@ pub fn pass(
         let top = blocks.get(b + 2).map_or(n, |&e| e as usize);
         // SAFETY: blocks of one phase are b, b + 2, ...: block b writes grains lo..top =
         // blocks[b]..blocks[b + 2] and histories p0..p1, both disjoint from the ranges of the
-        // other blocks of its phase; the pointers come from slices of length n (grains) and
-        // pairs.len() (histories), and every index is checked against its range below.
-        let (fs, ts, hs) = unsafe {
-            (
-                std::slice::from_raw_parts_mut(fp.ptr().add(lo), top - lo),
-                std::slice::from_raw_parts_mut(tp.ptr().add(lo), top - lo),
-                std::slice::from_raw_parts_mut(hp.ptr().add(p0), p1 - p0),
-            )
-        };
+        // other blocks of its phase; each block is run by one member.
+        let (fs, ts, hs) = unsafe { (fp.range(lo, top), tp.range(lo, top), hp.range(p0, p1)) };
         block(
             &pairs[p0..p1],
             hs,
@@ -106,21 +89,32 @@ pub fn pass(
         max_overlap: a.max_overlap.max(b.max_overlap),
         contacts: a.contacts + b.contacts,
     };
+    let members = team.threads();
     let mut stats = PairStats::default();
     for phase in 0..2 {
-        let s = if rayon::current_num_threads() > 1 && nb > 2 {
-            (phase..nb)
-                .into_par_iter()
-                .step_by(2)
-                .with_min_len(1)
-                .map(run)
-                .reduce(PairStats::default, merge)
-        } else {
-            (phase..nb)
-                .step_by(2)
-                .map(run)
-                .fold(PairStats::default(), merge)
-        };
+        // the phase's blocks phase, phase + 2, ...; member m takes those whose first pair
+        // lies in its share of the phase's pairs
+        let weight = |b: usize| seg[blocks[b + 1] as usize] - seg[blocks[b] as usize];
+        let total: u64 = (phase..nb).step_by(2).map(|b| weight(b) as u64).sum();
+        let s = team.reduce(
+            &|m| {
+                let (lo, hi) = (
+                    total * m as u64 / members as u64,
+                    total * (m as u64 + 1) / members as u64,
+                );
+                let mut acc = 0u64;
+                let mut st = PairStats::default();
+                for b in (phase..nb).step_by(2) {
+                    let mine = (lo..hi).contains(&acc) || (m + 1 == members && acc >= hi);
+                    acc += weight(b) as u64;
+                    if mine {
+                        st = merge(st, run(b));
+                    }
+                }
+                st
+            },
+            merge,
+        );
         stats = merge(stats, s);
     }
     stats

@@ -2,6 +2,7 @@
 //! (`engine::native` translates a configuration point into these). SI units throughout.
 
 use super::contact::damping::Damping;
+use super::vec3::V3;
 
 /// Contact law of one kind of contact (grain-grain or grain-wall): Hertz normal force with
 /// damping, Mindlin tangential force with history and a Coulomb limit (LAMMPS
@@ -94,6 +95,17 @@ impl Container {
             Floor::Up { h, .. } => h,
             Floor::Down { h, cap } => h * (1.0 - cap / self.radius),
         }
+    }
+    /// Whether a grain centre at `pc` (container frame) has left the container by more than
+    /// `margin`: beyond the side wall or lid, or below the floor (the guards' escape test).
+    #[inline(always)]
+    pub fn escaped(&self, pc: V3, margin: f64) -> bool {
+        let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
+        (self.side_and_lid
+            && (rho2 > (self.radius + margin).powi(2) || pc[2] > self.height + margin))
+            || (self.has_floor
+                && pc[2] < self.floor_top() - margin
+                && pc[2] < self.floor_at(rho2.sqrt()) - margin)
     }
     /// Floor height z_f(r) at distance r from the axis.
     pub fn floor_at(&self, r: f64) -> f64 {

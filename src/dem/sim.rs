@@ -1,19 +1,20 @@
 //! The simulation: grains, walls, blade and the ordered stages of one step
 //! (initial kick and drift with the skin check -> list rebuild when needed -> pair forces
 //! (Newton's third law, [`pairs`]) -> per grain: walls near it, blade, gravity, final kick
-//! -> guards).
+//! -> guards). Within a run the final kick of one step and the initial kick and drift of the
+//! next are one sweep over the grains ([`grains`]); parallel stages run on a [`Team`].
 
 use super::blade::{self, BladeState};
-use super::contact::{self, Geometry};
 use super::counters::Counters;
+use super::grains::{self, Flags, WallCtx};
 use super::integrate;
 use super::neighbor::Neighbor;
 use super::pairs;
-use super::params::{BladeParams, ContactLaw, Params};
+use super::params::Params;
 use super::state::State;
-use super::vec3::{add, cross, scale, sub, V3};
+use super::team::{self, Disjoint, Team};
+use super::vec3::{add, cross, scale, V3};
 use super::walls::{self, Face, MAX_FACES};
-use rayon::prelude::*;
 use std::time::Instant;
 
 /// Why a run stopped.
@@ -49,9 +50,11 @@ pub struct Simulation {
     /// Per grain: the faces it may touch until the next list rebuild (bit k: face k), from
     /// [`walls::near_mask`] at the list's reference positions.
     wall_mask: Vec<u8>,
-    /// Per grain: largest wall or blade overlap, blade torque contribution, and whether its
-    /// position or velocity is non-finite or it left the container.
-    grain_scratch: Vec<(f64, f64, bool)>,
+    /// The arrays a pass that drifts writes the next step into (x, v, w, F, T), swapped with
+    /// the state's after it.
+    spare: [Vec<V3>; 5],
+    /// Blade torque partials, one per [`grains::CHUNK`] grains.
+    blade_partials: Vec<f64>,
     /// Largest pair overlap of the last force pass.
     pair_max_overlap: f64,
     /// Per grain: the half-kick factors of [`integrate::coefficients`].
@@ -66,7 +69,7 @@ pub struct Simulation {
     buf3: Vec<V3>,
     buf1: Vec<f64>,
     buf_id: Vec<u64>,
-    pool: std::sync::Arc<rayon::ThreadPool>,
+    team: std::sync::Arc<Team>,
 }
 
 impl Simulation {
@@ -79,11 +82,8 @@ impl Simulation {
                 params.dt, params.skin
             )));
         }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(params.threads.max(1))
-            .build()
-            .map_err(|e| DemError::Setup(e.to_string()))?;
-        let pool = std::sync::Arc::new(pool);
+        let team = Team::new(params.threads).map_err(|e| DemError::Setup(e.to_string()))?;
+        let team = std::sync::Arc::new(team);
         let n = state.len();
         let faces = walls::faces(&params.container);
         let blade = params.blade.map(|_| BladeState::default());
@@ -97,7 +97,8 @@ impl Simulation {
             t0,
             counters: Counters::default(),
             wall_mask: Vec::new(),
-            grain_scratch: vec![(0.0, 0.0, false); n],
+            spare: std::array::from_fn(|_| vec![[0.0; 3]; n]),
+            blade_partials: vec![0.0; n.div_ceil(grains::CHUNK)],
             pair_max_overlap: 0.0,
             near_walls: 0,
             every_face: false,
@@ -107,7 +108,7 @@ impl Simulation {
             buf3: Vec::new(),
             buf1: Vec::new(),
             buf_id: Vec::new(),
-            pool,
+            team,
             params,
             state,
         };
@@ -137,15 +138,59 @@ impl Simulation {
         self.compute_forces(false);
     }
 
-    /// Advance `n` steps.
+    /// Advance `n` steps. The state between runs (and after an error) is that of a whole step:
+    /// positions, velocities, forces and torques of the same step.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
-        let pool = self.pool.clone();
-        pool.install(|| {
-            for _ in 0..n {
-                self.advance_inner()?;
+        if n == 0 {
+            return Ok(());
+        }
+        let dt = self.params.dt;
+        let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
+        let lim = self.overlap_limit();
+        let mut t = Instant::now();
+        // step 1 of the first step, from the stored forces
+        let mut moved = self.grain_pass::<false, true>(true, true).moved;
+        self.start_next_step();
+        Counters::lap(&mut self.counters.integrate, &mut t);
+        for k in 1..=n {
+            if moved {
+                if self.params.reorder {
+                    self.reorder();
+                    integrate::coefficients(&self.state, dt, &mut self.kick);
+                }
+                self.nbr.rebuild(&self.state.x);
+                self.update_wall_mask();
             }
-            Ok(())
-        })
+            Counters::lap(&mut self.counters.neighbor, &mut t);
+            self.pair_forces(true);
+            Counters::lap(&mut self.counters.pairs, &mut t);
+            let last = k == n;
+            let flags = if last {
+                self.grain_pass::<true, false>(true, true)
+            } else {
+                self.grain_pass::<true, true>(true, true)
+            };
+            Counters::lap(&mut self.counters.grains, &mut t);
+            if let Some(b) = self.blade.as_mut() {
+                b.torque = self.blade_partials.iter().sum();
+                b.omega += 0.5 * dt * b.torque / inertia;
+            }
+            self.counters.steps += 1;
+            if flags.bad || self.pair_max_overlap > lim {
+                if !last {
+                    // back to the exact state of this step (the pass left it in place)
+                    let s = &mut self.state;
+                    grains::restore_step(&mut s.v, &mut s.omega, &s.f, &s.torque, &self.kick);
+                }
+                return Err(self.diagnose());
+            }
+            if !last {
+                moved = flags.moved;
+                self.start_next_step();
+            }
+            Counters::lap(&mut self.counters.guards, &mut t);
+        }
+        Ok(())
     }
 
     /// One velocity-Verlet step.
@@ -153,59 +198,40 @@ impl Simulation {
         self.run(1)
     }
 
-    /// One step: initial half kick and drift (zeroing forces, checking the skin), list
-    /// rebuild when needed, pair forces, then per grain walls, blade, gravity and the final
-    /// half kick, then the guards.
-    fn advance_inner(&mut self) -> Result<(), DemError> {
-        let dt = self.params.dt;
-        let mut t = Instant::now();
-        let moved = integrate::initial(
-            &mut self.state,
-            &self.kick,
-            &self.nbr.x_ref,
-            self.params.skin,
-            dt,
-        );
+    /// After a pass that drifted: its arrays become the state, the blade gets its initial half
+    /// kick and turns, and the step counter moves on.
+    fn start_next_step(&mut self) {
+        let s = &mut self.state;
+        for (a, b) in [&mut s.x, &mut s.v, &mut s.omega, &mut s.f, &mut s.torque]
+            .into_iter()
+            .zip(self.spare.iter_mut())
+        {
+            std::mem::swap(a, b);
+        }
         if let Some(b) = self.blade.as_mut() {
+            let dt = self.params.dt;
             let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
             b.omega += 0.5 * dt * b.torque / inertia;
             b.theta += dt * b.omega;
         }
         self.step += 1;
-        Counters::lap(&mut self.counters.integrate, &mut t);
-        if moved {
-            if self.params.reorder {
-                self.reorder();
-                integrate::coefficients(&self.state, dt, &mut self.kick);
-            }
-            self.nbr.rebuild(&self.state.x);
-            self.update_wall_mask();
-        }
-        Counters::lap(&mut self.counters.neighbor, &mut t);
-        self.pair_forces(true);
-        Counters::lap(&mut self.counters.pairs, &mut t);
-        let bad = self.grain_forces(true, true);
-        if let Some(b) = self.blade.as_mut() {
-            let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
-            b.omega += 0.5 * dt * b.torque / inertia;
-        }
-        Counters::lap(&mut self.counters.grains, &mut t);
-        let r = self.check_guards(bad);
-        Counters::lap(&mut self.counters.guards, &mut t);
-        self.counters.steps += 1;
-        r
+    }
+
+    /// Overlap limit of the guards: a fraction of the largest diameter [m].
+    fn overlap_limit(&self) -> f64 {
+        self.params.guards.max_overlap_fraction * 2.0 * self.state.max_radius()
     }
 
     /// Forces and torques of the current state from zero (setup: no kick, `update` as given).
     fn compute_forces(&mut self, update: bool) {
-        let pool = self.pool.clone();
-        pool.install(|| {
-            for a in [&mut self.state.f, &mut self.state.torque] {
-                a.iter_mut().for_each(|v| *v = [0.0; 3]);
-            }
-            self.pair_forces(update);
-            self.grain_forces(update, false);
-        });
+        for a in [&mut self.state.f, &mut self.state.torque] {
+            a.iter_mut().for_each(|v| *v = [0.0; 3]);
+        }
+        self.pair_forces(update);
+        self.grain_pass::<true, false>(update, false);
+        if let Some(b) = self.blade.as_mut() {
+            b.torque = self.blade_partials.iter().sum();
+        }
     }
 
     /// Add the grain-grain forces and torques (see [`pairs`]).
@@ -219,6 +245,7 @@ impl Simulation {
             mass: &s.mass,
         };
         let st = pairs::pass(
+            &self.team,
             &mut self.nbr,
             g,
             &mut s.f,
@@ -233,124 +260,88 @@ impl Simulation {
         self.counters.near_walls += self.near_walls;
     }
 
-    /// Per grain, after the pair forces: the walls it may touch (its [`walls::near_mask`]),
-    /// the blade, gravity, then (`kick`) the final half kick; sets the per-grain guard scratch
-    /// and the blade torque. Returns whether some grain is non-finite, outside the container or
-    /// over the overlap limit at a wall.
-    fn grain_forces(&mut self, update: bool, kick: bool) -> bool {
+    /// The per-grain pass of [`grains`] over all grains, shared among the team in ranges cut
+    /// at multiples of [`grains::CHUNK`]: walls, blade, gravity and (`kick`) the final half
+    /// kick when `FINAL`, the next step's initial kick and drift into the spare arrays when
+    /// `INITIAL`. Leaves the blade torque partials in `blade_partials`.
+    fn grain_pass<const FINAL: bool, const INITIAL: bool>(
+        &mut self,
+        update: bool,
+        kick: bool,
+    ) -> Flags {
         let p = &self.params;
-        let dt = p.dt;
         let time = self.time();
-        let wall_law = p.wall;
-        let lever_c = p.wall_lever_overlap;
-        let zw = p.drive.wall_z(time);
-        let vw = [0.0, 0.0, p.drive.wall_vz(time)];
-        let geff = p.drive.g_eff(time);
-        let faces = &self.faces;
-        let container = p.container;
-        let margin = p.guards.escape_margin;
-        let floor_top = container.floor_top();
-        let r_out2 = (container.radius + margin).powi(2);
-        let blade = self.blade.map(|b| (b, p.blade.expect("blade params")));
-        let lim = p.guards.max_overlap_fraction * 2.0 * self.state.max_radius();
-        let State {
-            x,
-            v,
-            omega,
-            radius,
-            mass,
-            f: forces,
-            torque: torques,
-            ..
-        } = &mut self.state;
-        let (x, radius, mass, wall_mask, kc) = (&*x, &*radius, &*mass, &self.wall_mask, &self.kick);
-        let wc = WallCtx {
-            faces,
-            law: wall_law,
-            lever_c,
-            zw,
-            vw,
-            dt,
-            update,
+        let ctx = grains::Ctx {
+            walls: WallCtx {
+                faces: &self.faces,
+                law: p.wall,
+                lever_c: p.wall_lever_overlap,
+                zw: p.drive.wall_z(time),
+                vw: [0.0, 0.0, p.drive.wall_vz(time)],
+                dt: p.dt,
+                update,
+            },
+            blade: self.blade.map(|b| (b, p.blade.expect("blade params"))),
+            g_eff: p.drive.g_eff(time),
+            container: p.container,
+            margin: p.guards.escape_margin,
+            overlap_limit: p.guards.max_overlap_fraction * 2.0 * self.state.max_radius(),
+            kick,
+            skin_limit: 0.25 * p.skin * p.skin,
         };
-        #[allow(clippy::too_many_arguments)]
-        let body = |i: usize,
-                    v: &mut V3,
-                    w: &mut V3,
-                    f: &mut V3,
-                    tq: &mut V3,
-                    wh: &mut [V3],
-                    bh: &mut V3,
-                    scratch: &mut (f64, f64, bool)|
-         -> bool {
-            let mut fi = *f;
-            let mut ti = *tq;
-            let (ri, mi) = (radius[i], mass[i]);
-            let pc = [x[i][0], x[i][1], x[i][2] - zw];
-            let wr = scale(*w, ri);
-            let mut wall_max: f64 = 0.0;
-            let mask = wall_mask[i];
-            if mask != 0 {
-                wall_max = wc.walls(mask, pc, *v, wr, ri, mi, wh, &mut fi, &mut ti);
-            }
-            let mut btz = 0.0;
-            if let Some(bl) = &blade {
-                let (t, d) = wc.blade(bl, x[i], *v, wr, ri, mi, bh, &mut fi, &mut ti);
-                btz = t;
-                wall_max = wall_max.max(d);
-            }
-            fi[2] += mi * geff;
-            *f = fi;
-            *tq = ti;
-            let finite = x[i].iter().chain(v.iter()).all(|a| a.is_finite());
-            let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
-            let outside = (container.side_and_lid
-                && (rho2 > r_out2 || pc[2] > container.height + margin))
-                || (container.has_floor
-                    && pc[2] < floor_top - margin
-                    && pc[2] < container.floor_at(rho2.sqrt()) - margin);
-            if kick {
-                integrate::kick(v, w, fi, ti, kc[i]);
-            }
-            let bad = !finite || outside;
-            *scratch = (wall_max, btz, bad);
-            bad || wall_max > lim
-        };
-        // each grain writes only its own slots: the split among threads does not matter;
-        // rayon splits fixed chunks, the loop inside a chunk is plain code
-        const C: usize = integrate::CHUNK;
-        let bad = (
-            v.par_chunks_mut(C),
-            omega.par_chunks_mut(C),
-            forces.par_chunks_mut(C),
-            torques.par_chunks_mut(C),
-            self.wall_hist.par_chunks_mut(C * MAX_FACES),
-            self.blade_hist.par_chunks_mut(C),
-            self.grain_scratch.par_chunks_mut(C),
-        )
-            .into_par_iter()
-            .enumerate()
-            .map(|(c, (v, w, f, t, wh, bh, sc))| {
-                let mut bad = false;
-                for (k, whk) in wh.chunks_mut(MAX_FACES).enumerate() {
-                    bad |= body(
-                        c * C + k,
-                        &mut v[k],
-                        &mut w[k],
-                        &mut f[k],
-                        &mut t[k],
-                        whk,
-                        &mut bh[k],
-                        &mut sc[k],
-                    );
+        let n = self.state.len();
+        let s = &mut self.state;
+        let (x, radius, mass) = (&s.x[..], &s.radius[..], &s.mass[..]);
+        let stale = self.nbr.x_ref.len() != n;
+        let x_ref = if stale { x } else { &self.nbr.x_ref[..] };
+        let (v, w, f, t) = (
+            Disjoint::new(&mut s.v),
+            Disjoint::new(&mut s.omega),
+            Disjoint::new(&mut s.f),
+            Disjoint::new(&mut s.torque),
+        );
+        let [nx, nv, nw, nf, nt] = self.spare.each_mut().map(|a| Disjoint::new(a));
+        let (wh, bh, bt) = (
+            Disjoint::new(&mut self.wall_hist),
+            Disjoint::new(&mut self.blade_hist),
+            Disjoint::new(&mut self.blade_partials),
+        );
+        let (coef, mask) = (&self.kick[..], &self.wall_mask[..]);
+        let members = self.team.threads();
+        let job = |m: usize| -> Flags {
+            let (lo, hi) = team::share(n, grains::CHUNK, members, m);
+            let (c0, c1) = (lo.div_ceil(grains::CHUNK), hi.div_ceil(grains::CHUNK));
+            // SAFETY: the members' ranges lo..hi (and their chunk ranges) are disjoint, and
+            // each array is taken once per member.
+            let r = unsafe {
+                grains::Range {
+                    x: &x[lo..hi],
+                    v: v.range(lo, hi),
+                    w: w.range(lo, hi),
+                    f: f.range(lo, hi),
+                    t: t.range(lo, hi),
+                    next: INITIAL.then(|| grains::Next {
+                        x: nx.range(lo, hi),
+                        v: nv.range(lo, hi),
+                        w: nw.range(lo, hi),
+                        f: nf.range(lo, hi),
+                        t: nt.range(lo, hi),
+                    }),
+                    radius: &radius[lo..hi],
+                    mass: &mass[lo..hi],
+                    coef: &coef[lo..hi],
+                    mask: &mask[lo..hi],
+                    x_ref: &x_ref[lo..hi],
+                    wall_hist: wh.range(lo * MAX_FACES, hi * MAX_FACES),
+                    blade_hist: bh.range(lo, hi),
+                    blade_torque: bt.range(c0, c1),
                 }
-                bad
-            })
-            .reduce(|| false, |a, b| a || b);
-        if let Some(b) = self.blade.as_mut() {
-            b.torque = self.grain_scratch.iter().map(|s| s.1).sum();
-        }
-        bad
+            };
+            grains::pass::<FINAL, INITIAL>(&ctx, r)
+        };
+        let mut flags = self.team.reduce(&job, Flags::merge);
+        flags.moved |= stale;
+        flags
     }
 
     /// Recompute which faces each grain may touch until the next rebuild, from the list's
@@ -388,17 +379,14 @@ impl Simulation {
         self.near_walls = self.wall_mask.iter().filter(|&&m| m != 0).count() as u64;
     }
 
-    /// Guard rails, from the flags of the force pass: overlap beyond the allowed fraction of
-    /// the diameter, a non-finite position or velocity, a grain outside the container (by more
-    /// than the escape margin). Reports the first grain in index order; `bad` says whether the
-    /// grain pass flagged one, and the pair pass's largest overlap is checked here.
-    fn check_guards(&self, bad: bool) -> Result<(), DemError> {
+    /// The guard error of the current state (after a pass flagged one): overlap beyond the
+    /// allowed fraction of the diameter (with another grain, a wall or the blade), a
+    /// non-finite position or velocity, a grain outside the container (by more than the
+    /// escape margin). Reports the first grain in index order.
+    fn diagnose(&self) -> DemError {
         let s = &self.state;
-        let lim = self.params.guards.max_overlap_fraction * 2.0 * s.max_radius();
-        if !bad && self.pair_max_overlap <= lim {
-            return Ok(());
-        }
-        // slow path: per-grain overlaps to find the first offending grain
+        let p = &self.params;
+        let lim = self.overlap_limit();
         let mut pair_max = Vec::new();
         let g = pairs::Grains {
             x: &s.x,
@@ -408,25 +396,50 @@ impl Simulation {
             mass: &s.mass,
         };
         pairs::max_overlap_per_grain(&self.nbr, g, &mut pair_max);
-        let overlap = |i: usize| pair_max[i].max(self.grain_scratch[i].0);
-        let Some(i) = (0..s.len()).position(|i| overlap(i) > lim || self.grain_scratch[i].2) else {
-            return Ok(());
+        let zw = p.drive.wall_z(self.time());
+        let body_overlap = |i: usize| -> f64 {
+            let (x, r) = (s.x[i], s.radius[i]);
+            let pc = [x[0], x[1], x[2] - zw];
+            let walls = self
+                .faces
+                .iter()
+                .filter_map(|f| f.hit(pc, r))
+                .fold(0.0f64, |m, h| m.max(h.1));
+            let blade = match (self.blade, p.blade) {
+                (Some(b), Some(bp)) => blade::hit(&bp, b.theta, zw, x, r).map_or(0.0, |h| h.2),
+                _ => 0.0,
+            };
+            walls.max(blade)
         };
-        let x = s.x[i];
-        let reason = if !x.iter().chain(s.v[i].iter()).all(|a| a.is_finite()) {
-            "non-finite position or velocity".to_string()
-        } else if self.grain_scratch[i].2 {
-            "left the container".to_string()
-        } else {
-            format!("overlap {:.3e} m exceeds {:.3e} m", overlap(i), lim)
-        };
-        Err(DemError::Guard {
+        for (i, &pair) in pair_max.iter().enumerate() {
+            let x = s.x[i];
+            let pc = [x[0], x[1], x[2] - zw];
+            let reason = if !x.iter().chain(s.v[i].iter()).all(|a| a.is_finite()) {
+                "non-finite position or velocity".to_string()
+            } else if p.container.escaped(pc, p.guards.escape_margin) {
+                "left the container".to_string()
+            } else {
+                let overlap = pair.max(body_overlap(i));
+                if overlap <= lim {
+                    continue;
+                }
+                format!("overlap {overlap:.3e} m exceeds {lim:.3e} m")
+            };
+            return DemError::Guard {
+                step: self.step,
+                time: self.time(),
+                grain: s.id[i],
+                position: x,
+                reason,
+            };
+        }
+        DemError::Guard {
             step: self.step,
             time: self.time(),
-            grain: s.id[i],
-            position: x,
-            reason,
-        })
+            grain: 0,
+            position: [f64::NAN; 3],
+            reason: "a guard tripped but no grain fails it on re-examination".to_string(),
+        }
     }
 
     /// Sort the grains by the cell of the pair-list grid they are in (see
@@ -498,110 +511,12 @@ impl Simulation {
     /// Rebuild the derived per-grain data after a checkpoint restore (wall masks from the
     /// restored reference positions, scratch sized to the grains).
     pub(crate) fn resize_scratch(&mut self) {
-        self.grain_scratch
-            .resize(self.state.len(), (0.0, 0.0, false));
+        let n = self.state.len();
+        for a in &mut self.spare {
+            a.resize(n, [0.0; 3]);
+        }
+        self.blade_partials.resize(n.div_ceil(grains::CHUNK), 0.0);
         self.update_wall_mask();
         integrate::coefficients(&self.state, self.params.dt, &mut self.kick);
-    }
-}
-
-/// Constants of the wall and blade contacts of one force pass.
-struct WallCtx<'a> {
-    faces: &'a [Face],
-    law: ContactLaw,
-    /// Torque lever R - lever_c delta at walls.
-    lever_c: f64,
-    /// Wall displacement and velocity (lab frame; 0 in the container frame).
-    zw: f64,
-    vw: V3,
-    dt: f64,
-    update: bool,
-}
-
-impl WallCtx<'_> {
-    /// Contacts of grain (radius ri, mass mi, velocity v, R w = wr, container-frame centre
-    /// pc) with the faces in `mask`, added to `fi`/`ti`; the histories of faces it does not
-    /// touch are zeroed. Returns the largest overlap (0 when none). Out of line: most grains
-    /// are near no wall.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
-    fn walls(
-        &self,
-        mask: u8,
-        pc: V3,
-        v: V3,
-        wr: V3,
-        ri: f64,
-        mi: f64,
-        wh: &mut [V3],
-        fi: &mut V3,
-        ti: &mut V3,
-    ) -> f64 {
-        let vr = sub(v, self.vw);
-        let mut wall_max: f64 = 0.0;
-        for (k, face) in self.faces.iter().enumerate() {
-            if mask & (1 << k) == 0 {
-                continue;
-            }
-            match face.hit(pc, ri) {
-                Some((n, delta)) => {
-                    let g = Geometry {
-                        n,
-                        delta,
-                        r_eff: ri,
-                        m_eff: mi,
-                    };
-                    let cf =
-                        contact::evaluate(&self.law, &g, vr, wr, &mut wh[k], self.dt, self.update);
-                    *fi = add(*fi, cf.force);
-                    *ti = add(
-                        *ti,
-                        contact::torque(n, cf.tangential, ri - self.lever_c * delta),
-                    );
-                    wall_max = wall_max.max(delta);
-                }
-                None => wh[k] = [0.0; 3],
-            }
-        }
-        wall_max
-    }
-
-    /// Contact of a grain at x with the blade, added to `fi`/`ti`; returns the z torque on
-    /// the blade and the overlap (0, 0 without contact, history zeroed).
-    #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
-    fn blade(
-        &self,
-        (b, bp): &(BladeState, BladeParams),
-        x: V3,
-        v: V3,
-        wr: V3,
-        ri: f64,
-        mi: f64,
-        bh: &mut V3,
-        fi: &mut V3,
-        ti: &mut V3,
-    ) -> (f64, f64) {
-        match blade::hit(bp, b.theta, self.zw, x, ri) {
-            Some((q, n, delta)) => {
-                let vb = add(self.vw, cross([0.0, 0.0, b.omega], [q[0], q[1], 0.0]));
-                let g = Geometry {
-                    n,
-                    delta,
-                    r_eff: ri,
-                    m_eff: mi,
-                };
-                let cf = contact::evaluate(&self.law, &g, sub(v, vb), wr, bh, self.dt, self.update);
-                *fi = add(*fi, cf.force);
-                // lever R - delta: the contact point q on the rigid blade, where the reaction
-                // acts, so L_z of grains + blade is conserved exactly
-                *ti = add(*ti, contact::torque(n, cf.tangential, ri - delta));
-                (-(q[0] * cf.force[1] - q[1] * cf.force[0]), delta)
-            }
-            None => {
-                *bh = [0.0; 3];
-                (0.0, 0.0)
-            }
-        }
     }
 }

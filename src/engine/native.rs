@@ -194,6 +194,35 @@ impl Schedule {
     pub fn last_step(&self) -> u64 {
         self.sample_step(self.n_samples - 1)
     }
+
+    /// The first step after `step` at which the run loop has something to do (the start of
+    /// shaking, a sample, a dump, a checkpoint, a multiple of `report_every` for the
+    /// progress bar, the last step), so the simulation can advance to it in one call.
+    pub fn next_event(&self, step: u64, report_every: Option<u64>) -> u64 {
+        let last = self.last_step();
+        // next multiple of e counted from `from` that lies after step
+        let after = |from: u64, e: u64| -> u64 {
+            if step < from {
+                from
+            } else {
+                from + ((step - from) / e + 1) * e
+            }
+        };
+        let mut next = last.max(step + 1);
+        if step < self.settle_steps {
+            next = next.min(self.settle_steps);
+        }
+        for e in [Some(self.sample_every), self.dump_every]
+            .into_iter()
+            .flatten()
+        {
+            next = next.min(after(self.settle_steps, e.max(1)));
+        }
+        for e in [self.checkpoint_every, report_every].into_iter().flatten() {
+            next = next.min(after(0, e.max(1)));
+        }
+        next.max(step + 1)
+    }
 }
 
 /// Bed height [m]: mean grain centre height above the floor top in the container frame,
@@ -203,6 +232,9 @@ pub fn bed_height(s: &State, wall_z: f64, floor_top: f64) -> f64 {
     let n = s.len().max(1) as f64;
     s.x.iter().map(|x| x[2]).sum::<f64>() / n - wall_z - floor_top
 }
+
+/// Steps between two updates of the progress bar.
+const PROGRESS_EVERY: u64 = 1000;
 
 /// Most samples kept in memory between two writes to the series file (each checkpoint also
 /// writes the samples of its interval first).
@@ -472,10 +504,13 @@ pub fn run_point_limited(
                 }
             }
         }
-        sim.advance()
+        // straight to the next step with something to do (one call keeps the step loop's
+        // threads busy)
+        let to = sched.next_event(step, bar.as_ref().map(|_| PROGRESS_EVERY));
+        sim.run(to - step)
             .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
         if let Some(b) = &bar {
-            if sim.step % 1000 == 0 {
+            if sim.step % PROGRESS_EVERY == 0 {
                 b.set_position(sim.step);
             }
         }
@@ -559,5 +594,49 @@ impl Engine for Native {
             engine: "native".into(),
             engine_version: version,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Schedule;
+
+    /// Jumping from event to event visits exactly the steps at which the run loop acts
+    /// (brute force over every step), for schedules with and without dumps, checkpoints and
+    /// a progress bar.
+    #[test]
+    fn next_event_visits_every_event_step() {
+        for (settle, every, dump, ck, bar) in [
+            (0, 1, None, None, None),
+            (37, 10, Some(25), Some(100), Some(64)),
+            (500, 7, None, Some(33), None),
+            (3, 1000, Some(1), None, Some(1000)),
+        ] {
+            let s = Schedule {
+                settle_steps: settle,
+                sample_every: every,
+                n_samples: 40,
+                dump_every: dump,
+                checkpoint_every: ck,
+            };
+            let on =
+                |st: u64, e: Option<u64>| e.is_some_and(|e| st >= settle && (st - settle) % e == 0);
+            let acts = |st: u64| {
+                st == settle
+                    || on(st, Some(every))
+                    || on(st, dump)
+                    || ck.is_some_and(|e| st % e == 0)
+                    || bar.is_some_and(|e| st % e == 0)
+                    || st == s.last_step()
+            };
+            let brute: Vec<u64> = (1..=s.last_step()).filter(|&st| acts(st)).collect();
+            let mut jumps = Vec::new();
+            let mut st = 0;
+            while st < s.last_step() {
+                st = s.next_event(st, bar);
+                jumps.push(st);
+            }
+            assert_eq!(jumps, brute, "{settle} {every} {dump:?} {ck:?} {bar:?}");
+        }
     }
 }
