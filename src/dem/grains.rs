@@ -58,6 +58,10 @@ pub struct Range<'a> {
     pub coef: &'a [[f64; 2]],
     /// Faces each grain may touch (bit k: face k).
     pub mask: &'a [u8],
+    /// First grain of the range (the grains are `lo..lo + x.len()`).
+    pub lo: usize,
+    /// The grains of the range with a non-zero mask, in order (absolute indices).
+    pub near: &'a [u32],
     /// Positions at the last list build.
     pub x_ref: &'a [V3],
     /// `MAX_FACES` wall histories per grain.
@@ -96,7 +100,13 @@ impl Flags {
 
 /// Run steps 1-3 (`FINAL`) and/or step 4 (`INITIAL`) over one range (see the module doc).
 /// `INITIAL` needs `r.next`; without it the pass works in place.
-pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, r: Range<'_>) -> Flags {
+///
+/// Two loops: the walls and the blade ([`contacts`]: over the grains near a wall, every grain
+/// when there is a blade), adding their forces to F and T in place; then one streaming loop
+/// over all grains for gravity, the guards, the kicks and the drift. A pass that drifts does
+/// not write F_n back with gravity: [`restore_step`] adds it again (the same operation) when
+/// a guard trips.
+pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_>) -> Flags {
     let n = r.x.len();
     assert!(
         r.v.len() == n
@@ -112,116 +122,134 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, r: Range<'_>) -
             && r.blade_hist.len() == n
             && r.blade_torque.len() == n.div_ceil(CHUNK)
     );
-    let mut next = r.next;
-    if INITIAL {
-        let nx = next
-            .as_ref()
-            .expect("a pass that drifts writes the next arrays");
-        assert!(
-            nx.x.len() == n
-                && nx.v.len() == n
-                && nx.w.len() == n
-                && nx.f.len() == n
-                && nx.t.len() == n
-        );
+    let mut flags = Flags::default();
+    if FINAL {
+        flags.bad = contacts(c, &mut r) > c.overlap_limit;
     }
     let dt = c.walls.dt;
-    let mut flags = Flags::default();
-    // per chunk: steps 1-3 into small buffers, then step 4 from them (two short loops keep
-    // their few arrays in registers)
-    let mut vbuf = [[0.0; 3]; CHUNK];
-    let mut wbuf = [[0.0; 3]; CHUNK];
-    for (ch, lo) in (0..n).step_by(CHUNK).enumerate() {
-        let hi = (lo + CHUNK).min(n);
-        let m = hi - lo;
-        let (vb, wb) = (&mut vbuf[..m], &mut wbuf[..m]);
-        vb.copy_from_slice(&r.v[lo..hi]);
-        wb.copy_from_slice(&r.w[lo..hi]);
-        if FINAL {
-            let xs = &r.x[lo..hi];
-            let (fs, ts) = (&mut r.f[lo..hi], &mut r.t[lo..hi]);
-            let (rad, mass, mask, coef) = (
-                &r.radius[lo..hi],
-                &r.mass[lo..hi],
-                &r.mask[lo..hi],
-                &r.coef[lo..hi],
+    let zw = c.walls.zw;
+    let (x, v, w, f, t, coef, mass) = (r.x, r.v, r.w, r.f, r.t, r.coef, r.mass);
+    let mut bad = false;
+    // guard flags of grain i (position and the velocity before the final kick)
+    let check = |xi: &V3, vi: &V3| -> bool {
+        let finite = xi.iter().chain(vi.iter()).all(|a| a.is_finite());
+        !finite || c.container.escaped([xi[0], xi[1], xi[2] - zw], c.margin)
+    };
+    match r.next {
+        Some(nx) if INITIAL => {
+            assert!(
+                nx.x.len() == n
+                    && nx.v.len() == n
+                    && nx.w.len() == n
+                    && nx.f.len() == n
+                    && nx.t.len() == n
             );
-            let mut torque = 0.0;
-            for k in 0..m {
-                let xi = xs[k];
-                let (mut fi, mut ti) = (fs[k], ts[k]);
-                let (ri, mi) = (rad[k], mass[k]);
-                let pc = [xi[0], xi[1], xi[2] - c.walls.zw];
-                let mut wall_max: f64 = 0.0;
-                if mask[k] != 0 {
-                    let i = lo + k;
-                    let wh = &mut r.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES];
-                    let wr = scale(wb[k], ri);
-                    wall_max = c
-                        .walls
-                        .walls(mask[k], pc, vb[k], wr, ri, mi, wh, &mut fi, &mut ti);
-                }
-                if let Some(bl) = &c.blade {
-                    let wr = scale(wb[k], ri);
-                    let bh = &mut r.blade_hist[lo + k];
-                    let (tz, d) = c
-                        .walls
-                        .blade(bl, xi, vb[k], wr, ri, mi, bh, &mut fi, &mut ti);
-                    torque += tz;
-                    wall_max = wall_max.max(d);
-                }
-                fi[2] += mi * c.g_eff;
-                fs[k] = fi;
-                ts[k] = ti;
-                let finite = xi.iter().chain(vb[k].iter()).all(|a| a.is_finite());
-                let outside = c.container.escaped(pc, c.margin);
-                flags.bad |= !finite || outside || wall_max > c.overlap_limit;
-                if c.kick {
-                    integrate::kick(&mut vb[k], &mut wb[k], fi, ti, coef[k]);
-                }
-            }
-            r.blade_torque[ch] = torque;
-        }
-        if INITIAL {
-            let nx = next.as_mut().expect("checked above");
-            let (xs, xr, fs, ts, coef) = (
-                &r.x[lo..hi],
-                &r.x_ref[lo..hi],
-                &r.f[lo..hi],
-                &r.t[lo..hi],
-                &r.coef[lo..hi],
-            );
-            let (ox, ov, ow) = (&mut nx.x[lo..hi], &mut nx.v[lo..hi], &mut nx.w[lo..hi]);
+            let (xr, ox, ov, ow) = (r.x_ref, nx.x, nx.v, nx.w);
             let mut moved = false;
-            for k in 0..m {
-                let (mut vi, mut wi) = (vb[k], wb[k]);
-                integrate::kick(&mut vi, &mut wi, fs[k], ts[k], coef[k]);
-                let mut xn = xs[k];
+            for i in 0..n {
+                let xi = x[i];
+                let (mut vi, mut wi) = (v[i], w[i]);
+                let (mut fi, ti) = (f[i], t[i]);
+                if FINAL {
+                    fi[2] += mass[i] * c.g_eff;
+                    bad |= check(&xi, &vi);
+                    if c.kick {
+                        integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
+                    }
+                }
+                integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
+                let mut xn = xi;
                 for a in 0..3 {
                     xn[a] += dt * vi[a];
                 }
-                ox[k] = xn;
-                ov[k] = vi;
-                ow[k] = wi;
-                let d = [xn[0] - xr[k][0], xn[1] - xr[k][1], xn[2] - xr[k][2]];
+                ox[i] = xn;
+                ov[i] = vi;
+                ow[i] = wi;
+                let d = [xn[0] - xr[i][0], xn[1] - xr[i][1], xn[2] - xr[i][2]];
                 moved |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > c.skin_limit;
             }
-            nx.f[lo..hi].fill([0.0; 3]);
-            nx.t[lo..hi].fill([0.0; 3]);
-            flags.moved |= moved;
-        } else {
-            r.v[lo..hi].copy_from_slice(vb);
-            r.w[lo..hi].copy_from_slice(wb);
+            nx.f.fill([0.0; 3]);
+            nx.t.fill([0.0; 3]);
+            flags.moved = moved;
+        }
+        _ => {
+            assert!(!INITIAL, "a pass that drifts writes the next arrays");
+            for i in 0..n {
+                let xi = x[i];
+                let (mut vi, mut wi) = (v[i], w[i]);
+                let (mut fi, ti) = (f[i], t[i]);
+                if FINAL {
+                    fi[2] += mass[i] * c.g_eff;
+                    f[i] = fi;
+                    bad |= check(&xi, &vi);
+                    if c.kick {
+                        integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
+                    }
+                }
+                v[i] = vi;
+                w[i] = wi;
+            }
         }
     }
+    flags.bad |= bad;
     flags
 }
 
-/// After a pass with `FINAL && INITIAL` tripped a guard: the final half kick of step n on the
-/// arrays it left in place (x_n, v_(n-1/2), w_(n-1/2), F_n, T_n), the same operation as in the
-/// pass, so the state is exactly that of step n.
-pub fn restore_step(v: &mut [V3], w: &mut [V3], f: &[V3], t: &[V3], coef: &[[f64; 2]]) {
+/// The wall and blade contacts of a range, added to its F and T in place (step 1 without
+/// gravity), and the blade torque partials. With a blade every grain is tested; without,
+/// only the grains of `r.near`. Returns the largest overlap (0 when none).
+fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> f64 {
+    let mut max: f64 = 0.0;
+    r.blade_torque.fill(0.0);
+    let mut one = |i: usize, r: &mut Range<'_>| {
+        let (xi, vi, ri, mi) = (r.x[i], r.v[i], r.radius[i], r.mass[i]);
+        let wr = scale(r.w[i], ri);
+        let (mut fi, mut ti) = (r.f[i], r.t[i]);
+        let mask = r.mask[i];
+        if mask != 0 {
+            let pc = [xi[0], xi[1], xi[2] - c.walls.zw];
+            let wh = &mut r.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES];
+            let d = c
+                .walls
+                .walls(mask, pc, vi, wr, ri, mi, wh, &mut fi, &mut ti);
+            max = max.max(d);
+        }
+        if let Some(bl) = &c.blade {
+            let bh = &mut r.blade_hist[i];
+            let (tz, d) = c.walls.blade(bl, xi, vi, wr, ri, mi, bh, &mut fi, &mut ti);
+            r.blade_torque[i / CHUNK] += tz;
+            max = max.max(d);
+        }
+        r.f[i] = fi;
+        r.t[i] = ti;
+    };
+    if c.blade.is_some() {
+        for i in 0..r.x.len() {
+            one(i, r);
+        }
+    } else {
+        for k in 0..r.near.len() {
+            let i = r.near[k] as usize - r.lo;
+            one(i, r);
+        }
+    }
+    max
+}
+
+/// After a pass with `FINAL && INITIAL` tripped a guard: gravity and the final half kick of
+/// step n on the arrays it left in place (x_n, v_(n-1/2), w_(n-1/2), F_n without gravity,
+/// T_n), the same operations as in the pass, so the state is exactly that of step n.
+pub fn restore_step(
+    v: &mut [V3],
+    w: &mut [V3],
+    f: &mut [V3],
+    t: &[V3],
+    coef: &[[f64; 2]],
+    mass: &[f64],
+    g_eff: f64,
+) {
     for i in 0..v.len() {
+        f[i][2] += mass[i] * g_eff;
         integrate::kick(&mut v[i], &mut w[i], f[i], t[i], coef[i]);
     }
 }

@@ -50,6 +50,8 @@ pub struct Simulation {
     /// Per grain: the faces it may touch until the next list rebuild (bit k: face k), from
     /// [`walls::near_mask`] at the list's reference positions.
     wall_mask: Vec<u8>,
+    /// The grains with a non-zero wall mask, in index order.
+    wall_near: Vec<u32>,
     /// The arrays a pass that drifts writes the next step into (x, v, w, F, T), swapped with
     /// the state's after it.
     spare: [Vec<V3>; 5],
@@ -97,6 +99,7 @@ impl Simulation {
             t0,
             counters: Counters::default(),
             wall_mask: Vec::new(),
+            wall_near: Vec::new(),
             spare: std::array::from_fn(|_| vec![[0.0; 3]; n]),
             blade_partials: vec![0.0; n.div_ceil(grains::CHUNK)],
             pair_max_overlap: 0.0,
@@ -179,8 +182,17 @@ impl Simulation {
             if flags.bad || self.pair_max_overlap > lim {
                 if !last {
                     // back to the exact state of this step (the pass left it in place)
+                    let g_eff = self.params.drive.g_eff(self.time());
                     let s = &mut self.state;
-                    grains::restore_step(&mut s.v, &mut s.omega, &s.f, &s.torque, &self.kick);
+                    grains::restore_step(
+                        &mut s.v,
+                        &mut s.omega,
+                        &mut s.f,
+                        &s.torque,
+                        &self.kick,
+                        &s.mass,
+                        g_eff,
+                    );
                 }
                 return Err(self.diagnose());
             }
@@ -306,7 +318,7 @@ impl Simulation {
             Disjoint::new(&mut self.blade_hist),
             Disjoint::new(&mut self.blade_partials),
         );
-        let (coef, mask) = (&self.kick[..], &self.wall_mask[..]);
+        let (coef, mask, near) = (&self.kick[..], &self.wall_mask[..], &self.wall_near[..]);
         let members = self.team.threads();
         let job = |m: usize| -> Flags {
             let (lo, hi) = team::share(n, grains::CHUNK, members, m);
@@ -331,6 +343,9 @@ impl Simulation {
                     mass: &mass[lo..hi],
                     coef: &coef[lo..hi],
                     mask: &mask[lo..hi],
+                    lo,
+                    near: &near[near.partition_point(|&g| (g as usize) < lo)
+                        ..near.partition_point(|&g| (g as usize) < hi)],
                     x_ref: &x_ref[lo..hi],
                     wall_hist: wh.range(lo * MAX_FACES, hi * MAX_FACES),
                     blade_hist: bh.range(lo, hi),
@@ -376,7 +391,10 @@ impl Simulation {
             }
             self.wall_mask.push(m);
         }
-        self.near_walls = self.wall_mask.iter().filter(|&&m| m != 0).count() as u64;
+        self.wall_near.clear();
+        self.wall_near
+            .extend((0..n as u32).filter(|&i| self.wall_mask[i as usize] != 0));
+        self.near_walls = self.wall_near.len() as u64;
     }
 
     /// The guard error of the current state (after a pass flagged one): overlap beyond the
