@@ -3,7 +3,8 @@
 //! `fix nve/sphere`, [`integrate`]):
 //!
 //! 1. walls near the grain, the blade, gravity F_z += m g_eff(t) (completes F_n, T_n);
-//! 2. guard flags (non-finite x or v, centre outside the container, wall overlap);
+//! 2. guard flags (centre outside the container, wall overlap; a non-finite x or v shows as
+//!    a failed skin test in step 4 and is confirmed by a scan of the state);
 //! 3. final half kick v_n = v_(n-1/2) + (dt/2) F_n/m, w_n = w_(n-1/2) + (dt/2) T_n/I;
 //! 4. the next step's initial half kick v_(n+1/2) = v_n + (dt/2) F_n/m (the same two
 //!    additions as two separate steps, so the same bits) and drift x_(n+1) = x_n + dt
@@ -18,8 +19,8 @@
 use super::blade::{self, BladeState};
 use super::contact::{self, Geometry};
 use super::integrate;
-use super::params::{BladeParams, ContactLaw, Container};
-use super::vec3::{add, cross, scale, sub, V3};
+use super::params::{BladeParams, ContactLaw, Escape};
+use super::vec3::{add, all_finite, cross, scale, sub, V3};
 use super::walls::{Face, MAX_FACES};
 
 /// Grains per partial sum of the blade torque: member ranges are cut at multiples of it, so
@@ -32,9 +33,8 @@ pub struct Ctx<'a> {
     pub blade: Option<(BladeState, BladeParams)>,
     /// Effective gravity along z [m/s^2] (g_eff(t) of the frame).
     pub g_eff: f64,
-    pub container: Container,
-    /// Escape margin of the guards [m].
-    pub margin: f64,
+    /// The guards' escape test.
+    pub escape: Escape,
     /// Overlap limit of the guards [m].
     pub overlap_limit: f64,
     /// Apply the final half kick (false while only setting forces up).
@@ -83,9 +83,11 @@ pub struct Next<'a> {
 /// What a pass found.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Flags {
-    /// Some grain is non-finite, outside, or over the overlap limit at a wall or the blade.
+    /// Some grain left the container or is over the overlap limit at a wall or the blade,
+    /// or (a pass that does not drift) has a non-finite x or v.
     pub bad: bool,
-    /// Some grain moved more than skin/2 from its list position (passes that drift).
+    /// A pass that drifts: some grain moved more than skin/2 from its list position, or its
+    /// new position is not finite (the caller tells the two apart with [`all_finite_state`]).
     pub moved: bool,
 }
 
@@ -124,17 +126,12 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
     );
     let mut flags = Flags::default();
     if FINAL {
-        flags.bad = contacts(c, &mut r) > c.overlap_limit;
+        let (overlap, escaped) = contacts(c, &mut r);
+        flags.bad = overlap > c.overlap_limit || escaped;
     }
     let dt = c.walls.dt;
-    let zw = c.walls.zw;
     let (x, v, w, f, t, coef, mass) = (r.x, r.v, r.w, r.f, r.t, r.coef, r.mass);
     let mut bad = false;
-    // guard flags of grain i (position and the velocity before the final kick)
-    let check = |xi: &V3, vi: &V3| -> bool {
-        let finite = xi.iter().chain(vi.iter()).all(|a| a.is_finite());
-        !finite || c.container.escaped([xi[0], xi[1], xi[2] - zw], c.margin)
-    };
     match r.next {
         Some(nx) if INITIAL => {
             assert!(
@@ -152,7 +149,6 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                 let (mut fi, ti) = (f[i], t[i]);
                 if FINAL {
                     fi[2] += mass[i] * c.g_eff;
-                    bad |= check(&xi, &vi);
                     if c.kick {
                         integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
                     }
@@ -166,7 +162,8 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                 ov[i] = vi;
                 ow[i] = wi;
                 let d = [xn[0] - xr[i][0], xn[1] - xr[i][1], xn[2] - xr[i][2]];
-                moved |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > c.skin_limit;
+                // NaN (a non-finite x_n, v or F) fails the test too
+                moved |= !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= c.skin_limit);
             }
             nx.f.fill([0.0; 3]);
             nx.t.fill([0.0; 3]);
@@ -181,7 +178,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                 if FINAL {
                     fi[2] += mass[i] * c.g_eff;
                     f[i] = fi;
-                    bad |= check(&xi, &vi);
+                    bad |= !all_finite(xi, vi);
                     if c.kick {
                         integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
                     }
@@ -196,18 +193,23 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
 }
 
 /// The wall and blade contacts of a range, added to its F and T in place (step 1 without
-/// gravity), and the blade torque partials. With a blade every grain is tested; without,
-/// only the grains of `r.near`. Returns the largest overlap (0 when none).
-fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> f64 {
+/// gravity), the blade torque partials and the escape test. With a blade every grain is
+/// tested; without, only the grains of `r.near`: a grain near no wall at the last list build
+/// is inside the container until the next (it moves less than the wall margin of the mask),
+/// so only those can have left it. Returns the largest overlap (0 when none) and whether
+/// some grain left the container.
+fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
     let mut max: f64 = 0.0;
+    let mut escaped = false;
     r.blade_torque.fill(0.0);
     let mut one = |i: usize, r: &mut Range<'_>| {
         let (xi, vi, ri, mi) = (r.x[i], r.v[i], r.radius[i], r.mass[i]);
         let wr = scale(r.w[i], ri);
         let (mut fi, mut ti) = (r.f[i], r.t[i]);
         let mask = r.mask[i];
+        let pc = [xi[0], xi[1], xi[2] - c.walls.zw];
+        escaped |= c.escape.escaped(pc);
         if mask != 0 {
-            let pc = [xi[0], xi[1], xi[2] - c.walls.zw];
             let wh = &mut r.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES];
             let d = c
                 .walls
@@ -233,7 +235,12 @@ fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> f64 {
             one(i, r);
         }
     }
-    max
+    (max, escaped)
+}
+
+/// Whether every position and velocity is finite.
+pub fn all_finite_state(x: &[V3], v: &[V3]) -> bool {
+    x.iter().zip(v).all(|(a, b)| all_finite(*a, *b))
 }
 
 /// After a pass with `FINAL && INITIAL` tripped a guard: gravity and the final half kick of

@@ -27,6 +27,11 @@ pub struct Neighbor {
     pub pairs: Vec<[u32; 2]>,
     /// Tangential displacement history of each pair (zero when not touching).
     pub hist: Vec<V3>,
+    /// The j of each pair (the force loop reads only these; i is implied by `seg_start`).
+    pub js: Vec<u32>,
+    /// Per pair: whether its history may be non-zero (set when it touches, cleared when its
+    /// history is zeroed), so the force loop reads a history only for such pairs.
+    pub live: Vec<bool>,
     new_pairs: Vec<[u32; 2]>,
     new_hist: Vec<V3>,
     cell_start: Vec<u32>,
@@ -233,7 +238,8 @@ impl Neighbor {
         std::mem::swap(&mut self.x_ref, &mut self.sort_x);
     }
 
-    /// Rebuild only the per-grain index (after restoring a saved pair list).
+    /// Rebuild only the per-grain index, the j list and the live flags (after restoring a
+    /// saved pair list).
     pub fn rebuild_csr_only(&mut self, n: usize) {
         self.build_csr(n);
     }
@@ -242,6 +248,14 @@ impl Neighbor {
     /// of at least `min_block(n)` grains, each extended until it holds every j of the block
     /// before it.
     fn build_csr(&mut self, n: usize) {
+        self.js.clear();
+        self.js.extend(self.pairs.iter().map(|p| p[1]));
+        self.live.clear();
+        self.live.extend(
+            self.hist
+                .iter()
+                .map(|h| (h[0].to_bits() | h[1].to_bits() | h[2].to_bits()) != 0),
+        );
         // pairs are sorted by i: grain g's own pairs are seg_start[g]..seg_start[g+1]
         self.seg_start.clear();
         self.seg_start.resize(n + 1, 0);

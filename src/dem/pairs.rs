@@ -57,12 +57,14 @@ pub fn pass(
     assert!(f.len() == n && t.len() == n && g.radius.len() == n && g.mass.len() == n);
     assert!(nbr.hist.len() == nbr.pairs.len() && nbr.seg_start.len() == n + 1);
     let nb = nbr.blocks.len().saturating_sub(1);
-    let (fp, tp, hp) = (
+    assert!(nbr.js.len() == nbr.pairs.len() && nbr.live.len() == nbr.pairs.len());
+    let (fp, tp, hp, lp) = (
         Disjoint::new(f),
         Disjoint::new(t),
         Disjoint::new(&mut nbr.hist),
+        Disjoint::new(&mut nbr.live),
     );
-    let (pairs, seg, blocks) = (&nbr.pairs, &nbr.seg_start, &nbr.blocks);
+    let (js, seg, blocks) = (&nbr.js, &nbr.seg_start, &nbr.blocks);
     let run = |b: usize| -> PairStats {
         let (lo, hi) = (blocks[b] as usize, blocks[b + 1] as usize);
         let (p0, p1) = (seg[lo] as usize, seg[hi] as usize);
@@ -71,10 +73,18 @@ pub fn pass(
         // SAFETY: blocks of one phase are b, b + 2, ...: block b writes grains lo..top =
         // blocks[b]..blocks[b + 2] and histories p0..p1, both disjoint from the ranges of the
         // other blocks of its phase; each block is run by one member.
-        let (fs, ts, hs) = unsafe { (fp.range(lo, top), tp.range(lo, top), hp.range(p0, p1)) };
+        let (fs, ts, hs, ls) = unsafe {
+            (
+                fp.range(lo, top),
+                tp.range(lo, top),
+                hp.range(p0, p1),
+                lp.range(p0, p1),
+            )
+        };
         block(
-            &pairs[p0..p1],
+            &js[p0..p1],
             hs,
+            ls,
             seg,
             g,
             fs,
@@ -120,13 +130,17 @@ pub fn pass(
     stats
 }
 
+/// Partners tested per round of the candidate filter in [`block`].
+const FILTER: usize = 64;
+
 /// The pairs of grains `lo..hi` (one block); `pairs`/`hist` start at pair `seg[lo]`,
 /// `fs`/`ts` at grain `lo`. The loop over a grain's partners only tests the distance; the
 /// contact law is out of line ([`touch`]): few listed pairs touch.
 #[allow(clippy::too_many_arguments)]
 fn block(
-    pairs: &[[u32; 2]],
+    js: &[u32],
     hist: &mut [V3],
+    live: &mut [bool],
     seg: &[u32],
     g: Grains<'_>,
     fs: &mut [V3],
@@ -144,18 +158,36 @@ fn block(
             continue;
         }
         let (xi, ri) = (g.x[i], g.radius[i]);
-        for (pr, h) in pairs[k0..k1].iter().zip(hist[k0..k1].iter_mut()) {
-            let j = pr[1] as usize;
-            let d = sub(xi, g.x[j]);
-            let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            let radsum = ri + g.radius[j];
-            if rsq < radsum * radsum {
-                let delta = touch(i, j, d, rsq, h, g, fs, ts, lo, law, dt, update);
-                st.max_overlap = st.max_overlap.max(delta);
-                st.contacts += 1;
-            } else if (h[0].to_bits() | h[1].to_bits() | h[2].to_bits()) != 0 {
-                // not touching: history zero (+0.0, as a plain store would leave it)
-                *h = [0.0; 3];
+        // a tight filter over the partners (distance test, or a history to clear), then the
+        // few candidates out of line
+        let mut cand = [0u32; FILTER];
+        for c0 in (k0..k1).step_by(FILTER) {
+            let c1 = (c0 + FILTER).min(k1);
+            let mut nc = 0;
+            for k in c0..c1 {
+                let j = js[k] as usize;
+                let d = sub(xi, g.x[j]);
+                let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let radsum = ri + g.radius[j];
+                cand[nc] = k as u32;
+                nc += usize::from(rsq < radsum * radsum || live[k]);
+            }
+            for &k in &cand[..nc] {
+                let k = k as usize;
+                let j = js[k] as usize;
+                let d = sub(xi, g.x[j]);
+                let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let radsum = ri + g.radius[j];
+                if rsq < radsum * radsum {
+                    let delta = touch(i, j, d, rsq, &mut hist[k], g, fs, ts, lo, law, dt, update);
+                    live[k] = true;
+                    st.max_overlap = st.max_overlap.max(delta);
+                    st.contacts += 1;
+                } else {
+                    // not touching: history zero (+0.0, as a plain store would leave it)
+                    hist[k] = [0.0; 3];
+                    live[k] = false;
+                }
             }
         }
     }

@@ -96,16 +96,28 @@ impl Container {
             Floor::Down { h, cap } => h * (1.0 - cap / self.radius),
         }
     }
-    /// Whether a grain centre at `pc` (container frame) has left the container by more than
-    /// `margin`: beyond the side wall or lid, or below the floor (the guards' escape test).
-    #[inline(always)]
-    pub fn escaped(&self, pc: V3, margin: f64) -> bool {
-        let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
-        (self.side_and_lid
-            && (rho2 > (self.radius + margin).powi(2) || pc[2] > self.height + margin))
-            || (self.has_floor
-                && pc[2] < self.floor_top() - margin
-                && pc[2] < self.floor_at(rho2.sqrt()) - margin)
+    /// The guards' escape test for a margin (see [`Escape`]).
+    pub fn escape(&self, margin: f64) -> Escape {
+        let inf = f64::INFINITY;
+        Escape {
+            container: *self,
+            margin,
+            rho2_max: if self.side_and_lid {
+                (self.radius + margin).powi(2)
+            } else {
+                inf
+            },
+            z_max: if self.side_and_lid {
+                self.height + margin
+            } else {
+                inf
+            },
+            z_floor: if self.has_floor {
+                self.floor_top() - margin
+            } else {
+                -inf
+            },
+        }
     }
     /// Floor height z_f(r) at distance r from the axis.
     pub fn floor_at(&self, r: f64) -> f64 {
@@ -261,4 +273,27 @@ pub struct Params {
     /// (memory locality; grain ids are kept, only the storage order changes).
     pub reorder: bool,
     pub guards: Guards,
+}
+
+/// Whether a grain centre (container frame) has left the container by more than a margin:
+/// rho^2 > (R + margin)^2 or z > H + margin (with side wall and lid), or below the floor
+/// z < z_f(rho) - margin (with a floor; z_f only evaluated below the floor's top). The
+/// bounds are precomputed once per pass.
+#[derive(Debug, Clone, Copy)]
+pub struct Escape {
+    container: Container,
+    margin: f64,
+    rho2_max: f64,
+    z_max: f64,
+    z_floor: f64,
+}
+
+impl Escape {
+    #[inline(always)]
+    pub fn escaped(&self, pc: V3) -> bool {
+        let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
+        let out = (rho2 > self.rho2_max) | (pc[2] > self.z_max);
+        out || (pc[2] < self.z_floor
+            && pc[2] < self.container.floor_at(rho2.sqrt()) - self.margin)
+    }
 }

@@ -13,7 +13,7 @@ use super::pairs;
 use super::params::Params;
 use super::state::State;
 use super::team::{self, Disjoint, Team};
-use super::vec3::{add, cross, scale, V3};
+use super::vec3::{add, all_finite, cross, scale, V3};
 use super::walls::{self, Face, MAX_FACES};
 use std::time::Instant;
 
@@ -179,7 +179,11 @@ impl Simulation {
                 b.omega += 0.5 * dt * b.torque / inertia;
             }
             self.counters.steps += 1;
-            if flags.bad || self.pair_max_overlap > lim {
+            // a failed skin test may also be a non-finite grain (the pass left x_n, v_(n-1/2))
+            let non_finite = !last
+                && flags.moved
+                && !grains::all_finite_state(&self.state.x, &self.state.v);
+            if flags.bad || non_finite || self.pair_max_overlap > lim {
                 if !last {
                     // back to the exact state of this step (the pass left it in place)
                     let g_eff = self.params.drive.g_eff(self.time());
@@ -295,8 +299,7 @@ impl Simulation {
             },
             blade: self.blade.map(|b| (b, p.blade.expect("blade params"))),
             g_eff: p.drive.g_eff(time),
-            container: p.container,
-            margin: p.guards.escape_margin,
+            escape: p.container.escape(p.guards.escape_margin),
             overlap_limit: p.guards.max_overlap_fraction * 2.0 * self.state.max_radius(),
             kick,
             skin_limit: 0.25 * p.skin * p.skin,
@@ -429,12 +432,13 @@ impl Simulation {
             };
             walls.max(blade)
         };
+        let escape = p.container.escape(p.guards.escape_margin);
         for (i, &pair) in pair_max.iter().enumerate() {
             let x = s.x[i];
             let pc = [x[0], x[1], x[2] - zw];
-            let reason = if !x.iter().chain(s.v[i].iter()).all(|a| a.is_finite()) {
+            let reason = if !all_finite(x, s.v[i]) {
                 "non-finite position or velocity".to_string()
-            } else if p.container.escaped(pc, p.guards.escape_margin) {
+            } else if escape.escaped(pc) {
                 "left the container".to_string()
             } else {
                 let overlap = pair.max(body_overlap(i));

@@ -30,3 +30,11 @@ pub fn cross(a: V3, b: V3) -> V3 {
 pub fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()
 }
+
+/// Whether all six components of a and b are finite: x - x is 0 for a finite x and NaN for
+/// an infinite or NaN one, so the sum of the differences is 0 exactly when all are finite.
+#[inline(always)]
+pub fn all_finite(a: V3, b: V3) -> bool {
+    ((a[0] - a[0]) + (a[1] - a[1]) + (a[2] - a[2]) + (b[0] - b[0]) + (b[1] - b[1]) + (b[2] - b[2]))
+        == 0.0
+}
