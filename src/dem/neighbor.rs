@@ -28,10 +28,12 @@ pub struct Neighbor {
     /// Tangential displacement history of each pair (zero when not touching).
     pub hist: Vec<V3>,
     /// The j of each pair (the force loop reads only these; i is implied by `seg_start`).
-    pub js: Vec<u32>,
+    /// Every entry is below the grain count of the last build (checked there; the force
+    /// loop relies on it).
+    pub(super) js: Vec<u32>,
     /// Per pair: whether its history may be non-zero (set when it touches, cleared when its
     /// history is zeroed), so the force loop reads a history only for such pairs.
-    pub live: Vec<bool>,
+    pub(super) live: Vec<bool>,
     new_pairs: Vec<[u32; 2]>,
     new_hist: Vec<V3>,
     cell_start: Vec<u32>,
@@ -250,6 +252,12 @@ impl Neighbor {
     fn build_csr(&mut self, n: usize) {
         self.js.clear();
         self.js.extend(self.pairs.iter().map(|p| p[1]));
+        assert!(
+            self.pairs
+                .iter()
+                .all(|p| p[0] < p[1] && (p[1] as usize) < n),
+            "pair list with a grain index beyond {n} or not i < j"
+        );
         self.live.clear();
         self.live.extend(
             self.hist

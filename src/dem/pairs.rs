@@ -152,28 +152,38 @@ fn block(
 ) -> PairStats {
     let mut st = PairStats::default();
     let p0 = seg[lo] as usize;
+    let n = g.x.len();
+    assert!(g.radius.len() == n && seg.len() == n + 1 && hi <= n);
+    let mut cand = [0u32; FILTER];
     for i in lo..hi {
         let (k0, k1) = (seg[i] as usize - p0, seg[i + 1] as usize - p0);
         if k0 == k1 {
             continue;
         }
         let (xi, ri) = (g.x[i], g.radius[i]);
-        // a tight filter over the partners (distance test, or a history to clear), then the
-        // few candidates out of line
-        let mut cand = [0u32; FILTER];
-        for c0 in (k0..k1).step_by(FILTER) {
-            let c1 = (c0 + FILTER).min(k1);
-            let mut nc = 0;
+        let jj = &js[k0..k1];
+        // a tight filter over the partners (touching, or a history to clear), then the few
+        // candidates out of line
+        let mut c0 = 0;
+        while c0 < jj.len() {
+            let c1 = (c0 + FILTER).min(jj.len());
+            let mut nc = 0usize;
             for k in c0..c1 {
-                let j = js[k] as usize;
-                let d = sub(xi, g.x[j]);
+                // SAFETY: every j of the list is below n (checked when the list is built:
+                // `Neighbor::build_csr`), and n is the length of x and radius (asserted above);
+                // nc <= k - c0 < FILTER
+                let (xj, rj) = unsafe {
+                    let j = *jj.get_unchecked(k) as usize;
+                    (*g.x.get_unchecked(j), *g.radius.get_unchecked(j))
+                };
+                let d = sub(xi, xj);
                 let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let radsum = ri + g.radius[j];
-                cand[nc] = k as u32;
-                nc += usize::from(rsq < radsum * radsum || live[k]);
+                let radsum = ri + rj;
+                unsafe { *cand.get_unchecked_mut(nc) = k as u32 };
+                nc += usize::from((rsq < radsum * radsum) | live[k0 + k]);
             }
             for &k in &cand[..nc] {
-                let k = k as usize;
+                let k = k0 + k as usize;
                 let j = js[k] as usize;
                 let d = sub(xi, g.x[j]);
                 let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
@@ -189,6 +199,7 @@ fn block(
                     live[k] = false;
                 }
             }
+            c0 = c1;
         }
     }
     st

@@ -293,7 +293,6 @@ impl Escape {
     pub fn escaped(&self, pc: V3) -> bool {
         let rho2 = pc[0] * pc[0] + pc[1] * pc[1];
         let out = (rho2 > self.rho2_max) | (pc[2] > self.z_max);
-        out || (pc[2] < self.z_floor
-            && pc[2] < self.container.floor_at(rho2.sqrt()) - self.margin)
+        out || (pc[2] < self.z_floor && pc[2] < self.container.floor_at(rho2.sqrt()) - self.margin)
     }
 }

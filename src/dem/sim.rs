@@ -180,9 +180,8 @@ impl Simulation {
             }
             self.counters.steps += 1;
             // a failed skin test may also be a non-finite grain (the pass left x_n, v_(n-1/2))
-            let non_finite = !last
-                && flags.moved
-                && !grains::all_finite_state(&self.state.x, &self.state.v);
+            let non_finite =
+                !last && flags.moved && !grains::all_finite_state(&self.state.x, &self.state.v);
             if flags.bad || non_finite || self.pair_max_overlap > lim {
                 if !last {
                     // back to the exact state of this step (the pass left it in place)
