@@ -8,16 +8,20 @@
 //! point, physics.md section 5). A listed pair that does not touch only has its history
 //! zeroed (the test costs one distance; the contact law runs only for touching pairs).
 //!
-//! The pairs are processed by the blocks of [`Neighbor::blocks`]: even blocks shared among the
-//! members of a [`Team`], then odd blocks. Blocks of one phase write disjoint grain ranges and disjoint history
-//! ranges, and each grain gets its terms in a fixed order, so the result is bitwise the same
-//! for any number of threads (the 1-thread path runs the same blocks in the same order).
+//! The pairs are processed by the blocks of [`Neighbor::blocks`]: block b writes the grains of
+//! blocks b and b + 1, so even blocks write pairwise disjoint ranges, and so do odd blocks;
+//! odd block b overlaps only the even blocks b - 1 and b + 1 and runs after both. Each member
+//! of a [`Team`] owns a run of consecutive blocks of about equal pair count: it runs its even
+//! blocks, announces them, runs its odd blocks (those next to a neighbour's even block after
+//! that neighbour's announcement). Every grain thus gets its terms in the same order (its
+//! even block's before its odd block's) for any number of threads: bitwise the same result.
 
 use super::contact::{self, Geometry};
 use super::neighbor::Neighbor;
 use super::params::ContactLaw;
-use super::team::{Disjoint, Team};
+use super::team::{Disjoint, Team, MAX_THREADS};
 use super::vec3::{add, scale, sub, V3};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The grain arrays the pair forces read.
 #[derive(Clone, Copy)]
@@ -100,34 +104,55 @@ pub fn pass(
         contacts: a.contacts + b.contacts,
     };
     let members = team.threads();
-    let mut stats = PairStats::default();
-    for phase in 0..2 {
-        // the phase's blocks phase, phase + 2, ...; member m takes those whose first pair
-        // lies in its share of the phase's pairs
-        let weight = |b: usize| seg[blocks[b + 1] as usize] - seg[blocks[b] as usize];
-        let total: u64 = (phase..nb).step_by(2).map(|b| weight(b) as u64).sum();
-        let s = team.reduce(
-            &|m| {
-                let (lo, hi) = (
-                    total * m as u64 / members as u64,
-                    total * (m as u64 + 1) / members as u64,
-                );
-                let mut acc = 0u64;
-                let mut st = PairStats::default();
-                for b in (phase..nb).step_by(2) {
-                    let mine = (lo..hi).contains(&acc) || (m + 1 == members && acc >= hi);
-                    acc += weight(b) as u64;
-                    if mine {
-                        st = merge(st, run(b));
-                    }
+    // member m owns the consecutive blocks whose first pair lies in its share of all pairs
+    // (block b's first pair is seg[blocks[b]])
+    let total = seg[n] as u64;
+    let first = |b: usize| seg[blocks[b] as usize] as u64;
+    let owner = |b: usize| -> usize {
+        (0..members)
+            .rev()
+            .find(|&m| total * m as u64 / members as u64 <= first(b))
+            .unwrap_or(0)
+    };
+    let evens_done: [AtomicBool; MAX_THREADS] = std::array::from_fn(|_| AtomicBool::new(false));
+    let wait_for = |o: usize| {
+        while !evens_done[o].load(Ordering::Acquire) {
+            std::hint::spin_loop();
+        }
+    };
+    team.reduce(
+        &|m| {
+            let (b_lo, b_hi) = {
+                let lo = (0..nb).find(|&b| owner(b) >= m).unwrap_or(nb);
+                let hi = (lo..nb).find(|&b| owner(b) > m).unwrap_or(nb);
+                (lo, hi)
+            };
+            let mut st = PairStats::default();
+            // even blocks (pairwise disjoint writes), then announce them
+            for b in (b_lo..b_hi).filter(|b| b % 2 == 0) {
+                st = merge(st, run(b));
+            }
+            evens_done[m].store(true, Ordering::Release);
+            // odd block b overlaps the even blocks b - 1 and b + 1 only: first those whose two
+            // even neighbours are this member's, then the ones at the edges after waiting
+            let external =
+                |b: usize| (b > 0 && owner(b - 1) != m) || (b + 1 < nb && owner(b + 1) != m);
+            for b in (b_lo..b_hi).filter(|&b| b % 2 == 1 && !external(b)) {
+                st = merge(st, run(b));
+            }
+            for b in (b_lo..b_hi).filter(|&b| b % 2 == 1 && external(b)) {
+                if b > 0 {
+                    wait_for(owner(b - 1));
                 }
-                st
-            },
-            merge,
-        );
-        stats = merge(stats, s);
-    }
-    stats
+                if b + 1 < nb {
+                    wait_for(owner(b + 1));
+                }
+                st = merge(st, run(b));
+            }
+            st
+        },
+        merge,
+    )
 }
 
 /// Partners tested per round of the candidate filter in [`block`].
@@ -260,6 +285,76 @@ pub fn max_overlap_per_grain(nbr: &Neighbor, g: Grains<'_>, out: &mut Vec<f64>) 
             let delta = radsum - rsq.sqrt();
             out[i] = out[i].max(delta);
             out[j] = out[j].max(delta);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::contact::damping::Damping;
+    use rand::{Rng, SeedableRng};
+
+    /// Forces, torques, histories and statistics of a dense random bed with many blocks are
+    /// the same bits for teams of 1, 2, 3 and 5 members (every member boundary, waits at the
+    /// edges included), over several passes so that histories carry over.
+    #[test]
+    fn any_team_size_gives_the_same_bits() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let (n, r) = (4000, 0.002);
+        let x: Vec<V3> = (0..n)
+            .map(|_| {
+                [
+                    rng.random_range(-0.05..0.05),
+                    rng.random_range(-0.05..0.05),
+                    rng.random_range(0.0..0.03),
+                ]
+            })
+            .collect();
+        let v: Vec<V3> = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.random_range(-0.5..0.5)))
+            .collect();
+        let omega: Vec<V3> = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.random_range(-50.0..50.0)))
+            .collect();
+        let radius = vec![r; n];
+        let mass = vec![2.6e-4; n];
+        let law = ContactLaw::pair(2e9, 0.3, 0.5, Damping::restitution(0.9));
+        let mut nbr0 = Neighbor::new(0.0004, r);
+        let mut perm = Vec::new();
+        nbr0.cell_order(&x, &mut perm);
+        let x: Vec<V3> = perm.iter().map(|&o| x[o as usize]).collect();
+        nbr0.rebuild(&x);
+        assert!(nbr0.blocks.len() > 12, "{} blocks", nbr0.blocks.len() - 1);
+        let g = Grains {
+            x: &x,
+            v: &v,
+            omega: &omega,
+            radius: &radius,
+            mass: &mass,
+        };
+        let mut results = Vec::new();
+        for threads in [1, 2, 3, 5] {
+            let team = Team::new(threads).expect("team");
+            let mut nbr = nbr0.clone();
+            let mut out = Vec::new();
+            for _ in 0..3 {
+                let (mut f, mut t) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+                let st = pass(&team, &mut nbr, g, &mut f, &mut t, &law, 1e-6, true);
+                out.push((f, t, nbr.hist.clone(), st));
+            }
+            results.push(out);
+        }
+        let contacts = results[0][0].3.contacts;
+        assert!(contacts > 1000, "{contacts} contacts");
+        let bits = |a: &[V3]| a.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for other in &results[1..] {
+            for (a, b) in results[0].iter().zip(other) {
+                assert_eq!(bits(&a.0), bits(&b.0));
+                assert_eq!(bits(&a.1), bits(&b.1));
+                assert_eq!(bits(&a.2), bits(&b.2));
+                assert_eq!(a.3, b.3);
+            }
         }
     }
 }
