@@ -163,7 +163,9 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                 ow[i] = wi;
                 let d = [xn[0] - xr[i][0], xn[1] - xr[i][1], xn[2] - xr[i][2]];
                 // NaN (a non-finite x_n, v or F) fails the test too
-                moved |= !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= c.skin_limit);
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                let out = !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= c.skin_limit);
+                moved |= out;
             }
             nx.f.fill([0.0; 3]);
             nx.t.fill([0.0; 3]);

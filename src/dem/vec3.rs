@@ -34,6 +34,7 @@ pub fn norm(a: V3) -> f64 {
 /// Whether all six components of a and b are finite: x - x is 0 for a finite x and NaN for
 /// an infinite or NaN one, so the sum of the differences is 0 exactly when all are finite.
 #[inline(always)]
+#[allow(clippy::eq_op)] // x - x is the point: 0 or NaN
 pub fn all_finite(a: V3, b: V3) -> bool {
     ((a[0] - a[0]) + (a[1] - a[1]) + (a[2] - a[2]) + (b[0] - b[0]) + (b[1] - b[1]) + (b[2] - b[2]))
         == 0.0
