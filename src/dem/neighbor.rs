@@ -27,10 +27,9 @@ pub struct Neighbor {
     pub pairs: Vec<[u32; 2]>,
     /// Tangential displacement history of each pair (zero when not touching).
     pub hist: Vec<V3>,
-    /// The j of each pair (the force loop reads only these; i is implied by `seg_start`).
-    /// Every entry is below the grain count of the last build (checked there; the force
-    /// loop relies on it).
-    pub(super) js: Vec<u32>,
+    /// A copy of `pairs` for the force loop, whose grain indices are below the grain count of
+    /// the last build (checked there; the force loop relies on it).
+    pub(super) checked: Vec<[u32; 2]>,
     /// Per pair: whether its history may be non-zero (set when it touches, cleared when its
     /// history is zeroed), so the force loop reads a history only for such pairs.
     pub(super) live: Vec<bool>,
@@ -240,7 +239,7 @@ impl Neighbor {
         std::mem::swap(&mut self.x_ref, &mut self.sort_x);
     }
 
-    /// Rebuild only the per-grain index, the j list and the live flags (after restoring a
+    /// Rebuild only the per-grain index, the checked copy and the live flags (after restoring a
     /// saved pair list).
     pub fn rebuild_csr_only(&mut self, n: usize) {
         self.build_csr(n);
@@ -250,8 +249,8 @@ impl Neighbor {
     /// of at least `min_block(n)` grains, each extended until it holds every j of the block
     /// before it.
     fn build_csr(&mut self, n: usize) {
-        self.js.clear();
-        self.js.extend(self.pairs.iter().map(|p| p[1]));
+        self.checked.clear();
+        self.checked.extend_from_slice(&self.pairs);
         assert!(
             self.pairs
                 .iter()

@@ -61,14 +61,14 @@ pub fn pass(
     assert!(f.len() == n && t.len() == n && g.radius.len() == n && g.mass.len() == n);
     assert!(nbr.hist.len() == nbr.pairs.len() && nbr.seg_start.len() == n + 1);
     let nb = nbr.blocks.len().saturating_sub(1);
-    assert!(nbr.js.len() == nbr.pairs.len() && nbr.live.len() == nbr.pairs.len());
+    assert!(nbr.checked.len() == nbr.pairs.len() && nbr.live.len() == nbr.pairs.len());
     let (fp, tp, hp, lp) = (
         Disjoint::new(f),
         Disjoint::new(t),
         Disjoint::new(&mut nbr.hist),
         Disjoint::new(&mut nbr.live),
     );
-    let (js, seg, blocks) = (&nbr.js, &nbr.seg_start, &nbr.blocks);
+    let (ij, seg, blocks) = (&nbr.checked, &nbr.seg_start, &nbr.blocks);
     let run = |b: usize| -> PairStats {
         let (lo, hi) = (blocks[b] as usize, blocks[b + 1] as usize);
         let (p0, p1) = (seg[lo] as usize, seg[hi] as usize);
@@ -86,7 +86,7 @@ pub fn pass(
             )
         };
         block(
-            &js[p0..p1],
+            &ij[p0..p1],
             hs,
             ls,
             seg,
@@ -158,12 +158,13 @@ pub fn pass(
 /// Partners tested per round of the candidate filter in [`block`].
 const FILTER: usize = 64;
 
-/// The pairs of grains `lo..hi` (one block); `pairs`/`hist` start at pair `seg[lo]`,
-/// `fs`/`ts` at grain `lo`. The loop over a grain's partners only tests the distance; the
-/// contact law is out of line ([`touch`]): few listed pairs touch.
+/// The pairs of grains `lo..hi` (one block); `ij`/`hist`/`live` start at pair `seg[lo]`,
+/// `fs`/`ts` at grain `lo`. One flat loop over the block's pairs only tests distances and
+/// collects the candidates (touching, or a history to clear); the contact law is out of line
+/// ([`touch`]): few listed pairs touch.
 #[allow(clippy::too_many_arguments)]
 fn block(
-    js: &[u32],
+    ij: &[[u32; 2]],
     hist: &mut [V3],
     live: &mut [bool],
     seg: &[u32],
@@ -176,56 +177,50 @@ fn block(
     update: bool,
 ) -> PairStats {
     let mut st = PairStats::default();
-    let p0 = seg[lo] as usize;
     let n = g.x.len();
     assert!(g.radius.len() == n && seg.len() == n + 1 && hi <= n);
+    assert!(hist.len() == ij.len() && live.len() == ij.len());
     let mut cand = [0u32; FILTER];
-    for i in lo..hi {
-        let (k0, k1) = (seg[i] as usize - p0, seg[i + 1] as usize - p0);
-        if k0 == k1 {
-            continue;
+    let mut c0 = 0;
+    while c0 < ij.len() {
+        let c1 = (c0 + FILTER).min(ij.len());
+        let mut nc = 0usize;
+        for k in c0..c1 {
+            // SAFETY: every index of the checked list is below n (checked when the list is
+            // built: `Neighbor::build_csr`), n is the length of x and radius (asserted above),
+            // k < ij.len() = live.len(), and nc <= k - c0 < FILTER
+            let (d, radsum, was) = unsafe {
+                let [i, j] = *ij.get_unchecked(k);
+                let (i, j) = (i as usize, j as usize);
+                (
+                    sub(*g.x.get_unchecked(i), *g.x.get_unchecked(j)),
+                    *g.radius.get_unchecked(i) + *g.radius.get_unchecked(j),
+                    *live.get_unchecked(k),
+                )
+            };
+            let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            unsafe { *cand.get_unchecked_mut(nc) = k as u32 };
+            nc += usize::from((rsq < radsum * radsum) | was);
         }
-        let (xi, ri) = (g.x[i], g.radius[i]);
-        let jj = &js[k0..k1];
-        // a tight filter over the partners (touching, or a history to clear), then the few
-        // candidates out of line
-        let mut c0 = 0;
-        while c0 < jj.len() {
-            let c1 = (c0 + FILTER).min(jj.len());
-            let mut nc = 0usize;
-            for k in c0..c1 {
-                // SAFETY: every j of the list is below n (checked when the list is built:
-                // `Neighbor::build_csr`), and n is the length of x and radius (asserted above);
-                // nc <= k - c0 < FILTER
-                let (xj, rj) = unsafe {
-                    let j = *jj.get_unchecked(k) as usize;
-                    (*g.x.get_unchecked(j), *g.radius.get_unchecked(j))
-                };
-                let d = sub(xi, xj);
-                let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let radsum = ri + rj;
-                unsafe { *cand.get_unchecked_mut(nc) = k as u32 };
-                nc += usize::from((rsq < radsum * radsum) | live[k0 + k]);
+        for &k in &cand[..nc] {
+            let k = k as usize;
+            let [i, j] = ij[k];
+            let (i, j) = (i as usize, j as usize);
+            let d = sub(g.x[i], g.x[j]);
+            let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let radsum = g.radius[i] + g.radius[j];
+            if rsq < radsum * radsum {
+                let delta = touch(i, j, d, rsq, &mut hist[k], g, fs, ts, lo, law, dt, update);
+                live[k] = true;
+                st.max_overlap = st.max_overlap.max(delta);
+                st.contacts += 1;
+            } else {
+                // not touching: history zero (+0.0, as a plain store would leave it)
+                hist[k] = [0.0; 3];
+                live[k] = false;
             }
-            for &k in &cand[..nc] {
-                let k = k0 + k as usize;
-                let j = js[k] as usize;
-                let d = sub(xi, g.x[j]);
-                let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let radsum = ri + g.radius[j];
-                if rsq < radsum * radsum {
-                    let delta = touch(i, j, d, rsq, &mut hist[k], g, fs, ts, lo, law, dt, update);
-                    live[k] = true;
-                    st.max_overlap = st.max_overlap.max(delta);
-                    st.contacts += 1;
-                } else {
-                    // not touching: history zero (+0.0, as a plain store would leave it)
-                    hist[k] = [0.0; 3];
-                    live[k] = false;
-                }
-            }
-            c0 = c1;
         }
+        c0 = c1;
     }
     st
 }
