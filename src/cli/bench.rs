@@ -10,7 +10,8 @@
 //! identical state and run the same steps. The steps per case scale as `--steps` x 2600 / N,
 //! so every case costs about the same. Cost per particle-step is printed per N with its ratio
 //! to N = 2600 (linear scaling = constant cost). Timings on a shared machine are noisy: the
-//! numbers are medians of `--repeat` runs, and per-CPU-second rates are printed beside them.
+//! numbers are medians of `--repeat` runs, native and LAMMPS runs alternate and the ratios are
+//! medians of the paired runs' ratios; per-CPU-second rates are printed beside them.
 
 use crate::config::{self, Point};
 use crate::dem::{Simulation, State};
@@ -73,6 +74,8 @@ pub struct Case {
     pub native_peak_rss_mb: f64,
     pub lammps_steps_per_s: Option<f64>,
     pub lammps_peak_mb_per_rank: Option<f64>,
+    /// Native over LAMMPS steps/s: the median of the ratios of paired runs (each native run is
+    /// followed by a LAMMPS run).
     pub ratio: Option<f64>,
     /// Steps per CPU-second (all threads/ranks): less sensitive to other load on the machine.
     pub native_steps_per_cpu_s: f64,
@@ -298,26 +301,36 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
     let n = n as usize;
     let mut cases = Vec::new();
     for &cores in &a.cores {
+        // native and LAMMPS runs alternate, so that both see the same machine (a shared
+        // machine's speed drifts over seconds); the ratios are medians of the paired runs
         let (mut nat, mut nat_cpu) = (Vec::new(), Vec::new());
+        let (mut v, mut vc, mut pair, mut pair_cpu) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut mem = None;
         let mut prof = String::new();
         for _ in 0..a.repeat.max(1) {
             let (s, c, p) = native_case(&point, &state, cores, steps, warm)?;
             nat.push(s);
             nat_cpu.push(c);
             prof = p;
-        }
-        let (lmp, lmp_cpu, mem) = if a.no_lammps {
-            (None, None, None)
-        } else {
-            let (mut v, mut vc) = (Vec::new(), Vec::new());
-            let mut mem = None;
-            for _ in 0..a.repeat.max(1) {
-                let (s, c, m) = lammps_case(a, &data, &point, cores, steps)?;
-                v.push(s);
-                vc.push(c);
+            if !a.no_lammps {
+                let (ls, lc, m) = lammps_case(a, &data, &point, cores, steps)?;
+                v.push(ls);
+                vc.push(lc);
+                pair.push(s / ls);
+                pair_cpu.push(c / lc);
                 mem = m;
             }
-            (Some(median(v)), Some(median(vc)), mem)
+        }
+        let (lmp, lmp_cpu, ratio, cpu_ratio) = if a.no_lammps {
+            (None, None, None, None)
+        } else {
+            (
+                Some(median(v)),
+                Some(median(vc)),
+                Some(median(pair)),
+                Some(median(pair_cpu)),
+            )
         };
         let ns = median(nat);
         let nc = median(nat_cpu);
@@ -333,10 +346,10 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
             native_peak_rss_mb: peak_rss_mb(),
             lammps_steps_per_s: lmp,
             lammps_peak_mb_per_rank: mem,
-            ratio: lmp.map(|l| ns / l),
+            ratio,
             native_steps_per_cpu_s: nc,
             lammps_steps_per_cpu_s: lmp_cpu,
-            cpu_ratio: lmp_cpu.map(|l| nc / l),
+            cpu_ratio,
             native_ns_per_particle_step: per_ps(ns),
             lammps_ns_per_particle_step: lmp.map(per_ps),
             native_cost_vs_2600: None,
