@@ -1,6 +1,7 @@
 //! The fast paths of the native DEM change no bit of the result: testing only the wall faces
-//! a grain can reach before the next list rebuild gives the same trajectory as testing every
-//! face of every grain, in the lab frame (moving walls) and the container frame, over a
+//! a grain can reach before the next list rebuild, and only the pairs of the inner list (near
+//! contact), gives the same trajectory as testing every face of every grain and every listed
+//! pair at every step, in the lab frame (moving walls) and the container frame, over a
 //! shaken bed on a raised cone floor with a cap (cap, slope and ridge contacts).
 
 mod dem_support;
@@ -38,15 +39,16 @@ fn bed(frame: Frame, every_face: bool) -> Simulation {
     let s = State::lattice_in_container(&container, None, 150, R, RHO, 0.3, 11).expect("bed");
     let mut sim = Simulation::new(p, s, 0.0).expect("setup");
     sim.set_every_face(every_face);
+    sim.set_full_pair_scan(every_face);
     sim
 }
 
 #[test]
-fn wall_culling_changes_no_bit() {
+fn wall_culling_and_the_inner_list_change_no_bit() {
     for frame in [Frame::Lab, Frame::Container] {
         let mut a = bed(frame, false);
         let mut b = bed(frame, true);
-        let mut wall_contacts = 0;
+        let (mut wall_contacts, mut pair_contacts) = (0, 0);
         for _ in 0..20 {
             a.run(1_000).expect("culled");
             b.run(1_000).expect("every face");
@@ -54,8 +56,22 @@ fn wall_culling_changes_no_bit() {
             assert_eq!(a.wall_hist, b.wall_hist, "{frame:?} at step {}", a.step);
             assert_eq!(a.nbr.hist, b.nbr.hist, "{frame:?} at step {}", a.step);
             wall_contacts += a.wall_hist.iter().filter(|h| **h != [0.0; 3]).count();
+            pair_contacts += a.nbr.hist.iter().filter(|h| **h != [0.0; 3]).count();
         }
         assert!(a.nbr.builds > 3, "no list rebuild in {frame:?}");
         assert!(wall_contacts > 0, "no wall contact in {frame:?}");
+        assert!(pair_contacts > 0, "no pair contact in {frame:?}");
+        // the inner list was rebuilt many times between list builds, and the full scan
+        // tested every listed pair
+        assert!(
+            a.nbr.inner_builds > 2 * a.nbr.builds,
+            "{} inner builds",
+            a.nbr.inner_builds
+        );
+        assert!(
+            b.nbr.inner_builds > 19_000,
+            "{} full scans",
+            b.nbr.inner_builds
+        );
     }
 }

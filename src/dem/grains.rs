@@ -41,6 +41,8 @@ pub struct Ctx<'a> {
     pub kick: bool,
     /// skin^2/4.
     pub skin_limit: f64,
+    /// skin_in^2/4 (the inner list's skin).
+    pub inner_limit: f64,
 }
 
 /// One member's grains `lo..hi`: the current arrays and, for passes that start the next
@@ -64,6 +66,8 @@ pub struct Range<'a> {
     pub near: &'a [u32],
     /// Positions at the last list build.
     pub x_ref: &'a [V3],
+    /// Positions at the last inner list build.
+    pub x_in: &'a [V3],
     /// `MAX_FACES` wall histories per grain.
     pub wall_hist: &'a mut [V3],
     pub blade_hist: &'a mut [V3],
@@ -89,6 +93,8 @@ pub struct Flags {
     /// A pass that drifts: some grain moved more than skin/2 from its list position, or its
     /// new position is not finite (the caller tells the two apart with [`all_finite_state`]).
     pub moved: bool,
+    /// A pass that drifts: some grain moved more than skin_in/2 from its inner-list position.
+    pub inner_moved: bool,
 }
 
 impl Flags {
@@ -96,6 +102,7 @@ impl Flags {
         Flags {
             bad: self.bad || o.bad,
             moved: self.moved || o.moved,
+            inner_moved: self.inner_moved || o.inner_moved,
         }
     }
 }
@@ -120,6 +127,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
             && r.coef.len() == n
             && r.mask.len() == n
             && r.x_ref.len() == n
+            && r.x_in.len() == n
             && r.wall_hist.len() == n * MAX_FACES
             && r.blade_hist.len() == n
             && r.blade_torque.len() == n.div_ceil(CHUNK)
@@ -141,8 +149,8 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                     && nx.f.len() == n
                     && nx.t.len() == n
             );
-            let (xr, ox, ov, ow) = (r.x_ref, nx.x, nx.v, nx.w);
-            let mut moved = false;
+            let (xr, xq, ox, ov, ow) = (r.x_ref, r.x_in, nx.x, nx.v, nx.w);
+            let (mut moved, mut inner_moved) = (false, false);
             for i in 0..n {
                 let xi = x[i];
                 let (mut vi, mut wi) = (v[i], w[i]);
@@ -166,10 +174,13 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                 #[allow(clippy::neg_cmp_op_on_partial_ord)]
                 let out = !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= c.skin_limit);
                 moved |= out;
+                let e = [xn[0] - xq[i][0], xn[1] - xq[i][1], xn[2] - xq[i][2]];
+                inner_moved |= e[0] * e[0] + e[1] * e[1] + e[2] * e[2] > c.inner_limit;
             }
             nx.f.fill([0.0; 3]);
             nx.t.fill([0.0; 3]);
             flags.moved = moved;
+            flags.inner_moved = inner_moved;
         }
         _ => {
             assert!(!INITIAL, "a pass that drifts writes the next arrays");

@@ -33,6 +33,23 @@ pub struct Neighbor {
     /// Per pair: whether its history may be non-zero (set when it touches, cleared when its
     /// history is zeroed), so the force loop reads a history only for such pairs.
     pub(super) live: Vec<bool>,
+    /// The inner list (a second, thinner Verlet level inside this one): per block b, the
+    /// indices (relative to the block's first pair) of its pairs closer than
+    /// R_i + R_j + `skin_in`, or with a live history, at the last inner build; stored from
+    /// `seg_start[blocks[b]]` on, `inner_len[b]` of them. No pair outside it can touch
+    /// before some grain has moved `skin_in`/2 from `x_in`.
+    pub(super) inner: Vec<u32>,
+    pub(super) inner_len: Vec<u32>,
+    /// Positions at the last inner build.
+    pub(super) x_in: Vec<V3>,
+    pub skin_in: f64,
+    /// The inner list must be built by the next pair pass (after a list build, a restore, or
+    /// when a grain has moved `skin_in`/2).
+    pub(super) inner_stale: bool,
+    /// Number of inner builds so far.
+    pub inner_builds: u64,
+    /// Test every listed pair at every pass (no inner list; for verification).
+    pub full_scan: bool,
     new_pairs: Vec<[u32; 2]>,
     new_hist: Vec<V3>,
     cell_start: Vec<u32>,
@@ -55,6 +72,8 @@ impl Neighbor {
     pub fn new(skin: f64, max_radius: f64) -> Self {
         Self {
             skin,
+            skin_in: INNER_SKIN * skin,
+            inner_stale: true,
             cutoff: 2.0 * max_radius + skin,
             ..Default::default()
         }
@@ -249,6 +268,7 @@ impl Neighbor {
     /// of at least `min_block(n)` grains, each extended until it holds every j of the block
     /// before it.
     fn build_csr(&mut self, n: usize) {
+        self.inner_stale = true;
         self.checked.clear();
         self.checked.extend_from_slice(&self.pairs);
         assert!(
@@ -300,6 +320,11 @@ impl Neighbor {
         }
     }
 }
+
+/// Skin of the inner list as a fraction of the outer skin. In a vibrofluidized bed most
+/// listed pairs never touch before the next list build; the inner list holds the few near
+/// contact and is rebuilt (one pass over the outer list) when a grain has moved half of it.
+pub const INNER_SKIN: f64 = 0.25;
 
 /// Smallest block of the pair-force cut for n grains: a fixed fraction of n (never the
 /// thread count), so that two phases of blocks keep a few cores busy.

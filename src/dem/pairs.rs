@@ -62,11 +62,20 @@ pub fn pass(
     assert!(nbr.hist.len() == nbr.pairs.len() && nbr.seg_start.len() == n + 1);
     let nb = nbr.blocks.len().saturating_sub(1);
     assert!(nbr.checked.len() == nbr.pairs.len() && nbr.live.len() == nbr.pairs.len());
-    let (fp, tp, hp, lp) = (
+    let build = nbr.inner_stale || nbr.full_scan || nbr.x_in.len() != n;
+    if build {
+        nbr.inner.resize(nbr.pairs.len(), 0);
+        nbr.inner_len.resize(nb, 0);
+    }
+    assert!(nbr.inner.len() == nbr.pairs.len() && nbr.inner_len.len() == nb);
+    let skin_in = nbr.skin_in;
+    let (fp, tp, hp, lp, ip, np) = (
         Disjoint::new(f),
         Disjoint::new(t),
         Disjoint::new(&mut nbr.hist),
         Disjoint::new(&mut nbr.live),
+        Disjoint::new(&mut nbr.inner),
+        Disjoint::new(&mut nbr.inner_len),
     );
     let (ij, seg, blocks) = (&nbr.checked, &nbr.seg_start, &nbr.blocks);
     let run = |b: usize| -> PairStats {
@@ -77,27 +86,36 @@ pub fn pass(
         // SAFETY: blocks of one phase are b, b + 2, ...: block b writes grains lo..top =
         // blocks[b]..blocks[b + 2] and histories p0..p1, both disjoint from the ranges of the
         // other blocks of its phase; each block is run by one member.
-        let (fs, ts, hs, ls) = unsafe {
+        let (fs, ts, hs, ls, is, nl) = unsafe {
             (
                 fp.range(lo, top),
                 tp.range(lo, top),
                 hp.range(p0, p1),
                 lp.range(p0, p1),
+                ip.range(p0, p1),
+                &mut np.range(b, b + 1)[0],
             )
         };
-        block(
-            &ij[p0..p1],
-            hs,
-            ls,
-            seg,
+        let list = Lists {
+            ij: &ij[p0..p1],
+            hist: hs,
+            live: ls,
+            inner: is,
+            inner_len: nl,
+        };
+        let c = BlockCtx {
             g,
-            fs,
-            ts,
-            (lo, hi),
+            lo,
             law,
             dt,
             update,
-        )
+            skin_in,
+        };
+        if build {
+            block::<true>(list, &c, fs, ts)
+        } else {
+            block::<false>(list, &c, fs, ts)
+        }
     };
     let merge = |a: PairStats, b: PairStats| PairStats {
         max_overlap: a.max_overlap.max(b.max_overlap),
@@ -120,7 +138,7 @@ pub fn pass(
             std::hint::spin_loop();
         }
     };
-    team.reduce(
+    let stats = team.reduce(
         &|m| {
             let (b_lo, b_hi) = {
                 let lo = (0..nb).find(|&b| owner(b) >= m).unwrap_or(nb);
@@ -152,53 +170,88 @@ pub fn pass(
             st
         },
         merge,
-    )
+    );
+    if build {
+        nbr.x_in.clear();
+        nbr.x_in.extend_from_slice(g.x);
+        nbr.inner_stale = false;
+        nbr.inner_builds += 1;
+    }
+    stats
 }
 
 /// Partners tested per round of the candidate filter in [`block`].
 const FILTER: usize = 64;
 
-/// The pairs of grains `lo..hi` (one block); `ij`/`hist`/`live` start at pair `seg[lo]`,
-/// `fs`/`ts` at grain `lo`. One flat loop over the block's pairs only tests distances and
-/// collects the candidates (touching, or a history to clear); the contact law is out of line
-/// ([`touch`]): few listed pairs touch.
-#[allow(clippy::too_many_arguments)]
-fn block(
-    ij: &[[u32; 2]],
-    hist: &mut [V3],
-    live: &mut [bool],
-    seg: &[u32],
-    g: Grains<'_>,
-    fs: &mut [V3],
-    ts: &mut [V3],
-    (lo, hi): (usize, usize),
-    law: &ContactLaw,
+/// The pair arrays of one block (all starting at the block's first pair).
+struct Lists<'a> {
+    ij: &'a [[u32; 2]],
+    hist: &'a mut [V3],
+    live: &'a mut [bool],
+    /// The block's inner list region and its length.
+    inner: &'a mut [u32],
+    inner_len: &'a mut u32,
+}
+
+/// Constants of one block pass; `lo` is the block's first grain (where `fs`/`ts` start).
+struct BlockCtx<'a> {
+    g: Grains<'a>,
+    lo: usize,
+    law: &'a ContactLaw,
     dt: f64,
     update: bool,
+    skin_in: f64,
+}
+
+/// The pairs of one block. `BUILD`: test every listed pair and write the inner list (pairs
+/// closer than R_i + R_j + skin_in, or live); otherwise test the inner list only. One flat
+/// loop only tests distances and collects the candidates (touching, or a history to clear);
+/// the contact law is out of line ([`touch`]): few listed pairs touch. Either way the
+/// candidates come in pair order, so both give the same forces.
+fn block<const BUILD: bool>(
+    l: Lists<'_>,
+    c: &BlockCtx<'_>,
+    fs: &mut [V3],
+    ts: &mut [V3],
 ) -> PairStats {
     let mut st = PairStats::default();
+    let g = c.g;
     let n = g.x.len();
-    assert!(g.radius.len() == n && seg.len() == n + 1 && hi <= n);
-    assert!(hist.len() == ij.len() && live.len() == ij.len());
+    let (ij, hist, live, inner) = (l.ij, l.hist, l.live, l.inner);
+    assert!(g.radius.len() == n && hist.len() == ij.len() && live.len() == ij.len());
+    assert!(inner.len() == ij.len());
+    let m = if BUILD {
+        ij.len()
+    } else {
+        (*l.inner_len as usize).min(ij.len())
+    };
+    let mut ni = 0usize;
     let mut cand = [0u32; FILTER];
     let mut c0 = 0;
-    while c0 < ij.len() {
-        let c1 = (c0 + FILTER).min(ij.len());
+    while c0 < m {
+        let c1 = (c0 + FILTER).min(m);
         let mut nc = 0usize;
-        for k in c0..c1 {
+        for q in c0..c1 {
+            let k = if BUILD { q } else { inner[q] as usize };
             // SAFETY: every index of the checked list is below n (checked when the list is
-            // built: `Neighbor::build_csr`), n is the length of x and radius (asserted above),
-            // k < ij.len() = live.len(), and nc <= k - c0 < FILTER
-            let (d, radsum, was) = unsafe {
-                let [i, j] = *ij.get_unchecked(k);
+            // built: `Neighbor::build_csr`) and n is the length of x and radius (asserted
+            // above); `ij[k]` and `live[k]` are checked; nc <= q - c0 < FILTER and
+            // ni <= q < inner.len()
+            let [i, j] = ij[k];
+            let was = live[k];
+            let (d, radsum) = unsafe {
                 let (i, j) = (i as usize, j as usize);
                 (
                     sub(*g.x.get_unchecked(i), *g.x.get_unchecked(j)),
                     *g.radius.get_unchecked(i) + *g.radius.get_unchecked(j),
-                    *live.get_unchecked(k),
                 )
             };
             let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            if BUILD {
+                let reach = radsum + c.skin_in;
+                unsafe { *inner.get_unchecked_mut(ni) = k as u32 };
+                ni += usize::from((rsq < reach * reach) | was);
+            }
             unsafe { *cand.get_unchecked_mut(nc) = k as u32 };
             nc += usize::from((rsq < radsum * radsum) | was);
         }
@@ -210,7 +263,20 @@ fn block(
             let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             let radsum = g.radius[i] + g.radius[j];
             if rsq < radsum * radsum {
-                let delta = touch(i, j, d, rsq, &mut hist[k], g, fs, ts, lo, law, dt, update);
+                let delta = touch(
+                    i,
+                    j,
+                    d,
+                    rsq,
+                    &mut hist[k],
+                    g,
+                    fs,
+                    ts,
+                    c.lo,
+                    c.law,
+                    c.dt,
+                    c.update,
+                );
                 live[k] = true;
                 st.max_overlap = st.max_overlap.max(delta);
                 st.contacts += 1;
@@ -221,6 +287,9 @@ fn block(
             }
         }
         c0 = c1;
+    }
+    if BUILD {
+        *l.inner_len = ni as u32;
     }
     st
 }

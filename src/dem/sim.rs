@@ -130,6 +130,12 @@ impl Simulation {
         self.update_wall_mask();
     }
 
+    /// Test every listed pair at every step (`true`) instead of the inner list of pairs near
+    /// contact (the default). The results are the same bit for bit; this is for checking that.
+    pub fn set_full_pair_scan(&mut self, on: bool) {
+        self.nbr.full_scan = on;
+    }
+
     /// Current time [s].
     pub fn time(&self) -> f64 {
         self.t0 + self.step as f64 * self.params.dt
@@ -152,7 +158,11 @@ impl Simulation {
         let lim = self.overlap_limit();
         let mut t = Instant::now();
         // step 1 of the first step, from the stored forces
-        let mut moved = self.grain_pass::<false, true>(true, true).moved;
+        let first = self.grain_pass::<false, true>(true, true);
+        let mut moved = first.moved;
+        if first.inner_moved {
+            self.nbr.inner_stale = true;
+        }
         self.start_next_step();
         Counters::lap(&mut self.counters.integrate, &mut t);
         for k in 1..=n {
@@ -201,6 +211,9 @@ impl Simulation {
             }
             if !last {
                 moved = flags.moved;
+                if flags.inner_moved {
+                    self.nbr.inner_stale = true;
+                }
                 self.start_next_step();
             }
             Counters::lap(&mut self.counters.guards, &mut t);
@@ -302,12 +315,15 @@ impl Simulation {
             overlap_limit: p.guards.max_overlap_fraction * 2.0 * self.state.max_radius(),
             kick,
             skin_limit: 0.25 * p.skin * p.skin,
+            inner_limit: 0.25 * self.nbr.skin_in * self.nbr.skin_in,
         };
         let n = self.state.len();
         let s = &mut self.state;
         let (x, radius, mass) = (&s.x[..], &s.radius[..], &s.mass[..]);
         let stale = self.nbr.x_ref.len() != n;
         let x_ref = if stale { x } else { &self.nbr.x_ref[..] };
+        let inner_stale = self.nbr.x_in.len() != n;
+        let x_in = if inner_stale { x } else { &self.nbr.x_in[..] };
         let (v, w, f, t) = (
             Disjoint::new(&mut s.v),
             Disjoint::new(&mut s.omega),
@@ -349,6 +365,7 @@ impl Simulation {
                     near: &near[near.partition_point(|&g| (g as usize) < lo)
                         ..near.partition_point(|&g| (g as usize) < hi)],
                     x_ref: &x_ref[lo..hi],
+                    x_in: &x_in[lo..hi],
                     wall_hist: wh.range(lo * MAX_FACES, hi * MAX_FACES),
                     blade_hist: bh.range(lo, hi),
                     blade_torque: bt.range(c0, c1),
@@ -358,6 +375,7 @@ impl Simulation {
         };
         let mut flags = self.team.reduce(&job, Flags::merge);
         flags.moved |= stale;
+        flags.inner_moved |= inner_stale;
         flags
     }
 
