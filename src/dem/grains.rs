@@ -162,10 +162,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                     }
                 }
                 integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
-                let mut xn = xi;
-                for a in 0..3 {
-                    xn[a] += dt * vi[a];
-                }
+                let xn = [xi[0] + dt * vi[0], xi[1] + dt * vi[1], xi[2] + dt * vi[2]];
                 ox[i] = xn;
                 ov[i] = vi;
                 ow[i] = wi;

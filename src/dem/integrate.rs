@@ -27,8 +27,11 @@ pub fn coefficients(s: &State, dt: f64, out: &mut Vec<[f64; 2]>) {
 #[inline(always)]
 pub fn kick(v: &mut V3, w: &mut V3, f: V3, t: V3, coef: [f64; 2]) {
     let [dtfm, dtirot] = coef;
-    for a in 0..3 {
-        v[a] += dtfm * f[a];
-        w[a] += dtirot * t[a];
-    }
+    // written out (a loop over the axes is not always unrolled in the hot passes)
+    *v = [v[0] + dtfm * f[0], v[1] + dtfm * f[1], v[2] + dtfm * f[2]];
+    *w = [
+        w[0] + dtirot * t[0],
+        w[1] + dtirot * t[1],
+        w[2] + dtirot * t[2],
+    ];
 }
