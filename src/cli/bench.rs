@@ -147,8 +147,9 @@ fn native_case(
     let s = steps as f64 / t.elapsed().as_secs_f64();
     let cpu = steps as f64 / (cpu_seconds() - c0);
     let prof = format!(
-        "{} pair-list builds; {}",
+        "{} pair-list builds, {} inner-list builds; {}",
         sim.nbr.builds,
+        sim.nbr.inner_builds,
         sim.counters.report().replace('\n', "; ")
     );
     Ok((s, cpu, prof))
