@@ -75,3 +75,55 @@ fn wall_culling_and_the_inner_list_change_no_bit() {
         );
     }
 }
+
+/// One and two threads give the same bits on a bed large enough to be shared (the per-grain
+/// pass cut into two ranges, the pair blocks into two runs with waits at the edge), over
+/// list rebuilds with grain re-sorting, with wall and pair contacts.
+#[test]
+fn threads_change_no_bit() {
+    let (g, f, gamma) = (9.81, 200.0, 40.0);
+    let w = 2.0 * std::f64::consts::PI * f;
+    let container = Container {
+        radius: 0.04,
+        height: 0.12,
+        floor: Floor::Up {
+            h: 0.004,
+            cap: 0.006,
+        },
+        side_and_lid: true,
+        has_floor: true,
+    };
+    let run = |threads: usize| {
+        let drive = Drive {
+            gravity: g,
+            amplitude: gamma * g / (w * w),
+            omega: w,
+            start: 0.0,
+            frame: Frame::Container,
+        };
+        let mut p = params(
+            1e-6,
+            0.4,
+            Damping::tsuji_for_restitution(0.8),
+            container,
+            drive,
+        );
+        p.threads = threads;
+        p.reorder = true;
+        let s = State::lattice_in_container(&container, None, 2400, R, RHO, 0.3, 5).expect("bed");
+        let mut sim = Simulation::new(p, s, 0.0).expect("setup");
+        sim.run(4000).expect("run");
+        sim
+    };
+    let a = run(1);
+    let b = run(2);
+    assert!(a.nbr.builds > 1, "no list rebuild");
+    assert!(a.nbr.hist.iter().any(|h| *h != [0.0; 3]), "no pair contact");
+    assert!(
+        a.wall_hist.iter().any(|h| *h != [0.0; 3]),
+        "no wall contact"
+    );
+    assert_eq!(a.state, b.state);
+    assert_eq!(a.nbr.hist, b.nbr.hist);
+    assert_eq!(a.wall_hist, b.wall_hist);
+}

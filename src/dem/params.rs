@@ -267,7 +267,8 @@ pub struct Params {
     /// Verlet skin [m]: lists hold pairs closer than 2 R_max + skin and are rebuilt when a grain
     /// has moved more than skin / 2 since the last build.
     pub skin: f64,
-    /// Worker threads (results do not depend on it).
+    /// Worker threads (results do not depend on it; at most one per
+    /// [`super::sim::GRAINS_PER_THREAD`] grains are used).
     pub threads: usize,
     /// Re-sort the grains along the cell order of the pair-list grid at every list rebuild
     /// (memory locality; grain ids are kept, only the storage order changes).

@@ -32,6 +32,11 @@ pub enum DemError {
     Setup(String),
 }
 
+/// Fewest grains per thread: a smaller bed runs on fewer threads than asked for (the stages
+/// of a step of 500 grains take a few microseconds, comparable to a fork-join). The results
+/// do not depend on the number of threads.
+pub const GRAINS_PER_THREAD: usize = 1000;
+
 /// A running native DEM simulation.
 pub struct Simulation {
     pub params: Params,
@@ -84,7 +89,9 @@ impl Simulation {
                 params.dt, params.skin
             )));
         }
-        let team = Team::new(params.threads).map_err(|e| DemError::Setup(e.to_string()))?;
+        // below about a thousand grains per thread the stages are too short to share
+        let threads = params.threads.min(state.len() / GRAINS_PER_THREAD).max(1);
+        let team = Team::new(threads).map_err(|e| DemError::Setup(e.to_string()))?;
         let team = std::sync::Arc::new(team);
         let n = state.len();
         let faces = walls::faces(&params.container);
