@@ -11,14 +11,18 @@
 //! - [`params::Drive`]: container frame g_eff(t) = -g + A w^2 sin(w (t - t_s)), or lab frame
 //!   walls at z_w(t) = A sin(w (t - t_s)) whose velocity enters damping and friction;
 //! - [`blade`]: a rigid plate rotating about z;
-//! - [`integrate`]: velocity Verlet as LAMMPS `fix nve/sphere`;
-//! - [`neighbor`]: cell list + Verlet list with skin, contact history in flat arrays;
+//! - [`integrate`]: velocity Verlet as LAMMPS `fix nve/sphere`; [`grains`]: the per-grain
+//!   pass (walls near a grain, gravity, guards, final kick of one step fused with the initial
+//!   kick and drift of the next);
+//! - [`neighbor`]: cell list + Verlet list with skin and an inner list of the pairs near
+//!   contact, contact history in flat arrays;
 //! - [`pairs`]: grain-grain forces by blocks of the pair list (Newton's third law);
+//! - [`team`]: the threads of the step loop (spinning fork-join, fixed ranges);
 //! - [`checkpoint`]: complete state, bit-for-bit resume; [`dump`]: LAMMPS text dumps;
 //! - [`counters`]: time per stage.
 //!
-//! Parallel loops (rayon) write disjoint slots and every sum runs in a fixed order, so results
-//! are bitwise identical for any thread count.
+//! Parallel stages write disjoint ranges cut independently of timing, and every sum runs in a
+//! fixed order, so results are bitwise identical for any thread count.
 
 pub mod blade;
 pub mod checkpoint;
