@@ -5,11 +5,11 @@
 mod dem_support;
 use dem_support::*;
 use shaker::dem::contact::damping::Damping;
-use shaker::dem::{Container, DemError, Drive, Floor};
+use shaker::dem::{Container, DemError, Drive, Floor, Simulation};
 
-#[test]
-fn excessive_overlap_stops_the_run() {
-    // 20 m/s head-on on soft grains: the peak overlap would be 7 % of d, above a 5 % limit
+/// Two soft grains meeting at 20 m/s (the first spinning at `spin`, the second offset by
+/// `dy` sideways): the peak overlap would be 7 % of d, above the 5 % limit set here.
+fn head_on(spin: [f64; 3], dy: f64) -> Simulation {
     let mut p = params(
         1e-7,
         0.3,
@@ -18,13 +18,18 @@ fn excessive_overlap_stops_the_run() {
         Drive::gravity(0.0),
     );
     p.guards.max_overlap_fraction = 0.05;
-    let mut s = sim(
+    sim(
         p,
         &[
-            ([0.0; 3], [10.0, 0.0, 0.0], [0.0; 3]),
-            ([2.0 * R + 1e-6, 0.0, 0.0], [-10.0, 0.0, 0.0], [0.0; 3]),
+            ([0.0; 3], [10.0, 0.0, 0.0], spin),
+            ([2.0 * R + 1e-6, dy, 0.0], [-10.0, 0.0, 0.0], [0.0; 3]),
         ],
-    );
+    )
+}
+
+#[test]
+fn excessive_overlap_stops_the_run() {
+    let mut s = head_on([0.0; 3], 0.0);
     let err = s.run(100_000).unwrap_err();
     match &err {
         DemError::Guard {
@@ -112,23 +117,7 @@ fn non_finite_state_stops_the_run() {
 /// because it reached its end (the last step of a run works in place).
 #[test]
 fn a_tripped_guard_leaves_the_state_of_its_step() {
-    let mk = || {
-        let mut p = params(
-            1e-7,
-            0.3,
-            Damping::restitution(0.9),
-            Container::none(),
-            Drive::gravity(0.0),
-        );
-        p.guards.max_overlap_fraction = 0.05;
-        sim(
-            p,
-            &[
-                ([0.0; 3], [10.0, 0.0, 0.0], [0.0, 30.0, 0.0]),
-                ([2.0 * R + 1e-6, 1e-4, 0.0], [-10.0, 0.0, 0.0], [0.0; 3]),
-            ],
-        )
-    };
+    let mk = || head_on([0.0, 30.0, 0.0], 1e-4);
     let mut a = mk();
     let step = match a.run(100_000).unwrap_err() {
         DemError::Guard { step, .. } => step,
