@@ -9,10 +9,10 @@
 //! - A grain's pairs as i are contiguous (`seg_start`). The grains are cut into blocks of
 //!   consecutive indices (`blocks`) such that every pair whose i lies in block b has its j in
 //!   block b or b + 1. Pair forces are then accumulated with Newton's third law straight into
-//!   the per-grain force arrays, blocks 0, 2, 4, ... in parallel, then blocks 1, 3, 5, ...:
-//!   blocks of one phase write disjoint grain ranges, and every grain receives its terms in a
-//!   fixed order (its own block, then the block before it), so results do not depend on the
-//!   number of threads. The cut depends only on the pair list.
+//!   the per-grain force arrays, each odd block after its two even neighbours (`pairs`):
+//!   even blocks write disjoint grain ranges, as do odd blocks, and every grain receives its
+//!   terms in a fixed order (those of its even block before those of its odd block), so
+//!   results do not depend on the number of threads. The cut depends only on the pair list.
 //!
 //! All buffers are kept between builds (no allocation once they have grown).
 
@@ -327,7 +327,7 @@ impl Neighbor {
 pub const INNER_SKIN: f64 = 0.25;
 
 /// Smallest block of the pair-force cut for n grains: a fixed fraction of n (never the
-/// thread count), so that two phases of blocks keep a few cores busy.
+/// thread count), so that there are blocks enough to share among a few threads.
 fn min_block(n: usize) -> usize {
     (n / 64).max(32)
 }
@@ -388,7 +388,7 @@ mod tests {
                 }
             }
             if sorted {
-                // spatial order keeps blocks small: many blocks, so two phases keep 2 cores busy
+                // spatial order keeps blocks small: many blocks to share among threads
                 assert!(b.len() > 8, "{} blocks", b.len() - 1);
             }
         }

@@ -1,8 +1,8 @@
 //! A fixed team of threads for the step loop: the caller is member 0, `threads - 1` workers
 //! are spawned once and wait for jobs by spinning (then parking when idle for a while).
 //!
-//! A DEM step has three short parallel stages (the per-grain pass and two phases of pair
-//! forces, each tens of microseconds at N = 2600); a general work-stealing pool puts its idle
+//! A DEM step has two short parallel stages (the pair forces and the per-grain pass, each
+//! about 10 us at N = 2600); a general work-stealing pool puts its idle
 //! threads to sleep between them, and waking them costs as much as the stage. Here a job is
 //! handed over by bumping a counter that the workers spin on, and the caller waits for the
 //! workers' completion count the same way, so one fork-join costs about a cache-line transfer.
