@@ -19,6 +19,7 @@
 use super::contact::{self, Geometry};
 use super::neighbor::Neighbor;
 use super::params::ContactLaw;
+use super::state::State;
 use super::team::{Disjoint, Team, MAX_THREADS};
 use super::vec3::{add, scale, sub, V3};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -31,6 +32,31 @@ pub struct Grains<'a> {
     pub omega: &'a [V3],
     pub radius: &'a [f64],
     pub mass: &'a [f64],
+}
+
+impl<'a> Grains<'a> {
+    /// The arrays of a state.
+    pub fn of(s: &'a State) -> Self {
+        Self {
+            x: &s.x,
+            v: &s.v,
+            omega: &s.omega,
+            radius: &s.radius,
+            mass: &s.mass,
+        }
+    }
+
+    /// The arrays of a state, and beside them its force and torque arrays to add into.
+    pub fn with_forces(s: &'a mut State) -> (Self, &'a mut [V3], &'a mut [V3]) {
+        let g = Self {
+            x: &s.x,
+            v: &s.v,
+            omega: &s.omega,
+            radius: &s.radius,
+            mass: &s.mass,
+        };
+        (g, &mut s.f, &mut s.torque)
+    }
 }
 
 /// Summary of one pair pass.

@@ -161,7 +161,6 @@ impl Simulation {
             return Ok(());
         }
         let dt = self.params.dt;
-        let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
         let lim = self.overlap_limit();
         let mut t = Instant::now();
         // step 1 of the first step, from the stored forces
@@ -191,10 +190,7 @@ impl Simulation {
                 self.grain_pass::<true, true>(true, true)
             };
             Counters::lap(&mut self.counters.grains, &mut t);
-            if let Some(b) = self.blade.as_mut() {
-                b.torque = self.blade_partials.iter().sum();
-                b.omega += 0.5 * dt * b.torque / inertia;
-            }
+            self.blade_half_kick();
             self.counters.steps += 1;
             // a failed skin test may also be a non-finite grain (the pass left x_n, v_(n-1/2))
             let non_finite =
@@ -243,13 +239,18 @@ impl Simulation {
         {
             std::mem::swap(a, b);
         }
+        self.blade_half_kick();
         if let Some(b) = self.blade.as_mut() {
-            let dt = self.params.dt;
-            let inertia = self.params.blade.map_or(1.0, |p| p.inertia);
-            b.omega += 0.5 * dt * b.torque / inertia;
-            b.theta += dt * b.omega;
+            b.theta += self.params.dt * b.omega;
         }
         self.step += 1;
+    }
+
+    /// Half kick of the blade from its torque: w += (dt/2) tau / I.
+    fn blade_half_kick(&mut self) {
+        if let (Some(b), Some(bp)) = (self.blade.as_mut(), self.params.blade) {
+            b.omega += 0.5 * self.params.dt * b.torque / bp.inertia;
+        }
     }
 
     /// Overlap limit of the guards: a fraction of the largest diameter [m].
@@ -264,27 +265,17 @@ impl Simulation {
         }
         self.pair_forces(update);
         self.grain_pass::<true, false>(update, false);
-        if let Some(b) = self.blade.as_mut() {
-            b.torque = self.blade_partials.iter().sum();
-        }
     }
 
     /// Add the grain-grain forces and torques (see [`pairs`]).
     fn pair_forces(&mut self, update: bool) {
-        let s = &mut self.state;
-        let g = pairs::Grains {
-            x: &s.x,
-            v: &s.v,
-            omega: &s.omega,
-            radius: &s.radius,
-            mass: &s.mass,
-        };
+        let (g, f, t) = pairs::Grains::with_forces(&mut self.state);
         let st = pairs::pass(
             &self.team,
             &mut self.nbr,
             g,
-            &mut s.f,
-            &mut s.torque,
+            f,
+            t,
             &self.params.pair,
             self.params.dt,
             update,
@@ -298,7 +289,7 @@ impl Simulation {
     /// The per-grain pass of [`grains`] over all grains, shared among the team in ranges cut
     /// at multiples of [`grains::CHUNK`]: walls, blade, gravity and (`kick`) the final half
     /// kick when `FINAL`, the next step's initial kick and drift into the spare arrays when
-    /// `INITIAL`. Leaves the blade torque partials in `blade_partials`.
+    /// `INITIAL`. With `FINAL` sets the blade torque (its partials summed in order).
     fn grain_pass<const FINAL: bool, const INITIAL: bool>(
         &mut self,
         update: bool,
@@ -319,7 +310,7 @@ impl Simulation {
             blade: self.blade.map(|b| (b, p.blade.expect("blade params"))),
             g_eff: p.drive.g_eff(time),
             escape: p.container.escape(p.guards.escape_margin),
-            overlap_limit: p.guards.max_overlap_fraction * 2.0 * self.state.max_radius(),
+            overlap_limit: self.overlap_limit(),
             kick,
             skin_limit: 0.25 * p.skin * p.skin,
             inner_limit: 0.25 * self.nbr.skin_in * self.nbr.skin_in,
@@ -383,6 +374,9 @@ impl Simulation {
         let mut flags = self.team.reduce(&job, Flags::merge);
         flags.moved |= stale;
         flags.inner_moved |= inner_stale;
+        if let (true, Some(b)) = (FINAL, self.blade.as_mut()) {
+            b.torque = self.blade_partials.iter().sum();
+        }
         flags
     }
 
@@ -433,14 +427,7 @@ impl Simulation {
         let p = &self.params;
         let lim = self.overlap_limit();
         let mut pair_max = Vec::new();
-        let g = pairs::Grains {
-            x: &s.x,
-            v: &s.v,
-            omega: &s.omega,
-            radius: &s.radius,
-            mass: &s.mass,
-        };
-        pairs::max_overlap_per_grain(&self.nbr, g, &mut pair_max);
+        pairs::max_overlap_per_grain(&self.nbr, pairs::Grains::of(s), &mut pair_max);
         let zw = p.drive.wall_z(self.time());
         let body_overlap = |i: usize| -> f64 {
             let (x, r) = (s.x[i], s.radius[i]);
