@@ -16,6 +16,10 @@ use crate::config::{EngineKind, Engines, Point};
 use anyhow::Context;
 use std::path::Path;
 
+/// Version of the deck generator: part of the deck stage's inputs, bumped when a rendered deck
+/// changes (the decks' golden files in tests/golden change with it).
+pub const VERSION: &str = "1";
+
 /// Deck options that are not physics.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeckOptions {

@@ -24,6 +24,12 @@
 //! Parallel stages write disjoint ranges cut independently of timing, and every sum runs in a
 //! fixed order, so results are bitwise identical for any thread count.
 
+/// Version of the DEM's numerics: bumped whenever a change alters a single bit of a run (the
+/// native engine's identity in the run stage's hash, so that a change elsewhere in the tool does
+/// not rerun days of simulation). `tests/dem_bits.rs` holds the final-state hash of a reference
+/// run beside this version and fails when the bits change without a bump.
+pub const VERSION: &str = "0.2.1";
+
 pub mod blade;
 pub mod checkpoint;
 pub mod contact;

@@ -12,6 +12,11 @@ pub mod patched;
 use crate::config::{EngineKind, Engines, LoadedWorkflow, Point};
 use std::path::{Path, PathBuf};
 
+/// Version of what the engines write into `series.h5` (series names, units, sampling, the
+/// dump-to-series conversion of the external engines): part of every run stage's inputs, bumped
+/// when that output changes.
+pub const OUTPUT_VERSION: &str = "1";
+
 /// File name of an engine's series output inside a point directory.
 pub const SERIES_FILE: &str = "series.h5";
 

@@ -574,7 +574,7 @@ impl Engine for Native {
         "native"
     }
     fn version(&self) -> anyhow::Result<String> {
-        Ok(format!("shaker-dem {}", env!("CARGO_PKG_VERSION")))
+        Ok(format!("shaker-dem {}", dem::VERSION))
     }
     fn run(
         &self,

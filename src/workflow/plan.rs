@@ -169,10 +169,9 @@ impl Workspace {
     /// Input components of a point's stage (upstream hashes are the *current* input hashes of
     /// the upstream stage, so a change cascades down before anything is rebuilt).
     pub fn inputs(&mut self, p: &Point, stage: Stage) -> BTreeMap<String, String> {
-        let tool = env!("CARGO_PKG_VERSION").to_string();
         let s = section_hashes(p);
         let mut m = BTreeMap::new();
-        m.insert("tool".to_string(), tool);
+        m.insert("tool".to_string(), code_version(stage));
         match stage {
             Stage::Deck => {
                 m.insert("system".into(), s["system"].clone());
@@ -207,7 +206,7 @@ impl Workspace {
     pub fn report_inputs(&mut self) -> BTreeMap<String, String> {
         let points = self.points.clone();
         let mut m = BTreeMap::new();
-        m.insert("tool".to_string(), env!("CARGO_PKG_VERSION").to_string());
+        m.insert("tool".to_string(), code_version(Stage::Report));
         for p in &points {
             m.insert(
                 format!("fit:{}", p.id),
@@ -245,5 +244,19 @@ impl Workspace {
                 Err(_) => TargetState::Missing,
             },
         }
+    }
+}
+
+/// Version of the code that makes a stage's output. The expensive stages carry the version of
+/// their own code only: the deck stage the deck generator's ([`crate::deck::VERSION`]), the run
+/// stage the engines' output format ([`crate::engine::OUTPUT_VERSION`]; the engine binary's
+/// identity, for the native engine [`crate::dem::VERSION`], is a separate input), so that a
+/// release that changes only the fitter does not rerun weeks of simulation. The cheap analysis
+/// stages carry the tool's version.
+pub fn code_version(stage: Stage) -> String {
+    match stage {
+        Stage::Deck => format!("deck {}", crate::deck::VERSION),
+        Stage::Run => format!("output {}", crate::engine::OUTPUT_VERSION),
+        Stage::Spectra | Stage::Fit | Stage::Report => env!("CARGO_PKG_VERSION").to_string(),
     }
 }
