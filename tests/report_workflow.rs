@@ -82,7 +82,7 @@ fn make_writes_report_with_figures_fits_and_provenance() {
         );
         assert_eq!(
             p["provenance"]["engine_version"].as_str().unwrap(),
-            concat!("shaker-dem ", env!("CARGO_PKG_VERSION"))
+            format!("shaker-dem {}", shaker::dem::VERSION)
         );
         assert!(md.contains(&fits.seed.to_string()));
         // Points sorted by Gamma; the two-OU tau1 in the Table-I-like rows is the fitted one.
