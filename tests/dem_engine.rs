@@ -168,6 +168,7 @@ fn resumed_run_equals_uninterrupted_run() {
     let resume = RunOptions {
         resume: true,
         progress: false,
+        bar: None,
     };
     let resumed = native::run_point(&p, &full_dir, &resume, &tag, &prov()).expect("resumed run");
     assert_eq!(

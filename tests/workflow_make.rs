@@ -110,18 +110,45 @@ fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
         .unwrap();
     let marker = killed.join("ws/points/gamma-30/.state/run.running");
     let checkpoint = killed.join("ws/points/gamma-30/run/checkpoint.dem");
+    let progress = killed.join("ws/points/gamma-30/run/progress.json");
+    let checkpointed = || {
+        std::fs::read_to_string(&progress)
+            .is_ok_and(|t| t.contains("\"checkpoint_time\":") && !t.contains("null"))
+    };
     let t0 = std::time::Instant::now();
-    while !(marker.exists() && checkpoint.exists()) && t0.elapsed().as_secs() < 60 {
+    while !(marker.exists() && checkpoint.exists() && checkpointed()) && t0.elapsed().as_secs() < 60
+    {
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
+    // stopped (not ended): status sees a running point and says where it is
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-STOP", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let status = ok(shaker(&["status"], &wf));
+    assert!(status.contains("running"), "{status}");
+    assert!(
+        status.contains("/0.10 s simulated"),
+        "simulated time against the run's end (settle 0.004 s + 0.1 s, the last sample): {status}"
+    );
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let series = killed.join("ws/points/gamma-30/run/series.h5");
     assert!(!series.exists(), "the run was killed before it finished");
     let status = ok(shaker(&["status"], &wf));
     assert!(status.contains("interrupted"), "{status}");
+    assert!(
+        status.contains("resumes from the checkpoint at"),
+        "an interrupted run says where it resumes: {status}"
+    );
     let resumed = ok(shaker(&["make", "run"], &wf));
     assert!(resumed.contains("ran"), "{resumed}");
+    assert!(
+        !progress.exists(),
+        "a finished run removes its progress record"
+    );
     assert_eq!(
         omega(&killed.join("ws"), "gamma-30"),
         omega(&reference.join("ws"), "gamma-30")

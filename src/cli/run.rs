@@ -56,6 +56,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let opts = RunOptions {
             progress: std::io::stderr().is_terminal(),
             resume: true,
+            bar: None,
         };
         let out = eng.run(&ws.workflow, &p, &dir, &opts)?;
         println!(

@@ -241,10 +241,8 @@ impl Lammps {
         let bar = (opts.progress && std::io::stderr().is_terminal()).then(|| {
             let b = indicatif::ProgressBar::new(plan.total_steps);
             b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{prefix} [{bar:40}] step {pos}/{len} ({eta})",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {msg}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
             b.set_prefix(
                 dir.file_name()
@@ -253,6 +251,13 @@ impl Lammps {
             );
             b
         });
+        let mut tracker = super::progress::Tracker::new(
+            dir,
+            0,
+            plan.total_steps,
+            plan.dt,
+            bar.clone().or_else(|| opts.bar.clone()),
+        );
         let stderr = child.stderr.take();
         let err_thread = std::thread::spawn(move || {
             let mut s = String::new();
@@ -264,10 +269,12 @@ impl Lammps {
         let mut tail: std::collections::VecDeque<String> = Default::default();
         if let Some(out) = child.stdout.take() {
             for line in BufReader::new(out).lines().map_while(|l| l.ok()) {
-                if let Some(b) = &bar {
-                    let w: Vec<&str> = line.split_whitespace().collect();
-                    if w.len() >= 3 && w.iter().all(|t| t.parse::<f64>().is_ok()) {
-                        if let Ok(step) = w[0].parse::<u64>() {
+                // a thermo line: numbers only, the step first
+                let w: Vec<&str> = line.split_whitespace().collect();
+                if w.len() >= 3 && w.iter().all(|t| t.parse::<f64>().is_ok()) {
+                    if let Ok(step) = w[0].parse::<u64>() {
+                        tracker.update(step);
+                        if let Some(b) = &bar {
                             b.set_position(step);
                         }
                     }
@@ -282,6 +289,7 @@ impl Lammps {
         if let Some(b) = bar {
             b.finish_and_clear();
         }
+        tracker.finish();
         let mut screen: String = tail.into_iter().collect::<Vec<_>>().join("\n");
         let err = err_thread.join().unwrap_or_default();
         if !err.trim().is_empty() {

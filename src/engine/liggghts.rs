@@ -169,6 +169,7 @@ impl Engine for Liggghts {
         let fresh = RunOptions {
             progress: opts.progress,
             resume: false,
+            bar: opts.bar.clone(),
         };
         launcher
             .launch(&p, ranks, dir, MAIN, LOG, &fresh)

@@ -8,6 +8,7 @@ pub mod lammps;
 pub mod liggghts;
 pub mod native;
 pub mod patched;
+pub mod progress;
 
 use crate::config::{EngineKind, Engines, LoadedWorkflow, Point};
 use std::path::{Path, PathBuf};
@@ -27,6 +28,9 @@ pub struct RunOptions {
     pub progress: bool,
     /// Continue from the newest restart/checkpoint in the directory when there is one.
     pub resume: bool,
+    /// A caller's progress line (e.g. `shaker make`'s spinner of the point): the run sets its
+    /// message to where it is ([`progress::Tracker`]).
+    pub bar: Option<indicatif::ProgressBar>,
 }
 
 /// What a finished run left behind.

@@ -28,7 +28,7 @@
 //! - Verlet skin 0.1 d; guard rails: overlap > 10 % of d, NaN, a grain centre more than d
 //!   outside the container.
 
-use super::{Engine, RunOptions, RunOutput, SERIES_FILE};
+use super::{progress, Engine, RunOptions, RunOutput, SERIES_FILE};
 use crate::config::{
     Damping as CfgDamping, Frame as CfgFrame, LoadedWorkflow, Orientation, Point, G,
 };
@@ -441,14 +441,22 @@ pub fn run_point_limited(
     let bar = (opts.progress && std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::new(last);
         b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{prefix} [{bar:40}] {pos}/{len} steps ({per_sec}, eta {eta})",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         b.set_prefix(point.id.clone());
         b
     });
+    let mut tracker = progress::Tracker::new(
+        dir,
+        sim.step,
+        last,
+        sim.params.dt,
+        bar.clone().or_else(|| opts.bar.clone()),
+    );
+    if skip_dump_at.is_some() {
+        tracker.resumed_from(sim.step);
+    }
     let on_step = |step: u64, every: Option<u64>| {
         every.is_some_and(|e| step >= sched.settle_steps && (step - sched.settle_steps) % e == 0)
     };
@@ -490,6 +498,7 @@ pub fn run_point_limited(
                 let extra: [&[f64]; 2] = [&[out.len() as f64], &[dump_len as f64]];
                 dem::checkpoint::save(&ck_path, &sim, tag, &extra)
                     .with_context(|| format!("writing {}", ck_path.display()))?;
+                tracker.checkpoint(step);
                 checkpoints += 1;
                 if limits.stop_after_checkpoints == Some(checkpoints) {
                     if let Some(b) = bar {
@@ -506,11 +515,12 @@ pub fn run_point_limited(
         }
         // straight to the next step with something to do (one call keeps the step loop's
         // threads busy)
-        let to = sched.next_event(step, bar.as_ref().map(|_| PROGRESS_EVERY));
+        let to = sched.next_event(step, Some(PROGRESS_EVERY));
         sim.run(to - step)
             .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
-        if let Some(b) = &bar {
-            if sim.step % PROGRESS_EVERY == 0 {
+        if sim.step % PROGRESS_EVERY == 0 {
+            tracker.update(sim.step);
+            if let Some(b) = &bar {
                 b.set_position(sim.step);
             }
         }
@@ -518,6 +528,7 @@ pub fn run_point_limited(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    tracker.finish();
     if let Some(mut w) = dump {
         w.flush()?;
     }

@@ -419,6 +419,7 @@ pub fn validate(
     let ropts = RunOptions {
         progress: true,
         resume: false,
+        bar: None,
     };
     // one initial state for every engine: the native engine's insertion of the point
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;

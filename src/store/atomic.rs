@@ -19,6 +19,17 @@ fn tmp_name(target: &Path) -> PathBuf {
     target.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
+/// Write `bytes` to `path` atomically: under `.<name>.tmp-<pid>` in the same directory, then
+/// renamed, so a reader sees the old file or the whole new one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(d) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d)?;
+    }
+    let tmp = tmp_name(path);
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}
+
 impl AtomicFile {
     /// Start a new file that will replace `target`, stamped with `prov`.
     pub fn create(target: &Path, prov: &Provenance) -> Result<Self> {

@@ -19,7 +19,7 @@ mod provenance;
 mod series;
 
 pub use append::{partial_path, SeriesAppender, SeriesSpec, APPEND_CHUNK};
-pub use atomic::AtomicFile;
+pub use atomic::{write_atomic, AtomicFile};
 pub use attrs::{
     read_attr_f64, read_attr_str, read_attr_u64, write_attr_f64, write_attr_str, write_attr_u64,
 };

@@ -67,6 +67,7 @@ fn run_engine(
     let opts = RunOptions {
         progress: false,
         resume: true,
+        bar: bar.cloned(),
     };
     eng.run(&ws.workflow, p, &dir.join("run"), &opts)?;
     Ok(())

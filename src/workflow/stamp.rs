@@ -40,19 +40,7 @@ pub fn hash_of<T: Serialize>(v: &T) -> String {
     blake3::hash(json.as_bytes()).to_hex().to_string()
 }
 
-/// Write `bytes` to `path` atomically (temporary name in the same directory, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d)?;
-    }
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
-}
+pub use crate::store::write_atomic;
 
 impl Stamp {
     pub fn new(

@@ -29,6 +29,18 @@ fn detail(stage: Stage, s: &TargetState) -> Option<String> {
     }
 }
 
+/// Where a running or interrupted run is, from its progress record (written by the engine at
+/// every checkpoint and every few seconds): simulated time / target, rate and ETA, or where an
+/// interrupted run resumes.
+fn run_progress(point_dir: &std::path::Path, s: &TargetState) -> Option<String> {
+    let rec = crate::engine::progress::read(&point_dir.join("run"))?;
+    match s {
+        TargetState::Running(_) => Some(format!("run: {}", rec.describe())),
+        TargetState::Interrupted(_) => Some(format!("run: {}", rec.describe_interrupted())),
+        _ => None,
+    }
+}
+
 /// Rows for every point.
 pub fn rows(ws: &mut Workspace) -> Vec<StatusRow> {
     let points = ws.points.clone();
@@ -42,6 +54,9 @@ pub fn rows(ws: &mut Workspace) -> Vec<StatusRow> {
                 let s = ws.state(Some(p), st);
                 stages.push((st.name().to_string(), s.label().to_string()));
                 details.extend(detail(st, &s));
+                if st == Stage::Run {
+                    details.extend(run_progress(&ws.point_dir(p), &s));
+                }
             }
             details.extend(jobs.get(&p.id).cloned());
             StatusRow {

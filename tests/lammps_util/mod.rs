@@ -50,6 +50,7 @@ pub fn run(
         &RunOptions {
             progress: false,
             resume,
+            bar: None,
         },
     )
 }
