@@ -8,6 +8,7 @@ mod engine;
 mod fit;
 mod inspect;
 mod make;
+mod observables;
 mod report;
 mod run;
 mod series;
@@ -58,6 +59,8 @@ pub enum Command {
     Bench(bench::BenchCmd),
     /// HTML/Markdown report of a built workflow, or (`--validate`) LAMMPS against native DEM.
     Report(report::Args),
+    /// Bulk observables of every finished run with batch-means errors (convergence studies).
+    Observables(observables::Args),
 }
 
 /// Run a parsed command line.
@@ -77,5 +80,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Fit(a) => fit::run(a),
         Command::Bench(c) => bench::run(c),
         Command::Report(a) => report::run(a),
+        Command::Observables(a) => observables::run(a),
     }
 }

@@ -14,6 +14,7 @@
 //! table of this run, and AIC/BIC of each model per point.
 
 mod html;
+pub mod observables;
 pub mod plot;
 pub mod validate;
 

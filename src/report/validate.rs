@@ -63,7 +63,7 @@ pub const LEVEL_SERIES: [(&str, &str, &str); 2] = [
 ];
 
 /// Mean and standard error of per-block estimates.
-fn mean_se(v: &[f64]) -> (f64, f64) {
+pub(crate) fn mean_se(v: &[f64]) -> (f64, f64) {
     let k = v.len() as f64;
     let m = v.iter().sum::<f64>() / k;
     let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1.0);
@@ -71,17 +71,17 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
 }
 
 /// Per-block estimates of one statistic over [`BLOCKS`] blocks of `n` samples.
-fn per_block(x: &[f64], n: usize, f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
+pub(crate) fn per_block(x: &[f64], n: usize, f: impl Fn(&[f64]) -> f64) -> Vec<f64> {
     (0..BLOCKS).map(|k| f(&x[k * n..(k + 1) * n])).collect()
 }
 
-fn variance(x: &[f64]) -> f64 {
+pub(crate) fn variance(x: &[f64]) -> f64 {
     let n = x.len() as f64;
     let m = x.iter().sum::<f64>() / n;
     x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n
 }
 
-fn mean(x: &[f64]) -> f64 {
+pub(crate) fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len() as f64
 }
 

@@ -26,8 +26,8 @@ pub use attrs::{
 pub use inspect::inspect;
 pub use provenance::Provenance;
 pub use series::{
-    ensure_group, read_series, write_f64_dataset, write_series, Series, SeriesChunks, SeriesMeta,
-    CHUNK,
+    ensure_group, read_series, series_names, write_f64_dataset, write_series, Series, SeriesChunks,
+    SeriesMeta, CHUNK,
 };
 
 /// Errors of the store, naming the file and the object.

@@ -82,6 +82,17 @@ pub fn write_series_attrs(ds: &hdf5::Dataset, meta: &SeriesMeta) -> hdf5::Result
     write_attr_u64(ds, "n_grains", meta.n_grains)
 }
 
+/// Names of the datasets under /series of a file (sorted).
+pub fn series_names(path: &Path) -> Result<Vec<String>> {
+    let file = hdf5::File::open(path).ctx(path, || "open".into())?;
+    let mut names = file
+        .group("series")
+        .and_then(|g| g.member_names())
+        .ctx(path, || "/series".into())?;
+    names.sort();
+    Ok(names)
+}
+
 fn open_series(path: &Path, name: &str) -> Result<(hdf5::Dataset, SeriesMeta)> {
     if !path.is_file() {
         return Err(StoreError::Layout(
