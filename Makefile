@@ -6,7 +6,7 @@ TEST_PKGS := lammps lammps-examples liggghts openmpi-bin cmake dpkg-dev patch xz
 APT_PKGS += fonts-dejavu-core
 PY_PKGS := numpy scipy h5py
 
-.PHONY: all build deps deps-test demo test lint bench clean patched-lammps
+.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence
 
 all: build
 
@@ -32,6 +32,18 @@ demo: build
 	./target/release/shaker make workflows/demo.toml -j 2
 	./target/release/shaker status workflows/demo.toml
 	@echo "report: runs/demo/report/summary.md"
+
+# The paper's study at the paper's scale on the native engine (results/plati2020/): first the
+# convergence runs that chose its time step, then the eight points of workflows/plati2020.toml.
+# Hours of CPU on a 2-core machine (see the README); resumable: an interrupted run continues
+# from its last checkpoint when this is run again.
+convergence: build
+	./target/release/shaker make workflows/plati2020_convergence.toml -j 2 -k
+	./target/release/shaker observables workflows/plati2020_convergence.toml
+
+reproduce: build convergence
+	./target/release/shaker make workflows/plati2020.toml -j 2 -k
+	./target/release/shaker status workflows/plati2020.toml
 
 lint: deps
 	$(CARGO) fmt --check
