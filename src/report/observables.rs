@@ -121,12 +121,18 @@ pub fn of_point(
 ) -> anyhow::Result<PointObservables> {
     let point_dir = ws.point_dir(p);
     let run_dir = point_dir.join("run");
-    let mut files = vec![run_dir.join(crate::engine::SERIES_FILE)];
-    files.extend(also.iter().map(|f| run_dir.join(f)));
+    // (file, label suffix): the series of a further file are named `name (file stem)`
+    let mut files = vec![(run_dir.join(crate::engine::SERIES_FILE), String::new())];
+    files.extend(also.iter().map(|f| {
+        let stem = Path::new(f)
+            .file_stem()
+            .map_or_else(|| f.clone(), |s| s.to_string_lossy().into_owned());
+        (run_dir.join(f), format!(" ({stem})"))
+    }));
     let mut levels: BTreeMap<&str, Estimate> = BTreeMap::new();
     let mut series = BTreeMap::new();
     let mut span = 0.0;
-    for file in files.iter().filter(|f| f.exists()) {
+    for (file, suffix) in files.iter().filter(|(f, _)| f.exists()) {
         for name in crate::store::series_names(file)? {
             let s = crate::store::read_series(file, &name)?;
             let skip = ((warmup / s.meta.dt).round().max(0.0) as usize).min(s.values.len());
@@ -142,7 +148,7 @@ pub fn of_point(
             let x = &x[..block * BLOCKS];
             span = block as f64 * BLOCKS as f64 * s.meta.dt;
             match name.as_str() {
-                "ke" | "bed_height" => {
+                "ke" | "bed_height" if suffix.is_empty() => {
                     let key = if name == "ke" { "ke" } else { "bed_height" };
                     levels.insert(
                         key,
@@ -155,7 +161,7 @@ pub fn of_point(
                         .iter()
                         .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
                     series.insert(
-                        name.clone(),
+                        format!("{name}{suffix}"),
                         Fluctuation {
                             variance: Estimate::of_blocks(&vars),
                             block_spread: hi / lo,
