@@ -3,6 +3,8 @@ SHELL := /bin/bash
 CARGO ?= cargo
 APT_PKGS := build-essential pkg-config libhdf5-dev hdf5-tools
 TEST_PKGS := lammps lammps-examples liggghts openmpi-bin cmake dpkg-dev patch xz-utils
+# a private single-node Slurm for tests/slurm_cluster.rs (the tests start and stop their own daemons)
+TEST_PKGS += slurm-wlm munge
 APT_PKGS += fonts-dejavu-core
 PY_PKGS := numpy scipy h5py
 

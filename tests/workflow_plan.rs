@@ -252,8 +252,35 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
         .output()
         .unwrap();
     let table = String::from_utf8_lossy(&st.stdout);
-    assert!(table.contains("slurm job 1001 RUNNING"), "{table}");
-    assert!(table.contains("slurm job 1002 PENDING"), "{table}");
+    assert!(table.contains("slurm job 1001 running"), "{table}");
+    assert!(table.contains("slurm job 1002 pending"), "{table}");
+    // the report job waits for both, and is cancelled should one of them fail
+    assert!(stdout.contains("report: submitted job 1003"), "{stdout}");
+    let report = std::fs::read_to_string(dir.path().join("ws/report.sbatch")).unwrap();
+    assert!(
+        report.contains(
+            "#SBATCH --dependency=afterok:1001:1002\n#SBATCH --kill-on-invalid-dep=yes\n"
+        ),
+        "{report}"
+    );
+    assert!(report.contains("make --wait "), "{report}");
+    assert!(
+        table.contains("report: missing (slurm job 1003 pending)"),
+        "{table}"
+    );
+    // a second submission leaves the queued jobs alone
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+        .args(["make", "--scheduler", "slurm"])
+        .arg(&wf)
+        .env("PATH", &path)
+        .output()
+        .unwrap();
+    let again = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        again.contains("gamma-20: slurm job 1001 running, not submitted again"),
+        "{again}"
+    );
+    assert!(!again.contains("submitted job"), "{again}");
     // --no-submit writes scripts without calling sbatch
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
         .args(["make", "--scheduler", "slurm", "--no-submit"])
@@ -263,6 +290,31 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
         .unwrap();
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("gamma-20: wrote"));
+}
+
+#[test]
+fn a_native_point_asks_for_one_task_with_a_cpu_per_thread_and_its_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let wf = write_workflow(
+        dir.path(),
+        "[scheduler]\nmemory = \"4G\"\ntime_limit = \"30\"\n",
+    );
+    let text = std::fs::read_to_string(&wf)
+        .unwrap()
+        .replace("n_grains = 50", "n_grains = 2000\nmpi_ranks = 2")
+        .replace("radius = 0.015", "radius = 0.03");
+    std::fs::write(&wf, text).unwrap();
+    let ws = Workspace::open(&wf).unwrap();
+    let script = workflow::sbatch_script(&ws, &ws.points[0], Path::new("/bin/shaker"));
+    for want in [
+        "#SBATCH --ntasks=1\n",
+        "#SBATCH --cpus-per-task=2\n",
+        "#SBATCH --time=30\n",
+        "#SBATCH --mem=4G\n",
+    ] {
+        assert!(script.contains(want), "{want} not in\n{script}");
+    }
+    assert!(!script.contains("--partition") && !script.contains("--account"));
 }
 
 #[test]
@@ -276,4 +328,14 @@ fn scheduler_values_are_checked_before_reaching_a_script() {
         shaker::config::load(&wf).unwrap_err().field,
         "scheduler.time_limit"
     );
+    for bad in ["4GB", "G", "4G\n#SBATCH --x", "-1", "1.5G"] {
+        let wf = write_workflow(dir.path(), &format!("[scheduler]\nmemory = {bad:?}\n"));
+        assert_eq!(
+            shaker::config::load(&wf).unwrap_err().field,
+            "scheduler.memory",
+            "{bad}"
+        );
+    }
+    let wf = write_workflow(dir.path(), "[scheduler]\nmemory = \"500M\"\n");
+    assert!(shaker::config::load(&wf).is_ok());
 }

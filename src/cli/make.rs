@@ -1,4 +1,4 @@
-use crate::workflow::{self, MakeOptions, SlurmOptions, Stage, Workspace};
+use crate::workflow::{self, MakeOptions, SlurmOptions, Stage, Submitted, Workspace};
 use std::path::PathBuf;
 
 /// `shaker make`.
@@ -26,7 +26,8 @@ pub struct Args {
     /// Run the points as cluster jobs instead of locally.
     #[arg(long, value_parser = ["slurm"])]
     pub scheduler: Option<String>,
-    /// With --scheduler: write the job scripts without submitting them.
+    /// With --scheduler: write the job scripts without submitting them (the report's script
+    /// then has no dependency: submit it after the points' jobs succeed).
     #[arg(long)]
     pub no_submit: bool,
 }
@@ -38,10 +39,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             no_submit: a.no_submit,
             shaker_exe: std::env::current_exe()?,
         };
-        for (id, script, job) in workflow::submit_all(&mut ws, &opts)? {
-            match job {
-                Some(j) => println!("{id}: submitted job {j} ({})", script.display()),
-                None => println!("{id}: wrote {}", script.display()),
+        for s in workflow::submit_all(&mut ws, &opts)? {
+            let who = s.point.as_deref().unwrap_or("report");
+            let after = match s.after.as_slice() {
+                [] => String::new(),
+                ids => format!(", after {} succeed", ids.join(", ")),
+            };
+            let script = s.script.display();
+            match (&s.what, s.point.is_some()) {
+                (Submitted::Job(j), true) => println!("{who}: submitted job {j} ({script})"),
+                (Submitted::Job(j), false) => {
+                    println!("{who}: submitted job {j} ({script}{after})")
+                }
+                (Submitted::Written, _) => println!("{who}: wrote {script}"),
+                (Submitted::Queued(j), _) => {
+                    println!("{who}: {}, not submitted again", j.describe())
+                }
+                (Submitted::Done, _) => println!("{who}: done, nothing to submit"),
             }
         }
         return Ok(());

@@ -424,7 +424,7 @@ impl Default for Sweep {
 
 /// `[scheduler]`: batch jobs for a cluster (`shaker make --scheduler slurm`). Values are checked
 /// before they reach a job script: names of letters, digits, `-`, `_`, `.`; a time limit as
-/// `MM`, `HH:MM:SS` or `D-HH:MM:SS`.
+/// `MM`, `HH:MM:SS` or `D-HH:MM:SS`; a memory size as digits with an optional `K`, `M`, `G`, `T`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Scheduler {
@@ -434,6 +434,8 @@ pub struct Scheduler {
     pub account: Option<String>,
     /// Wall-time limit of one point's job (`--time`).
     pub time_limit: String,
+    /// Memory of one job (`--mem`, e.g. `4G`); absent = the partition's default.
+    pub memory: Option<String>,
     /// MPI launcher inside a job: `srun` or `mpirun`.
     pub launcher: String,
 }
@@ -444,6 +446,7 @@ impl Default for Scheduler {
             partition: None,
             account: None,
             time_limit: "24:00:00".into(),
+            memory: None,
             launcher: "srun".into(),
         }
     }

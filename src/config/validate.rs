@@ -397,6 +397,20 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
             )
         },
     )?;
+    if let Some(m) = &sch.memory {
+        let digits = m.trim_end_matches(['K', 'M', 'G', 'T']);
+        check(
+            w,
+            !digits.is_empty()
+                && m.len() - digits.len() <= 1
+                && digits.len() <= 9
+                && digits.chars().all(|c| c.is_ascii_digit()),
+            "scheduler.memory",
+            || {
+                format!("the memory `{m}` must read digits with an optional unit K, M, G or T (e.g. `4G`)")
+            },
+        )?;
+    }
     check(
         w,
         matches!(sch.launcher.as_str(), "srun" | "mpirun"),

@@ -20,6 +20,9 @@ pub use clean::clean;
 pub use lock::{hostname, LockError, Owner, WorkspaceLock};
 pub use make::{make, MakeOptions, MakeSummary};
 pub use plan::{Stage, TargetState, Workspace};
-pub use slurm::{job_states, sbatch_script, shell_quote, submit_all, SlurmOptions};
+pub use slurm::{
+    jobs, report_script, sbatch_script, shell_quote, submit_all, Job, JobState, SlurmOptions,
+    Submission, Submitted,
+};
 pub use stamp::{combine, hash_of, write_atomic, Stamp};
 pub use status::{status_json, status_table, StatusRow};

@@ -68,6 +68,10 @@ fn run_engine(
         progress: false,
         resume: true,
     };
+    let ck = dir.join("run").join(engine::native::CHECKPOINT_FILE);
+    if p.config.run.engine == crate::config::EngineKind::Native && ck.exists() {
+        eprintln!("shaker: {} run resumes from {}", p.id, ck.display());
+    }
     eng.run(&ws.workflow, p, &dir.join("run"), &opts)?;
     Ok(())
 }

@@ -9,5 +9,7 @@
 #SBATCH --output=slurm-%j.out
 set -euo pipefail
 cd '<ROOT>/ws/points/gamma-40'
+mkdir -p .state
+echo "$SLURM_JOB_ID $(cat /proc/sys/kernel/hostname) $$" > .state/run.slurm-node
 export SHAKER_MPIRUN=srun
 exec '/opt/shaker/bin/shaker' make --point-lock '<ROOT>/wf.toml' gamma-40
