@@ -206,26 +206,14 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
     assert_eq!(normalised, golden);
 
     // fake sbatch/sacct that behave like the real ones (print "Submitted batch job N", "N|STATE")
-    let bin = dir.path().join("bin");
-    std::fs::create_dir_all(&bin).unwrap();
     let log = dir.path().join("sbatch.log");
     let sbatch = format!(
-        "#!/bin/sh\necho \"$@\" >> '{}'\nn=$(wc -l < '{}')\necho \"Submitted batch job $((1000 + n))\"\n",
+        "echo \"$@\" >> '{}'\nn=$(wc -l < '{}')\necho \"Submitted batch job $((1000 + n))\"",
         log.display(),
         log.display()
     );
-    let sacct = "#!/bin/sh\nfor a in \"$@\"; do last=$a; done\necho \"$last\" | tr ',' '\\n' | while read id; do\n  if [ \"$id\" = 1001 ]; then echo \"$id|RUNNING\"; else echo \"$id|PENDING\"; fi\ndone\n";
-    for (name, body) in [("sbatch", sbatch.as_str()), ("sacct", sacct)] {
-        let p = bin.join(name);
-        std::fs::write(&p, body).unwrap();
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
-    }
-    let path = format!(
-        "{}:{}",
-        bin.display(),
-        std::env::var("PATH").unwrap_or_default()
-    );
+    let sacct = "for a in \"$@\"; do last=$a; done\necho \"$last\" | tr ',' '\\n' | while read id; do\n  if [ \"$id\" = 1001 ]; then echo \"$id|RUNNING\"; else echo \"$id|PENDING\"; fi\ndone";
+    let path = fake_bin(dir.path(), &[("sbatch", &sbatch), ("sacct", sacct)]);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
         .args(["make", "--scheduler", "slurm"])
         .arg(&wf)
@@ -338,4 +326,73 @@ fn scheduler_values_are_checked_before_reaching_a_script() {
     }
     let wf = write_workflow(dir.path(), "[scheduler]\nmemory = \"500M\"\n");
     assert!(shaker::config::load(&wf).is_ok());
+}
+
+/// A fake Slurm client on PATH: `name` prints `body` (a shell script).
+fn fake_bin(dir: &Path, scripts: &[(&str, &str)]) -> String {
+    use std::os::unix::fs::PermissionsExt;
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    for (name, body) in scripts {
+        let p = bin.join(name);
+        std::fs::write(&p, format!("#!/bin/sh\n{body}\n")).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    )
+}
+
+#[test]
+fn a_marker_left_on_another_node_by_an_ended_job_reads_interrupted_and_is_cleared() {
+    let dir = tempfile::tempdir().unwrap();
+    let wf = write_workflow(dir.path(), "[drive]\ngamma = [20.0]\n");
+    let path = fake_bin(
+        dir.path(),
+        &[
+            ("sacct", "echo '1001|CANCELLED by 0'"),
+            ("squeue", "exit 0"),
+            ("sbatch", "echo 'Submitted batch job 2001'"),
+        ],
+    );
+    let point = dir.path().join("ws/points/gamma-20");
+    std::fs::create_dir_all(point.join(".state")).unwrap();
+    let owner = r#"{"pid":4242,"host":"node7","started":"2026-01-01T00:00:00Z"}"#;
+    std::fs::write(point.join(".state/run.running"), owner).unwrap();
+    std::fs::write(point.join(".shaker.lock"), owner).unwrap();
+    std::fs::write(point.join(".state/run.slurm"), "1001").unwrap();
+    let shaker = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+            .args(args)
+            .arg(&wf)
+            .env("PATH", &path)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let run_state = |status: &str| {
+        let v: serde_json::Value = serde_json::from_str(status).unwrap();
+        v["points"][0]["stages"]["run"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    // the marker is another process's (another pid on node7): it may well be running
+    std::fs::write(point.join(".state/run.slurm-node"), "1001 node7 4243\n").unwrap();
+    assert_eq!(run_state(&shaker(&["status", "--json"])), "running");
+    // the job's own pid on node7, and Slurm says the job ended: stale
+    std::fs::write(point.join(".state/run.slurm-node"), "1001 node7 4242\n").unwrap();
+    let status = shaker(&["status", "--json"]);
+    assert_eq!(run_state(&status), "interrupted", "{status}");
+    assert!(
+        status.contains("slurm job 1001 cancelled: a resubmission starts the run again"),
+        "{status}"
+    );
+    let out = shaker(&["make", "--scheduler", "slurm"]);
+    assert!(out.contains("gamma-20: submitted job 2001"), "{out}");
+    assert!(!point.join(".state/run.running").exists());
+    assert!(!point.join(".shaker.lock").exists());
 }

@@ -326,42 +326,38 @@ pub fn jobs(ws: &mut Workspace) -> BTreeMap<Whose, Job> {
         let from = |m: &Option<BTreeMap<String, (String, String)>>| {
             m.as_ref().and_then(|m| m.get(&id)).cloned()
         };
-        let (mut state, mut detail) = if let Some((s, _)) = from(&sacct) {
-            (JobState::from_slurm(&s), String::new())
-        } else if let Some((s, r)) = from(&squeue) {
-            (JobState::from_slurm(&s), r)
+        let last = if p.is_some() {
+            Stage::Fit
         } else {
-            let target = ws.state(
-                p,
-                if p.is_some() {
-                    Stage::Fit
-                } else {
-                    Stage::Report
-                },
-            );
+            Stage::Report
+        };
+        let target_done = ws.state(p, last).is_done();
+        // squeue's reason (Dependency, Resources, ...) while slurmctld knows the job
+        let reason = from(&squeue).map(|(_, r)| r).unwrap_or_default();
+        let (mut state, mut detail) = if let Some((s, _)) = from(&sacct).or(from(&squeue)) {
+            (JobState::from_slurm(&s), reason)
+        } else {
             let unknown = |why: &str| (JobState::Other("UNKNOWN".into()), why.to_string());
             match kill_line(&log, &id) {
                 Some(s) => (s, String::new()),
-                None if target.is_done() => (JobState::Done, String::new()),
+                None if target_done => (JobState::Done, String::new()),
                 None if squeue.is_none() => unknown("squeue cannot reach Slurm"),
-                None if log.is_empty() => unknown("not known to Slurm any more, and no log"),
+                None if log.is_empty() => {
+                    unknown("not known to Slurm any more; it never started (no log)")
+                }
                 None => (JobState::Failed, String::new()),
             }
         };
         // a job that did its work may still be listed as running while it exits
-        if state == JobState::Running
-            && ws
-                .state(
-                    p,
-                    if p.is_some() {
-                        Stage::Fit
-                    } else {
-                        Stage::Report
-                    },
-                )
-                .is_done()
-        {
+        if state == JobState::Running && target_done {
             state = JobState::Done;
+        }
+        if state == JobState::TimedOut {
+            let limit = match p {
+                Some(p) => &p.config.scheduler.time_limit,
+                None => &ws.workflow.workflow.scheduler.time_limit,
+            };
+            detail = format!("past its time limit {limit}");
         }
         match &state {
             JobState::Failed => {
