@@ -190,7 +190,7 @@ fn a_failed_point_shows_its_first_error_line_and_a_resubmission_submits_only_it(
             .unwrap();
         assert!(first.contains("analysis.h5"), "{log}");
         assert!(
-            detail.contains(&format!("slurm job {b} failed: {}", first.trim())),
+            detail.contains(&format!("slurm job {b}: {}", first.trim())),
             "{detail}\n{log}"
         );
         assert!(

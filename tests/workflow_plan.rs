@@ -240,8 +240,8 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
         .output()
         .unwrap();
     let table = String::from_utf8_lossy(&st.stdout);
-    assert!(table.contains("slurm job 1001 running"), "{table}");
-    assert!(table.contains("slurm job 1002 pending"), "{table}");
+    assert!(table.contains("1001 running"), "{table}");
+    assert!(table.contains("1002 pending"), "{table}");
     // the report job waits for both, and is cancelled should one of them fail
     assert!(stdout.contains("report: submitted job 1003"), "{stdout}");
     let report = std::fs::read_to_string(dir.path().join("ws/report.sbatch")).unwrap();
@@ -388,7 +388,8 @@ fn a_marker_left_on_another_node_by_an_ended_job_reads_interrupted_and_is_cleare
     let status = shaker(&["status", "--json"]);
     assert_eq!(run_state(&status), "interrupted", "{status}");
     assert!(
-        status.contains("slurm job 1001 cancelled: a resubmission starts the run again"),
+        status.contains("\"1001 cancelled\"")
+            && status.contains("slurm job 1001: a resubmission starts the run again"),
         "{status}"
     );
     let out = shaker(&["make", "--scheduler", "slurm"]);

@@ -51,7 +51,11 @@ fn rows_of(ws: &mut Workspace, jobs: &BTreeMap<Option<String>, Job>) -> Vec<Stat
                 }
                 stages.push((st.name().to_string(), label));
             }
-            details.extend(job.map(|j| j.describe()));
+            // the job's state is in its own column; here what more is known of it
+            details.extend(
+                job.filter(|j| !j.detail.is_empty())
+                    .map(|j| format!("slurm job {}: {}", j.id, j.detail)),
+            );
             StatusRow {
                 point: p.id.clone(),
                 gamma: p.gamma,
