@@ -298,7 +298,9 @@ fn cancelled_and_timed_out_jobs_leave_their_points_resumable_from_the_checkpoint
         assert_eq!(job(&v, 0), format!("{t} timed out"));
         let detail = v["points"][0]["detail"].as_str().unwrap();
         assert!(
-            detail.contains("a resubmission resumes the run from run/checkpoint.dem"),
+            detail.contains(
+                "past its time limit 1 min; a resubmission resumes the run from run/checkpoint.dem"
+            ),
             "{detail}"
         );
         assert!(root

@@ -357,7 +357,9 @@ pub fn jobs(ws: &mut Workspace) -> BTreeMap<Whose, Job> {
                 Some(p) => &p.config.scheduler.time_limit,
                 None => &ws.workflow.workflow.scheduler.time_limit,
             };
-            detail = format!("past its time limit {limit}");
+            // Slurm reads a bare number as minutes
+            let unit = if limit.contains(':') { "" } else { " min" };
+            detail = format!("past its time limit {limit}{unit}");
         }
         match &state {
             JobState::Failed => {
