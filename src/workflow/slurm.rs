@@ -95,7 +95,7 @@ pub fn sbatch_script(ws: &Workspace, p: &Point, exe: &Path) -> String {
         "exec {} make --point-lock {} {}\n",
         quoted(exe),
         quoted(&ws.workflow.path),
-        p.id
+        shell_quote(&p.id)
     ));
     s
 }

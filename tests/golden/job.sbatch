@@ -12,4 +12,4 @@ cd '<ROOT>/ws/points/gamma-40'
 mkdir -p .state
 echo "$SLURM_JOB_ID $(cat /proc/sys/kernel/hostname) $$" > .state/run.slurm-node
 export SHAKER_MPIRUN=srun
-exec '/opt/shaker/bin/shaker' make --point-lock '<ROOT>/wf.toml' gamma-40
+exec '/opt/shaker/bin/shaker' make --point-lock '<ROOT>/wf.toml' 'gamma-40'
