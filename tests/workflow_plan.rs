@@ -206,26 +206,14 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
     assert_eq!(normalised, golden);
 
     // fake sbatch/sacct that behave like the real ones (print "Submitted batch job N", "N|STATE")
-    let bin = dir.path().join("bin");
-    std::fs::create_dir_all(&bin).unwrap();
     let log = dir.path().join("sbatch.log");
     let sbatch = format!(
-        "#!/bin/sh\necho \"$@\" >> '{}'\nn=$(wc -l < '{}')\necho \"Submitted batch job $((1000 + n))\"\n",
+        "echo \"$@\" >> '{}'\nn=$(wc -l < '{}')\necho \"Submitted batch job $((1000 + n))\"",
         log.display(),
         log.display()
     );
-    let sacct = "#!/bin/sh\nfor a in \"$@\"; do last=$a; done\necho \"$last\" | tr ',' '\\n' | while read id; do\n  if [ \"$id\" = 1001 ]; then echo \"$id|RUNNING\"; else echo \"$id|PENDING\"; fi\ndone\n";
-    for (name, body) in [("sbatch", sbatch.as_str()), ("sacct", sacct)] {
-        let p = bin.join(name);
-        std::fs::write(&p, body).unwrap();
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
-    }
-    let path = format!(
-        "{}:{}",
-        bin.display(),
-        std::env::var("PATH").unwrap_or_default()
-    );
+    let sacct = "for a in \"$@\"; do last=$a; done\necho \"$last\" | tr ',' '\\n' | while read id; do\n  if [ \"$id\" = 1001 ]; then echo \"$id|RUNNING\"; else echo \"$id|PENDING\"; fi\ndone";
+    let path = fake_bin(dir.path(), &[("sbatch", &sbatch), ("sacct", sacct)]);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
         .args(["make", "--scheduler", "slurm"])
         .arg(&wf)
@@ -252,8 +240,35 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
         .output()
         .unwrap();
     let table = String::from_utf8_lossy(&st.stdout);
-    assert!(table.contains("slurm job 1001 RUNNING"), "{table}");
-    assert!(table.contains("slurm job 1002 PENDING"), "{table}");
+    assert!(table.contains("1001 running"), "{table}");
+    assert!(table.contains("1002 pending"), "{table}");
+    // the report job waits for both, and is cancelled should one of them fail
+    assert!(stdout.contains("report: submitted job 1003"), "{stdout}");
+    let report = std::fs::read_to_string(dir.path().join("ws/report.sbatch")).unwrap();
+    assert!(
+        report.contains(
+            "#SBATCH --dependency=afterok:1001:1002\n#SBATCH --kill-on-invalid-dep=yes\n"
+        ),
+        "{report}"
+    );
+    assert!(report.contains("make --wait "), "{report}");
+    assert!(
+        table.contains("report: missing (slurm job 1003 pending)"),
+        "{table}"
+    );
+    // a second submission leaves the queued jobs alone
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+        .args(["make", "--scheduler", "slurm"])
+        .arg(&wf)
+        .env("PATH", &path)
+        .output()
+        .unwrap();
+    let again = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        again.contains("gamma-20: slurm job 1001 running, not submitted again"),
+        "{again}"
+    );
+    assert!(!again.contains("submitted job"), "{again}");
     // --no-submit writes scripts without calling sbatch
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
         .args(["make", "--scheduler", "slurm", "--no-submit"])
@@ -263,6 +278,31 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
         .unwrap();
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("gamma-20: wrote"));
+}
+
+#[test]
+fn a_native_point_asks_for_one_task_with_a_cpu_per_thread_and_its_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let wf = write_workflow(
+        dir.path(),
+        "[scheduler]\nmemory = \"4G\"\ntime_limit = \"30\"\n",
+    );
+    let text = std::fs::read_to_string(&wf)
+        .unwrap()
+        .replace("n_grains = 50", "n_grains = 2000\nmpi_ranks = 2")
+        .replace("radius = 0.015", "radius = 0.03");
+    std::fs::write(&wf, text).unwrap();
+    let ws = Workspace::open(&wf).unwrap();
+    let script = workflow::sbatch_script(&ws, &ws.points[0], Path::new("/bin/shaker"));
+    for want in [
+        "#SBATCH --ntasks=1\n",
+        "#SBATCH --cpus-per-task=2\n",
+        "#SBATCH --time=30\n",
+        "#SBATCH --mem=4G\n",
+    ] {
+        assert!(script.contains(want), "{want} not in\n{script}");
+    }
+    assert!(!script.contains("--partition") && !script.contains("--account"));
 }
 
 #[test]
@@ -276,4 +316,84 @@ fn scheduler_values_are_checked_before_reaching_a_script() {
         shaker::config::load(&wf).unwrap_err().field,
         "scheduler.time_limit"
     );
+    for bad in ["4GB", "G", "4G\n#SBATCH --x", "-1", "1.5G"] {
+        let wf = write_workflow(dir.path(), &format!("[scheduler]\nmemory = {bad:?}\n"));
+        assert_eq!(
+            shaker::config::load(&wf).unwrap_err().field,
+            "scheduler.memory",
+            "{bad}"
+        );
+    }
+    let wf = write_workflow(dir.path(), "[scheduler]\nmemory = \"500M\"\n");
+    assert!(shaker::config::load(&wf).is_ok());
+}
+
+/// A fake Slurm client on PATH: `name` prints `body` (a shell script).
+fn fake_bin(dir: &Path, scripts: &[(&str, &str)]) -> String {
+    use std::os::unix::fs::PermissionsExt;
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    for (name, body) in scripts {
+        let p = bin.join(name);
+        std::fs::write(&p, format!("#!/bin/sh\n{body}\n")).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    )
+}
+
+#[test]
+fn a_marker_left_on_another_node_by_an_ended_job_reads_interrupted_and_is_cleared() {
+    let dir = tempfile::tempdir().unwrap();
+    let wf = write_workflow(dir.path(), "[drive]\ngamma = [20.0]\n");
+    let path = fake_bin(
+        dir.path(),
+        &[
+            ("sacct", "echo '1001|CANCELLED by 0'"),
+            ("squeue", "exit 0"),
+            ("sbatch", "echo 'Submitted batch job 2001'"),
+        ],
+    );
+    let point = dir.path().join("ws/points/gamma-20");
+    std::fs::create_dir_all(point.join(".state")).unwrap();
+    let owner = r#"{"pid":4242,"host":"node7","started":"2026-01-01T00:00:00Z"}"#;
+    std::fs::write(point.join(".state/run.running"), owner).unwrap();
+    std::fs::write(point.join(".shaker.lock"), owner).unwrap();
+    std::fs::write(point.join(".state/run.slurm"), "1001").unwrap();
+    let shaker = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+            .args(args)
+            .arg(&wf)
+            .env("PATH", &path)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let run_state = |status: &str| {
+        let v: serde_json::Value = serde_json::from_str(status).unwrap();
+        v["points"][0]["stages"]["run"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    // the marker is another process's (another pid on node7): it may well be running
+    std::fs::write(point.join(".state/run.slurm-node"), "1001 node7 4243\n").unwrap();
+    assert_eq!(run_state(&shaker(&["status", "--json"])), "running");
+    // the job's own pid on node7, and Slurm says the job ended: stale
+    std::fs::write(point.join(".state/run.slurm-node"), "1001 node7 4242\n").unwrap();
+    let status = shaker(&["status", "--json"]);
+    assert_eq!(run_state(&status), "interrupted", "{status}");
+    assert!(
+        status.contains("\"1001 cancelled\"")
+            && status.contains("slurm job 1001: a resubmission starts the run again"),
+        "{status}"
+    );
+    let out = shaker(&["make", "--scheduler", "slurm"]);
+    assert!(out.contains("gamma-20: submitted job 2001"), "{out}");
+    assert!(!point.join(".state/run.running").exists());
+    assert!(!point.join(".shaker.lock").exists());
 }

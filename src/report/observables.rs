@@ -1,8 +1,8 @@
 //! Bulk observables of every finished run of a workspace, with batch-means errors: the numbers
 //! a convergence study compares between settings (`shaker observables WORKFLOW`).
 //!
-//! For each point whose run is done, from `run/series.h5` (and any further series files named
-//! with `--also`), after dropping `warmup` seconds of shaking, the series is cut into
+//! For each point whose run is done, from `run/series.h5` (and the series that further files
+//! named with `--also` add, e.g. `omega_ring` from `shaker series --ring`), after dropping `warmup` seconds of shaking, the series is cut into
 //! [`BLOCKS`] equal blocks (batch means, as [`super::validate`]); a statistic is the mean of its
 //! per-block values and its error their spread / sqrt(K):
 //! - levels: the grains' kinetic energy (container frame) and the bed height;
@@ -132,8 +132,13 @@ pub fn of_point(
     let mut levels: BTreeMap<&str, Estimate> = BTreeMap::new();
     let mut series = BTreeMap::new();
     let mut span = 0.0;
+    let main = crate::store::series_names(&files[0].0)?;
     for (file, suffix) in files.iter().filter(|(f, _)| f.exists()) {
         for name in crate::store::series_names(file)? {
+            // a further file adds the series the run's own file lacks
+            if !suffix.is_empty() && main.contains(&name) {
+                continue;
+            }
             let s = crate::store::read_series(file, &name)?;
             let skip = ((warmup / s.meta.dt).round().max(0.0) as usize).min(s.values.len());
             let x = &s.values[skip..];
