@@ -113,6 +113,8 @@ fn lock_refuses_a_second_make_and_takes_over_a_dead_one() {
         pid,
         host: workflow::hostname(),
         started: "then".into(),
+        start_ticks: None,
+        boot_id: None,
     };
     std::fs::write(
         dir.path().join(".shaker.lock"),
@@ -137,6 +139,8 @@ fn a_dead_running_marker_reads_as_interrupted() {
         pid,
         host: workflow::hostname(),
         started: "2026-01-01T00:00:00Z".into(),
+        start_ticks: None,
+        boot_id: None,
     };
     workflow::write_atomic(&marker, serde_json::to_string(&dead).unwrap().as_bytes()).unwrap();
     assert!(matches!(

@@ -23,6 +23,8 @@ pub fn run(c: ConfigCmd) -> anyhow::Result<()> {
         ConfigCmd::Check { file } => {
             let w = config::load(&file)?;
             let points = w.points()?;
+            crate::engine::preflight_all(&points)
+                .map_err(|e| anyhow::anyhow!("{}: {e:#}", file.display()))?;
             println!("{}: ok, {} point(s)", file.display(), points.len());
             for p in &points {
                 let d = p.derived();
@@ -40,8 +42,18 @@ pub fn run(c: ConfigCmd) -> anyhow::Result<()> {
         }
         ConfigCmd::Show { file, point } => {
             let w = config::load(&file)?;
-            for p in w
-                .points()?
+            let points = w.points()?;
+            if let Some(id) = &point {
+                if !points.iter().any(|p| p.id == *id) {
+                    let ids: Vec<&str> = points.iter().map(|p| p.id.as_str()).collect();
+                    anyhow::bail!(
+                        "{}: no point `{id}` (points: {})",
+                        file.display(),
+                        ids.join(", ")
+                    );
+                }
+            }
+            for p in points
                 .iter()
                 .filter(|p| point.as_ref().is_none_or(|id| *id == p.id))
             {

@@ -23,10 +23,10 @@ pub struct Args {
     #[arg(long, default_value = "omega")]
     pub series: String,
     /// Lowest frequency fitted [Hz].
-    #[arg(long)]
+    #[arg(long, value_parser = super::finite)]
     pub fmin: Option<f64>,
     /// Highest frequency fitted [Hz].
-    #[arg(long)]
+    #[arg(long, value_parser = super::finite)]
     pub fmax: Option<f64>,
     /// Exclude a band LO:HI [Hz] (repeat), e.g. the driving peak.
     #[arg(long, value_name = "LO:HI")]
@@ -38,8 +38,8 @@ pub struct Args {
     /// Objective: whittle (periodogram) or log-lsq (log-binned periodogram).
     #[arg(long, default_value = "whittle")]
     pub objective: Objective,
-    /// Log bins of the spectrum for log-lsq [bins in all].
-    #[arg(long, default_value_t = 200)]
+    /// Log bins of the spectrum for log-lsq [bins in all], at least 1.
+    #[arg(long, default_value_t = 200, value_parser = super::at_least_one)]
     pub log_bins: usize,
     /// Fit the continuous-time spectrum S(f) instead of the sampled one (no aliasing).
     #[arg(long)]
@@ -104,15 +104,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .map(|v| (v - mean).powi(2))
         .sum::<f64>()
         / n;
-    let fix: Vec<String> = a
-        .fix
-        .iter()
-        .map(|f| match f.split_once('=') {
-            Some((k, v)) if v.trim() == "var" => format!("{k}={variance}"),
-            _ => f.clone(),
-        })
-        .collect();
-    let fixed = parse_assignments(model.as_ref(), &fix, "--fix")?;
+    let fixed = parse_assignments(model.as_ref(), &a.fix, "--fix", Some(variance))?;
     let (data, bins) = spectrum_for(&series.values, dt, a.objective, a.log_bins);
     let opts = FitOptions {
         objective: a.objective,

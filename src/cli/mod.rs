@@ -60,6 +60,24 @@ pub enum Command {
     Report(report::Args),
 }
 
+/// A count argument that must be at least 1 (`--log-bins`).
+pub(crate) fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        Ok(n) => Err(format!("{n}: at least 1 is needed")),
+        Err(e) => Err(format!("`{s}`: {e}")),
+    }
+}
+
+/// A finite number argument (refuses `nan`, `inf`).
+pub(crate) fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(x) => Err(format!("`{s}`: {x} is not a finite number")),
+        Err(e) => Err(format!("`{s}`: {e}")),
+    }
+}
+
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {

@@ -37,8 +37,7 @@ fn parse_axis(s: &str) -> Result<(f64, f64), String> {
     let (x, y) = s
         .split_once(',')
         .ok_or_else(|| format!("expected X,Y, got {s:?}"))?;
-    let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}"));
-    Ok((p(x)?, p(y)?))
+    Ok((super::finite(x)?, super::finite(y)?))
 }
 
 /// Omega and Omega_I of one snapshot about the axis (x0, y0).
@@ -123,7 +122,25 @@ fn timestep_from_log(log: &Path) -> anyhow::Result<Option<(f64, Option<String>)>
     Ok(info.timestep.map(|t| (t, info.version)))
 }
 
+/// Whether two paths name one existing file (same device and inode, through any link).
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
 pub fn run(a: Args) -> anyhow::Result<()> {
+    for input in a.dumps.iter().chain(&a.log) {
+        if same_file(input, &a.output) {
+            bail!(
+                "-o {}: is the input {}; refusing to replace an input",
+                a.output.display(),
+                input.display()
+            );
+        }
+    }
     let (steps, times, om, omi, natoms) = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis)?;
     let step = if steps.len() > 1 {
         steps[1] - steps[0]

@@ -4,9 +4,10 @@
 //! (`Omega_1`, `Omega_2`, `z`, `omega_0`), with provenance (engine `langevin`, the seed) and
 //! the model and its parameters as attributes of /langevin.
 
-use crate::langevin::{by_name, Model, MODEL_NAMES};
+use crate::langevin::{by_name, Model, ParamKind, MODEL_NAMES};
 use crate::store::{
-    ensure_group, write_attr_f64, write_attr_str, write_series, AtomicFile, Provenance, SeriesMeta,
+    ensure_group, write_attr_f64, write_attr_str, Provenance, SeriesAppender, SeriesMeta,
+    SeriesSpec, APPEND_CHUNK,
 };
 use anyhow::{bail, Context};
 use std::path::PathBuf;
@@ -22,7 +23,7 @@ pub struct Args {
     /// Sampling step [s].
     #[arg(long)]
     pub dt: f64,
-    /// Duration [s] (the series has round(duration / dt) samples).
+    /// Duration [s] (the series has round(duration / dt) samples, streamed to the file in chunks).
     #[arg(long)]
     pub duration: f64,
     /// Seed of the random stream (the run is reproducible bit for bit).
@@ -43,39 +44,68 @@ pub(crate) fn model_by_name(name: &str) -> anyhow::Result<Box<dyn Model>> {
     })
 }
 
-/// Parse `name=value` pairs against the model's parameter names.
+/// Parse `name=value` pairs against the model's parameter names: each name at most once, each
+/// value finite and in its parameter's range (a time or rate > 0, an amplitude >= 0). With
+/// `variance` (`fit --fix`), `NAME=var` holds an amplitude (a variance, `q`...) at the measured
+/// variance of the series; any other parameter refuses it (a time is no variance).
 pub(crate) fn parse_assignments(
     model: &dyn Model,
     items: &[String],
     flag: &str,
+    variance: Option<f64>,
 ) -> anyhow::Result<Vec<(String, f64)>> {
-    let names: Vec<&str> = model.params().iter().map(|p| p.name).collect();
-    items
-        .iter()
-        .map(|it| {
-            let (k, v) = it
-                .split_once('=')
-                .ok_or_else(|| anyhow::anyhow!("{flag} `{it}`: expected NAME=VALUE"))?;
-            let k = k.trim();
-            if !names.contains(&k) {
-                bail!(
-                    "{flag} `{it}`: model {} has no parameter `{k}` (parameters: {})",
-                    model.name(),
-                    names.join(" ")
-                );
-            }
-            let v: f64 = v
-                .trim()
+    let info = model.params();
+    let mut out: Vec<(String, f64)> = Vec::new();
+    for it in items {
+        let (k, v) = it
+            .split_once('=')
+            .ok_or_else(|| anyhow::anyhow!("{flag} `{it}`: expected NAME=VALUE"))?;
+        let (k, v) = (k.trim(), v.trim());
+        let Some(p) = info.iter().find(|p| p.name == k) else {
+            bail!(
+                "{flag} `{it}`: model {} has no parameter `{k}` (parameters: {})",
+                model.name(),
+                info.iter().map(|p| p.name).collect::<Vec<_>>().join(" ")
+            );
+        };
+        if out.iter().any(|(n, _)| n == k) {
+            bail!("{flag} `{it}`: parameter `{k}` is given more than once");
+        }
+        let x: f64 = match (v, variance) {
+            ("var", Some(var)) if p.kind == ParamKind::Amplitude => var,
+            ("var", Some(_)) => bail!(
+                "{flag} `{it}`: `{k}` [{}] is {}, not a variance: only an amplitude parameter can be held at the measured variance",
+                p.units,
+                p.doc
+            ),
+            _ => v
                 .parse()
-                .with_context(|| format!("{flag} `{it}`: `{v}` is not a number"))?;
-            Ok((k.to_string(), v))
-        })
-        .collect()
+                .with_context(|| format!("{flag} `{it}`: `{v}` is not a number"))?,
+        };
+        let ok = match p.kind {
+            ParamKind::Positive => x.is_finite() && x > 0.0,
+            ParamKind::Amplitude => x.is_finite() && x >= 0.0,
+            ParamKind::Coupling => x.is_finite(),
+        };
+        if !ok {
+            bail!(
+                "{flag} `{it}`: {x} is outside the range of `{k}` [{}] ({})",
+                p.units,
+                match p.kind {
+                    ParamKind::Positive => "a positive finite number",
+                    ParamKind::Amplitude => "a finite number >= 0",
+                    ParamKind::Coupling => "a finite number",
+                }
+            );
+        }
+        out.push((k.to_string(), x));
+    }
+    Ok(out)
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let model = model_by_name(&a.model)?;
-    let given = parse_assignments(model.as_ref(), &a.params, "--param")?;
+    let given = parse_assignments(model.as_ref(), &a.params, "--param", None)?;
     let info = model.params();
     let mut p = vec![f64::NAN; info.len()];
     for (k, v) in &given {
@@ -107,20 +137,24 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             a.dt
         );
     }
-    let n = (a.duration / a.dt).round() as usize;
+    if !a.dt.is_normal() {
+        bail!(
+            "--dt {}: the step must be a normal positive number of seconds",
+            a.dt
+        );
+    }
+    let samples = (a.duration / a.dt).round();
+    if samples > crate::config::MAX_STEPS as f64 {
+        bail!(
+            "--duration {} at --dt {}: {samples:e} samples, more than {} (2^53)",
+            crate::config::seconds(a.duration),
+            crate::config::seconds(a.dt),
+            crate::config::MAX_STEPS
+        );
+    }
+    let n = samples as usize;
     let sde = model.build(&p)?;
-    let x = sde.simulate(a.dt, n, a.seed)?;
     let c = model.observable();
-    let omega: Vec<f64> = (0..n)
-        .map(|i| c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum())
-        .collect();
-
-    let prov = Provenance::now()
-        .with_engine("langevin", env!("CARGO_PKG_VERSION"))
-        .with_seed(a.seed);
-    let out = AtomicFile::create(&a.output, &prov)?;
-    let file = out.file();
-    let ctx = || format!("{}: writing", a.output.display());
     let source = format!(
         "langevin {} {}",
         model.name(),
@@ -137,24 +171,43 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         source: source.clone(),
         n_grains: 0,
     };
-    write_series(file, "omega", &omega, &meta("rad/s")).with_context(ctx)?;
-    for (name, xs) in model.components().iter().zip(&x) {
+    // /series/omega first, then every hidden variable under its own name
+    let components = model.components();
+    let mut specs = vec![SeriesSpec {
+        name: "omega".into(),
+        meta: meta("rad/s"),
+    }];
+    let mut columns = vec![];
+    for (k, name) in components.iter().enumerate() {
         if *name != "omega" {
-            write_series(
-                file,
-                name,
-                xs,
-                &meta(if *name == "z" { "rad" } else { "rad/s" }),
-            )
-            .with_context(ctx)?;
+            columns.push(k);
+            specs.push(SeriesSpec {
+                name: (*name).into(),
+                meta: meta(if *name == "z" { "rad" } else { "rad/s" }),
+            });
         }
     }
-    let g = ensure_group(file, "langevin").with_context(ctx)?;
+    let prov = Provenance::now()
+        .with_engine("langevin", env!("CARGO_PKG_VERSION"))
+        .with_seed(a.seed);
+    // streamed: memory ~ APPEND_CHUNK samples per variable, whatever the duration
+    let mut out = SeriesAppender::create(&a.output, &specs, &prov)?;
+    sde.simulate_chunks(a.dt, n, a.seed, APPEND_CHUNK, |x: &[Vec<f64>]| {
+        let len = x.first().map_or(0, Vec::len);
+        let omega: Vec<f64> = (0..len)
+            .map(|i| c.iter().zip(x).map(|(ck, xk)| ck * xk[i]).sum())
+            .collect();
+        let mut cols = vec![omega];
+        cols.extend(columns.iter().map(|&k| x[k].clone()));
+        out.append(&cols).map_err(anyhow::Error::from)
+    })?;
+    let ctx = || format!("{}: writing /langevin", a.output.display());
+    let g = ensure_group(out.file(), "langevin").with_context(ctx)?;
     write_attr_str(&g, "model", model.name()).with_context(ctx)?;
     for (i, v) in info.iter().zip(&p) {
         write_attr_f64(&g, i.name, *v).with_context(ctx)?;
     }
-    let path = out.commit()?;
+    let path = out.finish(&prov)?;
     eprintln!(
         "{}: {} samples of {} at dt = {} s (seed {})",
         path.display(),

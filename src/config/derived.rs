@@ -40,7 +40,8 @@ pub struct Derived {
     pub recommended_timestep: f64,
     /// Largest time step accepted, t_c / 20 [s].
     pub max_timestep: f64,
-    /// The time step in use [s].
+    /// The time step in use [s]: `run.timestep`, or when absent the largest step not above
+    /// t_c / 50 that divides `run.output_interval` ([`super::schedule::default_timestep`]).
     pub timestep: f64,
     /// Height of the floor's highest point at rest [m].
     pub floor_top: f64,
@@ -133,7 +134,12 @@ impl Derived {
             contact_time,
             recommended_timestep,
             max_timestep: contact_time / STEPS_PER_CONTACT_MIN,
-            timestep: p.config.run.timestep.unwrap_or(recommended_timestep),
+            timestep: p.config.run.timestep.unwrap_or_else(|| {
+                super::schedule::default_timestep(
+                    recommended_timestep,
+                    p.config.run.output_interval,
+                )
+            }),
             floor_top: floor_top(&sys.container),
             container_volume,
             max_grains: (0.64 * container_volume / grain_volume).floor() as u64,

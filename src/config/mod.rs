@@ -8,6 +8,7 @@
 mod derived;
 mod error;
 mod locate;
+mod schedule;
 mod schema;
 mod sweep;
 mod validate;
@@ -16,6 +17,7 @@ pub use derived::{
     container_volume, floor_top, grain_mass, hertz_contact_time, plate_inertia, Derived, G,
 };
 pub use error::{line_col, ConfigError, ErrorKind};
+pub use schedule::{default_timestep, seconds, Schedule, ScheduleError, MAX_STEPS};
 pub use schema::*;
 pub use sweep::Point;
 

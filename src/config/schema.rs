@@ -260,7 +260,8 @@ pub struct Run {
     pub engine: EngineKind,
     /// Number of grains N.
     pub n_grains: u64,
-    /// Time step [s]; absent = the recommended step (contact time / 50).
+    /// Time step [s]; absent = the largest step not above the contact time / 50 that divides
+    /// `output_interval` ([`super::schedule::default_timestep`]).
     pub timestep: Option<f64>,
     /// Settling time under plain gravity before shaking starts [s].
     pub settle_time: f64,
@@ -283,7 +284,7 @@ impl Default for Run {
         Self {
             engine: EngineKind::Native,
             n_grains: 2600,
-            timestep: Some(1e-6),
+            timestep: None,
             settle_time: 0.3,
             run_time: 10.0,
             output_interval: 1e-4,

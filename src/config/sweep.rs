@@ -28,6 +28,11 @@ impl Point {
         Derived::of(self)
     }
 
+    /// The step schedule of this point ([`super::Schedule::of`] at the derived time step).
+    pub fn schedule(&self) -> Result<super::Schedule, super::ScheduleError> {
+        super::Schedule::of(&self.config.run, self.derived().timestep)
+    }
+
     /// Content hash of the resolved configuration of this point (blake3 hex of its canonical
     /// JSON form). Two points with the same physics and run settings share it.
     pub fn config_hash(&self) -> String {

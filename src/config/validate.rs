@@ -503,15 +503,7 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
             ));
         }
     }
-    if cfg.run.output_interval < d.timestep {
-        return Err(err(
-            "run.output_interval",
-            format!(
-                "the output interval {} s is shorter than the time step {} s",
-                cfg.run.output_interval, d.timestep
-            ),
-        ));
-    }
+    super::Schedule::of(&cfg.run, d.timestep).map_err(|e| err(e.field, e.message))?;
     let b = &cfg.system.blade;
     if b.enabled {
         let diameter = cfg.system.grains.diameter;

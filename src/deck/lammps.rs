@@ -112,14 +112,6 @@ pub struct Plan {
     pub lattice: f64,
 }
 
-fn steps(interval: f64, dt: f64, what: &str) -> Result<u64> {
-    let n = (interval / dt).round();
-    if !(1.0..=9.0e15).contains(&n) {
-        bail!("{what} {interval:e} s is not a positive number of time steps of {dt:e} s");
-    }
-    Ok(n as u64)
-}
-
 /// Lattice sites x = (i + 1/2) a, y = (j + 1/2) a inside radius r, outside the blade slot.
 fn sites_per_layer(a: f64, r: f64, slot: Option<(f64, f64)>) -> u64 {
     let n = (r / a).ceil() as i64 + 1;
@@ -155,18 +147,14 @@ pub fn plan(point: &Point) -> Result<Plan> {
         );
     }
     let dt = d.timestep;
-    let settle_steps = (run.settle_time / dt).round() as u64;
-    let run_steps = steps(run.run_time, dt, "run.run_time")?;
-    let output_every = steps(run.output_interval, dt, "run.output_interval")?;
-    let dump_every = run
-        .dump_interval
-        .map(|v| steps(v, dt, "run.dump_interval"))
-        .transpose()?;
-    let restart_every = run
-        .restart_interval
-        .map(|v| steps(v, dt, "run.restart_interval"))
-        .transpose()?;
-    let total_steps = settle_steps + run_steps;
+    // the one schedule computation (config check and the native engine use it too)
+    let sched = crate::config::Schedule::of(run, dt)
+        .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
+    let settle_steps = sched.settle_steps;
+    let output_every = sched.sample_every;
+    let dump_every = sched.dump_every;
+    let restart_every = sched.restart_every;
+    let total_steps = sched.total_steps();
     let thermo_every = (total_steps / 200).max(1);
     let nu = g.poisson_ratio;
     let damping_coeff = match g.damping {

@@ -58,3 +58,48 @@ pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn E
         EngineKind::Liggghts => Ok(Box::new(liggghts::Liggghts::new(engines))),
     }
 }
+
+/// What the engine of `point` will refuse before it starts, computed by the very functions the
+/// run uses: the step schedule ([`crate::config::Schedule`]) and the insertion capacity (the
+/// native lattice of [`native::initial_state`], or the deck's insertion layers of
+/// [`crate::deck::lammps::plan`] for LAMMPS and LIGGGHTS). `config check` calls it, so a check
+/// that passes is a run that starts.
+pub fn preflight(point: &Point) -> anyhow::Result<()> {
+    preflight_schedule(point)?;
+    preflight_capacity(point)
+}
+
+/// [`preflight`] of every point, the capacity computed once per distinct container, grains,
+/// blade, N and engine (a Gamma sweep shares one).
+pub fn preflight_all(points: &[Point]) -> anyhow::Result<()> {
+    let mut seen = std::collections::HashSet::new();
+    for p in points {
+        preflight_schedule(p)?;
+        let r = &p.config.run;
+        let key = serde_json::to_string(&(&p.config.system, r.n_grains, r.engine))?;
+        if seen.insert(key) {
+            preflight_capacity(p)?;
+        }
+    }
+    Ok(())
+}
+
+fn preflight_schedule(point: &Point) -> anyhow::Result<()> {
+    point
+        .schedule()
+        .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
+    Ok(())
+}
+
+fn preflight_capacity(point: &Point) -> anyhow::Result<()> {
+    match point.config.run.engine {
+        EngineKind::Native => {
+            let params = native::dem_params(point)?;
+            native::initial_state(point, &params)?;
+        }
+        EngineKind::Lammps | EngineKind::Liggghts => {
+            crate::deck::lammps::plan(point)?;
+        }
+    }
+    Ok(())
+}

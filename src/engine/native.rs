@@ -163,28 +163,17 @@ pub struct Schedule {
 }
 
 impl Schedule {
+    /// The step counts of [`crate::config::Schedule`] (the one schedule computation, shared
+    /// with `config check` and the decks).
     pub fn of(point: &Point, dt: f64) -> anyhow::Result<Self> {
-        let r = &point.config.run;
-        let steps = |t: f64, what: &str| -> anyhow::Result<u64> {
-            let n = (t / dt).round();
-            if n.is_nan() || n < 1.0 {
-                bail!("run.{what} = {t} s is shorter than the time step {dt} s");
-            }
-            Ok(n as u64)
-        };
-        let sample_every = steps(r.output_interval, "output_interval")?;
+        let s = crate::config::Schedule::of(&point.config.run, dt)
+            .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
         Ok(Self {
-            settle_steps: (r.settle_time / dt).round().max(0.0) as u64,
-            sample_every,
-            n_samples: ((r.run_time / dt).round() as u64 / sample_every).max(1),
-            dump_every: r
-                .dump_interval
-                .map(|t| steps(t, "dump_interval"))
-                .transpose()?,
-            checkpoint_every: r
-                .restart_interval
-                .map(|t| steps(t, "restart_interval"))
-                .transpose()?,
+            settle_steps: s.settle_steps,
+            sample_every: s.sample_every,
+            n_samples: s.n_samples,
+            dump_every: s.dump_every,
+            checkpoint_every: s.restart_every,
         })
     }
     /// Step of sample j.

@@ -40,10 +40,30 @@ impl LinearSde {
     /// Simulate `n` samples at step `dt` with the given seed. Returns one vector per
     /// variable (`out[k][i]` = component `k` at time `i dt`).
     pub fn simulate(&self, dt: f64, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+        let mut out = vec![Vec::new(); self.dim()];
+        self.simulate_chunks(dt, n, seed, n.max(1), |c: &[Vec<f64>]| {
+            for (o, x) in out.iter_mut().zip(c) {
+                o.extend_from_slice(x);
+            }
+            Ok::<(), LangevinError>(())
+        })?;
+        Ok(out)
+    }
+
+    /// [`Self::simulate`] handing the samples to `sink` in consecutive blocks of at most
+    /// `chunk` per variable (the same numbers, bit for bit), so memory does not grow with `n`.
+    pub fn simulate_chunks<E: From<LangevinError>>(
+        &self,
+        dt: f64,
+        n: usize,
+        seed: u64,
+        chunk: usize,
+        mut sink: impl FnMut(&[Vec<f64>]) -> std::result::Result<(), E>,
+    ) -> std::result::Result<(), E> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(LangevinError::Shape(format!(
-                "time step dt = {dt} must be positive"
-            )));
+            return Err(
+                LangevinError::Shape(format!("time step dt = {dt} must be positive")).into(),
+            );
         }
         let d = self.dim();
         let dm = self.propagator_minus_identity(dt);
@@ -62,7 +82,8 @@ impl LinearSde {
         let mut xi = vec![0.0; d];
         let mut x = vec![0.0; d];
         let mut y = vec![0.0; d];
-        let mut out = vec![Vec::with_capacity(n); d];
+        let chunk = chunk.clamp(1, n.max(1));
+        let mut out = vec![Vec::with_capacity(chunk); d];
         let draw = |xi: &mut [f64], rng: &mut Xoshiro256PlusPlus| {
             for v in xi.iter_mut() {
                 *v = StandardNormal.sample(rng);
@@ -76,6 +97,10 @@ impl LinearSde {
             for (k, o) in out.iter_mut().enumerate() {
                 o.push(x[k]);
             }
+            if out.first().is_some_and(|o| o.len() == chunk) {
+                sink(&out)?;
+                out.iter_mut().for_each(Vec::clear);
+            }
             draw(&mut xi, &mut rng);
             for i in 0..d {
                 let mut s = 0.0;
@@ -86,6 +111,9 @@ impl LinearSde {
             }
             std::mem::swap(&mut x, &mut y);
         }
-        Ok(out)
+        if out.first().is_some_and(|o| !o.is_empty()) {
+            sink(&out)?;
+        }
+        Ok(())
     }
 }

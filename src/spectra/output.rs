@@ -61,9 +61,9 @@ pub fn analyse_into(
     {
         let g = store::ensure_group(out, &format!("spectra/{name}"))
             .with_context(|| ctx("/spectra"))?;
-        store::write_f64_dataset(&g, "f", &spec.f).with_context(|| ctx("f"))?;
-        store::write_f64_dataset(&g, "S", &spec.s).with_context(|| ctx("S"))?;
-        store::write_f64_dataset(&g, "dof", &spec.dof).with_context(|| ctx("dof"))?;
+        store::write_finite_dataset(&g, "f", &spec.f).with_context(|| ctx("f"))?;
+        store::write_finite_dataset(&g, "S", &spec.s).with_context(|| ctx("S"))?;
+        store::write_finite_dataset(&g, "dof", &spec.dof).with_context(|| ctx("dof"))?;
         let attrs = || -> hdf5::Result<()> {
             store::write_attr_str(&g, "convention", "S(f) = |dt sum_n w_n x_n exp(-2 pi i f n dt)|^2 / (2 pi dt sum_n w_n^2) (paper Eq. 3); S = P_onesided / (4 pi) for 0 < f < f_Nyquist")?;
             store::write_attr_str(
@@ -103,8 +103,8 @@ pub fn analyse_into(
     if let Some(l) = req.max_lag {
         let g = store::ensure_group(out, &format!("msd/{name}")).with_context(|| ctx("/msd"))?;
         let lag: Vec<f64> = (0..res.msd.len()).map(|m| m as f64 * res.meta.dt).collect();
-        store::write_f64_dataset(&g, "lag", &lag).with_context(|| ctx("lag"))?;
-        store::write_f64_dataset(&g, "msd", &res.msd).with_context(|| ctx("msd"))?;
+        store::write_finite_dataset(&g, "lag", &lag).with_context(|| ctx("lag"))?;
+        store::write_finite_dataset(&g, "msd", &res.msd).with_context(|| ctx("msd"))?;
         let attrs = || -> hdf5::Result<()> {
             store::write_attr_str(&g, "definition", "<[Theta(t'+t) - Theta(t')]^2>_t', time average over all n - m pairs; Theta by the trapezoid rule, Theta_0 = 0")?;
             store::write_attr_str(&g, "method", "blocked FFT (equal to the O(n^2) sum)")?;

@@ -170,6 +170,11 @@ impl SeriesAppender {
         self.len == 0
     }
 
+    /// The open in-progress file (to add groups and attributes before [`Self::finish`]).
+    pub fn file(&self) -> &hdf5::File {
+        self.file.as_ref().expect("open until finish")
+    }
+
     /// The in-progress path.
     pub fn partial(&self) -> &Path {
         &self.partial
@@ -190,6 +195,10 @@ impl SeriesAppender {
                 ),
                 self.partial.display().to_string(),
             ));
+        }
+        for (c, s) in columns.iter().zip(&self.specs) {
+            super::series::check_finite(&format!("/series/{}", s.name), c)
+                .ctx(&self.partial, || format!("/series/{}", s.name))?;
         }
         let (a, b) = (self.len, self.len + n);
         for ((ds, c), s) in self.datasets.iter().zip(columns).zip(&self.specs) {

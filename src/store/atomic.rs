@@ -1,5 +1,10 @@
 //! Atomic HDF5 files: write under `.<name>.tmp-<pid>`, rename on `commit`. A dropped, uncommitted
-//! file is removed, so an interrupted stage never leaves a file under the final name.
+//! file is removed, so an interrupted stage never leaves a file under the final name; the
+//! temporary files of killed commands (their pid gone) are removed by the next writer of the
+//! same target ([`remove_orphans`]). An update (add groups to an existing file) holds an
+//! exclusive lock on `.<name>.lock` from the copy to the rename, so two commands updating one
+//! file at once (`spectra F` and `fit F`) run one after the other and neither drops the other's
+//! groups.
 
 use super::{Ctx, Provenance, Result, StoreError};
 use std::path::{Path, PathBuf};
@@ -9,6 +14,72 @@ pub struct AtomicFile {
     file: Option<hdf5::File>,
     tmp: PathBuf,
     target: PathBuf,
+    /// The update lock, held until commit or drop.
+    _lock: Option<std::fs::File>,
+}
+
+/// Whether process `pid` is running here (exists and is no zombie).
+fn pid_alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => !stat
+            .rsplit_once(')')
+            .is_some_and(|(_, r)| r.trim_start().starts_with(['Z', 'X'])),
+        Err(_) => false,
+    }
+}
+
+/// Remove the temporary files `.<name>.tmp-<pid>` of `target` left by killed processes: those whose pid no longer runs. Returns what was removed.
+pub fn remove_orphans(target: &Path) -> Vec<PathBuf> {
+    let (Some(dir), Some(name)) = (target.parent(), target.file_name()) else {
+        return vec![];
+    };
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let prefix = format!(".{}.tmp-", name.to_string_lossy());
+    let mut removed = vec![];
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let n = e.file_name().to_string_lossy().to_string();
+        let Some(pid) = n.strip_prefix(&prefix).and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != std::process::id() && !pid_alive(pid) && std::fs::remove_file(e.path()).is_ok() {
+            removed.push(e.path());
+        }
+    }
+    removed
+}
+
+/// Take the exclusive update lock of `target` (`.<name>.lock` beside it), waiting for it.
+fn lock_for_update(target: &Path) -> Result<std::fs::File> {
+    use std::os::fd::AsRawFd;
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let path = target.with_file_name(format!(".{name}.lock"));
+    let io = |source| StoreError::Io {
+        file: path.display().to_string(),
+        source,
+    };
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(io)?;
+    // SAFETY: flock on a file descriptor owned by `f`, which outlives the lock
+    loop {
+        if unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX) } == 0 {
+            return Ok(f);
+        }
+        let e = std::io::Error::last_os_error();
+        if e.kind() != std::io::ErrorKind::Interrupted {
+            return Err(io(e));
+        }
+    }
 }
 
 fn tmp_name(target: &Path) -> PathBuf {
@@ -28,31 +99,41 @@ impl AtomicFile {
                 source,
             })?;
         }
+        remove_orphans(target);
         let tmp = tmp_name(target);
         let file = hdf5::File::create(&tmp).ctx(target, || "create".into())?;
-        Self::stamped(file, tmp, target, prov)
+        Self::stamped(file, tmp, target, prov, None)
     }
 
     /// Start from a copy of an existing file (to add groups to it), with provenance updated:
     /// the original stays untouched until commit.
     pub fn update(target: &Path, prov: &Provenance) -> Result<Self> {
+        let lock = lock_for_update(target)?;
+        remove_orphans(target);
         let tmp = tmp_name(target);
         std::fs::copy(target, &tmp).map_err(|source| StoreError::Io {
             file: target.display().to_string(),
             source,
         })?;
         let file = hdf5::File::open_rw(&tmp).ctx(target, || "open for update".into())?;
-        Self::stamped(file, tmp, target, prov)
+        Self::stamped(file, tmp, target, prov, Some(lock))
     }
 
     /// Write the provenance into an open temporary file and wrap it.
-    fn stamped(file: hdf5::File, tmp: PathBuf, target: &Path, prov: &Provenance) -> Result<Self> {
+    fn stamped(
+        file: hdf5::File,
+        tmp: PathBuf,
+        target: &Path,
+        prov: &Provenance,
+        lock: Option<std::fs::File>,
+    ) -> Result<Self> {
         prov.write(&file)
             .ctx(target, || "provenance attributes".into())?;
         Ok(Self {
             file: Some(file),
             tmp,
             target: target.to_path_buf(),
+            _lock: lock,
         })
     }
 

@@ -19,15 +19,15 @@ mod provenance;
 mod series;
 
 pub use append::{partial_path, SeriesAppender, SeriesSpec, APPEND_CHUNK};
-pub use atomic::AtomicFile;
+pub use atomic::{remove_orphans, AtomicFile};
 pub use attrs::{
     read_attr_f64, read_attr_str, read_attr_u64, write_attr_f64, write_attr_str, write_attr_u64,
 };
 pub use inspect::inspect;
 pub use provenance::Provenance;
 pub use series::{
-    ensure_group, read_series, write_f64_dataset, write_series, Series, SeriesChunks, SeriesMeta,
-    CHUNK,
+    check_finite, ensure_group, read_series, write_f64_dataset, write_finite_dataset, write_series,
+    Series, SeriesChunks, SeriesMeta, CHUNK,
 };
 
 /// Errors of the store, naming the file and the object.

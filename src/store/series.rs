@@ -35,6 +35,31 @@ pub struct Series {
     pub meta: SeriesMeta,
 }
 
+/// The first non-finite value of `data` as an error naming the dataset and the index: no
+/// result that overflowed (a spectrum of a series of 1e300) or is undefined is ever written.
+pub fn check_finite(name: &str, data: &[f64]) -> hdf5::Result<()> {
+    match data.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(format!(
+            "refusing to write `{name}`: value {i} of {} is {} (an overflow or an undefined result)",
+            data.len(),
+            data[i]
+        )
+        .into()),
+    }
+}
+
+/// [`write_f64_dataset`] of results that must be finite (series, spectra, MSDs): refused,
+/// nothing written, when a value is not ([`check_finite`]).
+pub fn write_finite_dataset(
+    group: &Group,
+    name: &str,
+    data: &[f64],
+) -> hdf5::Result<hdf5::Dataset> {
+    check_finite(name, data)?;
+    write_f64_dataset(group, name, data)
+}
+
 /// Write a 1-d f64 dataset (chunked when long) under `group`, replacing one of the same name.
 pub fn write_f64_dataset(group: &Group, name: &str, data: &[f64]) -> hdf5::Result<hdf5::Dataset> {
     if group.link_exists(name) {
@@ -69,12 +94,22 @@ pub fn write_series(
     meta: &SeriesMeta,
 ) -> hdf5::Result<()> {
     let g = ensure_group(file, "series")?;
-    let ds = write_f64_dataset(&g, name, values)?;
+    let ds = write_finite_dataset(&g, name, values)?;
     write_series_attrs(&ds, meta)
 }
 
-/// The attributes of a `/series/<name>` dataset: dt, t0, units, source, n_grains.
+/// The attributes of a `/series/<name>` dataset: dt, t0, units, source, n_grains. A step that
+/// is not a normal positive number (0, 1e-320, inf) or a non-finite t0 is refused.
 pub fn write_series_attrs(ds: &hdf5::Dataset, meta: &SeriesMeta) -> hdf5::Result<()> {
+    if !(meta.dt.is_normal() && meta.dt > 0.0 && meta.t0.is_finite()) {
+        return Err(format!(
+            "refusing to write {}: dt = {:e} s, t0 = {:e} s (the step must be a normal positive number, t0 finite)",
+            ds.name(),
+            meta.dt,
+            meta.t0
+        )
+        .into());
+    }
     write_attr_f64(ds, "dt", meta.dt)?;
     write_attr_f64(ds, "t0", meta.t0)?;
     write_attr_str(ds, "units", &meta.units)?;
@@ -114,9 +149,9 @@ fn open_series(path: &Path, name: &str) -> Result<(hdf5::Dataset, SeriesMeta)> {
             path.display().to_string(),
         )
     })?;
-    if !(dt.is_finite() && dt > 0.0) {
+    if !(dt.is_normal() && dt > 0.0) {
         return Err(StoreError::Layout(
-            format!("/series/{name} has dt = {dt}, not a positive step"),
+            format!("/series/{name} has dt = {dt:e} s, not a normal positive step"),
             path.display().to_string(),
         ));
     }

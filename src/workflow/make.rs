@@ -4,11 +4,13 @@
 use super::lock::{Owner, WorkspaceLock};
 use super::plan::{Stage, TargetState, Workspace};
 use super::stages;
-use super::stamp::{write_atomic, Stamp};
+use super::stamp::{add_made, list_files, record_failure, write_atomic, Stamp};
 use crate::config::Point;
+use anyhow::Context;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::{BTreeMap, VecDeque};
 use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::sync::{Condvar, Mutex};
 
 /// Options of `shaker make`.
@@ -138,16 +140,28 @@ fn execute(
 ) -> anyhow::Result<()> {
     let running = ws.state_path(p, job.stage, "running");
     let failed = ws.state_path(p, job.stage, "failed");
-    write_atomic(&running, serde_json::to_string(&Owner::me())?.as_bytes())?;
-    let _ = std::fs::remove_file(&failed);
     let base = p.map(|p| ws.point_dir(p)).unwrap_or_else(|| ws.dir.clone());
-    let result = stages::run(ws, p, job.stage, &base, bar).and_then(|()| {
-        let stamp = Stamp::new(job.inputs.clone(), &base, &job.stage.outputs())?;
-        stamp.write(&ws.stamp_path(p, job.stage))?;
-        Ok(())
-    });
+    // what the stage makes is recorded, so `clean` removes that and nothing else
+    let scope = PathBuf::from(if p.is_some() { "" } else { "report" });
+    let before = list_files(&base, &scope);
+    let result = write_atomic(&running, serde_json::to_string(&Owner::me())?.as_bytes())
+        .with_context(|| format!("writing {}", running.display()))
+        .and_then(|()| {
+            let _ = std::fs::remove_file(&failed);
+            stages::run(ws, p, job.stage, &base, bar)
+        })
+        .and_then(|()| {
+            let stamp = Stamp::new(job.inputs.clone(), &base, &job.stage.outputs())?;
+            stamp.write(&ws.stamp_path(p, job.stage))?;
+            Ok(())
+        });
+    let made = list_files(&base, &scope)
+        .difference(&before)
+        .cloned()
+        .collect();
+    add_made(&ws.state_path(p, job.stage, "made"), &base, &made);
     if let Err(e) = &result {
-        let _ = write_atomic(&failed, format!("{e:#}\n").as_bytes());
+        record_failure(&running, &failed, &format!("{e:#}\n"));
     }
     let _ = std::fs::remove_file(&running);
     result

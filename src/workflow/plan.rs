@@ -241,7 +241,7 @@ impl Workspace {
             },
             Some(stamp) => TargetState::Stale(stamp.changed_inputs(&inputs)),
             None => match std::fs::read_to_string(self.state_path(p, stage, "failed")) {
-                Ok(msg) => TargetState::Failed(msg.lines().next().unwrap_or("").to_string()),
+                Ok(msg) => TargetState::Failed(super::stamp::failure_line(&msg)),
                 Err(_) => TargetState::Missing,
             },
         }

@@ -138,8 +138,8 @@ fn spectra(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
             let msd = spectra::msd_fft(&theta, theta.len().saturating_sub(1).min(1 << 20));
             let g = store::ensure_group(out.file(), &format!("msd/{name}_s{tau}"))?;
             let lag: Vec<f64> = (0..msd.len()).map(|m| m as f64 * series.meta.dt).collect();
-            store::write_f64_dataset(&g, "lag", &lag)?;
-            store::write_f64_dataset(&g, "msd", &msd)?;
+            store::write_finite_dataset(&g, "lag", &lag)?;
+            store::write_finite_dataset(&g, "msd", &msd)?;
             store::write_attr_f64(&g, "tau_f", tau)?;
             store::write_attr_str(
                 &g,

@@ -49,9 +49,85 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
+    crate::store::remove_orphans(path);
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    let r = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
+}
+
+/// Files under `base/sub` (paths relative to `base`), recursively, symlinks not followed,
+/// the records `.stamps/` and `.state/` left out.
+pub fn list_files(base: &Path, sub: &Path) -> std::collections::BTreeSet<PathBuf> {
+    fn walk(base: &Path, rel: &Path, out: &mut std::collections::BTreeSet<PathBuf>) {
+        let Ok(rd) = std::fs::read_dir(base.join(rel)) else {
+            return;
+        };
+        for e in rd.flatten() {
+            let name = e.file_name();
+            if name == ".stamps" || name == ".state" {
+                continue;
+            }
+            let r = rel.join(&name);
+            match e.file_type() {
+                Ok(t) if t.is_dir() => walk(base, &r, out),
+                Ok(_) => {
+                    out.insert(r);
+                }
+                Err(_) => {}
+            }
+        }
+    }
+    let mut out = std::collections::BTreeSet::new();
+    walk(base, sub, &mut out);
+    out
+}
+
+/// The record of the files a target made (relative to its base directory), one per line:
+/// what `shaker clean` may remove.
+pub fn read_made(record: &Path) -> std::collections::BTreeSet<PathBuf> {
+    std::fs::read_to_string(record)
+        .map(|t| {
+            t.lines()
+                .filter(|l| !l.is_empty())
+                .map(PathBuf::from)
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Add `made` to the record at `record` (files of earlier attempts that still exist are kept).
+pub fn add_made(record: &Path, base: &Path, made: &std::collections::BTreeSet<PathBuf>) {
+    let mut all = read_made(record);
+    all.retain(|f| base.join(f).symlink_metadata().is_ok());
+    all.extend(made.iter().cloned());
+    let text: String = all.iter().map(|f| format!("{}\n", f.display())).collect();
+    let _ = write_atomic(record, text.as_bytes());
+}
+
+/// Record a failed target at `failed` so that `status` says `failed`, also when the disk is
+/// full: the message is written atomically; when that fails, the running marker is renamed to
+/// the failure record (a rename needs no free space); when there is none, an empty record is
+/// created (no data blocks). [`failure_line`] reads any of the three.
+pub fn record_failure(running: &Path, failed: &Path, message: &str) {
+    if write_atomic(failed, message.as_bytes()).is_ok() || std::fs::rename(running, failed).is_ok()
+    {
+        return;
+    }
+    let _ = std::fs::File::create(failed);
+}
+
+/// The first line of a failure record, or what is known when the message could not be written
+/// ([`record_failure`]).
+pub fn failure_line(record: &str) -> String {
+    let first = record.lines().next().unwrap_or("").trim();
+    if first.is_empty() || first.starts_with("{\"pid\"") {
+        "the error could not be recorded (disk full?)".to_string()
+    } else {
+        first.to_string()
+    }
 }
 
 impl Stamp {
