@@ -243,3 +243,282 @@ fn huge_announced_sizes_are_errors_not_allocations() {
     let p = read_bytes(t, None);
     assert!(p.snapshots.is_empty() && p.error.is_some());
 }
+
+// ---- every subcommand's parser and every reader (issue 16, class 2) ---------------------------
+
+/// Cases of the property test: `SHAKER_FUZZ_CASES` (the longer mode on demand), else `default`
+/// (what `make test` runs, well within a minute).
+fn fuzz_cases(default: usize) -> usize {
+    std::env::var("SHAKER_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// `base` with 1 to 8 random bytes replaced, sometimes cut short, sometimes with a random
+/// line repeated (a mutation keeps most of the structure, so it reaches deep into parsers).
+fn mutate(rng: &mut impl Rng, base: &[u8]) -> Vec<u8> {
+    let mut b = base.to_vec();
+    if b.is_empty() {
+        return b;
+    }
+    for _ in 0..rng.random_range(1..=8) {
+        let i = rng.random_range(0..b.len());
+        b[i] = match rng.random_range(0..4) {
+            0 => rng.random(),
+            1 => {
+                let set = b"=[]\"'.-e0123456789\n ,:#";
+                set[rng.random_range(0..set.len())]
+            }
+            2 => b'\n',
+            _ => b' ',
+        };
+    }
+    if rng.random_bool(0.2) {
+        b.truncate(rng.random_range(0..b.len()));
+    }
+    b
+}
+
+/// Subcommands run in-process by the property test: every reader and writer of files, but not
+/// those that simulate, build or benchmark (`make` only as `-n`, `run`, `bench`, `engine`,
+/// `report` are parsed only).
+fn safe_to_run(args: &[String]) -> bool {
+    match args.get(1).map(String::as_str) {
+        Some(
+            "config" | "inspect" | "status" | "clean" | "deck" | "series" | "spectra" | "simulate"
+            | "fit",
+        ) => true,
+        Some("make") => args.iter().any(|a| a == "-n"),
+        _ => false,
+    }
+}
+
+#[test]
+fn every_parser_and_reader_refuses_bad_input_without_panicking() {
+    use shaker::cli::Cli;
+    use std::panic::{catch_unwind, AssertUnwindSafe};
+    let n = fuzz_cases(400);
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(16);
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let ci = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/workflows/ci.toml"))
+        .unwrap()
+        .replace("../runs/ci", "ws");
+    // one valid file of each kind, mutated anew every case
+    let h5 = d.join("valid.h5");
+    {
+        let f = hdf5::File::create(&h5).unwrap();
+        let meta = shaker::store::SeriesMeta {
+            dt: 1e-3,
+            ..Default::default()
+        };
+        let v: Vec<f64> = (0..2048).map(|i| (i as f64 * 0.05).sin()).collect();
+        shaker::store::write_series(&f, "omega", &v, &meta).unwrap();
+    }
+    let h5_bytes = std::fs::read(&h5).unwrap();
+    // The HDF5 C library itself is not robust against corrupt metadata (libhdf5 1.10 segfaults
+    // in H5Aiterate on a damaged attribute message, found by this test): the HDF5 file is
+    // mutated in its data (the samples, so the readers meet NaN, inf, 1e300...) only.
+    let first = (0.05f64).sin().to_le_bytes();
+    let at = h5_bytes
+        .windows(8)
+        .position(|w| w == first)
+        .expect("the samples in the file")
+        - 8;
+    let data = at..at + 2048 * 8;
+    let log = b"LAMMPS (2 Aug 2023)\ntimestep 1e-6\nStep Temp E_pair\n0 1.0 2.0\n100 1.1 2.1\nLoop time of 1\n".to_vec();
+    let kinds: [(&str, Vec<u8>); 6] = [
+        ("wf.toml", ci.clone().into_bytes()),
+        ("d.dump", text_dump(3, 6).0),
+        ("d.bin", binary_dump(3, 6, true).0),
+        ("d.gz", gz(&text_dump(3, 6).0)),
+        ("log.lammps", log),
+        ("s.h5", h5_bytes),
+    ];
+    let files: Vec<String> = kinds
+        .iter()
+        .map(|(n, _)| d.join(n).display().to_string())
+        .collect();
+    let words = [
+        "0", "1", "-1", "2", "0.01", "1e-300", "1e300", "nan", "inf", "-inf", "abc", "", "=",
+        "q=var", "tau=var", "tau=-1", "tau=0.01", "q=1", "a=b=c", "0:10", "10:0", "nan,0", "0,0",
+        "1,", "ou", "two-ou", "tracer3", "omega", "nope", "run", "deck", "gamma-20", "hann",
+        "log-lsq", "whittle",
+    ];
+    let flags = [
+        "--point",
+        "--stage",
+        "--json",
+        "-n",
+        "-j",
+        "-k",
+        "-o",
+        "--axis",
+        "--dt",
+        "--log",
+        "--columns",
+        "--series",
+        "--nperseg",
+        "--overlap",
+        "--window",
+        "--log-bins",
+        "--max-lag",
+        "--param",
+        "--duration",
+        "--seed",
+        "--model",
+        "--fmin",
+        "--fmax",
+        "--exclude",
+        "--fix",
+        "--objective",
+        "--continuous",
+        "--engine",
+        "--text-dump",
+        "--segments",
+        "--wait",
+    ];
+    let commands: [&[&str]; 19] = [
+        &["config", "check"],
+        &["config", "show"],
+        &["inspect"],
+        &["make"],
+        &["status"],
+        &["clean"],
+        &["run"],
+        &["deck"],
+        &["series"],
+        &["spectra"],
+        &["simulate", "ou"],
+        &["simulate", "tracer3"],
+        &["fit"],
+        &["report"],
+        &["engine", "audit"],
+        &["bench", "dem"],
+        &["engine", "build"],
+        &["report", "--validate"],
+        &["nonsense"],
+    ];
+    let mut ran = 0;
+    let mut failures = vec![];
+    for case in 0..n {
+        for (k, (name, base)) in kinds.iter().enumerate() {
+            let b = match (rng.random_bool(0.8), k) {
+                (false, _) => base.clone(),
+                (true, 5) => {
+                    let mut b = base.clone();
+                    for _ in 0..rng.random_range(1..=8) {
+                        let i = rng.random_range(data.clone());
+                        b[i] = rng.random();
+                    }
+                    b
+                }
+                (true, _) => mutate(&mut rng, base),
+            };
+            std::fs::write(d.join(name), &b).unwrap();
+            // the readers themselves, on the same bytes
+            let r = catch_unwind(AssertUnwindSafe(|| match k {
+                0 => {
+                    let text = String::from_utf8_lossy(&b).to_string();
+                    if let Err(e) = shaker::config::parse(&d.join(name), text)
+                        .and_then(|w| w.points().map(|_| ()))
+                    {
+                        assert!(!e.to_string().is_empty());
+                    }
+                }
+                1..=3 => {
+                    let _ = shaker::dump::read_file(&d.join(name), None);
+                }
+                4 => {
+                    let _ = read_log(&b);
+                    let _ = read_ave_time(&b);
+                }
+                _ => {
+                    if let Err(e) = shaker::store::read_series(&d.join(name), "omega") {
+                        assert!(!e.to_string().is_empty());
+                    }
+                    let _ = shaker::store::inspect(&d.join(name));
+                }
+            }));
+            if r.is_err() {
+                failures.push(format!(
+                    "case {case}: reader of {name} panicked on {:?}",
+                    String::from_utf8_lossy(&b)
+                ));
+            }
+        }
+        let mut args: Vec<String> = vec!["shaker".into()];
+        args.extend(
+            commands[rng.random_range(0..commands.len())]
+                .iter()
+                .map(|s| s.to_string()),
+        );
+        // most subcommands take an input file first; simulate needs its settings
+        if rng.random_bool(0.8) {
+            args.push(files[rng.random_range(0..files.len())].clone());
+        }
+        if args[1] == "simulate" && rng.random_bool(0.7) {
+            for a in [
+                "--param",
+                "tau=0.01",
+                "--param",
+                "q=1",
+                "--dt",
+                "0.01",
+                "--duration",
+                "2",
+            ] {
+                args.push(a.into());
+            }
+            args.extend(["-o".into(), String::new()]);
+        }
+        for _ in 0..rng.random_range(0..6) {
+            match rng.random_range(0..4) {
+                0 => args.push(files[rng.random_range(0..files.len())].clone()),
+                1 => args.push(words[rng.random_range(0..words.len())].into()),
+                _ => {
+                    args.push(flags[rng.random_range(0..flags.len())].into());
+                    args.push(match rng.random_range(0..3) {
+                        0 => files[rng.random_range(0..files.len())].clone(),
+                        _ => words[rng.random_range(0..words.len())].into(),
+                    });
+                }
+            }
+        }
+        // outputs go into the temporary directory, never onto the inputs' kinds
+        if let Some(i) = args.iter().position(|a| a == "-o") {
+            if let Some(v) = args.get_mut(i + 1) {
+                *v = d.join(format!("out{case}")).display().to_string();
+            }
+        }
+        let parsed = catch_unwind(AssertUnwindSafe(|| {
+            <Cli as clap::Parser>::try_parse_from(&args)
+        }));
+        let cli = match parsed {
+            Err(_) => {
+                failures.push(format!("case {case}: the parser panicked on {args:?}"));
+                continue;
+            }
+            Ok(Err(e)) => {
+                assert!(!e.to_string().trim().is_empty(), "{args:?}");
+                continue;
+            }
+            Ok(Ok(cli)) => cli,
+        };
+        if !safe_to_run(&args) {
+            continue;
+        }
+        ran += 1;
+        match catch_unwind(AssertUnwindSafe(|| shaker::cli::run(cli))) {
+            Err(_) => failures.push(format!("case {case}: panicked running {args:?}")),
+            Ok(Err(e)) => assert!(!format!("{e:#}").trim().is_empty(), "{args:?}: empty error"),
+            Ok(Ok(())) => {}
+        }
+    }
+    eprintln!(
+        "{n} cases ({} reader calls, {ran} commands run in-process)",
+        n * kinds.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -605,10 +605,14 @@ fn c3_clean_removes_only_what_the_tool_made_and_nothing_outside() {
 
 /// A text dump of `steps` (10 atoms, positions and velocities of a rigid rotation).
 fn text_dump(steps: &[u64]) -> String {
+    text_dump_cols(steps, "id type x y z vx vy vz")
+}
+
+fn text_dump_cols(steps: &[u64], cols: &str) -> String {
     let mut s = String::new();
     for &t in steps {
         s += &format!(
-            "ITEM: TIMESTEP\n{t}\nITEM: NUMBER OF ATOMS\n10\nITEM: BOX BOUNDS ff ff ff\n-1 1\n-1 1\n0 1\nITEM: ATOMS id type x y z vx vy vz\n"
+            "ITEM: TIMESTEP\n{t}\nITEM: NUMBER OF ATOMS\n10\nITEM: BOX BOUNDS ff ff ff\n-1 1\n-1 1\n0 1\nITEM: ATOMS {cols}\n"
         );
         for i in 0..10 {
             let a = i as f64 * 0.6 + t as f64 * 1e-4;
@@ -677,4 +681,122 @@ fn c3_temporary_files_of_killed_commands_are_removed() {
     ok(&shaker(&["spectra", p(&f), "--max-lag", "0"]));
     assert!(!orphan.exists(), "the killed command's copy is left");
     assert!(live.exists(), "a live command's temporary file was removed");
+}
+
+// ---- class 4: readers that drop data -----------------------------------------------------------
+
+/// `shaker series` of `dumps` (written into `dir`) at dt = 1e-6 s: (output, stderr).
+fn series_of(dir: &Path, dumps: &[(&str, String)]) -> (PathBuf, String) {
+    let mut args = vec!["series".to_string()];
+    for (name, body) in dumps {
+        let f = dir.join(name);
+        std::fs::write(&f, body).unwrap();
+        args.push(f.display().to_string());
+    }
+    let out = dir.join("out.h5");
+    args.extend([
+        "-o".into(),
+        out.display().to_string(),
+        "--dt".into(),
+        "1e-6".into(),
+    ]);
+    let o = Command::new(bin()).args(&args).output().unwrap();
+    ok(&o);
+    (out, String::from_utf8_lossy(&o.stderr).to_string())
+}
+
+fn series_len(f: &Path, name: &str) -> usize {
+    shaker::store::read_series(f, name).unwrap().values.len()
+}
+
+#[test]
+fn c4_a_first_timestep_of_9000_keeps_every_snapshot() {
+    let d = tmp("c4a");
+    let (out, _) = series_of(
+        &d,
+        &[("a.dump", text_dump(&[9000, 9100, 9200, 9300, 9400]))],
+    );
+    let s = shaker::store::read_series(&out, "omega").unwrap();
+    assert_eq!(s.values.len(), 5);
+    assert!((s.meta.t0 - 9000e-6).abs() < 1e-15 && (s.meta.dt - 1e-4).abs() < 1e-15);
+}
+
+#[test]
+fn c4_steps_going_backwards_start_a_new_segment_with_a_warning() {
+    let d = tmp("c4b");
+    let body = text_dump(&[0, 100, 200, 0, 100, 200]);
+    let third = body.match_indices("ITEM: TIMESTEP").nth(3).unwrap().0;
+    let (out, err) = series_of(&d, &[("b.dump", body.clone())]);
+    assert_eq!(series_len(&out, "omega"), 3);
+    assert_eq!(series_len(&out, "omega_seg2"), 3);
+    assert_eq!(series_len(&out, "omega_i_seg2"), 3);
+    assert!(
+        err.contains(&format!("byte {third}, snapshot 3 (step 0)")),
+        "{err}"
+    );
+    // a repeated step too
+    let (out, err) = series_of(&d, &[("c.dump", text_dump(&[0, 100, 200, 200, 300]))]);
+    assert_eq!(
+        series_len(&out, "omega") + series_len(&out, "omega_seg2"),
+        5
+    );
+    assert!(err.contains("snapshot 3 (step 200)"), "{err}");
+}
+
+#[test]
+fn c4_a_damaged_later_snapshot_loses_only_itself() {
+    let d = tmp("c4c");
+    let body = text_dump(&[0, 100, 200])
+        + &text_dump_cols(&[300], "id type x y z vx wy vz")
+        + &text_dump(&[400, 500]);
+    let (out, err) = series_of(&d, &[("d.dump", body)]);
+    assert_eq!(series_len(&out, "omega"), 3);
+    assert_eq!(series_len(&out, "omega_seg2"), 2);
+    assert!(err.contains("snapshot 3 (step 300): skipped"), "{err}");
+}
+
+#[test]
+fn c4_a_second_file_cut_in_its_first_snapshot_keeps_the_first_file() {
+    let d = tmp("c4d");
+    let cut = text_dump(&[300, 400])[..300].to_string();
+    let (out, err) = series_of(
+        &d,
+        &[("e1.dump", text_dump(&[0, 100, 200])), ("e2.dump", cut)],
+    );
+    assert_eq!(series_len(&out, "omega"), 3);
+    assert!(err.contains("e2.dump: byte 300, snapshot 0"), "{err}");
+    // a resumed run's second file repeating the last step: skipped with a warning
+    let (out, err) = series_of(
+        &d,
+        &[
+            ("f1.dump", text_dump(&[0, 100, 200])),
+            ("f2.dump", text_dump(&[200, 300])),
+        ],
+    );
+    assert_eq!(series_len(&out, "omega"), 4);
+    assert!(
+        err.contains("f2.dump: byte 0, snapshot 0: 1 snapshot(s)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn c4_fit_of_a_2d_dataset_is_refused() {
+    let d = tmp("c4e");
+    let f = d.join("2d.h5");
+    {
+        let h = hdf5::File::create(&f).unwrap();
+        let g = h.create_group("series").unwrap();
+        let a = ndarray::Array2::<f64>::from_shape_fn((500, 2), |(i, j)| (i * 2 + j) as f64);
+        let ds = g
+            .new_dataset_builder()
+            .with_data(&a)
+            .create("omega")
+            .unwrap();
+        shaker::store::write_attr_f64(&ds, "dt", 1e-3).unwrap();
+    }
+    refused(
+        &shaker(&["fit", p(&f), "--model", "ou"]),
+        &["1-d", "[500, 2]"],
+    );
 }

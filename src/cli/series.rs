@@ -67,52 +67,133 @@ pub fn snapshot_omegas(s: &Snapshot, axis: (f64, f64)) -> anyhow::Result<(f64, f
     ))
 }
 
-/// Omega and Omega_I of every snapshot of the dumps, in order, read one snapshot at a time:
-/// (steps, times when the dumps carry them, Omega, Omega_I, atoms in the first snapshot).
-/// Damaged files give a warning (their complete snapshots are kept); repeated steps (overlapping
-/// segments of a resumed run) are taken from the first file that has them.
-#[allow(clippy::type_complexity)]
+/// One evenly spaced run of snapshots: steps, times (when the dumps carry them), Omega, Omega_I.
+#[derive(Debug, Clone, Default)]
+pub struct Segment {
+    pub steps: Vec<u64>,
+    pub times: Vec<Option<f64>>,
+    pub omega: Vec<f64>,
+    pub omega_i: Vec<f64>,
+}
+
+impl Segment {
+    /// Whether step `t` continues this segment: later than its last step by its spacing (any
+    /// later step while the spacing is not yet known).
+    fn continues(&self, t: u64) -> bool {
+        match self.steps.as_slice() {
+            [] => true,
+            [a] => t > *a,
+            [.., a, b] => t > *b && t - b == b - a,
+        }
+    }
+}
+
+/// Omega and Omega_I of every complete, consistent snapshot of the dumps, in order, read one
+/// snapshot at a time, split into evenly spaced segments at every discontinuity (a step going
+/// backwards or repeating within a file, after `reset_timestep`; a gap; a skipped snapshot),
+/// and the atoms of the first snapshot. Nothing is dropped silently: a damaged file (its
+/// complete snapshots are kept, the next file is read), a snapshot inconsistent with the first
+/// (atom count, columns) and the steps of a later file already read from an earlier one
+/// (overlapping files of a resumed run: taken from the first) each give a warning naming the
+/// file, the byte offset and the snapshot.
 pub fn omegas_of_dumps(
     files: &[PathBuf],
     columns: Option<&[String]>,
     axis: (f64, f64),
-) -> anyhow::Result<(Vec<u64>, Vec<Option<f64>>, Vec<f64>, Vec<f64>, usize)> {
-    let (mut steps, mut times, mut om, mut omi) = (vec![], vec![], vec![], vec![]);
-    let mut natoms = 0;
+) -> anyhow::Result<(Vec<Segment>, usize)> {
+    let mut segs: Vec<Segment> = vec![];
+    let mut natoms = None;
+    let mut errors = vec![];
     for f in files {
-        for (kept, r) in dump::open(f, columns.map(|c| c.to_vec()))?.enumerate() {
+        let mut it = match dump::open(f, columns.map(|c| c.to_vec())) {
+            Ok(it) => it,
+            Err(e) => bail!("{e}"),
+        };
+        let mut index = 0usize;
+        let mut overlap: Option<(u64, usize, usize)> = None; // (byte, snapshot, count)
+        loop {
+            let at = it.offset();
+            let Some(r) = it.next() else { break };
             let s = match r {
                 Ok(s) => s,
-                Err(e) if kept == 0 => bail!("{e}"),
                 Err(e) => {
-                    eprintln!("warning: {e}");
+                    errors.push(e.to_string());
                     break;
                 }
             };
-            if steps.last().is_some_and(|&l| s.timestep <= l) {
+            let here = format!(
+                "{}: byte {at}, snapshot {index} (step {})",
+                f.display(),
+                s.timestep
+            );
+            index += 1;
+            let n = *natoms.get_or_insert(s.natoms());
+            let omegas = if s.natoms() == n {
+                snapshot_omegas(&s, axis)
+            } else {
+                Err(anyhow::anyhow!(
+                    "{} atoms, the first snapshot has {n}",
+                    s.natoms()
+                ))
+            };
+            let (a, b) = match omegas {
+                Ok(v) => v,
+                Err(e) => {
+                    eprintln!("warning: {here}: skipped: {e:#}");
+                    segs.push(Segment::default()); // whatever follows is another segment
+                    continue;
+                }
+            };
+            let last = segs.iter().rev().find_map(|g| g.steps.last().copied());
+            if last.is_some_and(|l| s.timestep <= l) && index - 1 == overlap.map_or(0, |o| o.2) {
+                // the first snapshots of this file repeat steps already read: a resumed run
+                let o = overlap.get_or_insert((at, index - 1, 0));
+                o.2 += 1;
                 continue;
             }
-            if steps.is_empty() {
-                natoms = s.natoms();
-            }
-            let (a, b) = snapshot_omegas(&s, axis)?;
-            steps.push(s.timestep);
-            times.push(s.time);
-            om.push(a);
-            omi.push(b);
+            let seg = match segs.last_mut() {
+                Some(g) if g.continues(s.timestep) => g,
+                _ => {
+                    if let Some(l) = last {
+                        eprintln!(
+                            "warning: {here}: discontinuity after step {l}: a new segment starts"
+                        );
+                    }
+                    segs.push(Segment::default());
+                    segs.last_mut().expect("pushed")
+                }
+            };
+            seg.steps.push(s.timestep);
+            seg.times.push(s.time);
+            seg.omega.push(a);
+            seg.omega_i.push(b);
+        }
+        if let Some((byte, snap, count)) = overlap {
+            eprintln!(
+                "warning: {}: byte {byte}, snapshot {snap}: {count} snapshot(s) at steps already read from an earlier file skipped",
+                f.display()
+            );
         }
     }
-    if steps.is_empty() {
-        bail!(
-            "no snapshot in {}",
+    segs.retain(|g| !g.steps.is_empty());
+    if segs.is_empty() {
+        let mut msg = format!(
+            "no complete snapshot in {}",
             files
                 .iter()
                 .map(|f| f.display().to_string())
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+        if !errors.is_empty() {
+            msg += &format!(": {}", errors.join("; "));
+        }
+        bail!(msg);
     }
-    Ok((steps, times, om, omi, natoms))
+    for e in &errors {
+        eprintln!("warning: {e}");
+    }
+    Ok((segs, natoms.unwrap_or(0)))
 }
 
 fn timestep_from_log(log: &Path) -> anyhow::Result<Option<(f64, Option<String>)>> {
@@ -141,21 +222,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             );
         }
     }
-    let (steps, times, om, omi, natoms) = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis)?;
-    let step = if steps.len() > 1 {
-        steps[1] - steps[0]
-    } else {
-        1
-    };
-    for w in steps.windows(2) {
-        if w[1] - w[0] != step {
-            bail!(
-                "snapshots are not evenly spaced: step {} follows {} (spacing {step} before)",
-                w[1],
-                w[0]
-            );
-        }
+    let (segments, natoms) = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis)?;
+    let spacing = |g: &Segment| (g.steps.len() > 1).then(|| g.steps[1] - g.steps[0]);
+    let step = segments.iter().find_map(spacing).unwrap_or(1);
+    if segments
+        .iter()
+        .any(|g| spacing(g).is_some_and(|s| s != step))
+    {
+        eprintln!("warning: the segments are sampled at different step spacings");
     }
+    let first = &segments[0];
+    let times = &first.times;
     let mut version = String::new();
     let md_dt = if let Some(dt) = a.dt {
         dt
@@ -188,8 +265,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             ),
         }
     };
-    if !(md_dt.is_finite() && md_dt > 0.0) {
-        bail!("the time step {md_dt} is not a positive number");
+    if !(md_dt.is_normal() && md_dt > 0.0) {
+        bail!("the time step {md_dt:e} s is not a normal positive number");
     }
     let n_grains = natoms as u64;
     let source = a
@@ -198,25 +275,39 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .map(|f| f.display().to_string())
         .collect::<Vec<_>>()
         .join(" ");
-    let meta = SeriesMeta {
-        dt: step as f64 * md_dt,
-        t0: times[0].unwrap_or(steps[0] as f64 * md_dt),
-        units: "rad/s".into(),
-        source,
-        n_grains,
-    };
     let out = AtomicFile::create(&a.output, &Provenance::now().with_engine("dump", &version))?;
-    write_series(out.file(), "omega", &om, &meta)
-        .with_context(|| format!("writing {}", a.output.display()))?;
-    write_series(out.file(), "omega_i", &omi, &meta)
-        .with_context(|| format!("writing {}", a.output.display()))?;
+    let mut written = vec![];
+    for (k, g) in segments.iter().enumerate() {
+        let meta = SeriesMeta {
+            dt: spacing(g).unwrap_or(step) as f64 * md_dt,
+            t0: g.times[0].unwrap_or(g.steps[0] as f64 * md_dt),
+            units: "rad/s".into(),
+            source: source.clone(),
+            n_grains,
+        };
+        // the first segment is /series/omega; later ones (after a discontinuity) _seg2, _seg3...
+        let tag = if k == 0 {
+            String::new()
+        } else {
+            format!("_seg{}", k + 1)
+        };
+        for (name, v) in [("omega", &g.omega), ("omega_i", &g.omega_i)] {
+            write_series(out.file(), &format!("{name}{tag}"), v, &meta)
+                .with_context(|| format!("writing {}", a.output.display()))?;
+        }
+        written.push(format!(
+            "/series/omega{tag} and /series/omega_i{tag}: steps {}..{}, {} samples, dt = {:e} s",
+            g.steps[0],
+            g.steps[g.steps.len() - 1],
+            g.omega.len(),
+            meta.dt
+        ));
+    }
     let path = out.commit()?;
     println!(
-        "{}: /series/omega and /series/omega_i, {} samples, dt = {:e} s, {} grains",
+        "{}: {}, {n_grains} grains",
         path.display(),
-        om.len(),
-        meta.dt,
-        n_grains
+        written.join("; ")
     );
     Ok(())
 }

@@ -46,6 +46,11 @@ impl<R: Read> Snapshots<R> {
         }
     }
 
+    /// Byte offset of the next snapshot (in the decompressed stream for gzip input).
+    pub fn offset(&self) -> u64 {
+        self.base + self.start as u64
+    }
+
     fn error(&mut self, offset: u64, message: String) -> DumpError {
         self.done = true;
         DumpError {

@@ -2,8 +2,8 @@
 //! file is removed, so an interrupted stage never leaves a file under the final name; the
 //! temporary files of killed commands (their pid gone) are removed by the next writer of the
 //! same target ([`remove_orphans`]). An update (add groups to an existing file) holds an
-//! exclusive lock on `.<name>.lock` from the copy to the rename, so two commands updating one
-//! file at once (`spectra F` and `fit F`) run one after the other and neither drops the other's
+//! exclusive lock on the file from the copy to the rename, so two commands updating one file
+//! at once (`spectra F` and `fit F`) run one after the other and neither drops the other's
 //! groups.
 
 use super::{Ctx, Provenance, Result, StoreError};
@@ -52,32 +52,40 @@ pub fn remove_orphans(target: &Path) -> Vec<PathBuf> {
     removed
 }
 
-/// Take the exclusive update lock of `target` (`.<name>.lock` beside it), waiting for it.
+/// Take the exclusive update lock of `target`, waiting for it: an open-file-description
+/// record lock (`F_OFD_SETLKW`) on the target itself, independent of the `flock` locks HDF5
+/// takes, so no file is left behind. An updater replaces the target by a rename while holding
+/// the lock on the old file; a waiter that then gets the old file's lock sees another file under
+/// the name and locks that one instead.
 fn lock_for_update(target: &Path) -> Result<std::fs::File> {
     use std::os::fd::AsRawFd;
-    let name = target
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let path = target.with_file_name(format!(".{name}.lock"));
+    use std::os::unix::fs::MetadataExt;
     let io = |source| StoreError::Io {
-        file: path.display().to_string(),
+        file: target.display().to_string(),
         source,
     };
-    let f = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .map_err(io)?;
-    // SAFETY: flock on a file descriptor owned by `f`, which outlives the lock
     loop {
-        if unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX) } == 0 {
-            return Ok(f);
+        let f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(target)
+            .map_err(io)?;
+        // SAFETY: a zeroed flock is a valid value; the lock is on a descriptor owned by `f`
+        let mut fl: libc::flock = unsafe { std::mem::zeroed() };
+        fl.l_type = libc::F_WRLCK as _;
+        fl.l_whence = libc::SEEK_SET as _;
+        while unsafe { libc::fcntl(f.as_raw_fd(), libc::F_OFD_SETLKW, &mut fl) } != 0 {
+            let e = std::io::Error::last_os_error();
+            if e.kind() != std::io::ErrorKind::Interrupted {
+                return Err(io(e));
+            }
         }
-        let e = std::io::Error::last_os_error();
-        if e.kind() != std::io::ErrorKind::Interrupted {
-            return Err(io(e));
+        let (held, now) = (
+            f.metadata().map_err(io)?,
+            std::fs::metadata(target).map_err(io)?,
+        );
+        if held.dev() == now.dev() && held.ino() == now.ino() {
+            return Ok(f);
         }
     }
 }

@@ -142,6 +142,15 @@ fn open_series(path: &Path, name: &str) -> Result<(hdf5::Dataset, SeriesMeta)> {
             path.display().to_string(),
         )
     })?;
+    if ds.ndim() != 1 {
+        return Err(StoreError::Layout(
+            format!(
+                "/series/{name} has shape {:?}: a series is a 1-d dataset (one value per sample)",
+                ds.shape()
+            ),
+            path.display().to_string(),
+        ));
+    }
     let what = || format!("/series/{name} attributes");
     let dt = read_attr_f64(&ds, "dt").ctx(path, what)?.ok_or_else(|| {
         StoreError::Layout(
