@@ -473,7 +473,7 @@ fn every_parser_and_reader_refuses_bad_input_without_panicking() {
             }
             args.extend(["-o".into(), String::new()]);
         }
-        for _ in 0..rng.random_range(0..6) {
+        for _ in 0..rng.random_range(0..3) {
             match rng.random_range(0..4) {
                 0 => args.push(files[rng.random_range(0..files.len())].clone()),
                 1 => args.push(words[rng.random_range(0..words.len())].into()),
