@@ -41,7 +41,7 @@ demo: build
 # from its last checkpoint when this is run again.
 convergence: build
 	./target/release/shaker make workflows/plati2020_convergence.toml -j 2 -k
-	./target/release/shaker observables workflows/plati2020_convergence.toml
+	results/plati2020/convergence.sh
 
 reproduce: build convergence
 	./target/release/shaker make workflows/plati2020.toml -j 2 -k

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Omega over rings r in [r_min, R] of every finished convergence run, from its text dump
-# (1 ms snapshots): run/ring_<r_min in mm>mm.h5 per point, then the observables table with them.
-# Usage: results/plati2020/rings.sh [SHAKER]   (from the repository root, after `make convergence`)
+# The table of results/plati2020/convergence.md: Omega over rings r in [r_min, R] of every
+# finished convergence run, from its text dump (1 ms snapshots; run/ring_<r_min in mm>mm.h5 per
+# point), then `shaker observables` with them, written to results/plati2020/observables.md.
+# Usage: results/plati2020/convergence.sh [SHAKER]   (from the repository root, after
+# `make convergence`)
 set -euo pipefail
 shaker=${1:-./target/release/shaker}
 wf=workflows/plati2020_convergence.toml
@@ -20,4 +22,5 @@ for dir in "$ws"/points/*/; do
     "$shaker" series "$run/dump.native.txt" -o "$out" --ring "$rmin:$R" --dt "$dt" >/dev/null
   done
 done
-"$shaker" observables "$wf" --also "$(IFS=,; echo "${also[*]}")"
+"$shaker" observables "$wf" --also "$(IFS=,; echo "${also[*]}")" > results/plati2020/observables.md.tmp
+mv results/plati2020/observables.md.tmp results/plati2020/observables.md
