@@ -10,12 +10,12 @@ wf=workflows/plati2020_convergence.toml
 ws=runs/plati2020-convergence
 R=0.045
 also=()
-for rmin_mm in 0 2 5 10 20; do also+=("ring_${rmin_mm}mm.h5"); done
+for rmin_mm in 00 02 05 10 20; do also+=("ring_${rmin_mm}mm.h5"); done
 for dir in "$ws"/points/*/; do
   run="$dir/run"
   [ -f "$run/series.h5" ] && [ -f "$run/dump.native.txt" ] || continue
   dt=$(awk -F' = ' '/^timestep/ {print $2; exit}' "$dir/point.toml")
-  for rmin_mm in 0 2 5 10 20; do
+  for rmin_mm in 00 02 05 10 20; do
     out="$run/ring_${rmin_mm}mm.h5"
     [ -f "$out" ] && [ "$out" -nt "$run/dump.native.txt" ] && continue
     rmin=$(awk -v r="$rmin_mm" 'BEGIN {printf "%g", r / 1000}')
