@@ -8,6 +8,7 @@ mod engine;
 mod fit;
 mod inspect;
 mod make;
+mod model;
 mod report;
 mod run;
 mod series;
@@ -51,6 +52,9 @@ pub enum Command {
     Engine(engine::EngineCmd),
     /// Exact simulation of a Langevin model (ou, two-ou, tracer3, itinerant, baldovin).
     Simulate(simulate::Args),
+    /// Spectrum or MSD of a Langevin model from given parameters (the paper's Fig. 6 tool).
+    #[command(subcommand)]
+    Model(model::ModelCmd),
     /// Fit a Langevin model to the spectrum of /series/NAME; writes /fits/NAME/MODEL.
     Fit(fit::Args),
     /// Benchmarks (`bench dem`: native DEM against LAMMPS).
@@ -74,6 +78,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Series(a) => series::run(a),
         Command::Engine(c) => engine::run(c),
         Command::Simulate(a) => simulate::run(a),
+        Command::Model(c) => model::run(c),
         Command::Fit(a) => fit::run(a),
         Command::Bench(c) => bench::run(c),
         Command::Report(a) => report::run(a),

@@ -73,9 +73,10 @@ pub(crate) fn parse_assignments(
         .collect()
 }
 
-pub fn run(a: Args) -> anyhow::Result<()> {
-    let model = model_by_name(&a.model)?;
-    let given = parse_assignments(model.as_ref(), &a.params, "--param")?;
+/// Every parameter of `model` from `--param name=value` items, in the model's order; an
+/// error names the missing ones with their units.
+pub(crate) fn full_params(model: &dyn Model, items: &[String]) -> anyhow::Result<Vec<f64>> {
+    let given = parse_assignments(model, items, "--param")?;
     let info = model.params();
     let mut p = vec![f64::NAN; info.len()];
     for (k, v) in &given {
@@ -94,6 +95,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             missing.join(", ")
         );
     }
+    Ok(p)
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let model = model_by_name(&a.model)?;
+    let p = full_params(model.as_ref(), &a.params)?;
+    let info = model.params();
     if !(a.dt.is_finite() && a.dt > 0.0) {
         bail!(
             "--dt {}: the step must be a positive number of seconds",

@@ -13,6 +13,7 @@
 //! Gamma beside the paper's Table I collective rows ([`PAPER_COLLECTIVE`]), a Table-I-like
 //! table of this run, and AIC/BIC of each model per point.
 
+pub mod figures;
 mod html;
 pub mod plot;
 pub mod validate;
