@@ -1,6 +1,7 @@
-//! `shaker series DUMP... -o FILE.h5 [--axis X,Y] [--dt S]`: Omega(t) and Omega_I(t)
-//! (physics.md section 2, `crate::series`) from LAMMPS or LIGGGHTS dumps (text, .gz or binary)
-//! with positions and velocities. The sampling step is the snapshot spacing in steps times the
+//! `shaker series DUMP... -o FILE.h5 [--axis X,Y] [--dt S] [--ring RMIN:RMAX]`: Omega(t) and
+//! Omega_I(t) (physics.md section 2, `crate::series`), and with `--ring` Omega over the grains
+//! in the ring (`series::omega_ring`), from LAMMPS, LIGGGHTS or native dumps (text, .gz or
+//! binary) with positions and velocities, read one snapshot at a time. The sampling step is the snapshot spacing in steps times the
 //! time step: given with `--dt`, else from the dumps' `TIME` fields, else from the log
 //! (`--log`, or `log.lammps` / `log.liggghts` beside the first dump).
 
@@ -31,6 +32,23 @@ pub struct Args {
     /// e.g. `id,type,x,y,z,vx,vy,vz`.
     #[arg(long, value_delimiter = ',')]
     pub columns: Option<Vec<String>>,
+    /// Also /series/omega_ring: Omega over the grains whose distance from the axis lies in
+    /// [RMIN, RMAX] [m] at each snapshot (mean over the grains in the ring then).
+    #[arg(long, value_parser = parse_ring, value_name = "RMIN:RMAX")]
+    pub ring: Option<[f64; 2]>,
+}
+
+/// `RMIN:RMAX` with 0 <= RMIN < RMAX, finite.
+fn parse_ring(s: &str) -> Result<[f64; 2], String> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or_else(|| format!("expected RMIN:RMAX [m], got {s:?}"))?;
+    let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}"));
+    let (lo, hi) = (p(a)?, p(b)?);
+    if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi) {
+        return Err(format!("the ring needs 0 <= RMIN < RMAX, got {lo}:{hi}"));
+    }
+    Ok([lo, hi])
 }
 
 fn parse_axis(s: &str) -> Result<(f64, f64), String> {
@@ -41,8 +59,12 @@ fn parse_axis(s: &str) -> Result<(f64, f64), String> {
     Ok((p(x)?, p(y)?))
 }
 
-/// Omega and Omega_I of one snapshot about the axis (x0, y0).
-pub fn snapshot_omegas(s: &Snapshot, axis: (f64, f64)) -> anyhow::Result<(f64, f64)> {
+/// Omega, Omega_I and (with a ring) Omega_ring of one snapshot about the axis (x0, y0).
+pub fn snapshot_omegas(
+    s: &Snapshot,
+    axis: (f64, f64),
+    ring: Option<[f64; 2]>,
+) -> anyhow::Result<(f64, f64, Option<f64>)> {
     let need = |v: Option<Vec<f64>>, what: &str| {
         v.with_context(|| {
             format!(
@@ -65,21 +87,35 @@ pub fn snapshot_omegas(s: &Snapshot, axis: (f64, f64)) -> anyhow::Result<(f64, f
     Ok((
         crate::series::omega_paper(&x, &y, &vx, &vy),
         crate::series::omega_inertia(&x, &y, &vx, &vy),
+        ring.map(|r| crate::series::omega_ring(&x, &y, &vx, &vy, r)),
     ))
 }
 
-/// Omega and Omega_I of every snapshot of the dumps, in order, read one snapshot at a time:
-/// (steps, times when the dumps carry them, Omega, Omega_I, atoms in the first snapshot).
+/// The series of a set of dumps, one value per kept snapshot.
+#[derive(Debug, Default)]
+pub struct DumpSeries {
+    pub steps: Vec<u64>,
+    /// Simulated times, where the dumps carry them.
+    pub times: Vec<Option<f64>>,
+    pub omega: Vec<f64>,
+    pub omega_i: Vec<f64>,
+    /// With a ring only.
+    pub omega_ring: Vec<f64>,
+    /// Atoms in the first snapshot.
+    pub natoms: usize,
+}
+
+/// Omega, Omega_I (and Omega_ring with a ring) of every snapshot of the dumps, in order, read
+/// one snapshot at a time (memory: one snapshot and the scalar series).
 /// Damaged files give a warning (their complete snapshots are kept); repeated steps (overlapping
 /// segments of a resumed run) are taken from the first file that has them.
-#[allow(clippy::type_complexity)]
 pub fn omegas_of_dumps(
     files: &[PathBuf],
     columns: Option<&[String]>,
     axis: (f64, f64),
-) -> anyhow::Result<(Vec<u64>, Vec<Option<f64>>, Vec<f64>, Vec<f64>, usize)> {
-    let (mut steps, mut times, mut om, mut omi) = (vec![], vec![], vec![], vec![]);
-    let mut natoms = 0;
+    ring: Option<[f64; 2]>,
+) -> anyhow::Result<DumpSeries> {
+    let mut d = DumpSeries::default();
     for f in files {
         for (kept, r) in dump::open(f, columns.map(|c| c.to_vec()))?.enumerate() {
             let s = match r {
@@ -90,20 +126,21 @@ pub fn omegas_of_dumps(
                     break;
                 }
             };
-            if steps.last().is_some_and(|&l| s.timestep <= l) {
+            if d.steps.last().is_some_and(|&l| s.timestep <= l) {
                 continue;
             }
-            if steps.is_empty() {
-                natoms = s.natoms();
+            if d.steps.is_empty() {
+                d.natoms = s.natoms();
             }
-            let (a, b) = snapshot_omegas(&s, axis)?;
-            steps.push(s.timestep);
-            times.push(s.time);
-            om.push(a);
-            omi.push(b);
+            let (a, b, c) = snapshot_omegas(&s, axis, ring)?;
+            d.steps.push(s.timestep);
+            d.times.push(s.time);
+            d.omega.push(a);
+            d.omega_i.push(b);
+            d.omega_ring.extend(c);
         }
     }
-    if steps.is_empty() {
+    if d.steps.is_empty() {
         bail!(
             "no snapshot in {}",
             files
@@ -113,7 +150,7 @@ pub fn omegas_of_dumps(
                 .join(", ")
         );
     }
-    Ok((steps, times, om, omi, natoms))
+    Ok(d)
 }
 
 fn timestep_from_log(log: &Path) -> anyhow::Result<Option<(f64, Option<String>)>> {
@@ -124,7 +161,8 @@ fn timestep_from_log(log: &Path) -> anyhow::Result<Option<(f64, Option<String>)>
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let (steps, times, om, omi, natoms) = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis)?;
+    let d = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis, a.ring)?;
+    let (steps, times, om, omi, natoms) = (&d.steps, &d.times, &d.omega, &d.omega_i, d.natoms);
     let step = if steps.len() > 1 {
         steps[1] - steps[0]
     } else {
@@ -189,14 +227,27 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         n_grains,
     };
     let out = AtomicFile::create(&a.output, &Provenance::now().with_engine("dump", &version))?;
-    write_series(out.file(), "omega", &om, &meta)
+    write_series(out.file(), "omega", om, &meta)
         .with_context(|| format!("writing {}", a.output.display()))?;
-    write_series(out.file(), "omega_i", &omi, &meta)
+    write_series(out.file(), "omega_i", omi, &meta)
         .with_context(|| format!("writing {}", a.output.display()))?;
+    if let Some([lo, hi]) = a.ring {
+        let meta = SeriesMeta {
+            source: format!("{} ring {lo}:{hi} m", meta.source),
+            ..meta.clone()
+        };
+        write_series(out.file(), "omega_ring", &d.omega_ring, &meta)
+            .with_context(|| format!("writing {}", a.output.display()))?;
+    }
     let path = out.commit()?;
     println!(
-        "{}: /series/omega and /series/omega_i, {} samples, dt = {:e} s, {} grains",
+        "{}: /series/omega, /series/omega_i{}, {} samples, dt = {:e} s, {} grains",
         path.display(),
+        if a.ring.is_some() {
+            ", /series/omega_ring"
+        } else {
+            ""
+        },
         om.len(),
         meta.dt,
         n_grains

@@ -339,6 +339,11 @@ pub struct Analysis {
     pub log_bins: u32,
     /// Windows tau_f [s] of the forward moving average Omega_s.
     pub tau_f: Vec<f64>,
+    /// `[r_min, r_max]` [m]: the ring of grains whose distance from the axis lies in it, for
+    /// the series `omega_ring` ([`crate::series::omega_ring`]: the paper's Omega over the
+    /// grains currently in the ring). Absent = no such series (and no change to any hash).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub omega_ring: Option<[f64; 2]>,
 }
 
 impl Default for Analysis {
@@ -350,6 +355,7 @@ impl Default for Analysis {
             window: Window::Hann,
             log_bins: 60,
             tau_f: vec![0.1, 1.0],
+            omega_ring: None,
         }
     }
 }

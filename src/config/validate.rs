@@ -9,7 +9,7 @@ use super::{LoadedWorkflow, Point};
 use std::path::Path;
 
 /// Known series names of `[analysis] series`.
-pub const SERIES: &[&str] = &["omega", "omega_i", "blade"];
+pub const SERIES: &[&str] = &["omega", "omega_i", "blade", "omega_ring"];
 /// Known model names of `[fit] models`.
 pub const MODELS: &[&str] = &["ou", "two-ou", "tracer3", "itinerant", "baldovin"];
 
@@ -368,6 +368,20 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
     for &t in &a.tau_f {
         positive(w, t, "analysis.tau_f", "a filter window tau_f")?;
     }
+    if let Some([lo, hi]) = a.omega_ring {
+        check(
+            w,
+            lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi,
+            "analysis.omega_ring",
+            || format!("the ring [r_min, r_max] needs 0 <= r_min < r_max [m], got [{lo}, {hi}]"),
+        )?;
+    }
+    check(
+        w,
+        a.omega_ring.is_some() || !a.series.iter().any(|s| s == "omega_ring"),
+        "analysis.series",
+        || "the series `omega_ring` needs `[analysis] omega_ring = [r_min, r_max]`".into(),
+    )?;
 
     let sch = &wf.scheduler;
     let safe_name = |s: &str| {
@@ -511,6 +525,24 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
                 cfg.run.output_interval, d.timestep
             ),
         ));
+    }
+    if let Some([_, hi]) = cfg.analysis.omega_ring {
+        let r = cfg.system.container.radius;
+        if hi > r {
+            return Err(err(
+                "analysis.omega_ring",
+                format!("the ring's r_max = {hi} m lies outside the container (radius {r} m)"),
+            ));
+        }
+        if cfg.run.engine != crate::config::EngineKind::Native {
+            return Err(err(
+                "analysis.omega_ring",
+                format!(
+                    "omega_ring is computed on the fly by the native engine only; for a {} run use `shaker series DUMP... --ring RMIN:RMAX` on its dumps",
+                    cfg.run.engine.name()
+                ),
+            ));
+        }
     }
     let b = &cfg.system.blade;
     if b.enabled {

@@ -243,8 +243,10 @@ pub const FLUSH_SAMPLES: usize = 4096;
 /// The on-the-fly series of the native engine, as named columns (the order of
 /// [`Sampler::specs`]): `omega` (the paper's Omega, `series::omega_paper`), `omega_i`
 /// (sum L_z / sum r^2, `series::omega_inertia`), `blade` (blade angular velocity, only with a
-/// blade) and `z_wall` (container displacement A sin(w (t - t_s))). A new series is one name
-/// in [`Sampler::new`] and one value in [`Sampler::take`].
+/// blade) and `z_wall` (container displacement A sin(w (t - t_s))), `ke`, `bed_height`, and
+/// with `[analysis] omega_ring` set, last, `omega_ring` (`series::omega_ring`: Omega over the
+/// grains in the ring at each sample). A new series is one name in [`Sampler::new`] and one
+/// value in [`Sampler::take`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sampler {
     /// (name, units) per column.
@@ -253,11 +255,13 @@ pub struct Sampler {
     pub columns: Vec<Vec<f64>>,
     /// Largest number of samples held in `columns` at once (memory bound of a run).
     pub max_buffered: usize,
+    /// `[r_min, r_max]` of `omega_ring`, when it is sampled.
+    pub ring: Option<[f64; 2]>,
     xy: [Vec<f64>; 4],
 }
 
 impl Sampler {
-    pub fn new(has_blade: bool) -> Self {
+    pub fn new(has_blade: bool, ring: Option<[f64; 2]>) -> Self {
         let mut names = vec![("omega", "rad/s"), ("omega_i", "rad/s")];
         if has_blade {
             names.push(("blade", "rad/s"));
@@ -265,10 +269,14 @@ impl Sampler {
         names.push(("z_wall", "m"));
         names.push(("ke", "J"));
         names.push(("bed_height", "m"));
+        if ring.is_some() {
+            names.push(("omega_ring", "rad/s"));
+        }
         Self {
             columns: vec![Vec::new(); names.len()],
             names,
             max_buffered: 0,
+            ring,
             xy: Default::default(),
         }
     }
@@ -320,6 +328,9 @@ impl Sampler {
         let d = &sim.params.drive;
         row.push(s.kinetic_energy(d.wall_vz(sim.time())));
         row.push(bed_height(s, d.wall_z(sim.time()), floor_top));
+        if let Some(ring) = self.ring {
+            row.push(crate::series::omega_ring(x, y, vx, vy, ring));
+        }
         debug_assert_eq!(row.len(), self.columns.len());
         for (c, v) in self.columns.iter_mut().zip(row) {
             c.push(v);
@@ -400,7 +411,7 @@ pub fn run_point_limited(
     let ck_path = dir.join(CHECKPOINT_FILE);
     let dump_path = dir.join(DUMP_FILE);
     let target = dir.join(SERIES_FILE);
-    let mut sampler = Sampler::new(sim.blade.is_some());
+    let mut sampler = Sampler::new(sim.blade.is_some(), point.config.analysis.omega_ring);
     let specs = sampler.specs(point);
     let mut dump_len = 0u64;
     // the snapshot of the checkpoint's own step is already in the (cut back) dump file

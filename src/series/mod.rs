@@ -26,6 +26,32 @@ pub fn omega_paper(x: &[f64], y: &[f64], vx: &[f64], vy: &[f64]) -> f64 {
     s / n as f64
 }
 
+/// The paper's Omega over a ring (physics.md section 2, "Omega beyond a minimum radius"):
+/// Omega_ring(t) = (1/N_ring(t)) sum_{i in ring(t)} (x_i v_y,i - y_i v_x,i) / (x_i^2 + y_i^2),
+/// ring(t) = { i : r_min <= r_i(t) <= r_max }, r_i = sqrt(x_i^2 + y_i^2) the distance from the
+/// axis at that instant. The mean is over the grains CURRENTLY in the ring, so N_ring varies
+/// from sample to sample; an empty ring gives 0. With r_min = 0, grains with r^2 <
+/// [`AXIS_R2_MIN`] count zero and are counted in N_ring, as in [`omega_paper`] (which is the
+/// ring [0, R] of a container of radius R). Positions are relative to the axis.
+pub fn omega_ring(x: &[f64], y: &[f64], vx: &[f64], vy: &[f64], ring: [f64; 2]) -> f64 {
+    let (lo2, hi2) = (ring[0] * ring[0], ring[1] * ring[1]);
+    let (mut s, mut n) = (0.0, 0usize);
+    for i in 0..x.len() {
+        let r2 = x[i] * x[i] + y[i] * y[i];
+        if (lo2..=hi2).contains(&r2) {
+            n += 1;
+            if r2 >= AXIS_R2_MIN {
+                s += (x[i] * vy[i] - y[i] * vx[i]) / r2;
+            }
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        s / n as f64
+    }
+}
+
 /// Rigid-rotation estimator Omega_I = sum_i L_z,i / sum_i r_i^2 (per unit mass, equal masses):
 /// sum (x v_y - y v_x) / sum (x^2 + y^2). Returns 0 when every grain is on the axis.
 pub fn omega_inertia(x: &[f64], y: &[f64], vx: &[f64], vy: &[f64]) -> f64 {

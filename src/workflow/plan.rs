@@ -187,6 +187,11 @@ impl Workspace {
                     "engine".into(),
                     blake3::hash(id.as_bytes()).to_hex().to_string(),
                 );
+                // the native sampler computes omega_ring: part of the run only when it is set,
+                // so workspaces without it do not rerun
+                if let Some(ring) = p.config.analysis.omega_ring {
+                    m.insert("omega_ring".into(), hash_of(&ring));
+                }
             }
             Stage::Spectra => {
                 m.insert("run".into(), combine(&self.inputs(p, Stage::Run)));
