@@ -1,7 +1,11 @@
 //! `shaker series DUMP... -o FILE.h5 [--axis X,Y] [--dt S] [--ring RMIN:RMAX]`: Omega(t) and
 //! Omega_I(t) (physics.md section 2, `crate::series`), and with `--ring` Omega over the grains
 //! in the ring (`series::omega_ring`), from LAMMPS, LIGGGHTS or native dumps (text, .gz or
-//! binary) with positions and velocities, read one snapshot at a time. The sampling step is the snapshot spacing in steps times the
+//! binary) with positions and velocities, read one snapshot at a time.
+//!
+//! `shaker series FILE.csv -o FILE.h5 [--columns t,angle] [--dt S] [--name NAME]`: a measured
+//! series from a text/CSV table (`crate::series::table`: an encoder's angle, differentiated,
+//! or an angular velocity) into /series/NAME, the reader `[[data]]` uses. The sampling step is the snapshot spacing in steps times the
 //! time step: given with `--dt`, else from the dumps' `TIME` fields, else from the log
 //! (`--log`, or `log.lammps` / `log.liggghts` beside the first dump).
 
@@ -22,20 +26,54 @@ pub struct Args {
     /// Position of the rotation axis in the x-y plane, `X,Y` [m].
     #[arg(long, value_parser = parse_axis, default_value = "0,0")]
     pub axis: (f64, f64),
-    /// MD time step [s] (otherwise read from the dumps' TIME fields or the log).
+    /// MD time step [s] (otherwise read from the dumps' TIME fields or the log); for a table
+    /// without a `t` column, its sampling step.
     #[arg(long)]
     pub dt: Option<f64>,
     /// LAMMPS log to read the time step from.
     #[arg(long)]
     pub log: Option<PathBuf>,
     /// Column names of binary dumps without them in the header (LIGGGHTS), comma-separated,
-    /// e.g. `id,type,x,y,z,vx,vy,vz`.
+    /// e.g. `id,type,x,y,z,vx,vy,vz`; of a table (`.csv`, `.tsv`): `t,angle`, `t,omega`,
+    /// `angle` or `omega` (absent: its header line).
     #[arg(long, value_delimiter = ',')]
     pub columns: Option<Vec<String>>,
     /// Also /series/omega_ring: Omega over the grains whose distance from the axis lies in
     /// [RMIN, RMAX] [m] at each snapshot (mean over the grains in the ring then).
     #[arg(long, value_parser = parse_ring, value_name = "RMIN:RMAX")]
     pub ring: Option<[f64; 2]>,
+    /// Name of the series written from a table (`omega`, `blade`...).
+    #[arg(long, default_value = "omega")]
+    pub name: String,
+}
+
+/// Whether a file is a table of a measured series rather than a dump (by its extension).
+fn is_table(path: &Path) -> bool {
+    matches!(
+        path.extension().and_then(|e| e.to_str()),
+        Some("csv" | "tsv")
+    )
+}
+
+/// A table into /series/NAME.
+fn run_table(a: &Args) -> anyhow::Result<()> {
+    if a.dumps.len() != 1 || a.ring.is_some() {
+        bail!("a table is converted on its own: one FILE.csv, no --ring");
+    }
+    let s = crate::series::table::read_external(&a.dumps[0], &a.name, a.columns.as_deref(), a.dt)?;
+    let out = AtomicFile::create(&a.output, &Provenance::now().with_engine("table", ""))?;
+    write_series(out.file(), &a.name, &s.values, &s.meta)
+        .with_context(|| format!("writing {}", a.output.display()))?;
+    let path = out.commit()?;
+    println!(
+        "{}: /series/{}, {} samples, dt = {:e} s ({})",
+        path.display(),
+        a.name,
+        s.values.len(),
+        s.meta.dt,
+        s.meta.source
+    );
+    Ok(())
 }
 
 /// `RMIN:RMAX` with 0 <= RMIN < RMAX, finite.
@@ -161,6 +199,9 @@ fn timestep_from_log(log: &Path) -> anyhow::Result<Option<(f64, Option<String>)>
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if a.dumps.iter().any(|d| is_table(d)) {
+        return run_table(&a);
+    }
     let d = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis, a.ring)?;
     let (steps, times, om, omi, natoms) = (&d.steps, &d.times, &d.omega, &d.omega_i, d.natoms);
     let step = if steps.len() > 1 {

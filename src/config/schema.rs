@@ -21,6 +21,32 @@ pub struct Workflow {
     pub sweep: Sweep,
     /// Cluster scheduler settings for `shaker make --scheduler slurm`.
     pub scheduler: Scheduler,
+    /// `[[data]]`: external (experimental) series, analysed and fitted like sweep points.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub data: Vec<DataSet>,
+}
+
+/// One `[[data]]` entry: an external series (e.g. a blade encoder of the experiment) analysed
+/// and fitted like a sweep point, under its own id.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataSet {
+    /// Id, like a point's (letters, digits, `-`, `_`, `.`).
+    pub name: String,
+    /// File, relative to the workflow file: HDF5 (`.h5`/`.hdf5`, /series/<series> with attr
+    /// dt) or a text/CSV table (see [`crate::series::table`]).
+    pub path: String,
+    /// Which series it is: `omega`, `omega_i`, `blade` or `omega_ring`.
+    pub series: String,
+    /// Reduced acceleration of the measurement.
+    pub gamma: f64,
+    /// Columns of a text table: `["t", "angle"]` (an angle in rad, differentiated),
+    /// `["t", "omega"]`, or `["angle"]` / `["omega"]` with `dt`. Absent: the table's header.
+    #[serde(default)]
+    pub columns: Option<Vec<String>>,
+    /// Sampling step [s] of a table without a time column.
+    #[serde(default)]
+    pub dt: Option<f64>,
 }
 
 /// `[workflow]`: naming and where outputs go.

@@ -383,6 +383,8 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
         || "the series `omega_ring` needs `[analysis] omega_ring = [r_min, r_max]`".into(),
     )?;
 
+    data_sets(w)?;
+
     let sch = &wf.scheduler;
     let safe_name = |s: &str| {
         !s.is_empty()
@@ -559,6 +561,92 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
                     b.clearance
                 ),
             ));
+        }
+    }
+    Ok(())
+}
+
+/// A located error at field `field` of the `k`-th `[[data]]` entry.
+fn data_error(w: &LoadedWorkflow, k: usize, field: &str, message: String) -> ConfigError {
+    let span = toml_edit::ImDocument::parse(w.source.clone())
+        .ok()
+        .and_then(|doc| {
+            let t = doc.as_item().get("data")?.as_array_of_tables()?.get(k)?;
+            let (key, v) = t.get_key_value(field)?;
+            key.span().or_else(|| v.span())
+        });
+    let (line, column) = span.map(|s| line_col(&w.source, s.start)).unwrap_or((0, 0));
+    ConfigError {
+        file: w.path.clone(),
+        line,
+        column,
+        field: format!("data[{k}].{field}"),
+        kind: ErrorKind::Physics,
+        message,
+    }
+}
+
+/// `[[data]]`: ids safe as directory names and unique, known series, Gamma > 0, dt > 0.
+fn data_sets(w: &LoadedWorkflow) -> Result<(), ConfigError> {
+    let mut seen = std::collections::HashSet::new();
+    for (k, d) in w.workflow.data.iter().enumerate() {
+        let safe = !d.name.is_empty()
+            && d.name.len() <= 100
+            && !d.name.starts_with('.')
+            && d.name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+        if !safe {
+            return Err(data_error(
+                w,
+                k,
+                "name",
+                format!(
+                    "`{}`: an id needs letters, digits, `-`, `_` or `.` (not first)",
+                    d.name
+                ),
+            ));
+        }
+        if !seen.insert(d.name.clone()) {
+            return Err(data_error(
+                w,
+                k,
+                "name",
+                format!("the data set `{}` is listed twice", d.name),
+            ));
+        }
+        if d.path.trim().is_empty() {
+            return Err(data_error(w, k, "path", "the path is empty".into()));
+        }
+        if !SERIES.contains(&d.series.as_str()) {
+            return Err(data_error(
+                w,
+                k,
+                "series",
+                format!(
+                    "unknown series `{}` (known: {})",
+                    d.series,
+                    SERIES.join(", ")
+                ),
+            ));
+        }
+        if !(d.gamma.is_finite() && d.gamma > 0.0) {
+            return Err(data_error(
+                w,
+                k,
+                "gamma",
+                format!("Gamma must be a positive number, got {}", d.gamma),
+            ));
+        }
+        if let Some(dt) = d.dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(data_error(
+                    w,
+                    k,
+                    "dt",
+                    format!("the sampling step must be a positive number of seconds, got {dt}"),
+                ));
+            }
         }
     }
     Ok(())

@@ -1,6 +1,8 @@
 //! Time series of the collective rotation: Omega(t), Omega_I(t), blade omega(t), Theta(t) and
 //! the forward moving average Omega_s (physics.md section 2).
 
+pub mod table;
+
 /// Rule for grains on the axis: a grain with x^2 + y^2 below `AXIS_R2_MIN` [m^2] contributes zero to the paper's Omega and is
 /// still counted in N. Its angular velocity about the axis is undefined (0/0); counting it as
 /// zero keeps Omega finite and unbiased for a bed rotating rigidly (such a grain carries no

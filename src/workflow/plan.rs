@@ -2,7 +2,7 @@
 
 use super::lock::Owner;
 use super::stamp::{combine, hash_of, Stamp};
-use crate::config::{EngineKind, LoadedWorkflow, Point};
+use crate::config::{DataSet, EngineKind, LoadedWorkflow, OneOrMany, Point};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -99,6 +99,35 @@ pub struct Workspace {
     pub dir: PathBuf,
     /// Engine identity (name and version) per engine kind, looked up once.
     engine_ids: BTreeMap<&'static str, String>,
+    /// `[[data]]` sets by point id: their points (in `points`, after the sweep's) import the
+    /// file at the run stage instead of running an engine.
+    pub data: BTreeMap<String, DataSource>,
+    /// Content hash of each data file, read once.
+    data_hashes: BTreeMap<String, String>,
+}
+
+/// A `[[data]]` entry with its file's path resolved against the workflow file's directory.
+#[derive(Debug, Clone)]
+pub struct DataSource {
+    pub set: DataSet,
+    pub path: PathBuf,
+}
+
+/// The point of a data set: the sweep's first point's analysis and fit settings, the set's
+/// series only (with a blade for `blade`, so it is analysed), its Gamma, seed 0.
+fn data_point(base: &Point, d: &DataSet) -> Point {
+    let mut config = base.config.clone();
+    config.drive.gamma = OneOrMany::One(d.gamma);
+    config.analysis.series = vec![d.series.clone()];
+    config.system.blade.enabled = d.series == "blade";
+    config.data.clear();
+    Point {
+        id: d.name.clone(),
+        gamma: d.gamma,
+        params: BTreeMap::new(),
+        config,
+        seed: 0,
+    }
 }
 
 /// Section hashes: what of the configuration each stage depends on.
@@ -117,13 +146,39 @@ impl Workspace {
     /// Load and validate a workflow; engines are identified lazily.
     pub fn open(path: &Path) -> anyhow::Result<Self> {
         let workflow = crate::config::load(path)?;
-        let points = workflow.points()?;
+        let mut points = workflow.points()?;
         let dir = workflow.workspace();
+        let base_dir = workflow
+            .path
+            .parent()
+            .unwrap_or(Path::new("."))
+            .to_path_buf();
+        let mut data = BTreeMap::new();
+        for d in &workflow.workflow.data {
+            if points.iter().any(|p| p.id == d.name) {
+                anyhow::bail!(
+                    "{}: the data set `{}` has the id of a sweep point",
+                    workflow.path.display(),
+                    d.name
+                );
+            }
+            let p = data_point(&points[0], d);
+            data.insert(
+                p.id.clone(),
+                DataSource {
+                    set: d.clone(),
+                    path: base_dir.join(&d.path),
+                },
+            );
+            points.push(p);
+        }
         Ok(Self {
             workflow,
             points,
             dir,
             engine_ids: BTreeMap::new(),
+            data,
+            data_hashes: BTreeMap::new(),
         })
     }
 
@@ -174,6 +229,13 @@ impl Workspace {
         let mut m = BTreeMap::new();
         m.insert("tool".to_string(), tool);
         match stage {
+            Stage::Deck if self.data.contains_key(&p.id) => {
+                m.insert("data".into(), hash_of(&self.data[&p.id].set));
+            }
+            Stage::Run if self.data.contains_key(&p.id) => {
+                m.insert("deck".into(), combine(&self.inputs(p, Stage::Deck)));
+                m.insert("file".into(), self.data_hash(&p.id));
+            }
             Stage::Deck => {
                 m.insert("system".into(), s["system"].clone());
                 m.insert("drive".into(), s["drive"].clone());
@@ -206,6 +268,26 @@ impl Workspace {
             }
         }
         m
+    }
+
+    /// blake3 of a data set's file (read once; `unreadable` when it cannot be read, so the
+    /// run stage then fails with the reader's message).
+    fn data_hash(&mut self, id: &str) -> String {
+        if let Some(h) = self.data_hashes.get(id) {
+            return h.clone();
+        }
+        let h = match std::fs::File::open(&self.data[id].path) {
+            Ok(mut f) => {
+                let mut hasher = blake3::Hasher::new();
+                match std::io::copy(&mut f, &mut hasher) {
+                    Ok(_) => hasher.finalize().to_hex().to_string(),
+                    Err(_) => "unreadable".into(),
+                }
+            }
+            Err(_) => "unreadable".into(),
+        };
+        self.data_hashes.insert(id.to_string(), h.clone());
+        h
     }
 
     /// Inputs of the sweep-wide report: every point's fit hash.

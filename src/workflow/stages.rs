@@ -34,6 +34,18 @@ pub fn run(
 /// `point.toml`: the resolved configuration of the point, with its id, seed and hashes; for
 /// LAMMPS and LIGGGHTS points also the engine's deck in `deck/`.
 fn deck(ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
+    if let Some(d) = ws.data.get(&p.id) {
+        let text = format!(
+            "# shaker data set {}\n# file {}\n# workflow {} (hash {})\n[[data]]\n{}",
+            p.id,
+            d.path.display(),
+            ws.workflow.path.display(),
+            ws.workflow.hash(),
+            toml::to_string(&d.set)?
+        );
+        write_atomic(&dir.join("point.toml"), text.as_bytes())?;
+        return Ok(());
+    }
     let text = format!(
         "# shaker point {}\n# seed {}\n# config hash {}\n# workflow {} (hash {})\n{}",
         p.id,
@@ -60,6 +72,9 @@ fn run_engine(
     dir: &Path,
     bar: Option<&ProgressBar>,
 ) -> anyhow::Result<()> {
+    if let Some(d) = ws.data.get(&p.id) {
+        return import_data(d, &dir.join("run"));
+    }
     let eng = engine::for_kind(p.config.run.engine, &ws.workflow.workflow.engines)?;
     if let Some(b) = bar {
         b.set_message(format!("run ({})", eng.name()));
@@ -69,6 +84,20 @@ fn run_engine(
         resume: true,
     };
     eng.run(&ws.workflow, p, &dir.join("run"), &opts)?;
+    Ok(())
+}
+
+/// A data set's series into `run/series.h5` (`series::table::read_external`), with the file's
+/// name as its source.
+fn import_data(d: &super::plan::DataSource, run_dir: &Path) -> anyhow::Result<()> {
+    let s = &d.set;
+    let series = series::table::read_external(&d.path, &s.series, s.columns.as_deref(), s.dt)?;
+    std::fs::create_dir_all(run_dir)?;
+    let prov = Provenance::now().with_engine("data", &d.path.display().to_string());
+    let out = AtomicFile::create(&run_dir.join(engine::SERIES_FILE), &prov)?;
+    store::write_series(out.file(), &s.series, &series.values, &series.meta)
+        .with_context(|| format!("{}: /series/{}", out.target().display(), s.series))?;
+    out.commit()?;
     Ok(())
 }
 
