@@ -46,8 +46,10 @@ fn make_writes_report_with_figures_fits_and_provenance() {
     // Self-contained: every image is a data URI, nothing is fetched.
     let imgs = html.matches("<img ").count();
     assert_eq!(imgs, html.matches("src=\"data:image/png;base64,").count());
-    // 2 points x 2 series x (PSD, MSD) + 2 series x (timescales, amplitudes).
-    assert_eq!(imgs, 12, "figures in the HTML");
+    // 2 points x 2 series x (PSD, MSD) + 2 series x (timescales, amplitudes), and the paper's
+    // figures without a blade: Figs. 3, 4, 6 and the four of Fig. 7.
+    assert_eq!(summary["paper_figures"].as_array().unwrap().len(), 7);
+    assert_eq!(imgs, 12 + 7, "figures in the HTML");
     for p in ["gamma-20", "gamma-40"] {
         for s in ["omega", "omega_i"] {
             for k in ["psd", "msd"] {

@@ -75,6 +75,11 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
         rows.push(vec![
             p.fits.point.clone(),
             p.fits.gamma.to_string(),
+            if p.data_set {
+                format!("{} (data set)", p.group)
+            } else {
+                p.group.clone()
+            },
             format!("{} {}", p.provenance.engine, p.provenance.engine_version),
             p.provenance.seed.to_string(),
             lengths.join("; "),
@@ -86,6 +91,7 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
         [
             "point",
             "Gamma",
+            "group",
             "engine",
             "seed",
             "run length",
@@ -161,6 +167,42 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
     for f in &r.sweep_figures {
         b.push(Image(f.clone()));
     }
+    b.push(Heading(2, "Table I: the paper beside this run".into()));
+    b.push(Para("Tracer rows: tracer3 fits of the blade series (alpha the rate of Eq. A7; the dimensionless coupling of Eq. 17c is alpha tau1); collective rows: two-OU fits of Omega. Points differing in anything besides Gamma are listed by their group. Empty cells: no point of this run at that case and Gamma.".into()));
+    b.push(Table(
+        [
+            "case",
+            "Gamma",
+            "parameter",
+            "paper",
+            "point",
+            "group",
+            "this run ± s.e.",
+            "ratio run/paper",
+        ]
+        .map(String::from)
+        .to_vec(),
+        r.table_one
+            .iter()
+            .map(|t| {
+                vec![
+                    t.case.clone(),
+                    t.gamma.to_string(),
+                    t.param.clone(),
+                    num(t.paper),
+                    t.point.clone().unwrap_or_default(),
+                    t.group.clone().unwrap_or_default(),
+                    with_err(t.value, t.value.map(|_| t.stderr)),
+                    t.ratio.map(|v| format!("{v:.3}")).unwrap_or_default(),
+                ]
+            })
+            .collect(),
+    ));
+    b.push(Heading(2, "The paper's figures".into()));
+    b.push(Para("Each figure's data (every curve's label, x, y and errors) is in figures/STEM.json beside it.".into()));
+    for f in &r.paper_figures {
+        b.push(Image(f.clone()));
+    }
     b.push(Heading(
         2,
         "Model comparison (AIC / BIC; lower is better)".into(),
@@ -178,7 +220,7 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
     models.sort();
     models.dedup();
     let mut head = vec!["point".to_string(), "Gamma".into()];
-    head.extend(models.iter().map(|(s, m)| format!("{s}/{m} AIC | BIC")));
+    head.extend(models.iter().map(|(s, m)| format!("{s}/{m} AIC / BIC")));
     head.push("best (AIC)".into());
     let rows = r
         .points
@@ -277,14 +319,28 @@ pub fn render(name: &str, r: &Report, out: &Path) -> Result<(String, String)> {
                     html += &format!("<th>{}</th>", esc(h));
                 }
                 html += "</tr>\n";
-                md += &format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len()));
+                // a `|` inside a cell would split it into two Markdown columns
+                let cells = |v: &[String]| {
+                    v.iter()
+                        .map(|c| c.replace('|', "\\|"))
+                        .collect::<Vec<_>>()
+                        .join(" | ")
+                };
+                md += &format!("| {} |\n|{}\n", cells(&head), "---|".repeat(head.len()));
                 for row in rows {
                     html += "<tr>";
                     for c in &row {
                         html += &format!("<td>{}</td>", esc(c));
                     }
                     html += "</tr>\n";
-                    md += &format!("| {} |\n", row.join(" | "));
+                    debug_assert_eq!(
+                        row.len(),
+                        head.len(),
+                        "a row of {} cells under {} columns",
+                        row.len(),
+                        head.len()
+                    );
+                    md += &format!("| {} |\n", cells(&row));
                 }
                 html += "</table>\n";
             }

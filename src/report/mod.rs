@@ -47,6 +47,10 @@ pub struct PointReport {
     /// Samples and duration [s] of each analysed series.
     pub run_lengths: BTreeMap<String, (usize, f64)>,
     pub figures: Vec<PathBuf>,
+    /// Its series in the paper's figures and Table I (see [`figures::paper::Entry::group`]).
+    pub group: String,
+    /// A `[[data]]` set rather than a sweep point.
+    pub data_set: bool,
 }
 
 /// The report of a workflow.
@@ -57,6 +61,10 @@ pub struct Report {
     pub shaker_version: String,
     pub points: Vec<PointReport>,
     pub sweep_figures: Vec<PathBuf>,
+    /// The paper's figures ([`figures::paper`]), each with its data in `STEM.json`.
+    pub paper_figures: Vec<PathBuf>,
+    /// Table I: every paper row beside this run's values, errors and ratios.
+    pub table_one: Vec<figures::paper::TableRow>,
     pub html: PathBuf,
     pub markdown: PathBuf,
 }
@@ -88,7 +96,9 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
     let figdir = out.join("figures");
     std::fs::create_dir_all(&figdir).with_context(|| figdir.display().to_string())?;
     let mut points = Vec::new();
+    let mut group_of = BTreeMap::new();
     for p in &ws.points {
+        group_of.insert(p.id.clone(), group_label(ws, p));
         let pdir = ws.point_dir(p);
         let path = pdir.join("fits.json");
         let text =
@@ -115,20 +125,39 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
             .total_cmp(&b.1.gamma)
             .then(a.1.point.cmp(&b.1.point))
     });
-    let reports: Vec<PointReport> = {
+    let entries: Vec<figures::paper::Entry> = points
+        .iter()
+        .map(|(pdir, fits, _)| figures::paper::Entry {
+            id: fits.point.clone(),
+            gamma: fits.gamma,
+            group: group_of[&fits.point].clone(),
+            is_data: ws.data.contains_key(&fits.point),
+            fits: fits.clone(),
+            analysis: pdir.join("analysis.h5"),
+        })
+        .collect();
+    let mut reports: Vec<PointReport> = {
         use rayon::prelude::*;
         points
             .into_par_iter()
             .map(|(pdir, fits, provenance)| point_figures(&pdir, fits, provenance, &figdir))
             .collect::<Result<_>>()?
     };
+    for (r, e) in reports.iter_mut().zip(&entries) {
+        r.group = e.group.clone();
+        r.data_set = e.is_data;
+    }
     let sweep_figures = sweep_figures(&reports, &figdir)?;
+    let paper_figures = figures::paper::write(&figures::paper::all(&entries)?, &figdir, FIG_SIZE)?;
+    let table_one = figures::paper::table_one(&entries);
     let mut report = Report {
         workflow: ws.workflow.path.display().to_string(),
         workflow_hash: ws.workflow.hash(),
         shaker_version: env!("CARGO_PKG_VERSION").to_string(),
         points: reports,
         sweep_figures,
+        paper_figures,
+        table_one,
         html: out.join("report.html"),
         markdown: out.join("report.md"),
     };
@@ -138,17 +167,47 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
     write_atomic(&report.markdown, md.as_bytes())?;
     write_atomic(&out.join("summary.md"), md.as_bytes())?;
     // Figure paths in the JSON are relative to report/.
+    let rel = |f: &mut PathBuf| {
+        *f = f
+            .strip_prefix(&out)
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|_| f.clone());
+    };
     for p in &mut report.points {
-        for f in &mut p.figures {
-            *f = f
-                .strip_prefix(&out)
-                .map(Path::to_path_buf)
-                .unwrap_or_else(|_| f.clone());
-        }
+        p.figures.iter_mut().for_each(rel);
     }
+    report.sweep_figures.iter_mut().for_each(rel);
+    report.paper_figures.iter_mut().for_each(rel);
     let json = serde_json::to_string_pretty(&report)?;
     write_atomic(&out.join("summary.json"), json.as_bytes())?;
     Ok(report)
+}
+
+/// The series a point belongs to in the paper's figures: `data` for a `[[data]]` set, else
+/// its swept values other than Gamma (`blade.enabled=true, n_grains=500`, the first part of
+/// each dotted path dropped), `sim` without such axes.
+fn group_label(ws: &Workspace, p: &crate::config::Point) -> String {
+    if ws.data.contains_key(&p.id) {
+        return "data".into();
+    }
+    let parts: Vec<String> = p
+        .params
+        .iter()
+        .filter(|(k, _)| k.as_str() != "drive.gamma")
+        .map(|(k, v)| {
+            let short = k.split_once('.').map_or(k.as_str(), |(_, r)| r);
+            let v = match v {
+                toml::Value::String(s) => s.clone(),
+                v => v.to_string(),
+            };
+            format!("{short}={v}")
+        })
+        .collect();
+    if parts.is_empty() {
+        "sim".into()
+    } else {
+        parts.join(", ")
+    }
 }
 
 /// Figures of one point: PSD and MSD of each analysed series.
@@ -278,6 +337,8 @@ fn point_figures(
         provenance,
         run_lengths,
         figures,
+        group: String::new(),
+        data_set: false,
     })
 }
 

@@ -2,3 +2,4 @@
 //! [`crate::report`]); [`model`] holds the model curves from given parameters.
 
 pub mod model;
+pub mod paper;
