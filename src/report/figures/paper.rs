@@ -544,7 +544,7 @@ pub fn fig6() -> Result<Vec<PaperFigure>> {
     let base = [1.11e-1, 2.0e-3, 1.1e1, 2.5e-3, 4.2e-3, 9.5e-1, 2.1];
     let f = model::log_grid(1e-3, 1e3, 240)?;
     let variants: [(&str, [f64; 7]); 4] = [
-        ("Table I, Gamma = 39.8 exp.", base),
+        ("Table I, Gamma = 39.8 exp. (base)", base),
         (
             "tau x 2, alpha x 4",
             [
@@ -585,23 +585,12 @@ pub fn fig6() -> Result<Vec<PaperFigure>> {
     let mut curves = vec![];
     for (label, p) in variants {
         let s = model::spectrum(m.as_ref(), &p, &f, None)?;
-        let names = TABLE_I_PARAMS
-            .iter()
-            .zip(p)
-            .map(|(n, v)| format!("{n}={v:.3e}"))
-            .collect::<Vec<_>>()
-            .join(" ");
-        curves.push(Curve::new(
-            format!("{label}: {names}"),
-            f.clone(),
-            s,
-            Style::Line,
-        ));
+        curves.push(Curve::new(label, f.clone(), s, Style::Line));
     }
     Ok(vec![PaperFigure {
         stem: "fig6_tracer3_shapes".into(),
         figure: Figure {
-            title: "Fig. 6: tracer3 spectra (Eq. A7)".into(),
+            title: "Fig. 6: tracer3 spectra (Eq. A7), one pair changed".into(),
             xlabel: "f [Hz]".into(),
             ylabel: "S(f) [rad^2/s]".into(),
             logx: true,
