@@ -12,6 +12,11 @@
 //! Across the sweep (Figs. 7, 8): the two-OU parameters with +-1 standard-error bars against
 //! Gamma beside the paper's Table I collective rows ([`PAPER_COLLECTIVE`]), a Table-I-like
 //! table of this run, and AIC/BIC of each model per point.
+//!
+//! The paper's figures (Figs. 1B, 2/5, 3, 4, 6, 7, 8) and Table I with every paper row beside
+//! this run's values: [`figures::paper`], each figure's data in `figures/STEM.json`. Points
+//! that differ in anything besides Gamma are separate series there, grouped by their swept
+//! values other than Gamma; `[[data]]` sets form the group `data`.
 
 pub mod figures;
 mod html;
