@@ -1,6 +1,11 @@
-//! `shaker series DUMP... -o FILE.h5 [--axis X,Y] [--dt S]`: Omega(t) and Omega_I(t)
-//! (physics.md section 2, `crate::series`) from LAMMPS or LIGGGHTS dumps (text, .gz or binary)
-//! with positions and velocities. The sampling step is the snapshot spacing in steps times the
+//! `shaker series DUMP... -o FILE.h5 [--axis X,Y] [--dt S] [--ring RMIN:RMAX]`: Omega(t) and
+//! Omega_I(t) (physics.md section 2, `crate::series`), and with `--ring` Omega over the grains
+//! in the ring (`series::omega_ring`), from LAMMPS, LIGGGHTS or native dumps (text, .gz or
+//! binary) with positions and velocities, read one snapshot at a time.
+//!
+//! `shaker series FILE.csv -o FILE.h5 [--columns t,angle] [--dt S] [--name NAME]`: a measured
+//! series from a text/CSV table (`crate::series::table`: an encoder's angle, differentiated,
+//! or an angular velocity) into /series/NAME, the reader `[[data]]` uses. The sampling step is the snapshot spacing in steps times the
 //! time step: given with `--dt`, else from the dumps' `TIME` fields, else from the log
 //! (`--log`, or `log.lammps` / `log.liggghts` beside the first dump).
 
@@ -21,16 +26,67 @@ pub struct Args {
     /// Position of the rotation axis in the x-y plane, `X,Y` [m].
     #[arg(long, value_parser = parse_axis, default_value = "0,0")]
     pub axis: (f64, f64),
-    /// MD time step [s] (otherwise read from the dumps' TIME fields or the log).
+    /// MD time step [s] (otherwise read from the dumps' TIME fields or the log); for a table
+    /// without a `t` column, its sampling step.
     #[arg(long)]
     pub dt: Option<f64>,
     /// LAMMPS log to read the time step from.
     #[arg(long)]
     pub log: Option<PathBuf>,
     /// Column names of binary dumps without them in the header (LIGGGHTS), comma-separated,
-    /// e.g. `id,type,x,y,z,vx,vy,vz`.
+    /// e.g. `id,type,x,y,z,vx,vy,vz`; of a table (`.csv`, `.tsv`): `t,angle`, `t,omega`,
+    /// `angle` or `omega` (absent: its header line).
     #[arg(long, value_delimiter = ',')]
     pub columns: Option<Vec<String>>,
+    /// Also /series/omega_ring: Omega over the grains whose distance from the axis lies in
+    /// [RMIN, RMAX] [m] at each snapshot (mean over the grains in the ring then).
+    #[arg(long, value_parser = parse_ring, value_name = "RMIN:RMAX")]
+    pub ring: Option<[f64; 2]>,
+    /// Name of the series written from a table (`omega`, `blade`...).
+    #[arg(long, default_value = "omega")]
+    pub name: String,
+}
+
+/// Whether a file is a table of a measured series rather than a dump (by its extension).
+fn is_table(path: &Path) -> bool {
+    matches!(
+        path.extension().and_then(|e| e.to_str()),
+        Some("csv" | "tsv")
+    )
+}
+
+/// A table into /series/NAME.
+fn run_table(a: &Args) -> anyhow::Result<()> {
+    if a.dumps.len() != 1 || a.ring.is_some() {
+        bail!("a table is converted on its own: one FILE.csv, no --ring");
+    }
+    let s = crate::series::table::read_external(&a.dumps[0], &a.name, a.columns.as_deref(), a.dt)?;
+    let out = AtomicFile::create(&a.output, &Provenance::now().with_engine("table", ""))?;
+    write_series(out.file(), &a.name, &s.values, &s.meta)
+        .with_context(|| format!("writing {}", a.output.display()))?;
+    let path = out.commit()?;
+    println!(
+        "{}: /series/{}, {} samples, dt = {:e} s ({})",
+        path.display(),
+        a.name,
+        s.values.len(),
+        s.meta.dt,
+        s.meta.source
+    );
+    Ok(())
+}
+
+/// `RMIN:RMAX` with 0 <= RMIN < RMAX, finite.
+fn parse_ring(s: &str) -> Result<[f64; 2], String> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or_else(|| format!("expected RMIN:RMAX [m], got {s:?}"))?;
+    let p = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("{v:?}: {e}"));
+    let (lo, hi) = (p(a)?, p(b)?);
+    if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi) {
+        return Err(format!("the ring needs 0 <= RMIN < RMAX, got {lo}:{hi}"));
+    }
+    Ok([lo, hi])
 }
 
 fn parse_axis(s: &str) -> Result<(f64, f64), String> {
@@ -40,8 +96,12 @@ fn parse_axis(s: &str) -> Result<(f64, f64), String> {
     Ok((super::finite(x)?, super::finite(y)?))
 }
 
-/// Omega and Omega_I of one snapshot about the axis (x0, y0).
-pub fn snapshot_omegas(s: &Snapshot, axis: (f64, f64)) -> anyhow::Result<(f64, f64)> {
+/// Omega, Omega_I and (with a ring) Omega_ring of one snapshot about the axis (x0, y0).
+pub fn snapshot_omegas(
+    s: &Snapshot,
+    axis: (f64, f64),
+    ring: Option<[f64; 2]>,
+) -> anyhow::Result<(f64, f64, Option<f64>)> {
     let need = |v: Option<Vec<f64>>, what: &str| {
         v.with_context(|| {
             format!(
@@ -64,16 +124,20 @@ pub fn snapshot_omegas(s: &Snapshot, axis: (f64, f64)) -> anyhow::Result<(f64, f
     Ok((
         crate::series::omega_paper(&x, &y, &vx, &vy),
         crate::series::omega_inertia(&x, &y, &vx, &vy),
+        ring.map(|r| crate::series::omega_ring(&x, &y, &vx, &vy, r)),
     ))
 }
 
-/// One evenly spaced run of snapshots: steps, times (when the dumps carry them), Omega, Omega_I.
+/// One evenly spaced run of snapshots: steps, times (when the dumps carry them), Omega, Omega_I
+/// (and Omega_ring with a ring).
 #[derive(Debug, Clone, Default)]
 pub struct Segment {
     pub steps: Vec<u64>,
     pub times: Vec<Option<f64>>,
     pub omega: Vec<f64>,
     pub omega_i: Vec<f64>,
+    /// With a ring only: Omega over the grains then in the ring.
+    pub omega_ring: Vec<f64>,
 }
 
 impl Segment {
@@ -100,6 +164,7 @@ pub fn omegas_of_dumps(
     files: &[PathBuf],
     columns: Option<&[String]>,
     axis: (f64, f64),
+    ring: Option<[f64; 2]>,
 ) -> anyhow::Result<(Vec<Segment>, usize)> {
     let mut segs: Vec<Segment> = vec![];
     let mut natoms = None;
@@ -129,14 +194,14 @@ pub fn omegas_of_dumps(
             index += 1;
             let n = *natoms.get_or_insert(s.natoms());
             let omegas = if s.natoms() == n {
-                snapshot_omegas(&s, axis)
+                snapshot_omegas(&s, axis, ring)
             } else {
                 Err(anyhow::anyhow!(
                     "{} atoms, the first snapshot has {n}",
                     s.natoms()
                 ))
             };
-            let (a, b) = match omegas {
+            let (a, b, c) = match omegas {
                 Ok(v) => v,
                 Err(e) => {
                     eprintln!("warning: {here}: skipped: {e:#}");
@@ -167,6 +232,7 @@ pub fn omegas_of_dumps(
             seg.times.push(s.time);
             seg.omega.push(a);
             seg.omega_i.push(b);
+            seg.omega_ring.extend(c);
         }
         if let Some((byte, snap, count)) = overlap {
             eprintln!(
@@ -213,6 +279,9 @@ fn same_file(a: &Path, b: &Path) -> bool {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if a.dumps.iter().any(|d| is_table(d)) {
+        return run_table(&a);
+    }
     for input in a.dumps.iter().chain(&a.log) {
         if same_file(input, &a.output) {
             bail!(
@@ -222,7 +291,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             );
         }
     }
-    let (segments, natoms) = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis)?;
+    let (segments, natoms) = omegas_of_dumps(&a.dumps, a.columns.as_deref(), a.axis, a.ring)?;
     let spacing = |g: &Segment| (g.steps.len() > 1).then(|| g.steps[1] - g.steps[0]);
     let step = segments.iter().find_map(spacing).unwrap_or(1);
     if segments
@@ -295,8 +364,21 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             write_series(out.file(), &format!("{name}{tag}"), v, &meta)
                 .with_context(|| format!("writing {}", a.output.display()))?;
         }
+        if let Some([lo, hi]) = a.ring {
+            let meta = SeriesMeta {
+                source: format!("{} ring {lo}:{hi} m", meta.source),
+                ..meta.clone()
+            };
+            write_series(out.file(), &format!("omega_ring{tag}"), &g.omega_ring, &meta)
+                .with_context(|| format!("writing {}", a.output.display()))?;
+        }
         written.push(format!(
-            "/series/omega{tag} and /series/omega_i{tag}: steps {}..{}, {} samples, dt = {:e} s",
+            "/series/omega{tag}, /series/omega_i{tag}{}: steps {}..{}, {} samples, dt = {:e} s",
+            if a.ring.is_some() {
+                format!(", /series/omega_ring{tag}")
+            } else {
+                String::new()
+            },
             g.steps[0],
             g.steps[g.steps.len() - 1],
             g.omega.len(),
