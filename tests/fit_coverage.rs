@@ -25,7 +25,7 @@
 //! variance: with all seven free, Eq. A7 has one exactly flat direction.
 
 use rayon::prelude::*;
-use shaker::fit::{fit, FitOptions, FitResult, SpectrumData};
+use shaker::fit::{fit, Estimate, FitOptions, FitResult, Objective, SpectrumData};
 use shaker::langevin::by_name;
 
 const SEEDS: u64 = 20;
@@ -173,6 +173,182 @@ fn coverage_table_one() {
             2000 + 100 * c as u64,
         ));
     }
+    assert!(
+        fails.is_empty(),
+        "coverage criteria failed:\n{}",
+        fails.join("\n")
+    );
+}
+
+/// Whether the truth lies within what a fit reports for parameter `i`: two standard errors
+/// where the error is trustworthy, the 95 % profile interval, or the one-sided bounds of an
+/// undetermined parameter.
+fn covers(r: &FitResult, i: usize, truth: f64) -> bool {
+    match &r.estimates[i] {
+        Estimate::Stderr { stderr } => (r.params[i] - truth).abs() < 2.0 * stderr,
+        Estimate::Interval { lo, hi } => *lo < truth && truth < *hi,
+        Estimate::Undetermined { lower, upper, .. } => {
+            lower.is_none_or(|b| truth > b) && upper.is_none_or(|b| truth < b)
+        }
+        Estimate::Fixed => true,
+    }
+}
+
+/// One row per objective of the study of issue 17: per free parameter the truth, the mean
+/// fit, its bias in units of the mean's standard error (scatter / sqrt(seeds)), the mean
+/// trustworthy stderr and the coverage (truth within 2 stderr, the interval or the bounds),
+/// the number of seeds reporting the parameter undetermined, and the slow f^-2 amplitude
+/// q2/tau2 (mean / truth). Returns the failures of the criteria for `whittle`.
+fn slow_study(
+    label: &str,
+    name: &str,
+    truth: &[f64],
+    fixed: &[(&str, f64)],
+    seed0: u64,
+    seeds: u64,
+) -> Vec<String> {
+    let (dt, n) = (1e-3, 1_000_000);
+    let m = by_name(name).unwrap();
+    let t = std::time::Instant::now();
+    let runs: Vec<(FitResult, FitResult)> = (seed0..seed0 + seeds)
+        .into_par_iter()
+        .map(|s| {
+            let c = m.observable();
+            let x = m.build(truth).unwrap().simulate(dt, n, s).unwrap();
+            let y: Vec<f64> = (0..n)
+                .map(|i| c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum())
+                .collect();
+            drop(x);
+            let data = SpectrumData::periodogram(&y, dt);
+            let go = |objective| {
+                let opts = FitOptions {
+                    objective,
+                    sampling: Some(dt),
+                    fixed: fixed.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+                    ..Default::default()
+                };
+                fit(m.as_ref(), &data, &opts).unwrap()
+            };
+            (go(Objective::Whittle), go(Objective::WhittlePlain))
+        })
+        .collect();
+    println!(
+        "\n{label}: {name}, {n} samples at dt = {dt} s (T = {} s), {seeds} seeds ({:.0} s)",
+        n as f64 * dt,
+        t.elapsed().as_secs_f64()
+    );
+    println!(
+        "{:<14} {:<6} {:>10} {:>10} {:>8} {:>10} {:>7} {:>6}",
+        "objective", "param", "true", "mean", "bias/se_m", "stderr", "covered", "undet"
+    );
+    let amp_true = truth[3] / truth[2];
+    let mut fails = vec![];
+    for (which, pick) in [("whittle", 0usize), ("whittle-plain", 1usize)] {
+        let fits: Vec<&FitResult> = runs
+            .iter()
+            .map(|r| if pick == 0 { &r.0 } else { &r.1 })
+            .collect();
+        for (i, nm) in fits[0].names.iter().enumerate() {
+            if fits[0].fixed[i] {
+                continue;
+            }
+            let p: Vec<f64> = fits.iter().map(|r| r.params[i]).collect();
+            let se: Vec<f64> = fits
+                .iter()
+                .filter_map(|r| r.estimates[i].stderr())
+                .collect();
+            let cov = fits.iter().filter(|r| covers(r, i, truth[i])).count();
+            let undet = fits
+                .iter()
+                .filter(|r| matches!(r.estimates[i], Estimate::Undetermined { .. }))
+                .count();
+            let bias_z = (mean(&p) - truth[i]) / (sd(&p) / (seeds as f64).sqrt());
+            let mse = if se.is_empty() { f64::NAN } else { mean(&se) };
+            println!(
+                "{which:<14} {nm:<6} {:>10.3e} {:>10.3e} {:>8.2} {:>10.3e} {:>4}/{seeds} {:>6}",
+                truth[i],
+                mean(&p),
+                bias_z,
+                mse,
+                cov,
+                undet
+            );
+            if pick != 0 {
+                continue;
+            }
+            let need = if nm == "tau2" { 0.9 } else { 0.85 };
+            if (cov as f64) < need * seeds as f64 {
+                fails.push(format!("{label} {nm}: covered in {cov}/{seeds}"));
+            }
+            if (nm == "tau1" || nm == "q1")
+                && se.len() == fits.len()
+                && (mean(&p) - truth[i]).abs() > mse
+            {
+                fails.push(format!(
+                    "{label} {nm}: mean {:.4e} more than one stderr {mse:.2e} from {:.4e}",
+                    mean(&p),
+                    truth[i]
+                ));
+            }
+        }
+        let amp: Vec<f64> = fits
+            .iter()
+            .map(|r| {
+                r.derived
+                    .iter()
+                    .find(|d| d.name == "q2/tau2")
+                    .map_or(f64::NAN, |d| d.value)
+            })
+            .collect();
+        let ratio = mean(&amp) / amp_true;
+        println!(
+            "{which:<14} q2/tau2 {amp_true:>10.3e} {:>10.3e}  mean / truth {ratio:.3} (sd {:.3})",
+            mean(&amp),
+            sd(&amp) / amp_true
+        );
+        if pick == 0 && (ratio - 1.0).abs() > 0.1 {
+            fails.push(format!("{label}: q2/tau2 mean / truth = {ratio:.3}"));
+        }
+    }
+    fails
+}
+
+/// The acceptance study of issue 17 (expensive, ignored: `cargo test --release --test
+/// fit_coverage slow_time_coverage -- --ignored --nocapture`; `SHAKER_SEEDS=N` for fewer
+/// seeds): two-OU with Table I's fast pair (tau1 = 1.2e-2 s, q1 = 2e-3 s^-2, Gamma = 39.8) and
+/// tau2 / T in {0.1, 1, 10} at 10^6 samples (T = 1000 s), keeping Table I's slow f^-2
+/// amplitude q2/tau2 = 6.1e-6 / 1.2e3 s^-3; and the tracer row Gamma = 19.5 (exp., tau2 =
+/// 4.6e3 s = 4.6 T), q held. Debiased Whittle (asserted) beside whittle-plain (printed: its
+/// bias measured on the same series).
+#[test]
+#[ignore]
+fn slow_time_coverage() {
+    let seeds: u64 = std::env::var("SHAKER_SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(SEEDS);
+    let amp = 6.1e-6 / 1.2e3;
+    let mut fails = vec![];
+    for (c, ratio) in [0.1, 1.0, 10.0].into_iter().enumerate() {
+        let tau2 = ratio * 1000.0;
+        fails.extend(slow_study(
+            &format!("two-ou, tau2 = {ratio} T"),
+            "two-ou",
+            &[1.2e-2, 2e-3, tau2, amp * tau2],
+            &[],
+            5000 + 100 * c as u64,
+            seeds,
+        ));
+    }
+    let p = [1.03e-01, 1.0e-03, 4.6e+03, 4.2e-01, 2.8e-03, 4.5e-01, 6.8];
+    fails.extend(slow_study(
+        "tracer3 Gamma = 19.5 (exp.), q held",
+        "tracer3",
+        &p,
+        &[("q", p[5])],
+        6000,
+        seeds,
+    ));
     assert!(
         fails.is_empty(),
         "coverage criteria failed:\n{}",

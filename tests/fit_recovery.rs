@@ -4,7 +4,7 @@
 //! the well-determined parameters must have small errors (so the test has power).
 
 use shaker::fit::objective::Problem;
-use shaker::fit::{fit, FitOptions, FitResult, Objective, SpectrumData};
+use shaker::fit::{fit, Estimate, FitOptions, FitResult, Objective, SpectrumData};
 use shaker::langevin::{by_name, Model};
 
 fn observe(m: &dyn Model, x: &[Vec<f64>]) -> Vec<f64> {
@@ -124,7 +124,20 @@ fn tracer_table_one() {
             ..Default::default()
         };
         let r = recover("tracer3", &p, 1e-3, 1_000_000, gamma as u64, opts, &["tau"]);
-        assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+        // at 10^6 samples q1 (~300 % curvature error) may be reported undetermined, then
+        // with a one-sided bound that holds; nothing else may warn
+        for (i, e) in r.estimates.iter().enumerate() {
+            if let Estimate::Undetermined { lower, upper, .. } = e {
+                assert_eq!(r.names[i], "q1", "Gamma {gamma}: {e:?}");
+                assert!(lower.is_none_or(|b| b < p[i]) && upper.is_none_or(|b| b > p[i]));
+            }
+        }
+        let others: Vec<&String> = r
+            .warnings
+            .iter()
+            .filter(|w| !w.starts_with("q1 is not determined"))
+            .collect();
+        assert!(others.is_empty(), "{others:?}");
     }
 }
 
@@ -291,6 +304,7 @@ fn bad_input_is_a_clear_error() {
         s: vec![1.0],
         dof: vec![2.0, 2.0],
         spread: vec![],
+        record: None,
     };
     assert!(fit(m.as_ref(), &data, &FitOptions::default())
         .unwrap_err()
@@ -301,6 +315,7 @@ fn bad_input_is_a_clear_error() {
         s: vec![1.0; 4],
         dof: vec![2.0; 4],
         spread: vec![],
+        record: None,
     };
     let e = fit(
         m.as_ref(),
@@ -394,6 +409,7 @@ fn binned_likelihood_is_unbiased() {
         f,
         s,
         spread: vec![],
+        record: None,
     }
     .compress(50.0);
     let opts = FitOptions {

@@ -2,9 +2,15 @@
 //! /series/NAME and write /fits/NAME/MODEL into the same file (atomically).
 //!
 //! Spectrum: the raw periodogram ([`crate::spectra::periodogram`], boxcar, mean removed,
-//! 2 dof per ordinate) fitted by Whittle against the spectrum of the SAMPLED process (aliasing
-//! included) unless `--continuous`; with `--objective log-lsq` the periodogram is first
-//! log-binned ([`crate::spectra::log_bin`], the paper's practice).
+//! 2 dof per ordinate) fitted by the debiased Whittle likelihood against its expectation for
+//! the record (the SAMPLED process, aliasing included, seen through the record's Fejer
+//! kernel); `--objective whittle-plain` compares it with the infinite-record sampled spectrum
+//! (and `--continuous` with the continuous one), `--objective exact` maximises the exact
+//! likelihood of the series (Kalman filter) from the debiased fit, and `--objective log-lsq`
+//! log-bins the periodogram first ([`crate::spectra::log_bin`], the paper's practice).
+//!
+//! A parameter is printed `value +- stderr` only where the curvature error is trustworthy;
+//! otherwise with its 95 % profile interval, or as undetermined with its one-sided bound.
 
 use super::simulate::{model_by_name, parse_assignments};
 use crate::fit::{fit, spectrum_for, write_fit, FitOptions, FitResult, Objective};
@@ -35,7 +41,8 @@ pub struct Args {
     /// measured variance of the series (the paper's practice for the tracer model).
     #[arg(long, value_name = "NAME=VALUE")]
     pub fix: Vec<String>,
-    /// Objective: whittle (periodogram) or log-lsq (log-binned periodogram).
+    /// Objective: whittle (debiased, periodogram), whittle-plain (the infinite-record
+    /// spectrum), exact (Kalman likelihood of the series) or log-lsq (log-binned periodogram).
     #[arg(long, default_value = "whittle")]
     pub objective: Objective,
     /// Log bins of the spectrum for log-lsq [bins in all].
@@ -122,6 +129,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         fixed,
         sampling: (!a.continuous).then_some(dt),
         bins_per_decade: bins,
+        series: (a.objective == Objective::Exact).then(|| series.values.clone().into()),
         ..Default::default()
     };
     let r = fit(model.as_ref(), &data, &opts)
@@ -176,6 +184,9 @@ fn json(r: &FitResult, series: &str) -> serde_json::Value {
         "sampling_dt": r.sampling,
         "converged": r.converged,
         "warnings": r.warnings,
+        "estimates": r.names.iter().cloned().zip(r.estimates.iter().cloned()).collect::<std::collections::BTreeMap<_, _>>(),
+        "derived": r.derived,
+        "record_time": r.record_time,
     })
 }
 
@@ -185,19 +196,23 @@ fn table(r: &FitResult, series: &str, info: &[crate::langevin::ParamInfo]) -> St
         r.model, r.objective_kind
     );
     s += &format!(
-        "{:<8} {:>13} {:>12}  {}\n",
-        "param", "value", "stderr", "units"
+        "{:<8} {:>13}  {:<10} {}\n",
+        "param", "value", "units", "error"
     );
     for (i, p) in info.iter().enumerate() {
-        let se = if r.fixed[i] {
-            "fixed".to_string()
-        } else {
-            format!("{:.4e}", r.stderr[i])
-        };
         s += &format!(
-            "{:<8} {:>13.5e} {:>12}  {}\n",
-            p.name, r.params[i], se, p.units
+            "{:<8} {:>13.5e}  {:<10} {}\n",
+            p.name,
+            r.params[i],
+            p.units,
+            r.estimates[i].describe()
         );
+    }
+    for d in &r.derived {
+        let e = d
+            .stderr
+            .map_or("no error".to_string(), |e| format!("+- {e:.3e}"));
+        s += &format!("{:<8} {:>13.5e}  {:<10} {e}\n", d.name, d.value, d.units);
     }
     s += &format!(
         "band {:.4e} .. {:.4e} Hz, {} points ({:.0} ordinates), {} free parameters, {}\n",
@@ -212,8 +227,15 @@ fn table(r: &FitResult, series: &str, info: &[crate::langevin::ParamInfo]) -> St
         }
     );
     s += &format!(
-        "objective {:.6e}  AIC {:.6e}  BIC {:.6e}\n",
-        r.objective, r.aic, r.bic
+        "objective {:.6e}  AIC {:.6e}  BIC {:.6e}  {}\n",
+        r.objective,
+        r.aic,
+        r.bic,
+        if r.converged {
+            "converged"
+        } else {
+            "NOT converged"
+        }
     );
     s
 }

@@ -4,6 +4,7 @@
 //! only states what differs from it.
 
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// The whole workflow file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -358,18 +359,26 @@ impl Default for Analysis {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Objective {
-    /// Whittle likelihood of periodogram/Welch ordinates.
+    /// Debiased Whittle likelihood of the periodogram (its expectation for the record).
     Whittle,
+    /// Whittle likelihood against the infinite-record spectrum (biased for slow modes).
+    WhittlePlain,
     /// Least squares of log S on log-binned spectra (the paper's practice).
     LogLsq,
+    /// Exact Gaussian likelihood of the series (Kalman filter).
+    Exact,
 }
 
 /// `[fit]`: Langevin models fitted to each analysed series.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Fit {
-    /// Model names: `ou`, `two-ou`, `tracer3`, `itinerant`, `baldovin`.
+    /// Model names: `ou`, `two-ou`, `tracer3`, `itinerant`, `baldovin`. Each is fitted to the
+    /// series it describes: the tracer models (`tracer3`, `itinerant`, `baldovin`) to the
+    /// blade's `blade`, the collective ones (`ou`, `two-ou`) to `omega` and `omega_i`.
     pub models: Vec<String>,
+    /// Per series, the models to fit instead (e.g. `blade = ["ou", "tracer3"]`).
+    pub per_series: BTreeMap<String, Vec<String>>,
     /// Lower edge of the fitted band [Hz].
     pub fmin: f64,
     /// Upper edge of the fitted band [Hz]; absent = Nyquist.
@@ -385,6 +394,7 @@ impl Default for Fit {
     fn default() -> Self {
         Self {
             models: vec!["two-ou".into()],
+            per_series: BTreeMap::new(),
             fmin: 0.0,
             fmax: None,
             exclude: vec![],

@@ -415,6 +415,14 @@ pub fn workflow(w: &LoadedWorkflow) -> Result<(), ConfigError> {
             format!("unknown model `{m}` (known: {})", MODELS.join(", "))
         })?;
     }
+    for (series, models) in &f.per_series {
+        let field = format!("fit.per_series.{series}");
+        for m in models {
+            check(w, MODELS.contains(&m.as_str()), &field, || {
+                format!("unknown model `{m}` (known: {})", MODELS.join(", "))
+            })?;
+        }
+    }
     check(w, f.fmin >= 0.0 && f.fmin.is_finite(), "fit.fmin", || {
         format!("fmin must be >= 0, got {}", f.fmin)
     })?;

@@ -26,6 +26,11 @@ pub struct SpectrumData {
     /// model at the mean frequency: the latter is biased by `(S''/2) spread^2` (5e-4 relative
     /// for `S ~ f^-2` at 50 bins per decade, one standard error of tau at 10^7 samples).
     pub spread: Vec<f64>,
+    /// The number of samples `N` of the boxcar periodogram these ordinates come from (set by
+    /// [`SpectrumData::periodogram`]): with it the debiased Whittle likelihood compares them
+    /// with the expected periodogram of `N` samples; `None` for data of other origin (the
+    /// fit then uses the sampled spectrum and says so).
+    pub record: Option<usize>,
 }
 
 impl SpectrumData {
@@ -86,6 +91,7 @@ impl SpectrumData {
             } else {
                 idx.iter().map(|&i| self.spread[i]).collect()
             },
+            record: self.record,
         }
     }
 
@@ -97,7 +103,10 @@ impl SpectrumData {
     /// Merge ordinates into log bins of `per_decade` bins per decade (see the module doc).
     /// Input must be sorted by frequency.
     pub fn compress(&self, per_decade: f64) -> SpectrumData {
-        let mut out = SpectrumData::default();
+        let mut out = SpectrumData {
+            record: self.record,
+            ..Default::default()
+        };
         let mut i = 0;
         let n = self.f.len();
         while i < n {
@@ -151,6 +160,7 @@ impl From<&crate::spectra::Spectrum> for SpectrumData {
             s: s.s.clone(),
             dof: s.dof.clone(),
             spread: vec![],
+            record: None,
         }
     }
 }
@@ -160,6 +170,10 @@ impl SpectrumData {
     /// convention, [`crate::spectra::periodogram`]): what the Whittle fit with the sampled
     /// spectrum expects.
     pub fn periodogram(x: &[f64], dt: f64) -> Self {
-        (&crate::spectra::periodogram(x, dt, &crate::spectra::PeriodogramOpts::raw())).into()
+        let p = crate::spectra::periodogram(x, dt, &crate::spectra::PeriodogramOpts::raw());
+        Self {
+            record: Some(x.len()),
+            ..(&p).into()
+        }
     }
 }

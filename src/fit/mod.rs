@@ -7,11 +7,21 @@
 //! All free parameters are searched in log space (so they must be > 0; hold a parameter of
 //! either sign, such as `alpha`, fixed with `fixed` if it must be <= 0).
 //!
-//! Objectives ([`objective`]): Whittle `-ln L = sum (nu/2)[ln S_model + S_hat/S_model]` for
-//! periodogram/Welch data (default), or bias-corrected weighted log least squares for
-//! log-binned spectra (the paper's practice). With `sampling = Some(dt)` the model is the
-//! spectrum of the process sampled at step `dt` (aliasing, physics.md section 3), which is
-//! what a periodogram estimates up to the Nyquist frequency.
+//! Objectives ([`objective`]): the debiased Whittle likelihood
+//! `-ln L = sum (nu/2)[ln E[I] + S_hat/E[I]]` against the expected periodogram `E[I]` of the
+//! record (default, `whittle`), the same against the infinite-record sampled spectrum
+//! (`whittle-plain`, the estimator before issue 17, biased when a model time is not << the
+//! record), the exact likelihood of the series by a Kalman filter (`exact`), or bias-corrected
+//! weighted log least squares for log-binned spectra (`log-lsq`, the paper's practice). With
+//! `sampling = Some(dt)` the model is the spectrum of the process sampled at step `dt`
+//! (aliasing, physics.md section 3), which is what a periodogram estimates up to the Nyquist
+//! frequency.
+//!
+//! Honest errors: every free parameter gets an [`Estimate`]: the curvature (Fisher) standard
+//! error where it is trustworthy, else a profile-likelihood interval or, for a parameter the
+//! data do not determine, its one-sided 95 % bound ([`profile`]); the combinations a
+//! record does determine (the slow part's `f^-2` amplitude `q2/tau2`) and the tracer's
+//! `alpha_17c = alpha tau1` are reported beside them ([`Derived`]).
 //!
 //! Model comparison: `AIC = 2 NLL + 2k`, `BIC = 2 NLL + k ln n` with `n = sum nu / 2` for Whittle;
 //! `n ln(RSS/n) + 2k` and `n ln(RSS/n) + k ln n` (n = points) for log least squares; `k` is the
@@ -21,6 +31,7 @@ pub mod data;
 pub mod objective;
 pub mod optimize;
 mod output;
+pub mod profile;
 mod special;
 pub mod start;
 pub mod uncertainty;
@@ -49,11 +60,15 @@ pub enum FitError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Objective {
-    /// Whittle likelihood (periodogram or Welch data).
+    /// Debiased Whittle likelihood: the periodogram against its expectation for the record.
     #[default]
     Whittle,
+    /// Whittle likelihood against the infinite-record sampled spectrum (biased for slow modes).
+    WhittlePlain,
     /// Log least squares (log-binned spectra).
     LogLsq,
+    /// Exact Gaussian likelihood of the series (Kalman filter).
+    Exact,
 }
 
 impl std::str::FromStr for Objective {
@@ -61,8 +76,12 @@ impl std::str::FromStr for Objective {
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "whittle" => Ok(Self::Whittle),
+            "whittle-plain" => Ok(Self::WhittlePlain),
             "log-lsq" => Ok(Self::LogLsq),
-            _ => Err(format!("unknown objective `{s}` (whittle or log-lsq)")),
+            "exact" => Ok(Self::Exact),
+            _ => Err(format!(
+                "unknown objective `{s}` (whittle, whittle-plain, log-lsq or exact)"
+            )),
         }
     }
 }
@@ -71,9 +90,75 @@ impl std::fmt::Display for Objective {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             Self::Whittle => "whittle",
+            Self::WhittlePlain => "whittle-plain",
             Self::LogLsq => "log-lsq",
+            Self::Exact => "exact",
         })
     }
+}
+
+/// What the data say about one parameter.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[serde(tag = "status", rename_all = "kebab-case")]
+pub enum Estimate {
+    /// Held by the user or the model.
+    Fixed,
+    /// The curvature standard error is trustworthy: `value +- stderr`.
+    Stderr { stderr: f64 },
+    /// Determined, but the curvature error is not trustworthy: the 95 % profile-likelihood
+    /// interval.
+    Interval { lo: f64, hi: f64 },
+    /// Not determined by these data: the one-sided 95 % bounds that exist, and why.
+    Undetermined {
+        lower: Option<f64>,
+        upper: Option<f64>,
+        reason: String,
+    },
+}
+
+impl Estimate {
+    /// A trustworthy standard error, if there is one.
+    pub fn stderr(&self) -> Option<f64> {
+        match self {
+            Self::Stderr { stderr } => Some(*stderr),
+            _ => None,
+        }
+    }
+
+    /// One line for tables: `+- 1.2e-3`, `95%: 1e2 .. 3e3`, `undetermined, > 8e2 (95%)`.
+    pub fn describe(&self) -> String {
+        let b = |v: Option<f64>, op: &str| v.map(|v| format!("{op} {v:.3e}"));
+        match self {
+            Self::Fixed => "fixed".into(),
+            Self::Stderr { stderr } => format!("+- {stderr:.3e}"),
+            Self::Interval { lo, hi } => format!("95%: {lo:.3e} .. {hi:.3e}"),
+            Self::Undetermined { lower, upper, .. } => {
+                let parts: Vec<String> = [b(*lower, ">"), b(*upper, "<")]
+                    .into_iter()
+                    .flatten()
+                    .collect();
+                if parts.is_empty() {
+                    "undetermined, no bound".into()
+                } else {
+                    format!("undetermined, {} (95%)", parts.join(" and "))
+                }
+            }
+        }
+    }
+}
+
+/// A combination of parameters reported beside them: the slow part's `f^-2` amplitude
+/// `q2/tau2` (determined even when `tau2` is not: `S_2(f) -> q2 / (4 pi^3 f^2 tau2)` for
+/// `f >> 1/tau2`), or the tracer's `alpha_17c = alpha tau1` (the coupling in the reading of
+/// the paper's Eq. 17c, physics.md section 3).
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct Derived {
+    pub name: String,
+    pub units: String,
+    pub value: f64,
+    /// Delta-method standard error from the covariance (`None` where it is not finite).
+    pub stderr: Option<f64>,
+    pub doc: String,
 }
 
 /// A measured MSD for a joint fit: lags [s], values, and the weight of its log-squares term.
@@ -101,6 +186,10 @@ pub struct FitOptions {
     /// Number of starting points for Nelder-Mead.
     pub n_starts: usize,
     pub msd: Option<MsdData>,
+    /// The series itself (for [`Objective::Exact`]; its mean is removed there).
+    pub series: Option<std::sync::Arc<[f64]>>,
+    /// Compute profile-likelihood intervals where the curvature error is not trustworthy.
+    pub profile: bool,
 }
 
 impl Default for FitOptions {
@@ -115,6 +204,8 @@ impl Default for FitOptions {
             bins_per_decade: Some(50.0),
             n_starts: 10,
             msd: None,
+            series: None,
+            profile: true,
         }
     }
 }
@@ -148,6 +239,12 @@ pub struct FitResult {
     pub n_evals: u64,
     pub converged: bool,
     pub warnings: Vec<String>,
+    /// Per parameter: what the data say about it (trustworthy error, interval, or bound).
+    pub estimates: Vec<Estimate>,
+    /// Combinations reported beside the parameters.
+    pub derived: Vec<Derived>,
+    /// Duration of the record fitted [s] (`N dt`), where known.
+    pub record_time: Option<f64>,
 }
 
 impl FitResult {
@@ -161,12 +258,16 @@ impl FitResult {
 /// Number of coarse optima refined on the fitted data.
 const REFINED: usize = 3;
 
-/// Fit `model` to the spectrum `data`.
+/// Fit `model` to the spectrum `data` (and, for [`Objective::Exact`], to the series
+/// `opts.series` itself, starting from the debiased Whittle fit of `data`).
 pub fn fit(
     model: &dyn Model,
     data: &SpectrumData,
     opts: &FitOptions,
 ) -> Result<FitResult, FitError> {
+    if opts.objective == Objective::Exact {
+        return fit_exact(model, data, opts);
+    }
     data.validate()?;
     let info = model.params();
     let names: Vec<String> = info.iter().map(|i| i.name.to_string()).collect();
@@ -307,28 +408,158 @@ pub fn fit(
     model.canonical(&mut params, &fixed);
     let x = problem.to_x(&params);
     let unc = uncertainty::from_fisher(&problem, &x, cost);
-    // the reported objective is the full one (the optimisers saw it centred)
-    let cost = cost + problem.offset;
-    let mut warnings = unc.warnings.clone();
-    if !converged {
+    let mut warnings = vec![];
+    if opts.objective == Objective::Whittle && problem.record.is_none() {
+        warnings.push(
+            "the data carry no record length (or the fit is of the continuous spectrum): \
+             compared with the infinite-record spectrum, as whittle-plain (biased where a model \
+             time is not much shorter than the record)"
+                .into(),
+        );
+    }
+    let record_time = data.record.zip(opts.sampling).map(|(n, dt)| n as f64 * dt);
+    let n_eff = fitted.n_effective();
+    let n_pts = fitted.f.len();
+    Ok(finish(
+        &problem,
+        Fitted {
+            x,
+            cost,
+            converged,
+            unc,
+            n_points: n_pts,
+            n_effective: n_eff,
+            record_time,
+            warnings,
+            n_evals: explore_evals,
+        },
+        opts,
+    ))
+}
+
+/// An optimum before its report: free log-parameters, centred objective, covariance.
+struct Fitted {
+    x: Vec<f64>,
+    cost: f64,
+    converged: bool,
+    unc: uncertainty::Uncertainty,
+    n_points: usize,
+    n_effective: f64,
+    record_time: Option<f64>,
+    warnings: Vec<String>,
+    /// Evaluations outside `problem` (exploration).
+    n_evals: u64,
+}
+
+/// The exact likelihood of the series `opts.series` (mean removed) by a Kalman filter,
+/// maximised from the debiased Whittle fit of `data`; errors from the observed information.
+fn fit_exact(
+    model: &dyn Model,
+    data: &SpectrumData,
+    opts: &FitOptions,
+) -> Result<FitResult, FitError> {
+    let series = opts.series.as_ref().ok_or_else(|| {
+        FitError::Data("the exact likelihood needs the series itself (FitOptions::series)".into())
+    })?;
+    let dt = opts.sampling.ok_or_else(|| {
+        FitError::Data("the exact likelihood needs the sampling step (not --continuous)".into())
+    })?;
+    let start = fit(
+        model,
+        data,
+        &FitOptions {
+            objective: Objective::Whittle,
+            profile: false,
+            ..opts.clone()
+        },
+    )?;
+    let mean = series.iter().sum::<f64>() / series.len() as f64;
+    let y: Vec<f64> = series.iter().map(|v| v - mean).collect();
+    let free: Vec<usize> = (0..start.params.len())
+        .filter(|&i| !start.fixed[i])
+        .collect();
+    let problem = objective::Problem::new(
+        model,
+        data,
+        start.params.clone(),
+        free.clone(),
+        Objective::Exact,
+        Some(dt),
+        None,
+    )
+    .with_series(&y);
+    let x0 = problem.to_x(&start.params);
+    let nm = optimize::nelder_mead(&problem, &x0, 0.05, 300 * free.len() as u64);
+    let polished = optimize::lbfgs(&problem, &nm.x, 100);
+    let (x, cost) = if polished.cost < nm.cost {
+        (polished.x, polished.cost)
+    } else {
+        (nm.x, nm.cost)
+    };
+    let unc = uncertainty::from_hessian(&problem, &x, cost);
+    let mut warnings = vec![];
+    if opts.fmin.is_some() || opts.fmax.is_some() || !opts.exclude.is_empty() {
+        warnings.push(
+            "the exact likelihood uses the whole series: the band limits and excluded bands \
+             (e.g. a driving peak) apply only to its Whittle start"
+                .into(),
+        );
+    }
+    if opts.msd.is_some() {
+        warnings.push("the exact likelihood ignores the joint MSD term".into());
+    }
+    Ok(finish(
+        &problem,
+        Fitted {
+            x,
+            cost,
+            converged: nm.converged || polished.converged,
+            unc,
+            n_points: y.len(),
+            n_effective: y.len() as f64,
+            record_time: Some(y.len() as f64 * dt),
+            warnings,
+            n_evals: start.n_evals,
+        },
+        opts,
+    ))
+}
+
+/// The report of an optimum: information criteria, covariance, an [`Estimate`] per parameter
+/// (profiles where the curvature error is not trustworthy) and the [`Derived`] combinations.
+fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> FitResult {
+    let model = problem.model;
+    let info = model.params();
+    let free = &problem.free;
+    let k = free.len();
+    let params = problem.full(&r.x);
+    let fixed: Vec<bool> = (0..info.len()).map(|i| !free.contains(&i)).collect();
+    let mut warnings = r.unc.warnings.clone();
+    warnings.extend(r.warnings);
+    if !r.converged {
         warnings.push("the optimiser stopped at its iteration limit".into());
     }
-    if let Some(name) = model
+    let redundant_free = model
         .redundant()
-        .filter(|n| model.param_index(n).is_some_and(|i| !fixed[i]))
-    {
+        .filter(|n| model.param_index(n).is_some_and(|i| !fixed[i]));
+    if let Some(name) = redundant_free {
         warnings.push(format!(
             "with every parameter free the spectrum of model {} does not determine all of them (one \
              flat direction): hold {name} fixed (the paper holds q at the measured variance of omega)",
             model.name()
         ));
     }
-    let n_eff = fitted.n_effective();
-    let n_pts = fitted.f.len();
-    let (aic, bic) = match opts.objective {
-        Objective::Whittle => (
+    // the reported objective is the full one (the optimisers saw it centred)
+    let cost = r.cost + problem.offset;
+    let (n_eff, n_pts) = (r.n_effective, r.n_points);
+    let (aic, bic) = match problem.objective {
+        Objective::Whittle | Objective::WhittlePlain => (
             2.0 * cost + 2.0 * k as f64,
             2.0 * cost + k as f64 * n_eff.ln(),
+        ),
+        Objective::Exact => (
+            2.0 * cost + 2.0 * k as f64,
+            2.0 * cost + k as f64 * (n_pts as f64).ln(),
         ),
         Objective::LogLsq => {
             let n = n_pts as f64;
@@ -343,32 +574,198 @@ pub fn fit(
     let mut log_stderr = vec![0.0; nfull];
     let mut covariance = vec![vec![0.0; nfull]; nfull];
     for (a, &i) in free.iter().enumerate() {
-        stderr[i] = unc.cov[(a, a)].sqrt();
+        stderr[i] = r.unc.cov[(a, a)].sqrt();
         log_stderr[i] = stderr[i] / params[i];
         for (b, &j) in free.iter().enumerate() {
-            covariance[i][j] = unc.cov[(a, b)];
+            covariance[i][j] = r.unc.cov[(a, b)];
         }
     }
-    Ok(FitResult {
+    // -ln L differences per objective difference (log least squares: residual variance
+    // estimated at the optimum)
+    let scale = match problem.objective {
+        Objective::LogLsq => (n_pts as f64 - k as f64).max(1.0) / (2.0 * r.cost.max(1e-300)),
+        _ => 1.0,
+    };
+    let c0 = problem.cost(&r.x);
+    let mut estimates = vec![Estimate::Fixed; nfull];
+    // why the curvature error of parameter i is not to be read (None: it is)
+    let untrusted = |i: usize| -> Option<String> {
+        let pi = &info[i];
+        if fixed[i] {
+            None
+        } else if pi.units == "s"
+            && pi.kind == crate::langevin::ParamKind::Positive
+            && r.record_time.is_some_and(|t| params[i] > t / 3.0)
+        {
+            Some(format!(
+                "{} = {:.3e} s is longer than a third of the record ({:.3e} s)",
+                pi.name,
+                params[i],
+                r.record_time.unwrap_or(f64::NAN)
+            ))
+        } else if !stderr[i].is_finite() {
+            Some("the likelihood is flat at the optimum".into())
+        } else if log_stderr[i].is_nan() || log_stderr[i] > 0.5 {
+            Some(format!(
+                "relative curvature error {:.2} > 0.5",
+                log_stderr[i]
+            ))
+        } else {
+            None
+        }
+    };
+    for (a, &i) in free.iter().enumerate() {
+        let pi = &info[i];
+        // the variance q_k of a mode goes with its time tau_k: when the time is not
+        // determined its variance is not either (only q_k / tau_k is)
+        let partner = pi
+            .name
+            .strip_prefix('q')
+            .filter(|k| !k.is_empty())
+            .and_then(|k| model.param_index(&format!("tau{k}")))
+            .and_then(&untrusted)
+            .map(|w| format!("its time: {w}"));
+        let why = untrusted(i).or(partner);
+        let se = stderr[i];
+        let flat = !se.is_finite();
+        estimates[i] = if flat && redundant_free.is_some() {
+            Estimate::Undetermined {
+                lower: None,
+                upper: None,
+                reason: format!(
+                    "on the flat direction of model {} (hold {} fixed)",
+                    model.name(),
+                    redundant_free.unwrap_or_default()
+                ),
+            }
+        } else if why.is_none() {
+            Estimate::Stderr { stderr: se }
+        } else if !opts.profile {
+            Estimate::Undetermined {
+                lower: None,
+                upper: None,
+                reason: "curvature error not trustworthy and no profile computed".into(),
+            }
+        } else {
+            let step0 = if log_stderr[i].is_finite() {
+                log_stderr[i].clamp(0.05, 0.5)
+            } else {
+                0.3
+            };
+            let pr = profile::profile(problem, &r.x, c0, a, scale, step0);
+            if pr.min_delta < -0.05 {
+                warnings.push(format!(
+                    "the profile of {} found a likelihood higher by {:.3} than at the reported optimum \
+                     (the optimiser stopped in a local optimum)",
+                    pi.name, -pr.min_delta
+                ));
+            }
+            let why = why.unwrap_or_default();
+            match (pr.lower, pr.upper) {
+                (Some(lo), Some(hi)) => Estimate::Interval { lo, hi },
+                (lo, hi) => Estimate::Undetermined {
+                    lower: lo.and(pr.lower_one_sided),
+                    upper: hi.and(pr.upper_one_sided),
+                    reason: format!(
+                        "{why}; the profile likelihood stays within the 95% level {}",
+                        match (lo, hi) {
+                            (None, None) => "on both sides (factor 1e6)".to_string(),
+                            (None, _) => "towards 0".to_string(),
+                            _ => "towards infinity".to_string(),
+                        }
+                    ),
+                },
+            }
+        };
+        if let Estimate::Undetermined { .. } = &estimates[i] {
+            if !flat {
+                // the curvature error is not to be read
+                warnings.push(format!(
+                    "{} is not determined by these data: {}",
+                    pi.name,
+                    estimates[i].describe()
+                ));
+            }
+        }
+    }
+    let derived = derived(model, &params, &fixed, &covariance);
+    FitResult {
         model: model.name().into(),
-        names,
+        names: info.iter().map(|i| i.name.to_string()).collect(),
         params,
         stderr,
         log_stderr,
         fixed,
         covariance,
-        objective_kind: opts.objective,
+        objective_kind: problem.objective,
         objective: cost,
         aic,
         bic,
-        fmin: scales.fmin,
-        fmax: scales.fmax,
+        fmin: problem.data.f.first().copied().unwrap_or(f64::NAN),
+        fmax: problem.data.f.last().copied().unwrap_or(f64::NAN),
         n_points: n_pts,
         n_effective: n_eff,
         n_free: k,
-        sampling: opts.sampling,
-        n_evals: problem.evals.load(std::sync::atomic::Ordering::Relaxed) + explore_evals,
-        converged,
+        sampling: problem.sampling,
+        n_evals: problem.evals.load(std::sync::atomic::Ordering::Relaxed) + r.n_evals,
+        converged: r.converged,
         warnings,
-    })
+        estimates,
+        derived,
+        record_time: r.record_time,
+    }
+}
+
+/// The [`Derived`] combinations of a model's parameters, with delta-method errors in
+/// `ln`; where one factor lies on a flat direction (infinite variance) the error is that of
+/// the other factor conditional on it, as the covariance of the others is: for `q2/tau2`
+/// with `tau2 -> infinity` the direction along which the data see nothing is `q2 ~ tau2`,
+/// and `q2/tau2` is what the conditional error of `q2` measures.
+fn derived(model: &dyn Model, p: &[f64], fixed: &[bool], cov: &[Vec<f64>]) -> Vec<Derived> {
+    let idx = |n: &str| model.param_index(n);
+    // relative variance of p_i^a p_j^b
+    let rel_var = |i: usize, a: f64, j: usize, b: f64| -> f64 {
+        let r = |u: usize, v: usize| cov[u][v] / (p[u] * p[v]);
+        let (vi, vj, cij) = (r(i, i), r(j, j), r(i, j));
+        if vi.is_finite() && vj.is_finite() && cij.is_finite() {
+            a * a * vi + b * b * vj + 2.0 * a * b * cij
+        } else if vi.is_finite() {
+            a * a * vi
+        } else {
+            b * b * vj
+        }
+    };
+    let mut out = vec![];
+    let se = |v: f64, rv: f64| (rv.is_finite() && rv >= 0.0).then(|| v * rv.sqrt());
+    if let (Some(t2), Some(q2)) = (idx("tau2"), idx("q2")) {
+        if !(fixed[t2] && fixed[q2]) {
+            let v = p[q2] / p[t2];
+            let rv = rel_var(q2, 1.0, t2, -1.0);
+            out.push(Derived {
+                name: "q2/tau2".into(),
+                units: "s^-3".into(),
+                value: v,
+                stderr: se(v, rv),
+                doc: "the slow part's f^-2 amplitude: S_2(f) -> q2 / (4 pi^3 f^2 tau2) for f >> 1/tau2 \
+                      (determined even where tau2 is not)"
+                    .into(),
+            });
+        }
+    }
+    if model.name() == "tracer3" {
+        if let (Some(a), Some(t1)) = (idx("alpha"), idx("tau1")) {
+            let v = p[a] * p[t1];
+            let rv = rel_var(a, 1.0, t1, 1.0);
+            out.push(Derived {
+                name: "alpha_17c".into(),
+                units: "1".into(),
+                value: v,
+                stderr: se(v.abs(), rv),
+                doc: "alpha tau1: the dimensionless coupling of the paper's Eq. 17c reading; \
+                      alpha itself is the rate of Eq. A7 (physics.md section 3)"
+                    .into(),
+            });
+        }
+    }
+    out
 }

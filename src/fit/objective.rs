@@ -1,12 +1,19 @@
 //! Objectives over the free parameters in log space, `x = ln p_free`.
 //!
-//! - Whittle (default, periodogram/Welch data): `-ln L = sum (nu/2) [ln S_model + S_hat / S_model]`
+//! - Whittle (default, periodogram data): `-ln L = sum (nu/2) [ln S_model + S_hat / S_model]`
 //!   (the data-only constant dropped), exact for independent `S_hat ~ S chi^2_nu / nu` (a Gamma
 //!   likelihood, so a bin of many ordinates costs one term). The optimisers see it centred,
 //!   `sum (nu/2) [r - ln(1 + r)]`, `r = S_hat / S_model - 1` (half the Gamma deviance, >= 0,
 //!   O(number of bins) at the optimum): the same minimiser, without the `O(n)` constant
 //!   `sum (nu/2)(ln S_hat + 1)` that would swamp differences of order 1e-9 for a 10^7-sample
-//!   series.
+//!   series. `S_model` is, for the debiased Whittle likelihood (`whittle`, Sykulski et al.,
+//!   Biometrika 2019), the expected periodogram of the record's `N` samples
+//!   ([`crate::langevin::LinearSde::expected_periodogram`]: the sampled spectrum seen through the
+//!   Fejer kernel of a finite record, with the mean removal), and for `whittle-plain` the
+//!   infinite-record sampled spectrum `S_d` (biased by 1.6-2x at the slow part's frequencies
+//!   when a time of the model is not much shorter than the record).
+//! - Exact (`exact`): `-ln L` of the (mean-removed) series itself by a Kalman filter on the
+//!   exact discretisation ([`crate::langevin::LinearSde::neg_log_likelihood`]).
 //! - Log least squares (log-binned spectra, the paper's practice):
 //!   `sum w (ln S_hat - b(nu) - ln S_model)^2` with the bias of the log of a chi-square
 //!   `b(nu) = psi(nu/2) - ln(nu/2)` removed and weights `w = 1 / psi_1(nu/2)` (the inverse
@@ -40,6 +47,10 @@ pub struct Problem<'a> {
     pub offset: f64,
     /// Frequencies at which the model is evaluated ([`Problem::eval_bins`]).
     nodes: Vec<f64>,
+    /// Record length `N` of the periodogram, for the debiased Whittle likelihood.
+    pub record: Option<usize>,
+    /// The mean-removed series, for the exact likelihood.
+    pub series: Option<&'a [f64]>,
     pub evals: AtomicU64,
 }
 
@@ -55,7 +66,7 @@ impl<'a> Problem<'a> {
         msd: Option<&'a MsdData>,
     ) -> Self {
         let (lsq_target, lsq_weight) = match objective {
-            Objective::Whittle => (vec![], vec![]),
+            Objective::Whittle | Objective::WhittlePlain | Objective::Exact => (vec![], vec![]),
             Objective::LogLsq => data
                 .s
                 .iter()
@@ -69,13 +80,13 @@ impl<'a> Problem<'a> {
                 .unzip(),
         };
         let offset = match objective {
-            Objective::Whittle => data
+            Objective::Whittle | Objective::WhittlePlain => data
                 .s
                 .iter()
                 .zip(&data.dof)
                 .map(|(s, nu)| 0.5 * nu * (s.ln() + 1.0))
                 .sum(),
-            Objective::LogLsq => 0.0,
+            Objective::LogLsq | Objective::Exact => 0.0,
         };
         let mut nodes = Vec::with_capacity(data.f.len());
         for (i, &f) in data.f.iter().enumerate() {
@@ -84,8 +95,13 @@ impl<'a> Problem<'a> {
                 _ => nodes.push(f),
             }
         }
+        let record = data
+            .record
+            .filter(|_| objective == Objective::Whittle && sampling.is_some());
         Self {
             nodes,
+            record,
+            series: None,
             offset,
             model,
             data,
@@ -97,6 +113,38 @@ impl<'a> Problem<'a> {
             lsq_target,
             lsq_weight,
             evals: AtomicU64::new(0),
+        }
+    }
+
+    /// The same problem with other held values and free parameters (a profile's inner fit).
+    pub fn restricted(&self, base: Vec<f64>, free: Vec<usize>) -> Self {
+        let mut p = Problem::new(
+            self.model,
+            self.data,
+            base,
+            free,
+            self.objective,
+            self.sampling,
+            self.msd,
+        );
+        p.series = self.series;
+        p
+    }
+
+    /// The exact-likelihood problem on the mean-removed series `y` at step `dt` (the
+    /// spectral data only name the problem's band in reports).
+    pub fn with_series(mut self, y: &'a [f64]) -> Self {
+        self.series = Some(y);
+        self
+    }
+
+    /// The model's spectrum the data are compared with: the expected periodogram of the
+    /// record (debiased Whittle), the sampled spectrum, or the continuous one.
+    pub fn evaluator(&self, sde: &crate::langevin::LinearSde) -> SpectrumEvaluator {
+        let obs = self.model.observable();
+        match (self.record, self.sampling) {
+            (Some(n), Some(dt)) => sde.expected_periodogram(obs, dt, n),
+            _ => sde.evaluator(obs, self.sampling),
         }
     }
 
@@ -122,7 +170,7 @@ impl<'a> Problem<'a> {
     /// Model spectrum at the data frequencies, `None` when the parameters are rejected.
     pub fn predict(&self, p: &[f64]) -> Option<Vec<f64>> {
         let sde = self.model.build(p).ok()?;
-        let out = self.eval_bins(&sde.evaluator(self.model.observable(), self.sampling));
+        let out = self.eval_bins(&self.evaluator(&sde));
         out.iter().all(|v| v.is_finite() && *v > 0.0).then_some(out)
     }
 
@@ -159,12 +207,21 @@ impl<'a> Problem<'a> {
     /// minimise).
     pub fn centred_full(&self, p: &[f64]) -> f64 {
         self.evals.fetch_add(1, Ordering::Relaxed);
+        if let (Objective::Exact, Some(y), Some(dt)) = (self.objective, self.series, self.sampling)
+        {
+            return self
+                .model
+                .build(p)
+                .ok()
+                .and_then(|sde| sde.neg_log_likelihood(self.model.observable(), dt, y))
+                .unwrap_or(PENALTY);
+        }
         let Some(m) = self.predict(p) else {
             return PENALTY;
         };
         let d = self.data;
         let mut c = match self.objective {
-            Objective::Whittle => (0..m.len())
+            Objective::Whittle | Objective::WhittlePlain | Objective::Exact => (0..m.len())
                 .map(|i| {
                     let r = (d.s[i] - m[i]) / m[i];
                     0.5 * d.dof[i] * (r - r.ln_1p())

@@ -1,7 +1,7 @@
 //! Fit inputs from a series and fit outputs into HDF5 (`/fits/<series>/<model>`), shared by
 //! `shaker fit` and the workflow's fit stage.
 
-use super::{FitResult, Objective, SpectrumData};
+use super::{Estimate, FitResult, Objective, SpectrumData};
 use crate::spectra::{log_bin, periodogram, PeriodogramOpts};
 use crate::store::{
     ensure_group, write_attr_f64, write_attr_str, write_attr_u64, write_f64_dataset,
@@ -9,8 +9,9 @@ use crate::store::{
 use anyhow::Context;
 
 /// The spectrum a fit of `objective` uses, from a series sampled at `dt`: the raw periodogram
-/// (boxcar, mean removed, 2 dof per ordinate), compressed to 50 log bins per decade for
-/// Whittle, or log-binned into `log_bins` bins for log least squares (the paper's practice).
+/// (boxcar, mean removed, 2 dof per ordinate, its record length kept for the debiased
+/// likelihood), compressed to 50 log bins per decade for Whittle (and for the exact
+/// likelihood's spectral start), or log-binned into `log_bins` bins for log least squares (the paper's practice).
 /// Returns the data and the bins per decade to pass in [`super::FitOptions`].
 pub fn spectrum_for(
     values: &[f64],
@@ -18,16 +19,23 @@ pub fn spectrum_for(
     objective: Objective,
     log_bins: usize,
 ) -> (SpectrumData, Option<f64>) {
-    let raw = periodogram(values, dt, &PeriodogramOpts::raw());
     match objective {
-        Objective::Whittle => ((&raw).into(), Some(50.0)),
-        Objective::LogLsq => ((&log_bin(&raw, log_bins)).into(), None),
+        Objective::LogLsq => {
+            let raw = periodogram(values, dt, &PeriodogramOpts::raw());
+            ((&log_bin(&raw, log_bins)).into(), None)
+        }
+        _ => (SpectrumData::periodogram(values, dt), Some(50.0)),
     }
 }
 
 /// Write /fits/SERIES/MODEL: datasets params, stderr, covariance (k x k, row-major, attribute
 /// `shape`), frequency_range [fmin, fmax]; attributes names, fixed, objective, objective_kind,
-/// aic, bic, fmin, fmax, n_points, n_effective, sampling_dt, excluded, converged. `out` is an open
+/// aic, bic, fmin, fmax, n_points, n_effective, sampling_dt, excluded, converged, warnings (one
+/// per line), record_time. Honest errors ([`super::Estimate`]): attribute `status` (per
+/// parameter: fixed, stderr, interval, undetermined), datasets `lower`, `upper` (the 95 %
+/// profile interval or one-sided bounds, NaN where none) and `trusted_stderr` (NaN where the
+/// curvature error is not to be read); the [`super::Derived`] combinations as datasets
+/// `derived_values`, `derived_stderr` with attribute `derived_names`. `out` is an open
 /// file (normally an [`crate::store::AtomicFile`]'s temporary); `path` names it in errors.
 pub fn write_fit(
     out: &hdf5::File,
@@ -65,5 +73,50 @@ pub fn write_fit(
     let ex: Vec<String> = exclude.iter().map(|(a, b)| format!("{a}:{b}")).collect();
     write_attr_str(&g, "excluded", &ex.join(" ")).with_context(ctx)?;
     write_attr_u64(&g, "converged", r.converged as u64).with_context(ctx)?;
+    write_attr_str(&g, "warnings", &r.warnings.join("\n")).with_context(ctx)?;
+    write_attr_f64(&g, "record_time", r.record_time.unwrap_or(f64::NAN)).with_context(ctx)?;
+    let status: Vec<&str> = r
+        .estimates
+        .iter()
+        .map(|e| match e {
+            Estimate::Fixed => "fixed",
+            Estimate::Stderr { .. } => "stderr",
+            Estimate::Interval { .. } => "interval",
+            Estimate::Undetermined { .. } => "undetermined",
+        })
+        .collect();
+    write_attr_str(&g, "status", &status.join(" ")).with_context(ctx)?;
+    let (lower, upper): (Vec<f64>, Vec<f64>) = r
+        .estimates
+        .iter()
+        .map(|e| match e {
+            Estimate::Interval { lo, hi } => (*lo, *hi),
+            Estimate::Undetermined { lower, upper, .. } => {
+                (lower.unwrap_or(f64::NAN), upper.unwrap_or(f64::NAN))
+            }
+            _ => (f64::NAN, f64::NAN),
+        })
+        .unzip();
+    write_f64_dataset(&g, "lower", &lower).with_context(ctx)?;
+    write_f64_dataset(&g, "upper", &upper).with_context(ctx)?;
+    let trusted: Vec<f64> = r
+        .estimates
+        .iter()
+        .map(|e| e.stderr().unwrap_or(f64::NAN))
+        .collect();
+    write_f64_dataset(&g, "trusted_stderr", &trusted).with_context(ctx)?;
+    if r.derived.is_empty() {
+        return Ok(());
+    }
+    let names: Vec<&str> = r.derived.iter().map(|d| d.name.as_str()).collect();
+    let vals: Vec<f64> = r.derived.iter().map(|d| d.value).collect();
+    let errs: Vec<f64> = r
+        .derived
+        .iter()
+        .map(|d| d.stderr.unwrap_or(f64::NAN))
+        .collect();
+    let ds = write_f64_dataset(&g, "derived_values", &vals).with_context(ctx)?;
+    write_attr_str(&ds, "derived_names", &names.join(" ")).with_context(ctx)?;
+    write_f64_dataset(&g, "derived_stderr", &errs).with_context(ctx)?;
     Ok(())
 }

@@ -101,7 +101,7 @@ fn jacobian(p: &Problem, x: &[f64]) -> Option<Jacobian> {
                 q[k] = if k == i { 1.0 } else { 0.0 };
             }
             let sde = p.model.build(&q).ok()?;
-            let b = p.eval_bins(&sde.evaluator(obs, p.sampling));
+            let b = p.eval_bins(&p.evaluator(&sde));
             js.push(b.iter().zip(&s0).map(|(b, s)| b / s).collect());
             // the MSD is linear in the intensities too
             let mm = if p.msd.is_some() {
@@ -167,7 +167,9 @@ pub fn from_fisher(p: &Problem, x: &[f64], f0: f64) -> Uncertainty {
     };
     let d = p.data;
     let w: Vec<f64> = match p.objective {
-        Objective::Whittle => d.dof.iter().map(|nu| 0.5 * nu).collect(),
+        Objective::Whittle | Objective::WhittlePlain | Objective::Exact => {
+            d.dof.iter().map(|nu| 0.5 * nu).collect()
+        }
         Objective::LogLsq => p.lsq_weights().iter().map(|w| 2.0 * w).collect(),
     };
     let mut hm = DMatrix::<f64>::zeros(k, k);
@@ -190,13 +192,31 @@ pub fn from_fisher(p: &Problem, x: &[f64], f0: f64) -> Uncertainty {
     u
 }
 
+/// Step in `ln p` of the observed information of [`from_hessian`].
+pub const HESSIAN_STEP: f64 = 2e-3;
+
+/// Covariance of the free parameters from the observed information (the central-difference
+/// Hessian of `-ln L` in `x = ln p`, [`hessian`]) at the optimum `x` (objective `f0`): for the
+/// exact likelihood, which has no per-ordinate Jacobian. `Cov(p)_ab = p_a p_b (H^-1)_ab`.
+pub fn from_hessian(p: &Problem, x: &[f64], f0: f64) -> Uncertainty {
+    let hm = hessian(p, x, f0, HESSIAN_STEP);
+    let mut u = invert(p, &hm, f0);
+    let full = p.full(x);
+    for (a, &i) in p.free.iter().enumerate() {
+        for (b, &j) in p.free.iter().enumerate() {
+            u.cov[(a, b)] *= full[i] * full[j];
+        }
+    }
+    u
+}
+
 /// `scale * H^-1` of the Hessian (or information) `hm` of the objective (`scale` = 1 for
 /// Whittle, `2 RSS / (n - k)` for log least squares), with undetermined directions removed.
 fn invert(p: &Problem, hm: &DMatrix<f64>, f0: f64) -> Uncertainty {
     let k = hm.nrows();
     let mut warnings = vec![];
     let scale = match p.objective {
-        Objective::Whittle => 1.0,
+        Objective::Whittle | Objective::WhittlePlain | Objective::Exact => 1.0,
         Objective::LogLsq => {
             let n = p.data.f.len() as f64;
             2.0 * f0 / (n - k as f64).max(1.0)

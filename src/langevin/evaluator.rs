@@ -5,7 +5,19 @@
 //! - continuous (paper Eq. A2): `c^T S(f) c = (1/2 pi) |B^T y|^2` with `(A^T + i w) y = c`;
 //! - sampled at step `dt`: `c^T S_d(f) c = (dt/2 pi) [2 Re(c . x) - c^T Sigma c]` with
 //!   `(I - Phi e^{-i w dt}) x = Sigma c`, `Phi = exp(-A dt)`, assembled as
-//!   `(1 - z) I - z (Phi - I)` with `z = e^{-i w dt}` so that slow modes lose no digits.
+//!   `(1 - z) I - z (Phi - I)` with `z = e^{-i w dt}` so that slow modes lose no digits;
+//! - expected boxcar periodogram of a record of `N` samples ([`LinearSde::expected_periodogram`],
+//!   the debiased Whittle likelihood of Sykulski et al., Biometrika 2019): at the Fourier
+//!   frequencies `f_k = k / (N dt)`, `k >= 1`,
+//!   `E[I_k] = (dt/2 pi) [c(0) + 2 Re sum_{t=1}^{N-1} (1 - t/N) c(t) z^t]`, `c(t) = c^T Phi^t Sigma c`,
+//!   summed in closed form with `M = Phi z`, `sum_{t<N} (N - t) M^t = N (I - M)^-1 - (I - M)^-2 M (I - M^N)`
+//!   and `M^N = Phi^N` (`z^N = 1`):
+//!   `E[I_k] = S_d(f_k) - (dt / pi N) Re c^T (I - M)^-1 M (I - M)^-1 (I - Phi^N) Sigma c`
+//!   (the Fejer-kernel leakage of a finite record, large where `S` is steep on the scale `1/T`).
+//!   Between Fourier frequencies the same expression (with `Phi^N`, not `M^N`) is the smooth
+//!   interpolant the binned likelihood averages over a bin. Removing the series mean does not
+//!   change a boxcar periodogram at `k >= 1` (the DFT of a constant vanishes there), so this is
+//!   also the expectation of the mean-removed periodogram that is fitted.
 
 use super::LinearSde;
 use num_complex::Complex64;
@@ -37,11 +49,19 @@ enum Kind {
         sc: Vec<f64>,
         c: Vec<f64>,
         csc: f64,
+        /// For the expected periodogram of `N` samples: `N` and `(I - Phi^N) Sigma c`.
+        record: Option<(f64, Vec<f64>)>,
     },
 }
 
 impl SpectrumEvaluator {
-    pub(super) fn new(sde: &LinearSde, c: &[f64], sampling: Option<f64>) -> Self {
+    /// `record = Some(N)` (with `sampling`): the expected periodogram of `N` samples.
+    pub(super) fn new(
+        sde: &LinearSde,
+        c: &[f64],
+        sampling: Option<f64>,
+        record: Option<usize>,
+    ) -> Self {
         let n = sde.dim();
         assert_eq!(
             c.len(),
@@ -71,12 +91,21 @@ impl SpectrumEvaluator {
                     .map(|i| (0..n).map(|j| s[(i, j)] * c[j]).sum())
                     .collect();
                 let csc = (0..n).map(|i| c[i] * sc[i]).sum();
+                // (I - Phi^N) Sigma c = -(e^{-A N dt} - I) Sigma c, without cancellation
+                let record = record.map(|len| {
+                    let d = super::integrated_propagators(a, len as f64 * dt).0;
+                    let u = (0..n)
+                        .map(|i| -(0..n).map(|j| d[(i, j)] * sc[j]).sum::<f64>())
+                        .collect();
+                    (len as f64, u)
+                });
                 Kind::Sampled {
                     dt,
                     phi,
                     sc,
                     c: c.to_vec(),
                     csc,
+                    record,
                 }
             }
         };
@@ -123,6 +152,7 @@ impl SpectrumEvaluator {
                 sc,
                 c,
                 csc,
+                record,
             } => {
                 let (sn, cs) = (w * dt).sin_cos();
                 let z = Complex64::new(cs, -sn);
@@ -133,16 +163,50 @@ impl SpectrumEvaluator {
                     1.0 - cs
                 };
                 let one_minus_z = Complex64::new(omc, sn);
-                for k in 0..n * n {
-                    mat[k] = -z * phi[k];
-                }
+                let fill = |mat: &mut [Complex64]| {
+                    for k in 0..n * n {
+                        mat[k] = -z * phi[k];
+                    }
+                    for i in 0..n {
+                        mat[i * n + i] += one_minus_z;
+                    }
+                };
+                fill(mat);
                 for i in 0..n {
-                    mat[i * n + i] += one_minus_z;
                     rhs[i] = Complex64::new(sc[i], 0.0);
                 }
                 solve_in_place(n, mat, rhs);
                 let cx: f64 = (0..n).map(|i| c[i] * rhs[i].re).sum();
-                dt / (2.0 * PI) * (2.0 * cx - csc)
+                let sd = dt / (2.0 * PI) * (2.0 * cx - csc);
+                let Some((len, u)) = record else {
+                    return sd;
+                };
+                // y = (I - M)^-1 u, then (I - M)^-1 M y with M y = z (Phi - I) y + z y
+                for i in 0..n {
+                    rhs[i] = Complex64::new(u[i], 0.0);
+                }
+                fill(mat);
+                solve_in_place(n, mat, rhs);
+                let mut my = [Complex64::new(0.0, 0.0); MAXN];
+                let mut my_h;
+                let my: &mut [Complex64] = if n <= MAXN {
+                    &mut my[..n]
+                } else {
+                    my_h = vec![Complex64::new(0.0, 0.0); n];
+                    &mut my_h
+                };
+                for i in 0..n {
+                    let mut v = rhs[i];
+                    for j in 0..n {
+                        v += phi[i * n + j] * rhs[j];
+                    }
+                    my[i] = z * v;
+                }
+                rhs.copy_from_slice(my);
+                fill(mat);
+                solve_in_place(n, mat, rhs);
+                let cw: f64 = (0..n).map(|i| c[i] * rhs[i].re).sum();
+                sd - dt / (PI * len) * cw
             }
         }
     }

@@ -11,12 +11,15 @@
 //! - exact sampling at step `dt`: `X_{n+1} = Phi X_n + xi_n`, `Phi = exp(-A dt)`,
 //!   `xi ~ N(0, Sigma - Phi Sigma Phi^T)`;
 //! - the spectrum of the sampled process (aliasing included):
-//!   `S_d(f) = (dt/2 pi) [ (I - Phi e^{-i w dt})^-1 Sigma + Sigma (I - Phi^T e^{i w dt})^-1 - Sigma ]`.
+//!   `S_d(f) = (dt/2 pi) [ (I - Phi e^{-i w dt})^-1 Sigma + Sigma (I - Phi^T e^{i w dt})^-1 - Sigma ]`;
+//! - the expected periodogram of a record of `N` samples ([`LinearSde::expected_periodogram`])
+//!   and the exact likelihood of a sampled series ([`LinearSde::neg_log_likelihood`]).
 //!
 //! The named models ([`models`]) give their parameters the paper's names and provide the closed
 //! forms the paper prints, which the tests compare with the matrix formulas.
 
 mod evaluator;
+mod kalman;
 pub mod models;
 mod sde;
 mod simulate;

@@ -165,7 +165,15 @@ impl LinearSde {
     /// A fast evaluator of the spectrum of `c^T X` at many frequencies, continuous
     /// (`sampling = None`) or of the process sampled at step `dt` (`Some(dt)`).
     pub fn evaluator(&self, c: &[f64], sampling: Option<f64>) -> SpectrumEvaluator {
-        SpectrumEvaluator::new(self, c, sampling)
+        SpectrumEvaluator::new(self, c, sampling, None)
+    }
+
+    /// The expected boxcar periodogram of `c^T X` over a record of `n` samples at step `dt`
+    /// (Fejer-kernel leakage of the finite record included; formula in
+    /// [`SpectrumEvaluator`]'s module doc), exact at the Fourier frequencies `k / (n dt)`,
+    /// `k >= 1`, with or without the series mean removed.
+    pub fn expected_periodogram(&self, c: &[f64], dt: f64, n: usize) -> SpectrumEvaluator {
+        SpectrumEvaluator::new(self, c, Some(dt), Some(n))
     }
 }
 

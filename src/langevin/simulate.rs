@@ -37,6 +37,18 @@ pub(crate) fn psd_factor(s: &DMatrix<f64>, what: &str) -> Result<DMatrix<f64>> {
 }
 
 impl LinearSde {
+    /// The exact discretisation at step `dt`: `X_{n+1} = Phi X_n + xi_n`, `Phi = exp(-A dt)`,
+    /// `xi ~ N(0, Q)`, `Q = Sigma - Phi Sigma Phi^T`, computed as
+    /// `-(D Sigma + Sigma D^T + D Sigma D^T)` with `D = Phi - I` (no cancellation for slow modes).
+    pub fn discretisation(&self, dt: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+        let d = self.dim();
+        let dm = self.propagator_minus_identity(dt);
+        let phi = &dm + DMatrix::<f64>::identity(d, d);
+        let ds = &dm * self.covariance();
+        let q = -(&ds + ds.transpose() + &ds * dm.transpose());
+        (phi, (&q + q.transpose()) * 0.5)
+    }
+
     /// Simulate `n` samples at step `dt` with the given seed. Returns one vector per
     /// variable (`out[k][i]` = component `k` at time `i dt`).
     pub fn simulate(&self, dt: f64, n: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
@@ -46,14 +58,8 @@ impl LinearSde {
             )));
         }
         let d = self.dim();
-        let dm = self.propagator_minus_identity(dt);
-        let phi = &dm + DMatrix::<f64>::identity(d, d);
+        let (phi, q) = self.discretisation(dt);
         let sigma = self.covariance();
-        // Q = Sigma - Phi Sigma Phi^T = -(D Sigma + Sigma D^T + D Sigma D^T), D = Phi - I:
-        // no cancellation for slow modes
-        let ds = &dm * sigma;
-        let q = -(&ds + ds.transpose() + &ds * dm.transpose());
-        let q = (&q + q.transpose()) * 0.5;
         let lq = psd_factor(&q, "the one-step noise covariance Sigma - Phi Sigma Phi^T")?;
         let l0 = psd_factor(sigma, "the stationary covariance Sigma")?;
         let flat = |m: &DMatrix<f64>| (0..d * d).map(|k| m[(k / d, k % d)]).collect::<Vec<f64>>();

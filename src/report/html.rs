@@ -42,13 +42,22 @@ fn num(v: f64) -> String {
     format!("{v:.3e}")
 }
 
-/// Value with its standard error (`held` when the fit held it, `n/a` without an error).
-fn with_err(v: Option<f64>, e: Option<Option<f64>>) -> String {
-    match (v, e) {
-        (None, _) => "".into(),
-        (Some(v), Some(Some(e))) => format!("{} ± {:.1e}", num(v), e),
-        (Some(v), Some(None)) => format!("{} ± n/a", num(v)),
-        (Some(v), None) => format!("{} (held)", num(v)),
+/// Parameter `n` of a fit: `value ± s.e.` only where the error is trustworthy, else the value
+/// with its 95 % profile interval, or `undetermined` with its one-sided bound (`held` when
+/// the fit held it).
+fn with_err(f: &crate::workflow::stages::FitRecord, n: &str) -> String {
+    use crate::fit::Estimate;
+    let Some(v) = f.params.get(n).copied() else {
+        return "".into();
+    };
+    match (f.estimates.get(n), f.stderr.get(n)) {
+        (Some(Estimate::Interval { lo, hi }), _) => {
+            format!("{} (95%: {}..{})", num(v), num(*lo), num(*hi))
+        }
+        (Some(e @ Estimate::Undetermined { .. }), _) => e.describe(),
+        (_, Some(Some(e))) => format!("{} ± {:.1e}", num(v), e),
+        (_, Some(None)) => format!("{} (no error)", num(v)),
+        (_, None) => format!("{} (held)", num(v)),
     }
 }
 
@@ -116,10 +125,7 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
                     .iter()
                     .find(|f| &f.series == s && f.model == "two-ou")?;
                 let mut row = vec![format!("Gamma={} {s} (this run)", p.fits.gamma)];
-                row.extend(
-                    t1.iter()
-                        .map(|n| with_err(f.params.get(*n).copied(), f.stderr.get(*n).cloned())),
-                );
+                row.extend(t1.iter().map(|n| with_err(f, n)));
                 Some(row)
             })
             .collect();
@@ -215,11 +221,27 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
     let mut rows = Vec::new();
     for p in &r.points {
         for f in &p.fits.fits {
-            let params: Vec<String> = f
+            let mut params: Vec<String> = f
                 .params
-                .iter()
-                .map(|(n, v)| format!("{n} = {}", with_err(Some(*v), f.stderr.get(n).cloned())))
+                .keys()
+                .map(|n| format!("{n} = {}", with_err(f, n)))
                 .collect();
+            // combinations (q2/tau2; alpha_17c = alpha tau1, the Eq. 17c reading of the
+            // tracer coupling, beside alpha, the rate of Eq. A7)
+            params.extend(f.derived.iter().map(|d| {
+                let e = d
+                    .stderr
+                    .map_or(" (no error)".into(), |e| format!(" ± {e:.1e}"));
+                format!("{} = {}{e}", d.name, num(d.value))
+            }));
+            let mut state = if f.converged {
+                "converged".to_string()
+            } else {
+                "NOT converged".to_string()
+            };
+            for w in &f.warnings {
+                state += &format!("; {w}");
+            }
             rows.push(vec![
                 p.fits.point.clone(),
                 f.series.clone(),
@@ -227,6 +249,18 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
                 params.join(", "),
                 format!("{} {:.4e}", f.objective, f.objective_value),
                 format!("{:.1}..{:.1}", f.fmin, f.fmax),
+                state,
+            ]);
+        }
+        for f in &p.fits.failed {
+            rows.push(vec![
+                p.fits.point.clone(),
+                f.series.clone(),
+                f.model.clone(),
+                format!("fit failed: {}", f.reason),
+                String::new(),
+                String::new(),
+                String::new(),
             ]);
         }
     }
@@ -235,9 +269,10 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
             "point",
             "series",
             "model",
-            "parameters ± s.e.",
+            "parameters (± s.e. where trustworthy; alpha is the Eq. A7 rate)",
             "objective",
             "band [Hz]",
+            "convergence, warnings",
         ]
         .map(String::from)
         .to_vec(),

@@ -3,11 +3,14 @@
 //! against each other ([`validate`]).
 //!
 //! Per point (paper Figs. 2, 3, 5 and 3b, 4):
-//! - PSD of each analysed series (Welch, log-binned, paper convention Eq. 3) on log-log axes
-//!   with every fitted model overlaid: the spectrum of the model *sampled at the series' step
-//!   dt* (aliasing included, physics.md section 3), which is what the fit compared with;
+//! - PSD of each analysed series on log-log axes: what the fits compared, the raw periodogram
+//!   of the record (paper convention Eq. 3) merged into log bins with +-1 sigma bars, and every
+//!   fitted model as its expectation for the same bins (the expected periodogram of the
+//!   record, sampled at the series' step dt, aliasing and the record's leakage included,
+//!   physics.md section 3), so that curve and points agree where the model fits;
 //! - MSD of Theta = int Omega dt with the model MSD `2 c^T [t A^-1 - A^-2 (I - e^{-A t})] Sigma c`
-//!   of the same fits, and the MSDs of the integrals of the filtered Omega_s (one per tau_f).
+//!   of the same fits, and the MSDs of the integrals of the filtered Omega_s (one per tau_f),
+//!   at lags up to T/10 (beyond, the time-averaged estimate of one record means little).
 //!
 //! Across the sweep (Figs. 7, 8): the two-OU parameters with +-1 standard-error bars against
 //! Gamma beside the paper's Table I collective rows ([`PAPER_COLLECTIVE`]), a Table-I-like
@@ -17,6 +20,7 @@ mod html;
 pub mod plot;
 pub mod validate;
 
+use crate::fit;
 use crate::langevin::{self, Model};
 use crate::store::{self, Provenance};
 use crate::workflow::stages::{FitRecord, PointFits};
@@ -150,6 +154,9 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
     Ok(report)
 }
 
+/// Log bins per decade of the periodogram in the per-point PSD figures.
+const PSD_BINS_PER_DECADE: f64 = 20.0;
+
 /// Figures of one point: PSD and MSD of each analysed series.
 fn point_figures(
     pdir: &Path,
@@ -177,27 +184,48 @@ fn point_figures(
             .unwrap_or_else(|| "rad/s".into());
         let n = ds.size();
         run_lengths.insert(name.clone(), (n, n as f64 * dt));
-        let fr = read_group_vec(&f, &format!("spectra/{name}/f"), &apath)?;
-        let s = read_group_vec(&f, &format!("spectra/{name}/S"), &apath)?;
         let records: Vec<&FitRecord> = fits.fits.iter().filter(|r| &r.series == name).collect();
+        // What the fits compared: the raw periodogram of the whole series, shown merged into
+        // log bins (mean of the ordinates, +-1 sigma = S sqrt(2 / dof)); each model is drawn
+        // as its expectation for the same bins (the record's expected periodogram averaged
+        // over the bin, as the debiased fit compares), so points and curve agree where the
+        // model fits.
+        let values = store::read_series(&apath, name)?.values;
+        let binned = fit::SpectrumData::periodogram(&values, dt)
+            .select(None, None, &[])
+            .compress(PSD_BINS_PER_DECADE);
+        drop(values);
+        let mut points = Curve::new(
+            format!("periodogram (fitted), {PSD_BINS_PER_DECADE} bins/decade"),
+            binned.f.clone(),
+            binned.s.clone(),
+            Style::Points,
+        );
+        points.err = Some(
+            binned
+                .s
+                .iter()
+                .zip(&binned.dof)
+                .map(|(s, nu)| s * (2.0 / nu).sqrt())
+                .collect(),
+        );
         let mut psd = Figure {
             title: format!("{}: PSD of {name} (Gamma = {})", fits.point, fits.gamma),
             xlabel: "f [Hz]".into(),
             ylabel: format!("S(f) [({units})^2/Hz]"),
             logx: true,
             logy: true,
-            curves: vec![Curve::new(
-                "Welch, log-binned",
-                fr.clone(),
-                s,
-                Style::Points,
-            )],
+            curves: vec![points],
         };
+        // the MSD estimate of a record of length T means something up to T / 10
+        let t_max = n as f64 * dt / 10.0;
         let lag = read_group_vec(&f, &format!("msd/{name}/lag"), &apath)?;
         let msd = read_group_vec(&f, &format!("msd/{name}/msd"), &apath)?;
+        let keep = lag.iter().take_while(|&&t| t <= t_max).count();
+        let (lag, msd) = (lag[..keep].to_vec(), msd[..keep].to_vec());
         let mut msdfig = Figure {
             title: format!(
-                "{}: MSD of Theta from {name} (Gamma = {})",
+                "{}: MSD of Theta from {name} (Gamma = {}), lags <= T/10",
                 fits.point, fits.gamma
             ),
             xlabel: "t [s]".into(),
@@ -219,6 +247,8 @@ fn point_figures(
             for m in names.iter().filter(|m| m.starts_with(&prefix)) {
                 let l = read_group_vec(&f, &format!("msd/{m}/lag"), &apath)?;
                 let v = read_group_vec(&f, &format!("msd/{m}/msd"), &apath)?;
+                let keep = l.iter().take_while(|&&t| t <= t_max).count();
+                let (l, v) = (l[..keep].to_vec(), v[..keep].to_vec());
                 msdfig.curves.push(Curve::new(
                     format!("Omega_s, tau_f = {} s", &m[prefix.len()..]),
                     l,
@@ -227,17 +257,9 @@ fn point_figures(
                 ));
             }
         }
-        let fgrid = log_grid(
-            fr.iter()
-                .copied()
-                .filter(|v| *v > 0.0)
-                .fold(f64::INFINITY, f64::min),
-            0.5 / dt,
-            200,
-        );
         let tgrid = log_grid(
             lag.get(1).copied().unwrap_or(dt),
-            lag.last().copied().unwrap_or(1.0),
+            lag.last().copied().unwrap_or(t_max),
             120,
         );
         for r in records {
@@ -249,14 +271,21 @@ fn point_figures(
                 .build(&p)
                 .with_context(|| format!("point {}: model {}", fits.point, r.model))?;
             let c = model.observable();
-            let label = format!("{} (AIC {:.1})", r.model, r.aic);
+            let label = format!("{} (AIC {:.1}), expected periodogram", r.model, r.aic);
+            let expected = fit::objective::Problem::new(
+                model.as_ref(),
+                &binned,
+                p.clone(),
+                vec![],
+                fit::Objective::Whittle,
+                Some(dt),
+                None,
+            );
+            let ev = expected.evaluator(&sde);
             psd.curves.push(Curve::new(
                 label.clone(),
-                fgrid.clone(),
-                fgrid
-                    .iter()
-                    .map(|&x| sde.sampled_spectrum(c, dt, x))
-                    .collect(),
+                binned.f.clone(),
+                expected.eval_bins(&ev),
                 Style::Line,
             ));
             msdfig.curves.push(Curve::new(

@@ -152,22 +152,30 @@ fn spectra(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `fits.h5` (/fits/SERIES/MODEL) and `fits.json`: every configured model fitted to every
-/// analysed series, on the periodogram of the series (Whittle against the sampled-process
-/// spectrum, or log least squares on the log-binned periodogram). With `fix_variance`, a model
-/// parameter named `q` is held at the measured variance of the series (the paper's practice for
-/// the tracer model).
+/// `fits.h5` (/fits/SERIES/MODEL) and `fits.json`: every configured model fitted to the
+/// analysed series it describes ([`models_for`]), on the periodogram of the series (debiased
+/// Whittle against the expected periodogram of the record by default, see
+/// [`crate::fit::Objective`]). With `fix_variance`, a model parameter named `q` is held at the
+/// measured variance of the series (the paper's practice for the tracer model). A model that
+/// fails to fit is recorded in `failed` with its reason; the other fits go on.
 fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
     let input = dir.join("analysis.h5");
     let f = &p.config.fit;
     let objective = match f.objective {
         crate::config::Objective::Whittle => fit::Objective::Whittle,
+        crate::config::Objective::WhittlePlain => fit::Objective::WhittlePlain,
         crate::config::Objective::LogLsq => fit::Objective::LogLsq,
+        crate::config::Objective::Exact => fit::Objective::Exact,
     };
     let exclude: Vec<(f64, f64)> = f.exclude.iter().map(|b| (b[0], b[1])).collect();
     let out = AtomicFile::create(&dir.join("fits.h5"), &provenance_from(&input)?)?;
     let mut records = Vec::new();
+    let mut failed = Vec::new();
     for name in analysed_series(p) {
+        let models = models_for(f, &name);
+        if models.is_empty() {
+            continue;
+        }
         let series = store::read_series(&input, &name)?;
         let dt = series.meta.dt;
         let (data, bins) = fit::spectrum_for(
@@ -176,7 +184,8 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
             objective,
             p.config.analysis.log_bins as usize,
         );
-        for model_name in &f.models {
+        let values: std::sync::Arc<[f64]> = series.values.clone().into();
+        for model_name in &models {
             let model = crate::langevin::by_name(model_name)
                 .ok_or_else(|| anyhow::anyhow!("unknown model `{model_name}`"))?;
             let mut fixed = Vec::new();
@@ -199,35 +208,25 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
                 fixed,
                 sampling: Some(dt),
                 bins_per_decade: bins,
+                series: (objective == fit::Objective::Exact).then(|| values.clone()),
                 ..Default::default()
             };
-            let r = fit::fit(model.as_ref(), &data, &opts).with_context(|| {
-                format!("point {}: fitting {model_name} to /series/{name}", p.id)
-            })?;
-            fit::write_fit(out.file(), out.target(), &name, &r, &exclude)?;
-            let by_name = |v: &[f64]| -> BTreeMap<String, f64> {
-                r.names.iter().cloned().zip(v.iter().copied()).collect()
+            let r = match fit::fit(model.as_ref(), &data, &opts) {
+                Ok(r) => r,
+                Err(e) => {
+                    failed.push(FailedFit {
+                        series: name.clone(),
+                        model: model_name.clone(),
+                        reason: format!(
+                            "point {}: fitting {model_name} to /series/{name}: {e}",
+                            p.id
+                        ),
+                    });
+                    continue;
+                }
             };
-            let stderr: BTreeMap<String, Option<f64>> = r
-                .names
-                .iter()
-                .zip(&r.stderr)
-                .zip(&r.fixed)
-                .filter(|(_, fx)| !**fx)
-                .map(|((n, e), _)| (n.clone(), e.is_finite().then_some(*e)))
-                .collect();
-            records.push(FitRecord {
-                series: name.clone(),
-                model: r.model.clone(),
-                params: by_name(&r.params),
-                stderr,
-                objective: r.objective_kind.to_string(),
-                objective_value: r.objective,
-                aic: r.aic,
-                bic: r.bic,
-                fmin: r.fmin,
-                fmax: r.fmax,
-            });
+            fit::write_fit(out.file(), out.target(), &name, &r, &exclude)?;
+            records.push(FitRecord::of(&name, &r));
         }
     }
     out.commit()?;
@@ -236,12 +235,28 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
         gamma: p.gamma,
         seed: p.seed,
         fits: records,
+        failed,
     };
     write_atomic(
         &dir.join("fits.json"),
         serde_json::to_string_pretty(&json)?.as_bytes(),
     )?;
     Ok(())
+}
+
+/// The models fitted to `series`: `[fit.per_series]` where it names the series, else those of
+/// `[fit] models` that describe it: the tracer models (`tracer3`, `itinerant`, `baldovin`) the
+/// blade's `blade`, the collective ones (`ou`, `two-ou`) every other series (`omega`, `omega_i`).
+pub fn models_for(f: &crate::config::Fit, series: &str) -> Vec<String> {
+    if let Some(m) = f.per_series.get(series) {
+        return m.clone();
+    }
+    let tracer = |m: &str| matches!(m, "tracer3" | "itinerant" | "baldovin");
+    f.models
+        .iter()
+        .filter(|m| tracer(m) == (series == "blade"))
+        .cloned()
+        .collect()
 }
 
 /// One fitted model of one series at one point, as stored in `fits.json`.
@@ -251,10 +266,18 @@ pub struct FitRecord {
     pub model: String,
     /// Parameter name -> value (names as in physics.md: tau1, q1, tau2, q2, tau, q, alpha...).
     pub params: BTreeMap<String, f64>,
-    /// Parameter name -> standard error (absent for a held parameter; `null` in JSON when the
-    /// Hessian gave none, i.e. the likelihood is flat or not convex there).
+    /// Parameter name -> standard error, only where it is trustworthy (absent for a held
+    /// parameter; `null` where the curvature error is not to be read: see `estimates`).
     pub stderr: BTreeMap<String, Option<f64>>,
-    /// Objective name (`whittle`, `log-lsq`) and its value at the optimum.
+    /// Parameter name -> what the data say about it: `stderr`, a 95 % profile `interval`, or
+    /// `undetermined` with its one-sided 95 % bounds and the reason.
+    #[serde(default)]
+    pub estimates: BTreeMap<String, fit::Estimate>,
+    /// Combinations reported beside the parameters (`q2/tau2`, `alpha_17c`).
+    #[serde(default)]
+    pub derived: Vec<fit::Derived>,
+    /// Objective name (`whittle`, `whittle-plain`, `log-lsq`, `exact`) and its value at the
+    /// optimum.
     pub objective: String,
     pub objective_value: f64,
     pub aic: f64,
@@ -262,6 +285,59 @@ pub struct FitRecord {
     /// Fitted band [Hz].
     pub fmin: f64,
     pub fmax: f64,
+    /// Whether the optimiser met its tolerance, and every warning of the fit.
+    #[serde(default)]
+    pub converged: bool,
+    #[serde(default)]
+    pub warnings: Vec<String>,
+    /// Duration of the fitted record [s].
+    #[serde(default)]
+    pub record_time: Option<f64>,
+}
+
+impl FitRecord {
+    /// The record of fit `r` of `series`.
+    pub fn of(series: &str, r: &fit::FitResult) -> Self {
+        let free = |i: &usize| !r.fixed[*i];
+        let idx = 0..r.names.len();
+        Self {
+            series: series.into(),
+            model: r.model.clone(),
+            params: r
+                .names
+                .iter()
+                .cloned()
+                .zip(r.params.iter().copied())
+                .collect(),
+            stderr: idx
+                .clone()
+                .filter(free)
+                .map(|i| (r.names[i].clone(), r.estimates[i].stderr()))
+                .collect(),
+            estimates: idx
+                .filter(free)
+                .map(|i| (r.names[i].clone(), r.estimates[i].clone()))
+                .collect(),
+            derived: r.derived.clone(),
+            objective: r.objective_kind.to_string(),
+            objective_value: r.objective,
+            aic: r.aic,
+            bic: r.bic,
+            fmin: r.fmin,
+            fmax: r.fmax,
+            converged: r.converged,
+            warnings: r.warnings.clone(),
+            record_time: r.record_time,
+        }
+    }
+}
+
+/// A model that could not be fitted to a series, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FailedFit {
+    pub series: String,
+    pub model: String,
+    pub reason: String,
 }
 
 /// `fits.json` of a point.
@@ -271,6 +347,9 @@ pub struct PointFits {
     pub gamma: f64,
     pub seed: u64,
     pub fits: Vec<FitRecord>,
+    /// Models whose fit failed, with the reason (the others were fitted).
+    #[serde(default)]
+    pub failed: Vec<FailedFit>,
 }
 
 /// `report/summary.json` and `report/summary.md`, the HTML report `report/report.html` (and

@@ -1,0 +1,145 @@
+//! Finite records of a sampled linear SDE. The expected periodogram
+//! ([`LinearSde::expected_periodogram`], the debiased Whittle likelihood's model): its closed
+//! form against the brute-force quadratic form of the mean-removed series, and against the
+//! mean of many simulated periodograms. The exact likelihood
+//! ([`LinearSde::neg_log_likelihood`], Kalman filter) against the dense Gaussian density.
+
+use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
+use shaker::langevin::{by_name, LinearSde};
+use shaker::spectra::{periodogram, PeriodogramOpts};
+use std::f64::consts::PI;
+
+/// `E[I_k] = dt/(2 pi N) v^H P C P v` with `C_mn = c(|m-n|)` the exact autocovariance of the
+/// sampled observable, `P = I - 1 1^T / N` the mean removal and `v_n = e^{-2 pi i k n / N}`.
+fn brute_force(sde: &LinearSde, c: &[f64], dt: f64, n: usize) -> Vec<f64> {
+    let cov: Vec<f64> = (0..n)
+        .map(|t| {
+            let m = sde.autocovariance(t as f64 * dt);
+            let v = DVector::from_column_slice(c);
+            (v.transpose() * m * v)[(0, 0)]
+        })
+        .collect();
+    let cm = DMatrix::from_fn(n, n, |i, j| cov[i.abs_diff(j)]);
+    let p = DMatrix::<f64>::identity(n, n) - DMatrix::from_element(n, n, 1.0 / n as f64);
+    let pcp = (&p * cm * &p).map(|x| Complex64::new(x, 0.0));
+    (1..=n / 2)
+        .map(|k| {
+            let v = DVector::from_fn(n, |i, _| {
+                Complex64::from_polar(1.0, -2.0 * PI * (k * i) as f64 / n as f64)
+            });
+            let q = (v.adjoint() * &pcp * &v)[(0, 0)];
+            dt / (2.0 * PI * n as f64) * q.re
+        })
+        .collect()
+}
+
+#[test]
+fn closed_form_matches_the_mean_removed_quadratic_form() {
+    let (dt, n) = (0.01, 96);
+    let t = n as f64 * dt;
+    let cases: [(&str, Vec<f64>); 3] = [
+        // slow time 10 T, 1 T and T / 10 beside a fast one
+        ("two-ou", vec![0.03, 2e-3, 10.0 * t, 0.5]),
+        ("two-ou", vec![0.03, 2e-3, t, 0.05]),
+        // Table I tracer row Gamma = 19.5 (exp.), tau2 = 4.6e3 s shortened to 10 T
+        (
+            "tracer3",
+            vec![1.03e-01, 1.0e-03, 10.0 * t, 4.2e-01, 2.8e-03, 4.5e-01, 6.8],
+        ),
+    ];
+    for (name, p) in cases {
+        let m = by_name(name).unwrap();
+        let sde = m.build(&p).unwrap();
+        let exact = brute_force(&sde, m.observable(), dt, n);
+        let ev = sde.expected_periodogram(m.observable(), dt, n);
+        let plain = sde.evaluator(m.observable(), Some(dt));
+        let mut worst_bias: f64 = 0.0;
+        for (j, e) in exact.iter().enumerate() {
+            let f = (j + 1) as f64 / t;
+            let got = ev.eval(f);
+            assert!(
+                (got - e).abs() <= 1e-9 * e,
+                "{name} {p:?} k = {}: closed form {got:e}, quadratic form {e:e}",
+                j + 1
+            );
+            worst_bias = worst_bias.max((plain.eval(f) / e - 1.0).abs());
+        }
+        // the infinite-record spectrum S_d is visibly not the expectation of a finite record
+        assert!(worst_bias > 0.05, "{name}: S_d within {worst_bias} of E[I]");
+    }
+}
+
+#[test]
+fn mean_of_simulated_periodograms_is_the_expected_periodogram() {
+    // tau_2 = 5 T: the Fejer leakage roughly doubles the low-frequency expectation
+    let (dt, n, records) = (0.01, 128, 4000);
+    let t = n as f64 * dt;
+    let m = by_name("two-ou").unwrap();
+    let p = [0.02, 2e-3, 5.0 * t, 4e-3];
+    let sde = m.build(&p).unwrap();
+    let x = sde.simulate(dt, n * records, 17).unwrap();
+    let y: Vec<f64> = x[0].iter().zip(&x[1]).map(|(a, b)| a + b).collect();
+    let mut mean = vec![0.0; n / 2 + 1];
+    for r in 0..records {
+        // consecutive records of one exact path: neighbours are correlated through the slow
+        // mode, but over 4000 records (800 tau_2) the mean still converges
+        let s = periodogram(&y[r * n..(r + 1) * n], dt, &PeriodogramOpts::raw());
+        for (m, v) in mean.iter_mut().zip(&s.s) {
+            *m += v / records as f64;
+        }
+    }
+    let ev = sde.expected_periodogram(m.observable(), dt, n);
+    let plain = sde.evaluator(m.observable(), Some(dt));
+    for (k, mk) in mean.iter().enumerate().take(9).skip(1) {
+        let f = k as f64 / t;
+        let e = ev.eval(f);
+        // a periodogram ordinate has sd ~ its mean: 4000 records give 1.6 %; 4 sigma
+        assert!(
+            (mk / e - 1.0).abs() < 4.0 / (records as f64).sqrt(),
+            "k = {k}: mean periodogram {mk:e}, E[I] {e:e}, S_d {:e}",
+            plain.eval(f)
+        );
+    }
+    // and the plain spectrum is far from it at the first ordinate
+    assert!(mean[1] / plain.eval(1.0 / t) > 1.2);
+}
+
+#[test]
+fn kalman_likelihood_is_the_dense_gaussian_density() {
+    // -ln L = (1/2) [N ln 2 pi + ln det C + y^T C^-1 y], C_mn = c(|m - n|)
+    let dt = 0.01;
+    for (name, p, n) in [
+        ("two-ou", vec![0.03, 2e-3, 5.0, 0.5], 150),
+        (
+            "tracer3",
+            vec![1.03e-01, 1.0e-03, 10.0, 4.2e-01, 2.8e-03, 4.5e-01, 6.8],
+            150,
+        ),
+        // long enough for the steady-state branch of the filter
+        ("ou", vec![0.02, 1.0], 1500),
+    ] {
+        let m = by_name(name).unwrap();
+        let sde = m.build(&p).unwrap();
+        let c = m.observable();
+        let x = sde.simulate(dt, n, 5).unwrap();
+        let y: Vec<f64> = (0..n)
+            .map(|i| c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum())
+            .collect();
+        let cv = DVector::from_column_slice(c);
+        let cov: Vec<f64> = (0..n)
+            .map(|t| (cv.transpose() * sde.autocovariance(t as f64 * dt) * &cv)[(0, 0)])
+            .collect();
+        let cm = DMatrix::from_fn(n, n, |i, j| cov[i.abs_diff(j)]);
+        let ch = cm.cholesky().expect("positive definite");
+        let logdet: f64 = 2.0 * ch.l().diagonal().iter().map(|v| v.ln()).sum::<f64>();
+        let yv = DVector::from_vec(y.clone());
+        let quad = yv.dot(&ch.solve(&yv));
+        let dense = 0.5 * (n as f64 * (2.0 * PI).ln() + logdet + quad);
+        let kalman = sde.neg_log_likelihood(c, dt, &y).unwrap();
+        assert!(
+            (kalman - dense).abs() < 1e-7 * dense.abs().max(1.0),
+            "{name}: Kalman {kalman}, dense {dense}"
+        );
+    }
+}
