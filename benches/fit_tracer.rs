@@ -1,11 +1,14 @@
 //! Benchmark: the 7-parameter tracer3 fit to a 10^6-sample series, end to end on one core
-//! (HDF5 read, raw periodogram, compression, multi-start, Nelder-Mead, L-BFGS, Hessian).
-//! Target: under 2 s. Run: `cargo bench --bench fit_tracer`.
+//! (HDF5 read, raw periodogram, compression, multi-start, Nelder-Mead, L-BFGS, Fisher
+//! errors, profiles where they are needed), with the default debiased Whittle objective.
+//! Target: under 3 s. Beside it, once each: the same fit with `whittle-plain`, and with
+//! `exact` (Kalman likelihood of the 10^6 samples from the debiased start, no profiles).
+//! Run: `cargo bench --bench fit_tracer`.
 //!
 //! The series is the Table I tracer row Gamma = 26.8 (experiment) simulated exactly at
 //! dt = 1 ms (1000 s); the simulation is timed separately.
 
-use shaker::fit::{fit, FitOptions, SpectrumData};
+use shaker::fit::{fit, FitOptions, Objective, SpectrumData};
 use shaker::langevin::by_name;
 use shaker::store::{read_series, write_series, AtomicFile, Provenance, SeriesMeta};
 use std::time::Instant;
@@ -36,6 +39,18 @@ fn main() {
         sampling: Some(dt),
         ..Default::default()
     };
+    let once = |objective: Objective, values: &[f64]| {
+        let t = Instant::now();
+        let data = SpectrumData::periodogram(values, dt);
+        let o = FitOptions {
+            objective,
+            series: (objective == Objective::Exact).then(|| values.to_vec().into()),
+            profile: objective != Objective::Exact,
+            ..opts.clone()
+        };
+        let r = fit(m.as_ref(), &data, &o).expect("fit");
+        (t.elapsed().as_secs_f64(), r.n_evals)
+    };
     let mut times = vec![];
     let mut last = None;
     for _ in 0..5 {
@@ -55,11 +70,17 @@ fn main() {
     let r = last.expect("ran");
     println!("tracer3 fit, 10^6 samples, one thread (simulation {t_sim:.3} s, not counted)");
     println!("  end to end: best {best:.3} s, median {median:.3} s of 5 (read {read:.3} s, periodogram {psd:.3} s, fit {fitt:.3} s, {evals} objective evaluations)");
-    println!("  ratio to the 2 s budget: {:.2}", median / 2.0);
+    println!("  ratio to the 3 s budget: {:.2}", median / 3.0);
     for (i, nm) in r.names.iter().enumerate() {
         println!(
-            "  {nm:<6} {:>11.4e} +- {:>10.3e}   (true {:.4e})",
-            r.params[i], r.stderr[i], truth[i]
+            "  {nm:<6} {:>11.4e} {:<32}   (true {:.4e})",
+            r.params[i],
+            r.estimates[i].describe(),
+            truth[i]
         );
+    }
+    for obj in [Objective::WhittlePlain, Objective::Exact] {
+        let (t, evals) = once(obj, &x[0]);
+        println!("  {obj}: {t:.3} s once (periodogram and fit, {evals} objective evaluations)");
     }
 }

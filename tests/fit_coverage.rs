@@ -316,9 +316,11 @@ fn slow_study(
 /// The acceptance study of issue 17 (expensive, ignored: `cargo test --release --test
 /// fit_coverage slow_time_coverage -- --ignored --nocapture`; `SHAKER_SEEDS=N` for fewer
 /// seeds): two-OU with Table I's fast pair (tau1 = 1.2e-2 s, q1 = 2e-3 s^-2, Gamma = 39.8) and
-/// tau2 / T in {0.1, 1, 10} at 10^6 samples (T = 1000 s), keeping Table I's slow f^-2
-/// amplitude q2/tau2 = 6.1e-6 / 1.2e3 s^-3; and the tracer row Gamma = 19.5 (exp., tau2 =
-/// 4.6e3 s = 4.6 T), q held. Debiased Whittle (asserted) beside whittle-plain (printed: its
+/// tau2 / T in {0.1, 1, 10} at 10^6 samples (T = 1000 s) and the slow f^-2 amplitude
+/// q2/tau2 = 5e-7 s^-3 (the slow part above the fast one below 0.02 Hz, as in the paper's
+/// spectra; Table I's own 6.1e-6 / 1.2e3 s^-3 puts it above only at the lowest ordinate of a
+/// 1000 s record, where nothing about it is determined); and the tracer row Gamma = 19.5
+/// (exp., tau2 = 4.6e3 s = 4.6 T), q held. Debiased Whittle (asserted) beside whittle-plain (printed: its
 /// bias measured on the same series).
 #[test]
 #[ignore]
@@ -327,7 +329,7 @@ fn slow_time_coverage() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(SEEDS);
-    let amp = 6.1e-6 / 1.2e3;
+    let amp = 5e-7;
     let mut fails = vec![];
     for (c, ratio) in [0.1, 1.0, 10.0].into_iter().enumerate() {
         let tau2 = ratio * 1000.0;

@@ -54,7 +54,7 @@ fn with_err(f: &crate::workflow::stages::FitRecord, n: &str) -> String {
         (Some(Estimate::Interval { lo, hi }), _) => {
             format!("{} (95%: {}..{})", num(v), num(*lo), num(*hi))
         }
-        (Some(e @ Estimate::Undetermined { .. }), _) => e.describe(),
+        (Some(e @ Estimate::Undetermined { .. }), _) => format!("{} ({})", num(v), e.describe()),
         (_, Some(Some(e))) => format!("{} ± {:.1e}", num(v), e),
         (_, Some(None)) => format!("{} (no error)", num(v)),
         (_, None) => format!("{} (held)", num(v)),
