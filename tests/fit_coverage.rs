@@ -320,8 +320,17 @@ fn slow_study(
 /// q2/tau2 = 5e-7 s^-3 (the slow part above the fast one below 0.02 Hz, as in the paper's
 /// spectra; Table I's own 6.1e-6 / 1.2e3 s^-3 puts it above only at the lowest ordinate of a
 /// 1000 s record, where nothing about it is determined); and the tracer row Gamma = 19.5
-/// (exp., tau2 = 4.6e3 s = 4.6 T), q held. Debiased Whittle (asserted) beside whittle-plain (printed: its
-/// bias measured on the same series).
+/// (exp., tau2 = 4.6e3 s = 4.6 T), q held. Debiased Whittle (asserted) beside whittle-plain
+/// (printed: its bias measured on the same series).
+///
+/// Measured (20 seeds, 2026-12-16): tau1, q1 pass everywhere; tau2 is covered or bounded in
+/// 18-20/20; the mean of q2/tau2 over truth is 0.96 / 1.54 / 1.23 (debiased) against
+/// 1.06 / 1.92 / 1.81 (plain) at tau2 = 0.1 / 1 / 10 T, so the study FAILS its 10 % criterion
+/// at tau2 >= T. Cause: with the boxcar the ordinates the slow part dominates are not
+/// independent: a large share of each is Fejer leakage of the record's own low-frequency
+/// content (one common, chi^2_1-like factor), which the debiased expectation includes but the
+/// Whittle independence assumption does not (per-seed scatter of q2/tau2 0.6-0.9 against a
+/// reported 0.3-0.4). The remedy is a tapered (Hann) periodogram, whose leakage falls as k^-6.
 #[test]
 #[ignore]
 fn slow_time_coverage() {
