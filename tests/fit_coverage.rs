@@ -331,6 +331,10 @@ fn slow_study(
 /// content (one common, chi^2_1-like factor), which the debiased expectation includes but the
 /// Whittle independence assumption does not (per-seed scatter of q2/tau2 0.6-0.9 against a
 /// reported 0.3-0.4). The remedy is a tapered (Hann) periodogram, whose leakage falls as k^-6.
+/// The tracer row fails too: coverage of tau1 15, tau2 16, tau 13, alpha 14 of 20 (plain: 17,
+/// 15, 16, 16), q2/tau2 1.45 (plain 1.99), and a few seeds run off (alpha ~ 1e12, tau2 ~ 1e15:
+/// a spurious optimum the starts do not avoid at tau2 > T). Run time ~25 min on a loaded
+/// 2-core machine.
 #[test]
 #[ignore]
 fn slow_time_coverage() {
