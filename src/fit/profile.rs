@@ -72,12 +72,6 @@ pub fn profile(problem: &Problem, x: &[f64], c0: f64, a: usize, scale: f64, step
             let (d, w) = inner(x[a] + dir * dist, &warm);
             min_delta = min_delta.min(d);
             let w = if w.is_empty() { warm } else { w };
-            if std::env::var_os("SHAKER_PROFILE_TRACE").is_some() {
-                eprintln!(
-                    "profile {ia} dir {dir} dist {dist:.3} delta {d:.4} at {:?}",
-                    w.iter().map(|v| v.exp()).collect::<Vec<_>>()
-                );
-            }
             pts.push((dist, d, w));
             if d > TWO_SIDED {
                 break;
