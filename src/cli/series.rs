@@ -369,8 +369,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 source: format!("{} ring {lo}:{hi} m", meta.source),
                 ..meta.clone()
             };
-            write_series(out.file(), &format!("omega_ring{tag}"), &g.omega_ring, &meta)
-                .with_context(|| format!("writing {}", a.output.display()))?;
+            write_series(
+                out.file(),
+                &format!("omega_ring{tag}"),
+                &g.omega_ring,
+                &meta,
+            )
+            .with_context(|| format!("writing {}", a.output.display()))?;
         }
         written.push(format!(
             "/series/omega{tag}, /series/omega_i{tag}{}: steps {}..{}, {} samples, dt = {:e} s",

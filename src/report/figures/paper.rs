@@ -286,6 +286,9 @@ pub struct TableRow {
     pub group: Option<String>,
     pub value: Option<f64>,
     pub stderr: Option<f64>,
+    /// What the fit says of the value (an interval or a bound where its stderr is not
+    /// trustworthy).
+    pub estimate: Option<crate::fit::Estimate>,
     /// value / paper.
     pub ratio: Option<f64>,
 }
@@ -312,6 +315,7 @@ pub fn table_one(entries: &[Entry]) -> Vec<TableRow> {
                 group: None,
                 value: None,
                 stderr: None,
+                estimate: None,
                 ratio: None,
             };
             if matched.is_empty() {
@@ -324,6 +328,7 @@ pub fn table_one(entries: &[Entry]) -> Vec<TableRow> {
                     group: Some(e.group.clone()),
                     value,
                     stderr: f.stderr.get(*name).copied().flatten(),
+                    estimate: f.estimates.get(*name).cloned(),
                     ratio: value.map(|v| v / paper),
                     ..base.clone()
                 });
