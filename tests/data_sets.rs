@@ -72,7 +72,9 @@ fn workflow(dir: &Path) -> std::path::PathBuf {
         .replace("workspace = \"../runs/ci\"", "workspace = \"ws\"")
         .replace(
             "models = [\"ou\", \"two-ou\"]",
-            "models = [\"ou\"]\nfmax = 20.0",
+            // the data sets are an OU process recorded as the blade's series: fit it an OU
+            // (the blade's default models are the tracer's)
+            "models = [\"ou\"]\nper_series = { blade = [\"ou\"] }\nfmax = 20.0",
         )
         .replace("nperseg = 128", "nperseg = 4096")
         + r#"
