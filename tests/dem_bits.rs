@@ -7,7 +7,7 @@
 mod dem_support;
 use dem_support::*;
 use shaker::dem::contact::damping::Damping;
-use shaker::dem::{BladeParams, Container, Drive, Floor, Frame, Simulation, State};
+use shaker::dem::{BladeParams, Container, Floor, Frame, Simulation, State};
 
 /// (DEM version, blake3 of the final state's bits) of the reference run.
 const REFERENCE: (&str, &str) = (
@@ -16,15 +16,7 @@ const REFERENCE: (&str, &str) = (
 );
 
 fn reference_run() -> Simulation {
-    let (g, f, gamma) = (9.81, 200.0, 30.0);
-    let w = 2.0 * std::f64::consts::PI * f;
-    let drive = Drive {
-        gravity: g,
-        amplitude: gamma * g / (w * w),
-        omega: w,
-        start: 0.002,
-        frame: Frame::Container,
-    };
+    let drive = shaking(30.0, 0.002, Frame::Container);
     let container = Container {
         radius: 0.015,
         height: 0.06,

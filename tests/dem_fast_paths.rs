@@ -10,15 +10,7 @@ use shaker::dem::contact::damping::Damping;
 use shaker::dem::{Container, Drive, Floor, Frame, Simulation, State};
 
 fn bed(frame: Frame, every_face: bool) -> Simulation {
-    let (g, f, gamma) = (9.81, 200.0, 40.0);
-    let w = 2.0 * std::f64::consts::PI * f;
-    let drive = Drive {
-        gravity: g,
-        amplitude: gamma * g / (w * w),
-        omega: w,
-        start: 0.0,
-        frame,
-    };
+    let drive = shaking(40.0, 0.0, frame);
     let container = Container {
         radius: 0.012,
         height: 0.06,

@@ -231,11 +231,12 @@ fn cancelled_and_timed_out_jobs_leave_their_points_resumable_from_the_checkpoint
             std::fs::create_dir_all(&d).unwrap();
             d
         };
-        // a job past its time limit (1 min) with a run of several minutes
+        // a job past its time limit (1 min) with a run of several minutes (30 grains run at
+        // ~1.5 M steps/s: 1000 s at the default step of ~1.8e-6 s is 5.6e8 steps)
         let wf_t = workflow(
             &sub("timeout"),
             "30.0",
-            "run_time = 100.0\nrestart_interval = 0.01",
+            "run_time = 1000.0\nrestart_interval = 0.01",
             "time_limit = \"1\"",
         );
         let t = job_id(&make(c, &wf_t), "gamma-30");

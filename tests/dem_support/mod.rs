@@ -28,6 +28,19 @@ pub fn params(dt: f64, mu: f64, damping: Damping, container: Container, drive: D
     }
 }
 
+/// Sinusoidal shaking at f = 200 Hz and peak acceleration `gamma` g, starting at `start`.
+pub fn shaking(gamma: f64, start: f64, frame: shaker::dem::Frame) -> Drive {
+    let (g, f) = (9.81, 200.0);
+    let w = 2.0 * std::f64::consts::PI * f;
+    Drive {
+        gravity: g,
+        amplitude: gamma * g / (w * w),
+        omega: w,
+        start,
+        frame,
+    }
+}
+
 pub fn sim(p: Params, grains: &[([f64; 3], [f64; 3], [f64; 3])]) -> Simulation {
     let mut s = State::default();
     for (x, v, w) in grains {
