@@ -350,6 +350,18 @@ fn groups(entries: &[Entry]) -> Vec<String> {
 }
 
 /// A safe file-name part of a group label.
+/// A log-log spectrum figure in the paper's units.
+fn psd_figure(title: String, curves: Vec<Curve>) -> Figure {
+    Figure {
+        title,
+        xlabel: "f [Hz]".into(),
+        ylabel: "S(f) [rad^2/s]".into(),
+        logx: true,
+        logy: true,
+        curves,
+    }
+}
+
 fn slug(s: &str) -> String {
     s.chars()
         .map(|c| {
@@ -441,17 +453,13 @@ pub fn fig2_5(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
         }
         out.push(PaperFigure {
             stem: format!("fig2_5_{}", e.id),
-            figure: Figure {
-                title: format!(
+            figure: psd_figure(
+                format!(
                     "Figs. 2, 5: blade PSD, {} ({}), Gamma = {}",
                     e.id, e.group, e.gamma
                 ),
-                xlabel: "f [Hz]".into(),
-                ylabel: "S(f) [rad^2/s]".into(),
-                logx: true,
-                logy: true,
                 curves,
-            },
+            ),
         });
     }
     Ok(out)
@@ -485,14 +493,7 @@ pub fn fig3(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
         }
         out.push(PaperFigure {
             stem: format!("fig3_{}", slug(&g)),
-            figure: Figure {
-                title: format!("Fig. 3: PSD of Omega, {g}"),
-                xlabel: "f [Hz]".into(),
-                ylabel: "S(f) [rad^2/s]".into(),
-                logx: true,
-                logy: true,
-                curves,
-            },
+            figure: psd_figure(format!("Fig. 3: PSD of Omega, {g}"), curves),
         });
     }
     Ok(out)
@@ -594,14 +595,10 @@ pub fn fig6() -> Result<Vec<PaperFigure>> {
     }
     Ok(vec![PaperFigure {
         stem: "fig6_tracer3_shapes".into(),
-        figure: Figure {
-            title: "Fig. 6: tracer3 spectra (Eq. A7), one pair changed".into(),
-            xlabel: "f [Hz]".into(),
-            ylabel: "S(f) [rad^2/s]".into(),
-            logx: true,
-            logy: true,
+        figure: psd_figure(
+            "Fig. 6: tracer3 spectra (Eq. A7), one pair changed".into(),
             curves,
-        },
+        ),
     }])
 }
 
