@@ -1,8 +1,8 @@
 //! Benchmark: the 7-parameter tracer3 fit to a 10^6-sample series, end to end on one core
-//! (HDF5 read, raw periodogram, compression, multi-start, Nelder-Mead, L-BFGS, Fisher
+//! (HDF5 read, Hann-tapered periodogram, compression, multi-start, Nelder-Mead, L-BFGS, Fisher
 //! errors, profiles where they are needed), with the default debiased Whittle objective.
-//! Target: under 3 s. Beside it, once each: the same fit with `whittle-plain`, and with
-//! `exact` (Kalman likelihood of the 10^6 samples from the debiased start, no profiles).
+//! Target: under 3 s. Beside it, once each: the debiased fit of the boxcar periodogram (the
+//! default of 0.3.0), `whittle-plain` (boxcar, infinite-record spectrum), and `exact` (Kalman likelihood of the 10^6 samples from the debiased start, no profiles).
 //! Run: `cargo bench --bench fit_tracer`.
 //!
 //! The series is the Table I tracer row Gamma = 26.8 (experiment) simulated exactly at
@@ -39,9 +39,14 @@ fn main() {
         sampling: Some(dt),
         ..Default::default()
     };
-    let once = |objective: Objective, values: &[f64]| {
+    // (objective, boxcar data): the default Hann-tapered debiased Whittle's alternatives
+    let once = |objective: Objective, boxcar: bool, values: &[f64]| {
         let t = Instant::now();
-        let data = SpectrumData::periodogram(values, dt);
+        let data = if boxcar {
+            SpectrumData::raw_periodogram(values, dt)
+        } else {
+            SpectrumData::periodogram(values, dt)
+        };
         let o = FitOptions {
             objective,
             series: (objective == Objective::Exact).then(|| values.to_vec().into()),
@@ -79,8 +84,16 @@ fn main() {
             truth[i]
         );
     }
-    for obj in [Objective::WhittlePlain, Objective::Exact] {
-        let (t, evals) = once(obj, &x[0]);
-        println!("  {obj}: {t:.3} s once (periodogram and fit, {evals} objective evaluations)");
+    for (obj, boxcar, label) in [
+        (
+            Objective::Whittle,
+            true,
+            "whittle on the boxcar periodogram (0.3.0's default)",
+        ),
+        (Objective::WhittlePlain, true, "whittle-plain (boxcar, S_d)"),
+        (Objective::Exact, false, "exact (Kalman)"),
+    ] {
+        let (t, evals) = once(obj, boxcar, &x[0]);
+        println!("  {label}: {t:.3} s once (periodogram and fit, {evals} objective evaluations)");
     }
 }

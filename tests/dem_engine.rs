@@ -303,3 +303,30 @@ fn reordering_grains_changes_storage_not_physics() {
         }
     }
 }
+
+#[test]
+fn checkpoint_tag_follows_the_run_not_the_analysis() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let w = workflow(dir.path(), RUN);
+    let p = point(&w);
+    let tag = native::checkpoint_tag(&p);
+    // the analysis and the fit are not read by the run: a checkpoint survives their change
+    let mut q = p.clone();
+    q.config.fit.fmin *= 2.0;
+    q.config.analysis.nperseg *= 2;
+    assert_ne!(p.config_hash(), q.config_hash());
+    assert_eq!(tag, native::checkpoint_tag(&q));
+    // the drive, the run settings, the seed and the sampled ring are
+    let mut r = p.clone();
+    r.config.drive.frequency *= 1.01;
+    assert_ne!(tag, native::checkpoint_tag(&r));
+    let mut r = p.clone();
+    r.config.run.timestep = Some(r.config.run.timestep.unwrap_or(1e-6) * 0.5);
+    assert_ne!(tag, native::checkpoint_tag(&r));
+    let mut r = p.clone();
+    r.seed ^= 1;
+    assert_ne!(tag, native::checkpoint_tag(&r));
+    let mut r = p.clone();
+    r.config.analysis.omega_ring = Some([0.01, 0.04]);
+    assert_ne!(tag, native::checkpoint_tag(&r));
+}

@@ -210,7 +210,7 @@ fn slow_study(
     let (dt, n) = (1e-3, 1_000_000);
     let m = by_name(name).unwrap();
     let t = std::time::Instant::now();
-    let runs: Vec<(FitResult, FitResult)> = (seed0..seed0 + seeds)
+    let runs: Vec<[FitResult; 3]> = (seed0..seed0 + seeds)
         .into_par_iter()
         .map(|s| {
             let c = m.observable();
@@ -219,17 +219,22 @@ fn slow_study(
                 .map(|i| c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum())
                 .collect();
             drop(x);
-            let data = SpectrumData::periodogram(&y, dt);
-            let go = |objective| {
+            let tapered = SpectrumData::periodogram(&y, dt);
+            let raw = SpectrumData::raw_periodogram(&y, dt);
+            let go = |data: &SpectrumData, objective| {
                 let opts = FitOptions {
                     objective,
                     sampling: Some(dt),
                     fixed: fixed.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
                     ..Default::default()
                 };
-                fit(m.as_ref(), &data, &opts).unwrap()
+                fit(m.as_ref(), data, &opts).unwrap()
             };
-            (go(Objective::Whittle), go(Objective::WhittlePlain))
+            [
+                go(&tapered, Objective::Whittle),
+                go(&raw, Objective::Whittle),
+                go(&raw, Objective::WhittlePlain),
+            ]
         })
         .collect();
     println!(
@@ -243,11 +248,12 @@ fn slow_study(
     );
     let amp_true = truth[3] / truth[2];
     let mut fails = vec![];
-    for (which, pick) in [("whittle", 0usize), ("whittle-plain", 1usize)] {
-        let fits: Vec<&FitResult> = runs
-            .iter()
-            .map(|r| if pick == 0 { &r.0 } else { &r.1 })
-            .collect();
+    for (which, pick) in [
+        ("whittle", 0usize),
+        ("whittle-boxcar", 1usize),
+        ("whittle-plain", 2usize),
+    ] {
+        let fits: Vec<&FitResult> = runs.iter().map(|r| &r[pick]).collect();
         for (i, nm) in fits[0].names.iter().enumerate() {
             if fits[0].fixed[i] {
                 continue;
@@ -291,20 +297,33 @@ fn slow_study(
                 ));
             }
         }
+        let amp_of = |r: &FitResult| r.derived.iter().find(|d| d.name == "q2/tau2").cloned();
         let amp: Vec<f64> = fits
             .iter()
-            .map(|r| {
-                r.derived
-                    .iter()
-                    .find(|d| d.name == "q2/tau2")
-                    .map_or(f64::NAN, |d| d.value)
-            })
+            .map(|r| amp_of(r).map_or(f64::NAN, |d| d.value))
             .collect();
+        // the amplitude's reported (delta-method) error: its mean and the seeds it covers
+        let amp_se: Vec<f64> = fits
+            .iter()
+            .filter_map(|r| amp_of(r).and_then(|d| d.stderr))
+            .collect();
+        let amp_cov = fits
+            .iter()
+            .filter(|r| {
+                amp_of(r).is_some_and(|d| {
+                    d.stderr
+                        .is_some_and(|se| (d.value - amp_true).abs() < 2.0 * se)
+                })
+            })
+            .count();
         let ratio = mean(&amp) / amp_true;
         println!(
-            "{which:<14} q2/tau2 {amp_true:>10.3e} {:>10.3e}  mean / truth {ratio:.3} (sd {:.3})",
+            "{which:<14} q2/tau2 {amp_true:>10.3e} {:>10.3e}  mean / truth {ratio:.3} +- {:.3} \
+             (sd {:.3}; reported stderr {:.3}, covers {amp_cov}/{seeds})",
             mean(&amp),
-            sd(&amp) / amp_true
+            sd(&amp) / amp_true / (seeds as f64).sqrt(),
+            sd(&amp) / amp_true,
+            mean(&amp_se) / amp_true
         );
         if pick == 0 && (ratio - 1.0).abs() > 0.1 {
             fails.push(format!("{label}: q2/tau2 mean / truth = {ratio:.3}"));
@@ -342,9 +361,17 @@ fn slow_time_coverage() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(SEEDS);
+    // SHAKER_CASES=0,1,2,3 (default all): two-ou at tau2 = 0.1, 1, 10 T, the tracer row
+    let cases: Vec<usize> = std::env::var("SHAKER_CASES")
+        .ok()
+        .map(|s| s.split(',').filter_map(|c| c.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![0, 1, 2, 3]);
     let amp = 5e-7;
     let mut fails = vec![];
     for (c, ratio) in [0.1, 1.0, 10.0].into_iter().enumerate() {
+        if !cases.contains(&c) {
+            continue;
+        }
         let tau2 = ratio * 1000.0;
         fails.extend(slow_study(
             &format!("two-ou, tau2 = {ratio} T"),
@@ -356,14 +383,16 @@ fn slow_time_coverage() {
         ));
     }
     let p = [1.03e-01, 1.0e-03, 4.6e+03, 4.2e-01, 2.8e-03, 4.5e-01, 6.8];
-    fails.extend(slow_study(
-        "tracer3 Gamma = 19.5 (exp.), q held",
-        "tracer3",
-        &p,
-        &[("q", p[5])],
-        6000,
-        seeds,
-    ));
+    if cases.contains(&3) {
+        fails.extend(slow_study(
+            "tracer3 Gamma = 19.5 (exp.), q held",
+            "tracer3",
+            &p,
+            &[("q", p[5])],
+            6000,
+            seeds,
+        ));
+    }
     assert!(
         fails.is_empty(),
         "coverage criteria failed:\n{}",

@@ -1,17 +1,19 @@
 //! A generated deck runs to completion in the real `lmp`; the on-the-fly Omega and Omega_I
-//! equal the ones computed from the binary dump of the same steps.
+//! (and `[analysis] omega_ring`'s ring) equal the ones computed from the binary dump of the
+//! same steps.
 
 mod lammps_util;
 
 use shaker::dump;
-use shaker::series::{omega_inertia, omega_paper};
+use shaker::series::{omega_inertia, omega_paper, omega_ring};
 use shaker::store::{read_series, Provenance};
 
 #[test]
 fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
     let tmp = tempfile::tempdir().unwrap();
     let text = format!(
-        "{}settle_time = 0.03\nrun_time = 0.01\noutput_interval = 2e-4\ndump_interval = 2e-4\n",
+        "{}settle_time = 0.03\nrun_time = 0.01\noutput_interval = 2e-4\ndump_interval = 2e-4\n\
+         [analysis]\nomega_ring = [0.004, 0.011]\n",
         lammps_util::BASE
     );
     let (w, points) = lammps_util::workflow(tmp.path(), &text);
@@ -34,6 +36,9 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
 
     let om = read_series(&out.series_file, "omega").unwrap();
     let omi = read_series(&out.series_file, "omega_i").unwrap();
+    // [analysis] omega_ring: the ring's Omega on the fly, as series::omega_ring of the dump
+    let ring = read_series(&out.series_file, "omega_ring").unwrap();
+    assert_eq!(ring.values.len(), omi.values.len());
     // 0.01 s at 2e-4 s: 50 samples, starting one interval after the settling
     assert_eq!(om.values.len(), 50);
     assert!((om.meta.dt - 2e-4).abs() < 1e-15);
@@ -67,6 +72,12 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
         assert!(
             (a - b).abs() <= 1e-9 * b.abs(),
             "step {}: dump {a} vs on-the-fly {b}",
+            s.timestep
+        );
+        let (a, b) = (omega_ring(&x, &y, &vx, &vy, [0.004, 0.011]), ring.values[k]);
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs().max(1e-3),
+            "step {}: ring from the dump {a} vs on-the-fly {b}",
             s.timestep
         );
         compared += 1;

@@ -2,7 +2,9 @@
 //! (mean over the grains in the ring at each sample, `series::omega_ring`). The native
 //! sampler's on-the-fly series equals the same mean computed here, independently, from the
 //! run's text dump, and `shaker series --ring` on that dump; the ring [0, R] is Omega itself;
-//! the ring is validated with file:line errors; a workflow without it keeps its hashes.
+//! the ring is validated with file:line errors (and allowed for every engine: the LAMMPS and
+//! LIGGGHTS decks compute it too, tests/lammps_run.rs, tests/liggghts_run.rs); a workflow
+//! without it keeps its hashes.
 
 use shaker::config::{self, LoadedWorkflow};
 use shaker::dump;
@@ -163,10 +165,12 @@ fn ring_is_validated_with_its_line() {
         e.to_string().contains("needs `[analysis] omega_ring"),
         "{e}"
     );
+    // every engine computes it on the fly (tests/lammps_run.rs, tests/liggghts_run.rs)
     let text = with_ring(&ci_text(), "[0.004, 0.011]")
         .replace("engine = \"native\"", "engine = \"lammps\"");
-    let e = refused(tmp.path(), &text);
-    assert!(e.to_string().contains("--ring RMIN:RMAX"), "{e}");
+    load(tmp.path(), &text)
+        .points()
+        .unwrap_or_else(|e| panic!("{e}"));
 }
 
 #[test]

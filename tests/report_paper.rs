@@ -4,6 +4,7 @@
 //! blade-on and blade-off points are separate series, and the data behind the figures equals
 //! the tables (summary.json's Table I, the points' fits.json) and the model curves.
 
+use shaker::fit::Estimate;
 use shaker::workflow::stages::PointFits;
 use std::path::Path;
 use std::process::Command;
@@ -128,6 +129,46 @@ fn curve<'a>(fig: &'a serde_json::Value, label: &str) -> &'a serde_json::Value {
         .unwrap_or_else(|| panic!("no curve `{label}` in {}", fig["title"]))
 }
 
+/// Where parameter `p` of fit `r` (group `group`, at `gamma`) is in a Fig. 7/8 sidecar: a
+/// value (with its error or interval) in the "(this run)" curve, returned; a one-sided bound
+/// as a triangle; nothing when it has none (checked, `None` returned).
+fn drawn(
+    fig: &serde_json::Value,
+    group: &str,
+    gamma: f64,
+    r: &shaker::workflow::stages::FitRecord,
+    p: &str,
+) -> Option<f64> {
+    let at = |label: String| -> Option<f64> {
+        let c = fig["curves"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["label"] == label.as_str())?;
+        let k = floats(&c["x"]).iter().position(|x| *x == gamma)?;
+        Some(floats(&c["y"])[k])
+    };
+    let value = at(format!("{group} (this run)"));
+    match &r.estimates[p] {
+        Estimate::Undetermined { lower, upper, .. } => {
+            assert_eq!(value, None, "{group} {p} at {gamma}: undetermined, drawn");
+            for (what, b) in [("lower", lower), ("upper", upper)] {
+                assert_eq!(
+                    at(format!("{group}: undetermined, 95 % {what} bound")),
+                    *b,
+                    "{group} {p} at {gamma}: {what} bound"
+                );
+            }
+            None
+        }
+        _ => {
+            let y = value.unwrap_or_else(|| panic!("{group} {p} at {gamma}: not drawn"));
+            assert!(same(y, r.params[p]), "{group} {p}: {y} vs {}", r.params[p]);
+            Some(y)
+        }
+    }
+}
+
 #[test]
 fn every_paper_figure_and_table_one() {
     let tmp = tempfile::tempdir().unwrap();
@@ -225,10 +266,7 @@ fn every_paper_figure_and_table_one() {
             ("blade.enabled=false", "coll. var. sim.", "false"),
             ("blade.enabled=true", "coll. var. sim. with blade", "true"),
         ] {
-            let c = curve(&fig, &format!("{group} (this run)"));
-            assert_eq!(floats(&c["x"]), vec![19.5, 39.8]);
-            let y = floats(&c["y"]);
-            for (k, g) in [19.5, 39.8].into_iter().enumerate() {
+            for g in [19.5, 39.8] {
                 let id = format!("gamma-{g}_enabled-{blade}");
                 let f = fits(&id);
                 let r = f
@@ -236,14 +274,10 @@ fn every_paper_figure_and_table_one() {
                     .iter()
                     .find(|r| r.series == "omega" && r.model == "two-ou")
                     .unwrap();
-                assert!(
-                    same(y[k], r.params[p]),
-                    "{p} {id}: {} vs {}",
-                    y[k],
-                    r.params[p]
-                );
-                if (case, g) != ("coll. var. sim. with blade", 39.8) {
-                    assert!(same(cell(case, g, p, &id), y[k]), "{case} {p} {id}");
+                if let Some(y) = drawn(&fig, group, g, r, p) {
+                    if (case, g) != ("coll. var. sim. with blade", 39.8) {
+                        assert!(same(cell(case, g, p, &id), y), "{case} {p} {id}");
+                    }
                 }
             }
         }
@@ -253,17 +287,19 @@ fn every_paper_figure_and_table_one() {
     // Fig. 8: the data set's tracer3 parameters are Table I's tracer exp. row
     for p in ["tau", "q", "alpha", "tau1", "q1"] {
         let fig = json(&figs.join(format!("fig8_{p}.json")));
-        let c = curve(&fig, "data (this run)");
-        assert_eq!(floats(&c["x"]), vec![39.8]);
-        assert!(
-            same(floats(&c["y"])[0], cell("tracer exp.", 39.8, p, "exp-39.8")),
-            "{p}"
-        );
-        let sim = curve(&fig, "blade.enabled=true (this run)");
-        assert!(
-            same(floats(&sim["y"])[0], cell("tracer sim.", 19.5, p, on[0])),
-            "{p}"
-        );
+        let tracer = |id: &str| {
+            fits(id)
+                .fits
+                .into_iter()
+                .find(|r| r.series == "blade" && r.model == "tracer3")
+                .unwrap()
+        };
+        if let Some(y) = drawn(&fig, "data", 39.8, &tracer("exp-39.8"), p) {
+            assert!(same(y, cell("tracer exp.", 39.8, p, "exp-39.8")), "{p}");
+        }
+        if let Some(y) = drawn(&fig, "blade.enabled=true", 19.5, &tracer(on[0]), p) {
+            assert!(same(y, cell("tracer sim.", 19.5, p, on[0])), "{p}");
+        }
     }
     // Figs. 2/5: the tracer3 curve is the fitted model's sampled spectrum
     let fig = json(&figs.join("fig2_5_exp-39.8.json"));

@@ -550,15 +550,6 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
                 format!("the ring's r_max = {hi} m lies outside the container (radius {r} m)"),
             ));
         }
-        if cfg.run.engine != crate::config::EngineKind::Native {
-            return Err(err(
-                "analysis.omega_ring",
-                format!(
-                    "omega_ring is computed on the fly by the native engine only; for a {} run use `shaker series DUMP... --ring RMIN:RMAX` on its dumps",
-                    cfg.run.engine.name()
-                ),
-            ));
-        }
     }
     let b = &cfg.system.blade;
     if b.enabled {

@@ -110,6 +110,8 @@ pub struct Plan {
     pub ins_radius: f64,
     pub ins_z: [f64; 2],
     pub lattice: f64,
+    /// `[r_min, r_max]` of the series `omega_ring` (`[analysis] omega_ring`), when it is set.
+    pub ring: Option<[f64; 2]>,
 }
 
 /// Lattice sites x = (i + 1/2) a, y = (j + 1/2) a inside radius r, outside the blade slot.
@@ -231,6 +233,7 @@ pub fn plan(point: &Point) -> Result<Plan> {
         ins_radius,
         ins_z,
         lattice,
+        ring: cfg.analysis.omega_ring,
     })
 }
 
@@ -502,6 +505,29 @@ fn runs(s: &mut String, p: &Plan, from_step: u64) {
     }
 }
 
+/// The lines of the series `omega_ring` when the plan has a ring (the output column to add,
+/// ` v_OmR`, or ""): Omega over the grains with r_min <= r <= r_max at each instant,
+/// `series::omega_ring` (grains nearer the axis than AXIS_R2_MIN count 0 and are counted, an
+/// empty ring gives 0).
+pub(crate) fn ring_series(s: &mut String, p: &Plan) -> &'static str {
+    let Some([lo, hi]) = p.ring else {
+        return "";
+    };
+    s.push_str(
+        "# Omega_ring = Omega over the grains with r_min <= r <= r_max (series::omega_ring)\n",
+    );
+    let _ = writeln!(
+        s,
+        "variable    inring atom (v_r2>={})*(v_r2<={})",
+        num(lo * lo),
+        num(hi * hi)
+    );
+    s.push_str("variable    omring atom v_omi*v_inring\n");
+    s.push_str("compute     OmR grains reduce sum v_omring v_inring\n");
+    s.push_str("variable    OmR equal c_OmR[1]/(c_OmR[2]+(c_OmR[2]<=0))\n");
+    " v_OmR"
+}
+
 /// On-the-fly kinetic energy and bed height of the grains (needs `v_t`, `v_zw`), the same
 /// estimators as `engine::native::{kinetic_energy, bed_height}`, shared with the LIGGGHTS deck:
 /// - `v_KE` [J]: container frame, `sum (1/2) m |v - v_w e_z|^2` (`v_w` = A w cos(w (t - t_s))
@@ -712,13 +738,14 @@ fn model(point: &Point, p: &Plan, opts: &Options) -> String {
     s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
     s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI grains reduce sum v_lzi v_r2\n");
     s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
+    let ring_col = ring_series(&mut s, p);
     bulk_series(&mut s, point, p);
     s.push_str("thermo_style custom step time atoms c_Om v_OmI ke\n");
     s.push_str("thermo_modify lost error norm no flush yes\n");
     let _ = writeln!(s, "thermo      {}", p.thermo_every);
     let _ = writeln!(
         s,
-        "fix         series all ave/time {0} 1 {0} c_Om v_OmI{blade_col} v_zw v_KE v_hbed file series.${{seg}}.dat format \" %.17g\"",
+        "fix         series all ave/time {0} 1 {0} c_Om v_OmI{blade_col} v_zw v_KE v_hbed{ring_col} file series.${{seg}}.dat format \" %.17g\"",
         p.output_every
     );
     if let Some(n) = p.dump_every {

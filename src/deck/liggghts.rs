@@ -454,6 +454,10 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
     s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI grains reduce sum v_lzi v_r2\n");
     s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
+    let ring_col = match super::lammps::ring_series(&mut s, &p) {
+        "" => ("", ""),
+        _ => (" ${OmR}", " OmR"),
+    };
     super::lammps::bulk_series(&mut s, point, &p);
     s.push_str("variable    step equal step\n");
     s.push_str(
@@ -461,8 +465,8 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     );
     let _ = writeln!(
         s,
-        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}} ${{KE}} ${{hbed}}{}\" file {SERIES} screen no title \"# step Om OmI zw KE hbed{}\"",
-        p.output_every, blade_col.0, blade_col.1
+        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}} ${{KE}} ${{hbed}}{}{}\" file {SERIES} screen no title \"# step Om OmI zw KE hbed{}{}\"",
+        p.output_every, blade_col.0, ring_col.0, blade_col.1, ring_col.1
     );
     s.push_str("thermo_style custom step atoms ke c_Om\n");
     s.push_str("thermo_modify lost error norm no\n");

@@ -144,7 +144,8 @@ pub fn load(path: &Path, sim: &mut Simulation, tag: &str) -> Result<Vec<Vec<f64>
     let t = std::str::from_utf8(&body[r.at..r.at + tl]).map_err(|e| err(e.to_string()))?;
     if t != tag {
         return Err(err(format!(
-            "written for another configuration (tag {t:?}, expected {tag:?})"
+            "written for another run configuration (tag {t:?}, expected {tag:?}): \
+             remove it to start this run over"
         )));
     }
     r.at += tl;

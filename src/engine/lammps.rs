@@ -304,7 +304,7 @@ impl Lammps {
 }
 
 /// The rows of all fix ave/time segments of a run, later segments replacing the steps they
-/// repeat. Columns: TimeStep, c_Om, v_OmI, [c_bomega,] v_zw, v_KE, v_hbed.
+/// repeat. Columns: TimeStep, c_Om, v_OmI, [c_bomega,] v_zw, v_KE, v_hbed[, v_OmR].
 pub fn merged_series(dir: &Path, nseg: u32) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let mut columns = vec![];
     let mut rows: Vec<Vec<f64>> = vec![];
@@ -405,6 +405,7 @@ fn write_series_file(
         ("wall_z", "v_zw", "m", 0),
         ("ke", "v_KE", "J", n_grains),
         ("bed_height", "v_hbed", "m", n_grains),
+        ("omega_ring", "v_OmR", "rad/s", n_grains),
     ]
     .into_iter()
     .filter_map(|(name, c, units, n)| {

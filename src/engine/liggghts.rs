@@ -52,7 +52,7 @@ pub fn parse_version(banner: &str) -> Option<String> {
     Some(inner.strip_suffix(')').unwrap_or(inner).trim().to_string())
 }
 
-/// Rows (step, Omega, Omega_I, z_w, KE, bed height[, blade omega]) of a fix print file, `ncols` values each;
+/// Rows (step, Omega, Omega_I, z_w, KE, bed height[, blade omega][, Omega_ring]) of a fix print file, `ncols` values each;
 /// a malformed line is an error naming the file and line.
 pub fn read_series_dat(path: &Path, ncols: usize) -> Result<Vec<Vec<f64>>> {
     let text =
@@ -70,7 +70,7 @@ pub fn read_series_dat(path: &Path, ncols: usize) -> Result<Vec<Vec<f64>>> {
             .with_context(|| format!("{}:{}: not a number in {l:?}", path.display(), i + 1))?;
         if v.len() != ncols {
             bail!(
-                "{}:{}: {} values, {ncols} expected (step Om OmI zw KE hbed [bomega])",
+                "{}:{}: {} values, {ncols} expected (step Om OmI zw KE hbed [bomega] [OmR])",
                 path.display(),
                 i + 1,
                 v.len()
@@ -102,7 +102,10 @@ fn clear_outputs(dir: &Path) -> Result<()> {
 
 fn write_series_file(dir: &Path, p: &Plan, prov: &Provenance, n_grains: u64) -> Result<PathBuf> {
     let src = dir.join(SERIES);
-    let ncols = if p.blade.is_some() { 7 } else { 6 };
+    // step Om OmI zw KE hbed [bomega] [OmR]
+    let blade = usize::from(p.blade.is_some());
+    let ring = usize::from(p.ring.is_some());
+    let ncols = 6 + blade + ring;
     let rows = read_series_dat(&src, ncols)?;
     let columns: Vec<SeriesColumn> = [
         ("omega", 1, "rad/s", n_grains),
@@ -110,10 +113,11 @@ fn write_series_file(dir: &Path, p: &Plan, prov: &Provenance, n_grains: u64) -> 
         ("wall_z", 3, "m", 0),
         ("ke", 4, "J", n_grains),
         ("bed_height", 5, "m", n_grains),
-        ("blade", 6, "rad/s", 0),
+        ("blade", 6 * blade, "rad/s", 0),
+        ("omega_ring", (6 + blade) * ring, "rad/s", n_grains),
     ]
     .into_iter()
-    .filter(|&(_, j, _, _)| j < ncols)
+    .filter(|&(_, j, _, _)| j > 0)
     .map(|(name, column, units, n)| SeriesColumn {
         name,
         column,

@@ -566,10 +566,20 @@ pub fn container_kick(sim: &mut Simulation) {
     }
 }
 
-/// Checkpoint tag of a point: its configuration hash (a checkpoint of another configuration is
-/// refused).
+/// Checkpoint tag of a point: a hash of what the run depends on (system, drive, run settings,
+/// seed, and the sampled ring of `[analysis] omega_ring`), so a checkpoint of another run is
+/// refused while a change of the analysis or the fit (which the run does not read) keeps it.
 pub fn checkpoint_tag(point: &Point) -> String {
-    point.config_hash()
+    let c = &point.config;
+    let run_inputs = (
+        &c.system,
+        &c.drive,
+        &c.run,
+        point.seed,
+        c.analysis.omega_ring,
+    );
+    let json = serde_json::to_string(&run_inputs).expect("configuration serialises");
+    blake3::hash(json.as_bytes()).to_hex().to_string()
 }
 
 /// Provenance of a native run of `point` of `workflow`.

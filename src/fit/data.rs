@@ -11,6 +11,7 @@
 
 use super::FitError;
 use crate::langevin::SpectrumScales;
+use crate::spectra::{periodogram, PeriodogramOpts, Window};
 
 /// A spectrum to fit: frequencies [Hz], values (paper convention), chi-square degrees of
 /// freedom of each value (2 for a raw periodogram ordinate, ~2K for a K-segment Welch
@@ -26,11 +27,19 @@ pub struct SpectrumData {
     /// model at the mean frequency: the latter is biased by `(S''/2) spread^2` (5e-4 relative
     /// for `S ~ f^-2` at 50 bins per decade, one standard error of tau at 10^7 samples).
     pub spread: Vec<f64>,
-    /// The number of samples `N` of the boxcar periodogram these ordinates come from (set by
-    /// [`SpectrumData::periodogram`]): with it the debiased Whittle likelihood compares them
-    /// with the expected periodogram of `N` samples; `None` for data of other origin (the
-    /// fit then uses the sampled spectrum and says so).
-    pub record: Option<usize>,
+    /// The record these ordinates are the periodogram of (set by [`SpectrumData::periodogram`]
+    /// and [`SpectrumData::raw_periodogram`]): with it the debiased Whittle likelihood compares
+    /// them with the expected periodogram of `N` samples through that taper; `None` for data
+    /// of other origin (the fit then uses the sampled spectrum and says so).
+    pub record: Option<Record>,
+}
+
+/// A periodogram's record: its number of samples and its taper.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Record {
+    /// Samples `N` of the series.
+    pub n: usize,
+    pub window: Window,
 }
 
 impl SpectrumData {
@@ -166,14 +175,36 @@ impl From<&crate::spectra::Spectrum> for SpectrumData {
 }
 
 impl SpectrumData {
-    /// The raw periodogram of a series at step `dt` (boxcar window, mean removed, paper
-    /// convention, [`crate::spectra::periodogram`]): what the Whittle fit with the sampled
-    /// spectrum expects.
+    /// The Hann-tapered periodogram of a series at step `dt` (mean removed, paper convention,
+    /// [`crate::spectra::periodogram`]): the default fit's data. Neighbouring tapered ordinates
+    /// are correlated (squared correlations `rho_j^2` = 4/9 and 1/36 at one and two ordinates
+    /// for white noise, Percival & Walden Eq. 231b), so each carries the information of
+    /// `dof = 2 / (1 + 2 sum_j rho_j^2)` = 36/35 independent chi^2_2 halves: with it the
+    /// Whittle likelihood's curvature and likelihood-ratio intervals are those of the
+    /// correlated ordinates (the composite-likelihood sandwich for a score smooth on the scale
+    /// of two ordinates), where 2 per ordinate would understate every error by sqrt(35/18).
     pub fn periodogram(x: &[f64], dt: f64) -> Self {
-        let p = crate::spectra::periodogram(x, dt, &crate::spectra::PeriodogramOpts::raw());
-        Self {
-            record: Some(x.len()),
-            ..(&p).into()
+        Self::of_window(x, dt, Window::Hann)
+    }
+
+    /// The raw (boxcar) periodogram of a series at step `dt`, mean removed, 2 dof per ordinate:
+    /// the data of `whittle-plain` and of the boxcar debiased likelihood.
+    pub fn raw_periodogram(x: &[f64], dt: f64) -> Self {
+        Self::of_window(x, dt, Window::Boxcar)
+    }
+
+    fn of_window(x: &[f64], dt: f64, window: Window) -> Self {
+        let opts = PeriodogramOpts {
+            window,
+            ..PeriodogramOpts::raw()
+        };
+        let p = periodogram(x, dt, &opts);
+        let info = 1.0 + 2.0 * window.ordinate_correlation(x.len()).iter().sum::<f64>();
+        let mut d: SpectrumData = (&p).into();
+        for nu in &mut d.dof {
+            *nu /= info;
         }
+        d.record = Some(Record { n: x.len(), window });
+        d
     }
 }

@@ -8,10 +8,12 @@
 //! either sign, such as `alpha`, fixed with `fixed` if it must be <= 0).
 //!
 //! Objectives ([`objective`]): the debiased Whittle likelihood
-//! `-ln L = sum (nu/2)[ln E[I] + S_hat/E[I]]` against the expected periodogram `E[I]` of the
-//! record (default, `whittle`), the same against the infinite-record sampled spectrum
-//! (`whittle-plain`, the estimator before issue 17, biased when a model time is not << the
-//! record), the exact likelihood of the series by a Kalman filter (`exact`), or bias-corrected
+//! `-ln L = sum (nu/2)[ln E[I] + S_hat/E[I]]` of the Hann-tapered periodogram against its
+//! expectation `E[I]` for the record (default, `whittle`; the taper keeps a slow mode's
+//! ordinates from sharing one leakage factor of the record's end points, which biased the
+//! boxcar version's slow amplitude by 1.2-1.5x at tau2 >= T), the raw periodogram against the
+//! infinite-record sampled spectrum (`whittle-plain`, the estimator before issue 17, biased
+//! when a model time is not << the record), the exact likelihood of the series by a Kalman filter (`exact`), or bias-corrected
 //! weighted log least squares for log-binned spectra (`log-lsq`, the paper's practice). With
 //! `sampling = Some(dt)` the model is the spectrum of the process sampled at step `dt`
 //! (aliasing, physics.md section 3), which is what a periodogram estimates up to the Nyquist
@@ -56,14 +58,24 @@ pub enum FitError {
     NoStart { model: String, fmin: f64, fmax: f64 },
 }
 
+/// Largest relative curvature error `stderr / p` read as `p +- stderr`; above it the
+/// likelihood is too far from quadratic in `ln p` (a 1-sigma step changes `p` by more than
+/// a third) and the profile gives the interval or bound instead.
+pub const TRUSTED_RELATIVE_ERROR: f64 = 0.3;
+
+/// How many times a fit restarts from a higher likelihood its profiles met.
+const PROFILE_RESTARTS: usize = 2;
+
 /// Which objective to minimise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Objective {
-    /// Debiased Whittle likelihood: the periodogram against its expectation for the record.
+    /// Debiased Whittle likelihood: the Hann-tapered periodogram against its expectation for
+    /// the record (the boxcar one's for boxcar data).
     #[default]
     Whittle,
-    /// Whittle likelihood against the infinite-record sampled spectrum (biased for slow modes).
+    /// Whittle likelihood of the raw (boxcar) periodogram against the infinite-record sampled
+    /// spectrum (the estimator of 0.2; biased for slow modes).
     WhittlePlain,
     /// Log least squares (log-binned spectra).
     LogLsq,
@@ -417,10 +429,13 @@ pub fn fit(
                 .into(),
         );
     }
-    let record_time = data.record.zip(opts.sampling).map(|(n, dt)| n as f64 * dt);
+    let record_time = data
+        .record
+        .zip(opts.sampling)
+        .map(|(r, dt)| r.n as f64 * dt);
     let n_eff = fitted.n_effective();
     let n_pts = fitted.f.len();
-    Ok(finish(
+    Ok(finish_or_restart(
         &problem,
         Fitted {
             x,
@@ -438,6 +453,7 @@ pub fn fit(
 }
 
 /// An optimum before its report: free log-parameters, centred objective, covariance.
+#[derive(Clone)]
 struct Fitted {
     x: Vec<f64>,
     cost: f64,
@@ -508,7 +524,7 @@ fn fit_exact(
     if opts.msd.is_some() {
         warnings.push("the exact likelihood ignores the joint MSD term".into());
     }
-    Ok(finish(
+    Ok(finish_or_restart(
         &problem,
         Fitted {
             x,
@@ -527,7 +543,8 @@ fn fit_exact(
 
 /// The report of an optimum: information criteria, covariance, an [`Estimate`] per parameter
 /// (profiles where the curvature error is not trustworthy) and the [`Derived`] combinations.
-fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> FitResult {
+/// Also returns the free log-parameters of a higher likelihood a profile met, if any.
+fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> (FitResult, Option<Vec<f64>>) {
     let model = problem.model;
     let info = model.params();
     let free = &problem.free;
@@ -587,6 +604,8 @@ fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> FitResult {
         _ => 1.0,
     };
     let c0 = problem.cost(&r.x);
+    // a point of higher likelihood met by a profile: (Delta, free log-parameters)
+    let mut better: Option<(f64, Vec<f64>)> = None;
     let mut estimates = vec![Estimate::Fixed; nfull];
     // why the curvature error of parameter i is not to be read (None: it is)
     let untrusted = |i: usize| -> Option<String> {
@@ -603,11 +622,22 @@ fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> FitResult {
                 params[i],
                 r.record_time.unwrap_or(f64::NAN)
             ))
+        } else if pi.units == "s"
+            && pi.kind == crate::langevin::ParamKind::Positive
+            && problem.sampling.is_some_and(|dt| params[i] < dt)
+        {
+            Some(format!(
+                "{} = {:.3e} s is shorter than the sampling step ({:.3e} s): the samples see it only \
+                 through the aliased spectrum",
+                pi.name,
+                params[i],
+                problem.sampling.unwrap_or(f64::NAN)
+            ))
         } else if !stderr[i].is_finite() {
             Some("the likelihood is flat at the optimum".into())
-        } else if log_stderr[i].is_nan() || log_stderr[i] > 0.5 {
+        } else if log_stderr[i].is_nan() || log_stderr[i] > TRUSTED_RELATIVE_ERROR {
             Some(format!(
-                "relative curvature error {:.2} > 0.5",
+                "relative curvature error {:.2} > {TRUSTED_RELATIVE_ERROR}",
                 log_stderr[i]
             ))
         } else {
@@ -653,6 +683,9 @@ fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> FitResult {
                 0.3
             };
             let pr = profile::profile(problem, &r.x, c0, a, scale, step0);
+            if pr.min_delta < better.as_ref().map_or(-0.05, |b| b.0) {
+                better = Some((pr.min_delta, pr.best_x.clone()));
+            }
             if pr.min_delta < -0.05 {
                 warnings.push(format!(
                     "the profile of {} found a likelihood higher by {:.3} than at the reported optimum \
@@ -688,8 +721,40 @@ fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> FitResult {
             }
         }
     }
+    // a variance whose time is not bounded above is not either: q_k ~ tau_k along the
+    // direction the data do not see, so an upper end of its profile is where the held
+    // time (or the search's cap) stopped it, not the data
+    for &i in free {
+        let Some(t) = info[i]
+            .name
+            .strip_prefix('q')
+            .filter(|k| !k.is_empty())
+            .and_then(|k| model.param_index(&format!("tau{k}")))
+        else {
+            continue;
+        };
+        if !matches!(estimates[t], Estimate::Undetermined { upper: None, .. }) {
+            continue;
+        }
+        let lower = match &estimates[i] {
+            Estimate::Interval { lo, .. } => Some(*lo),
+            Estimate::Undetermined { lower, upper, .. } if upper.is_some() => *lower,
+            _ => continue,
+        };
+        estimates[i] = Estimate::Undetermined {
+            lower,
+            upper: None,
+            reason: format!(
+                "its time {} is not bounded above, and {} grows with it",
+                info[t].name, info[i].name
+            ),
+        };
+        let head = format!("{} is not determined by these data: ", info[i].name);
+        warnings.retain(|w| !w.starts_with(&head));
+        warnings.push(format!("{head}{}", estimates[i].describe()));
+    }
     let derived = derived(model, &params, &fixed, &covariance);
-    FitResult {
+    let result = FitResult {
         model: model.name().into(),
         names: info.iter().map(|i| i.name.to_string()).collect(),
         params,
@@ -713,7 +778,46 @@ fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> FitResult {
         estimates,
         derived,
         record_time: r.record_time,
+    };
+    (result, better.map(|b| b.1))
+}
+
+/// Report the optimum `r` ([`finish`]); where a profile met a higher likelihood, polish from
+/// that point and report again (at most [`PROFILE_RESTARTS`] times), so a spurious optimum
+/// the starts fell into is not what is reported, and the restart is said in the warnings.
+fn finish_or_restart(problem: &Problem, mut r: Fitted, opts: &FitOptions) -> FitResult {
+    for round in 0..=PROFILE_RESTARTS {
+        let (result, better) = finish(problem, r.clone(), opts);
+        let Some(xb) = better.filter(|_| round < PROFILE_RESTARTS) else {
+            return result;
+        };
+        let nm = optimize::nelder_mead(problem, &xb, 0.05, 300 * xb.len() as u64);
+        let polished = optimize::lbfgs(problem, &nm.x, 200);
+        let (x, cost) = if polished.cost < nm.cost {
+            (polished.x, polished.cost)
+        } else {
+            (nm.x, nm.cost)
+        };
+        if cost >= r.cost {
+            return result;
+        }
+        let mut params = problem.full(&x);
+        problem.model.canonical(&mut params, &result.fixed);
+        let x = problem.to_x(&params);
+        r.warnings.push(format!(
+            "restarted from a higher likelihood a profile met (by {:.3}): the first optimum \
+             was local",
+            r.cost - cost
+        ));
+        r.unc = match problem.objective {
+            Objective::Exact => uncertainty::from_hessian(problem, &x, cost),
+            _ => uncertainty::from_fisher(problem, &x, cost),
+        };
+        r.x = x;
+        r.cost = cost;
+        r.converged = nm.converged || polished.converged;
     }
+    unreachable!("the last round returns")
 }
 
 /// The [`Derived`] combinations of a model's parameters, with delta-method errors in

@@ -47,12 +47,25 @@ pub struct Problem<'a> {
     pub offset: f64,
     /// Frequencies at which the model is evaluated ([`Problem::eval_bins`]).
     nodes: Vec<f64>,
-    /// Record length `N` of the periodogram, for the debiased Whittle likelihood.
-    pub record: Option<usize>,
+    /// The periodogram's record (length and taper), for the debiased Whittle likelihood.
+    pub record: Option<super::data::Record>,
     /// The mean-removed series, for the exact likelihood.
     pub series: Option<&'a [f64]>,
+    /// Per full parameter, the range `[floor, cap]` a search may give it: for a time, the
+    /// sampling step to [`TIME_CAP_RECORDS`] records; unbounded otherwise.
+    caps: Vec<(f64, f64)>,
     pub evals: AtomicU64,
 }
+
+/// A model time is searched from the sampling step (a shorter one is white noise to the
+/// samples: the sampled spectrum of an OU with `tau << dt` is flat to Nyquist, which no model
+/// here means) up to this many record lengths `T` (`N dt`, or `1 / f_min` of
+/// data without a record) and held there beyond: the data see a time longer than a few `T`
+/// only through `q/tau` (the likelihood is flat out there), while the sampled spectrum of a
+/// mode with `tau >> T` at fixed `q/tau` cancels digits as `q` grows (relative precision
+/// ~ `1e-16 q / S`), so an unbounded search meets rounding noise dressed as structure near
+/// `tau ~ 1e16 s`. A time at the cap is reported undetermined with its lower bound.
+pub const TIME_CAP_RECORDS: f64 = 1e4;
 
 impl<'a> Problem<'a> {
     #[allow(clippy::too_many_arguments)]
@@ -98,10 +111,26 @@ impl<'a> Problem<'a> {
         let record = data
             .record
             .filter(|_| objective == Objective::Whittle && sampling.is_some());
+        let t_record = match (data.record, sampling) {
+            (Some(r), Some(dt)) => r.n as f64 * dt,
+            _ => 1.0 / data.f.iter().copied().fold(f64::INFINITY, f64::min),
+        };
+        let caps = model
+            .params()
+            .iter()
+            .map(|pi| {
+                if pi.units == "s" && pi.kind == crate::langevin::ParamKind::Positive {
+                    (sampling.unwrap_or(0.0), TIME_CAP_RECORDS * t_record)
+                } else {
+                    (0.0, f64::INFINITY)
+                }
+            })
+            .collect();
         Self {
             nodes,
             record,
             series: None,
+            caps,
             offset,
             model,
             data,
@@ -143,7 +172,7 @@ impl<'a> Problem<'a> {
     pub fn evaluator(&self, sde: &crate::langevin::LinearSde) -> SpectrumEvaluator {
         let obs = self.model.observable();
         match (self.record, self.sampling) {
-            (Some(n), Some(dt)) => sde.expected_periodogram(obs, dt, n),
+            (Some(r), Some(dt)) => sde.expected_periodogram(obs, dt, r.n, r.window),
             _ => sde.evaluator(obs, self.sampling),
         }
     }
@@ -157,9 +186,15 @@ impl<'a> Problem<'a> {
     pub fn full(&self, x: &[f64]) -> Vec<f64> {
         let mut p = self.base.clone();
         for (k, &i) in self.free.iter().enumerate() {
-            p[i] = x[k].exp();
+            p[i] = self.clamp(i, x[k].exp());
         }
         p
+    }
+
+    /// Parameter `i` held to the range a search may give it (the sampling step to
+    /// [`TIME_CAP_RECORDS`] records for a time).
+    pub fn clamp(&self, i: usize, v: f64) -> f64 {
+        v.clamp(self.caps[i].0, self.caps[i].1)
     }
 
     /// Free log-parameters from full parameters.

@@ -8,10 +8,12 @@ use crate::store::{
 };
 use anyhow::Context;
 
-/// The spectrum a fit of `objective` uses, from a series sampled at `dt`: the raw periodogram
-/// (boxcar, mean removed, 2 dof per ordinate, its record length kept for the debiased
-/// likelihood), compressed to 50 log bins per decade for Whittle (and for the exact
-/// likelihood's spectral start), or log-binned into `log_bins` bins for log least squares (the paper's practice).
+/// The spectrum a fit of `objective` uses, from a series sampled at `dt`: the Hann-tapered
+/// periodogram (mean removed, its record kept for the debiased likelihood,
+/// [`SpectrumData::periodogram`]) for `whittle` and the exact likelihood's spectral start, the
+/// raw one (boxcar, 2 dof per ordinate) for `whittle-plain`, both compressed to 50 log bins
+/// per decade; or the raw one log-binned into `log_bins` bins for log least squares (the
+/// paper's practice).
 /// Returns the data and the bins per decade to pass in [`super::FitOptions`].
 pub fn spectrum_for(
     values: &[f64],
@@ -24,7 +26,10 @@ pub fn spectrum_for(
             let raw = periodogram(values, dt, &PeriodogramOpts::raw());
             ((&log_bin(&raw, log_bins)).into(), None)
         }
-        _ => (SpectrumData::periodogram(values, dt), Some(50.0)),
+        Objective::WhittlePlain => (SpectrumData::raw_periodogram(values, dt), Some(50.0)),
+        Objective::Whittle | Objective::Exact => {
+            (SpectrumData::periodogram(values, dt), Some(50.0))
+        }
     }
 }
 

@@ -1,7 +1,8 @@
 //! Profile-likelihood intervals and bounds, for the parameters whose curvature (Fisher)
-//! error is not trustworthy: a time longer than a third of the record, a relative error
-//! above one half (the likelihood is far from quadratic in `ln p`), or a direction the
-//! curvature says is flat.
+//! error is not trustworthy: a time longer than a third of the record or shorter than the
+//! sampling step, a relative error above [`super::TRUSTED_RELATIVE_ERROR`] (the likelihood is
+//! far from quadratic in `ln p`), or a direction the curvature says is flat. A profile that
+//! meets a higher likelihood than the optimum's hands its point back: the fit restarts there.
 //!
 //! The profile of free parameter `a` is `lp(t) = min over the others of -ln L` with
 //! `ln p_a = t` held (each point a Nelder-Mead fit warm-started from its neighbour). The 95 %
@@ -33,6 +34,9 @@ pub struct Profile {
     pub upper_one_sided: Option<f64>,
     /// The lowest `Delta = lp - lp(t_hat)` met (negative: the optimum was not global).
     pub min_delta: f64,
+    /// The free log-parameters where that lowest `Delta` was met (the fit restarts from
+    /// there when it is below the optimum).
+    pub best_x: Vec<f64>,
 }
 
 /// Profile free parameter number `a` of `problem` (free log-parameters `x`, centred
@@ -45,7 +49,7 @@ pub fn profile(problem: &Problem, x: &[f64], c0: f64, a: usize, scale: f64, step
     // lp(t) - lp(t_hat), warm-started from `warm` (the others' log-parameters)
     let inner = |t: f64, warm: &[f64]| -> (f64, Vec<f64>) {
         let mut base = problem.full(x);
-        base[ia] = t.exp();
+        base[ia] = problem.clamp(ia, t.exp());
         let sub = problem.restricted(base, others.clone());
         if others.is_empty() {
             return (scale * (sub.cost(&[]) - c0), vec![]);
@@ -60,6 +64,7 @@ pub fn profile(problem: &Problem, x: &[f64], c0: f64, a: usize, scale: f64, step
     };
     let warm0: Vec<f64> = (0..k).filter(|&b| b != a).map(|b| x[b]).collect();
     let mut min_delta: f64 = 0.0;
+    let mut best_x = x.to_vec();
     let mut side = |dir: f64| -> (Option<f64>, Option<f64>) {
         // walk out: (distance, Delta, warm start) until Delta > TWO_SIDED
         let mut pts: Vec<(f64, f64, Vec<f64>)> = vec![(0.0, 0.0, warm0.clone())];
@@ -69,9 +74,14 @@ pub fn profile(problem: &Problem, x: &[f64], c0: f64, a: usize, scale: f64, step
             dist = (dist + step).min(REACH);
             step *= 1.6;
             let warm = pts.last().expect("start").2.clone();
-            let (d, w) = inner(x[a] + dir * dist, &warm);
-            min_delta = min_delta.min(d);
+            let t = x[a] + dir * dist;
+            let (d, w) = inner(t, &warm);
             let w = if w.is_empty() { warm } else { w };
+            if d < min_delta {
+                min_delta = d;
+                best_x = w.clone();
+                best_x.insert(a, t);
+            }
             pts.push((dist, d, w));
             if d > TWO_SIDED {
                 break;
@@ -109,5 +119,6 @@ pub fn profile(problem: &Problem, x: &[f64], c0: f64, a: usize, scale: f64, step
         lower_one_sided,
         upper_one_sided,
         min_delta,
+        best_x,
     }
 }

@@ -27,6 +27,7 @@ use nalgebra::DMatrix;
 /// round-off ~1e-12).
 pub const LOG_STEP: f64 = 1e-4;
 
+#[derive(Debug, Clone)]
 pub struct Uncertainty {
     /// Covariance of the free parameters `p` (diagonal infinite, off-diagonal NaN, for the
     /// parameters the data do not determine).

@@ -18,10 +18,34 @@
 //!   interpolant the binned likelihood averages over a bin. Removing the series mean does not
 //!   change a boxcar periodogram at `k >= 1` (the DFT of a constant vanishes there), so this is
 //!   also the expectation of the mean-removed periodogram that is fitted.
+//! - expected Hann-tapered periodogram of `N` samples (the default fit's data: the taper's
+//!   leakage falls off fast, so the ordinates a slow mode dominates are no longer one common
+//!   Fejer factor of the record's end points). With the periodic Hann taper
+//!   `h_t = 1/2 - cos(2 pi t / N)/2` the tapered DFT is `Y_k = X_k/2 - X_{k-1}/4 - X_{k+1}/4`
+//!   (`X` the boxcar DFT; the mean removal sets `X_0 = 0` and changes nothing else), and
+//!   `I^H_k = dt |Y_k|^2 / (2 pi sum h^2)`, `sum h^2 = 3N/8`, so
+//!   `E[I^H_k] = (8/3) [P_k/4 + (P_{k-1} + P_{k+1})/16]
+//!             + (8/3N)(dt/2 pi) [-Re(C_{k,k-1} + C_{k,k+1})/4 + Re C_{k-1,k+1}/8]`
+//!   with `P` the boxcar expectation above and the cross-moments of boxcar ordinates `j != 0`
+//!   apart `C_{k,k+j} = E[X_k conj(X_{k+j})] = 2i (G_k - G_{k+j}) / (1 - e^{2 pi i j / N})`,
+//!   `Re C_{k,k+j} = -(G_k - G_{k+j}) cot(pi j / N)`, where `G_k = Im g(z_k)`,
+//!   `g(z) = sum_{m<N} c(m) z^m = c^T (I - Phi z)^-1 (I - Phi^N) Sigma c` (the vector the boxcar
+//!   correction solves for already). At `k = 1` the `X_0` terms drop (mean removed).
+//!   Shortcut: beyond `k = HANN_EXACT_ORDINATES` (128) the taper only smooths `S_d` over its
+//!   spectral window (second moment 1/3 ordinate^2), a relative change `(1/6) S''/S df^2`
+//!   = `1/k^2` for `S ~ f^-2` and `10/(3k^2)` for `f^-4` (< 2.1e-4 there), and its leakage
+//!   falls as `k^-6`; so `S_d` is used there (three times cheaper; tests/langevin_record.rs
+//!   checks the shortcut to < 1e-3 relative for the studied models).
 
 use super::LinearSde;
+use crate::spectra::Window;
 use num_complex::Complex64;
 use std::f64::consts::PI;
+
+/// Ordinates `k` of a Hann-tapered record up to which (and as far from the Nyquist frequency)
+/// its expected periodogram is computed exactly; beyond, the sampled spectrum `S_d` (module
+/// doc of [`SpectrumEvaluator::eval`]'s shortcut).
+pub const HANN_EXACT_ORDINATES: f64 = 128.0;
 
 /// Largest state dimension handled without heap allocation.
 pub const MAXN: usize = 4;
@@ -49,18 +73,38 @@ enum Kind {
         sc: Vec<f64>,
         c: Vec<f64>,
         csc: f64,
-        /// For the expected periodogram of `N` samples: `N` and `(I - Phi^N) Sigma c`.
-        record: Option<(f64, Vec<f64>)>,
+        /// For the expected periodogram of `N` samples.
+        record: Option<Record>,
     },
 }
 
+/// What the expected periodogram of a finite record needs besides the sampled process.
+#[derive(Debug, Clone)]
+struct Record {
+    /// `N`.
+    len: f64,
+    /// `(I - Phi^N) Sigma c`.
+    u: Vec<f64>,
+    window: Window,
+    /// Ordinate up to which a tapered expectation is computed exactly (the shortcut).
+    exact_up_to: f64,
+}
+
+/// The boxcar expectation at one frequency: the expected periodogram `P` and `G = Im g(z)`
+/// (module doc).
+struct BoxcarParts {
+    p: f64,
+    g_im: f64,
+}
+
 impl SpectrumEvaluator {
-    /// `record = Some(N)` (with `sampling`): the expected periodogram of `N` samples.
+    /// `record = Some((N, window))` (with `sampling`): the expected periodogram of `N` samples
+    /// tapered by `window`.
     pub(super) fn new(
         sde: &LinearSde,
         c: &[f64],
         sampling: Option<f64>,
-        record: Option<usize>,
+        record: Option<(usize, Window)>,
     ) -> Self {
         let n = sde.dim();
         assert_eq!(
@@ -92,12 +136,17 @@ impl SpectrumEvaluator {
                     .collect();
                 let csc = (0..n).map(|i| c[i] * sc[i]).sum();
                 // (I - Phi^N) Sigma c = -(e^{-A N dt} - I) Sigma c, without cancellation
-                let record = record.map(|len| {
+                let record = record.map(|(len, window)| {
                     let d = super::integrated_propagators(a, len as f64 * dt).0;
                     let u = (0..n)
                         .map(|i| -(0..n).map(|j| d[(i, j)] * sc[j]).sum::<f64>())
                         .collect();
-                    (len as f64, u)
+                    Record {
+                        len: len as f64,
+                        u,
+                        window,
+                        exact_up_to: HANN_EXACT_ORDINATES,
+                    }
                 });
                 Kind::Sampled {
                     dt,
@@ -110,6 +159,18 @@ impl SpectrumEvaluator {
             }
         };
         Self { n, m, kind }
+    }
+
+    /// The same evaluator without the shortcut of a tapered record's expectation (exact at
+    /// every frequency; for the test of the shortcut).
+    pub fn without_shortcut(mut self) -> Self {
+        if let Kind::Sampled {
+            record: Some(r), ..
+        } = &mut self.kind
+        {
+            r.exact_up_to = f64::INFINITY;
+        }
+        self
     }
 
     /// Spectrum at frequency `f` [Hz].
@@ -146,68 +207,118 @@ impl SpectrumEvaluator {
                 }
                 s / (2.0 * PI)
             }
+            Kind::Sampled { record: None, .. } => self.boxcar(f, mat, rhs, false).p,
             Kind::Sampled {
                 dt,
-                phi,
-                sc,
-                c,
-                csc,
-                record,
-            } => {
-                let (sn, cs) = (w * dt).sin_cos();
-                let z = Complex64::new(cs, -sn);
-                // 1 - z = (1 - cos) + i sin, with 1 - cos = sin^2 / (1 + cos) where it cancels
-                let omc = if cs > 0.0 {
-                    sn * sn / (1.0 + cs)
-                } else {
-                    1.0 - cs
-                };
-                let one_minus_z = Complex64::new(omc, sn);
-                let fill = |mat: &mut [Complex64]| {
-                    for k in 0..n * n {
-                        mat[k] = -z * phi[k];
+                record: Some(rec),
+                ..
+            } => match rec.window {
+                Window::Boxcar => self.boxcar(f, mat, rhs, true).p,
+                Window::Hann => {
+                    let df = 1.0 / (rec.len * dt);
+                    // the shortcut of the module doc
+                    if f.abs() > rec.exact_up_to * df {
+                        return self.boxcar(f, mat, rhs, false).p;
                     }
-                    for i in 0..n {
-                        mat[i * n + i] += one_minus_z;
+                    let first = (f / df - 1.0).abs() < 1e-9;
+                    let mid = self.boxcar(f, mat, rhs, true);
+                    let up = self.boxcar(f + df, mat, rhs, true);
+                    let (n, t) = (rec.len, PI / rec.len);
+                    // Re C_{k,k+1}, and the X_0-free k = 1 (mean removed)
+                    let c_up = -(mid.g_im - up.g_im) / t.tan();
+                    if first {
+                        return 8.0 / 3.0 * (mid.p / 4.0 + up.p / 16.0)
+                            + 8.0 / (3.0 * n) * dt / (2.0 * PI) * (-c_up / 4.0);
                     }
-                };
-                fill(mat);
-                for i in 0..n {
-                    rhs[i] = Complex64::new(sc[i], 0.0);
+                    let down = self.boxcar(f - df, mat, rhs, true);
+                    let c_down = (mid.g_im - down.g_im) / t.tan();
+                    let c_two = -(down.g_im - up.g_im) / (2.0 * t).tan();
+                    8.0 / 3.0 * (mid.p / 4.0 + (down.p + up.p) / 16.0)
+                        + 8.0 / (3.0 * n) * dt / (2.0 * PI) * (-(c_down + c_up) / 4.0 + c_two / 8.0)
                 }
-                solve_in_place(n, mat, rhs);
-                let cx: f64 = (0..n).map(|i| c[i] * rhs[i].re).sum();
-                let sd = dt / (2.0 * PI) * (2.0 * cx - csc);
-                let Some((len, u)) = record else {
-                    return sd;
-                };
-                // y = (I - M)^-1 u, then (I - M)^-1 M y with M y = z (Phi - I) y + z y
-                for i in 0..n {
-                    rhs[i] = Complex64::new(u[i], 0.0);
-                }
-                fill(mat);
-                solve_in_place(n, mat, rhs);
-                let mut my = [Complex64::new(0.0, 0.0); MAXN];
-                let mut my_h;
-                let my: &mut [Complex64] = if n <= MAXN {
-                    &mut my[..n]
-                } else {
-                    my_h = vec![Complex64::new(0.0, 0.0); n];
-                    &mut my_h
-                };
-                for i in 0..n {
-                    let mut v = rhs[i];
-                    for j in 0..n {
-                        v += phi[i * n + j] * rhs[j];
-                    }
-                    my[i] = z * v;
-                }
-                rhs.copy_from_slice(my);
-                fill(mat);
-                solve_in_place(n, mat, rhs);
-                let cw: f64 = (0..n).map(|i| c[i] * rhs[i].re).sum();
-                sd - dt / (PI * len) * cw
+            },
+        }
+    }
+
+    /// The sampled spectrum at `f` and, with `finite` (and a record), the expected boxcar
+    /// periodogram of the record in `p` and `G = Im g(z)` of the module doc; `mat` and `rhs`
+    /// are scratch of the state dimension.
+    fn boxcar(
+        &self,
+        f: f64,
+        mat: &mut [Complex64],
+        rhs: &mut [Complex64],
+        finite: bool,
+    ) -> BoxcarParts {
+        let n = self.n;
+        let Kind::Sampled {
+            dt,
+            phi,
+            sc,
+            c,
+            csc,
+            record,
+        } = &self.kind
+        else {
+            unreachable!("boxcar parts of a sampled evaluator only")
+        };
+        let w = 2.0 * PI * f;
+        let (sn, cs) = (w * dt).sin_cos();
+        let z = Complex64::new(cs, -sn);
+        // 1 - z = (1 - cos) + i sin, with 1 - cos = sin^2 / (1 + cos) where it cancels
+        let omc = if cs > 0.0 {
+            sn * sn / (1.0 + cs)
+        } else {
+            1.0 - cs
+        };
+        let one_minus_z = Complex64::new(omc, sn);
+        let fill = |mat: &mut [Complex64]| {
+            for k in 0..n * n {
+                mat[k] = -z * phi[k];
             }
+            for i in 0..n {
+                mat[i * n + i] += one_minus_z;
+            }
+        };
+        fill(mat);
+        for i in 0..n {
+            rhs[i] = Complex64::new(sc[i], 0.0);
+        }
+        solve_in_place(n, mat, rhs);
+        let cx: f64 = (0..n).map(|i| c[i] * rhs[i].re).sum();
+        let sd = dt / (2.0 * PI) * (2.0 * cx - csc);
+        let Some(rec) = record.as_ref().filter(|_| finite) else {
+            return BoxcarParts { p: sd, g_im: 0.0 };
+        };
+        // y = (I - M)^-1 u (g = c . y), then (I - M)^-1 M y with M y = z (Phi - I) y + z y
+        for (r, u) in rhs.iter_mut().zip(&rec.u) {
+            *r = Complex64::new(*u, 0.0);
+        }
+        fill(mat);
+        solve_in_place(n, mat, rhs);
+        let g_im: f64 = (0..n).map(|i| c[i] * rhs[i].im).sum();
+        let mut my = [Complex64::new(0.0, 0.0); MAXN];
+        let mut my_h;
+        let my: &mut [Complex64] = if n <= MAXN {
+            &mut my[..n]
+        } else {
+            my_h = vec![Complex64::new(0.0, 0.0); n];
+            &mut my_h
+        };
+        for i in 0..n {
+            let mut v = rhs[i];
+            for j in 0..n {
+                v += phi[i * n + j] * rhs[j];
+            }
+            my[i] = z * v;
+        }
+        rhs.copy_from_slice(my);
+        fill(mat);
+        solve_in_place(n, mat, rhs);
+        let cw: f64 = (0..n).map(|i| c[i] * rhs[i].re).sum();
+        BoxcarParts {
+            p: sd - dt / (PI * rec.len) * cw,
+            g_im,
         }
     }
 

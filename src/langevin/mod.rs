@@ -24,7 +24,7 @@ pub mod models;
 mod sde;
 mod simulate;
 
-pub use evaluator::SpectrumEvaluator;
+pub use evaluator::{SpectrumEvaluator, HANN_EXACT_ORDINATES};
 pub use models::{by_name, Model, ParamInfo, ParamKind, SpectrumScales, MODEL_NAMES};
 pub use sde::{integrated_propagators, lyapunov, LinearSde};
 

@@ -168,12 +168,18 @@ impl LinearSde {
         SpectrumEvaluator::new(self, c, sampling, None)
     }
 
-    /// The expected boxcar periodogram of `c^T X` over a record of `n` samples at step `dt`
-    /// (Fejer-kernel leakage of the finite record included; formula in
+    /// The expected periodogram of `c^T X` over a record of `n` samples at step `dt`, tapered
+    /// by `window` (boxcar or Hann; the leakage of the finite record included; formulas in
     /// [`SpectrumEvaluator`]'s module doc), exact at the Fourier frequencies `k / (n dt)`,
-    /// `k >= 1`, with or without the series mean removed.
-    pub fn expected_periodogram(&self, c: &[f64], dt: f64, n: usize) -> SpectrumEvaluator {
-        SpectrumEvaluator::new(self, c, Some(dt), Some(n))
+    /// `k >= 1`, of the mean-removed series.
+    pub fn expected_periodogram(
+        &self,
+        c: &[f64],
+        dt: f64,
+        n: usize,
+        window: crate::spectra::Window,
+    ) -> SpectrumEvaluator {
+        SpectrumEvaluator::new(self, c, Some(dt), Some((n, window)))
     }
 }
 

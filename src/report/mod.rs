@@ -251,8 +251,9 @@ fn point_figures(
         let n = ds.size();
         run_lengths.insert(name.clone(), (n, n as f64 * dt));
         let records: Vec<&FitRecord> = fits.fits.iter().filter(|r| &r.series == name).collect();
-        // What the fits compared: the raw periodogram of the whole series, shown merged into
-        // log bins (mean of the ordinates, +-1 sigma = S sqrt(2 / dof)); each model is drawn
+        // What the fits compared: the Hann-tapered periodogram of the whole series, shown
+        // merged into log bins (mean of the ordinates, +-1 sigma = S sqrt(2 / dof) with the
+        // correlated ordinates' effective dof, at most S for one ordinate); each model is drawn
         // as its expectation for the same bins (the record's expected periodogram averaged
         // over the bin, as the debiased fit compares), so points and curve agree where the
         // model fits.
@@ -272,7 +273,7 @@ fn point_figures(
                 .s
                 .iter()
                 .zip(&binned.dof)
-                .map(|(s, nu)| s * (2.0 / nu).sqrt())
+                .map(|(s, nu)| s * (2.0 / nu.max(2.0)).sqrt())
                 .collect(),
         );
         let mut psd = Figure {

@@ -46,6 +46,10 @@ pub enum Style {
     Points,
     /// Open squares (reference values, e.g. the paper's).
     Squares,
+    /// Triangles pointing up: one-sided lower bounds (the value lies above).
+    LowerBound,
+    /// Triangles pointing down: one-sided upper bounds (the value lies below).
+    UpperBound,
 }
 
 /// One data set of a figure.
@@ -56,6 +60,9 @@ pub struct Curve {
     pub y: Vec<f64>,
     /// Standard errors of `y` (error bars of +-1 sigma), for [`Style::Points`].
     pub err: Option<Vec<f64>>,
+    /// Absolute error bars `[lo, hi]` of `y` (e.g. a profile interval), for [`Style::Points`];
+    /// where given (finite) they replace `err`.
+    pub bars: Option<Vec<[f64; 2]>>,
     pub style: Style,
     /// Palette index (default: the curve's position), so related curves can share a colour.
     pub color: Option<usize>,
@@ -68,9 +75,26 @@ impl Curve {
             x,
             y,
             err: None,
+            bars: None,
             style,
             color: None,
         }
+    }
+
+    /// The error bar `[lo, hi]` of point `i`, if it has one: its `bars` entry, else `y +- err`.
+    fn bar(&self, i: usize) -> Option<[f64; 2]> {
+        if let Some(b) = self.bars.as_ref().and_then(|b| b.get(i)) {
+            if b.iter().all(|v| v.is_finite()) {
+                return Some(*b);
+            }
+        }
+        let s = self
+            .err
+            .as_ref()?
+            .get(i)
+            .copied()
+            .filter(|s| s.is_finite())?;
+        Some([self.y[i] - s, self.y[i] + s])
     }
 }
 
@@ -101,6 +125,63 @@ pub fn tick(v: f64) -> String {
     }
 }
 
+/// Render `panels` side by side, each `size` pixels, as `stem.png` and `stem.svg` (each
+/// written under a temporary name, then renamed).
+pub fn render_panels(panels: &[&Figure], stem: &Path, size: (u32, u32)) -> Result<()> {
+    ensure_font()?;
+    let n = panels.len().max(1);
+    let full = (size.0 * n as u32, size.1);
+    fn each<DB: DrawingBackend>(
+        root: DrawingArea<DB, Shift>,
+        panels: &[&Figure],
+        target: &Path,
+    ) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (fig, area) in panels.iter().zip(&areas) {
+            fig.draw(area)
+                .with_context(|| format!("{}: drawing", target.display()))?;
+        }
+        root.present()
+            .map_err(|e| anyhow!("{}: {e}", target.display()))
+    }
+    for ext in ["png", "svg"] {
+        let target = with_ext(stem, ext);
+        let tmp = with_ext(stem, &format!("tmp.{ext}"));
+        if ext == "png" {
+            each(
+                BitMapBackend::new(&tmp, full).into_drawing_area(),
+                panels,
+                &target,
+            )?;
+        } else {
+            each(
+                SVGBackend::new(&tmp, full).into_drawing_area(),
+                panels,
+                &target,
+            )?;
+        }
+        std::fs::rename(&tmp, &target).with_context(|| format!("{}: rename", target.display()))?;
+    }
+    Ok(())
+}
+
+/// A filled triangle of half-width 6 px centred at `c` (pixels), pointing up or down: the
+/// marker of a one-sided bound.
+fn triangle(c: (i32, i32), up: bool, color: RGBColor) -> Polygon<(i32, i32)> {
+    let d = if up { -1 } else { 1 };
+    Polygon::new(
+        vec![
+            (c.0, c.1 + 7 * d),
+            (c.0 - 6, c.1 - 5 * d),
+            (c.0 + 6, c.1 - 5 * d),
+        ],
+        color.filled(),
+    )
+}
+
 const PALETTE: [RGBColor; 6] = [
     RGBColor(0, 0, 0),
     RGBColor(214, 39, 40),
@@ -117,18 +198,13 @@ impl Figure {
         let mut hi = f64::NEG_INFINITY;
         for c in &self.curves {
             for (i, (&x, &y)) in c.x.iter().zip(&c.y).enumerate() {
-                let e = if xs {
-                    0.0
-                } else {
-                    c.err
-                        .as_ref()
-                        .and_then(|e| e.get(i))
-                        .copied()
-                        .filter(|e| e.is_finite())
-                        .unwrap_or(0.0)
+                let [b0, b1] = match (xs, c.bar(i)) {
+                    (false, Some(b)) => b,
+                    (true, _) => [x, x],
+                    _ => [y, y],
                 };
                 let v = if xs { x } else { y };
-                for w in [v - e, v, v + e] {
+                for w in [b0, v, b1] {
                     if w.is_finite() && (!log || w > 0.0) {
                         lo = lo.min(w);
                         hi = hi.max(w);
@@ -155,27 +231,44 @@ impl Figure {
     /// Write `stem.png` and `stem.svg` (each via a temporary name, then renamed). The extension
     /// is appended: stems hold point ids such as `gamma-30.6`, whose dot is not an extension.
     pub fn render(&self, stem: &Path, size: (u32, u32)) -> Result<()> {
-        ensure_font()?;
-        for ext in ["png", "svg"] {
-            let target = with_ext(stem, ext);
-            let tmp = with_ext(stem, &format!("tmp.{ext}"));
-            if ext == "png" {
-                let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-                self.draw(&root)
-                    .with_context(|| format!("{}: drawing", target.display()))?;
-                root.present()
-                    .map_err(|e| anyhow!("{}: {e}", target.display()))?;
+        render_panels(&[self], stem, size)
+    }
+
+    /// The corner of the plot whose quarter (in axis coordinates, log where the axis is)
+    /// holds the fewest points, for the legend box (upper right on a tie), so it covers as
+    /// little data as it can.
+    fn legend_corner(&self, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPosition {
+        let unit = |v: f64, (a, b): (f64, f64), log: bool| {
+            if log {
+                (v.ln() - a.ln()) / (b.ln() - a.ln())
             } else {
-                let root = SVGBackend::new(&tmp, size).into_drawing_area();
-                self.draw(&root)
-                    .with_context(|| format!("{}: drawing", target.display()))?;
-                root.present()
-                    .map_err(|e| anyhow!("{}: {e}", target.display()))?;
+                (v - a) / (b - a)
             }
-            std::fs::rename(&tmp, &target)
-                .with_context(|| format!("{}: rename", target.display()))?;
+        };
+        let mut count = [0usize; 4]; // upper right, upper left, lower right, lower left
+        for c in &self.curves {
+            for (&x, &y) in c.x.iter().zip(&c.y) {
+                let (u, v) = (unit(x, xr, self.logx), unit(y, yr, self.logy));
+                if !(u.is_finite() && v.is_finite()) {
+                    continue;
+                }
+                let (right, upper) = (u > 0.5, v > 0.5);
+                count[match (upper, right) {
+                    (true, true) => 0,
+                    (true, false) => 1,
+                    (false, true) => 2,
+                    (false, false) => 3,
+                }] += 1;
+            }
         }
-        Ok(())
+        let best = (0..4).min_by_key(|&k| (count[k], k)).unwrap_or(0);
+        [
+            SeriesLabelPosition::UpperRight,
+            SeriesLabelPosition::UpperLeft,
+            SeriesLabelPosition::LowerRight,
+            SeriesLabelPosition::LowerLeft,
+        ][best]
+            .clone()
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
@@ -230,33 +323,25 @@ impl Figure {
                             ))
                             .map_err(e)?,
                         Style::Points => {
-                            if let Some(err) = &c.err {
-                                let bars: Vec<_> = c
-                                    .x
-                                    .iter()
-                                    .zip(&c.y)
-                                    .zip(err)
-                                    .filter(|((x, y), s)| {
-                                        x.is_finite() && y.is_finite() && s.is_finite() && **y > 0.0
-                                    })
-                                    .map(|((&x, &y), &s)| {
-                                        let lo = if self.logy {
-                                            (y - s).max(y / 100.0)
-                                        } else {
-                                            y - s
-                                        };
-                                        ErrorBar::new_vertical(
-                                            x,
-                                            lo,
-                                            y,
-                                            y + s,
-                                            color.stroke_width(2),
-                                            8,
-                                        )
-                                    })
-                                    .collect();
-                                chart.draw_series(bars).map_err(e)?;
-                            }
+                            let bars: Vec<_> = (0..c.x.len().min(c.y.len()))
+                                .filter_map(|i| {
+                                    let (x, y) = (c.x[i], c.y[i]);
+                                    let [lo, hi] = c.bar(i)?;
+                                    if !(x.is_finite() && y.is_finite() && y > 0.0) {
+                                        return None;
+                                    }
+                                    let lo = if self.logy { lo.max(y / 100.0) } else { lo };
+                                    Some(ErrorBar::new_vertical(
+                                        x,
+                                        lo,
+                                        y,
+                                        hi,
+                                        color.stroke_width(2),
+                                        8,
+                                    ))
+                                })
+                                .collect();
+                            chart.draw_series(bars).map_err(e)?;
                             chart
                                 .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
                                 .map_err(e)?
@@ -267,6 +352,16 @@ impl Figure {
                                     + Rectangle::new([(-5, -5), (5, 5)], color.stroke_width(2))
                             }))
                             .map_err(e)?,
+                        Style::LowerBound | Style::UpperBound => {
+                            let up = c.style == Style::LowerBound;
+                            chart
+                                .draw_series(
+                                    pts.iter().map(|&p| {
+                                        EmptyElement::at(p) + triangle((0, 0), up, color)
+                                    }),
+                                )
+                                .map_err(e)?
+                        }
                     };
                     let style = c.style;
                     anno.label(c.label.as_str()).legend(
@@ -285,6 +380,8 @@ impl Figure {
                                     color.stroke_width(2),
                                 )
                                 .into_dyn(),
+                                Style::LowerBound => triangle((x + 11, y), true, color).into_dyn(),
+                                Style::UpperBound => triangle((x + 11, y), false, color).into_dyn(),
                             }
                         },
                     );
@@ -294,7 +391,7 @@ impl Figure {
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK)
                     .label_font(("sans-serif", 15))
-                    .position(SeriesLabelPosition::UpperRight)
+                    .position(self.legend_corner((x0, x1), (y0, y1)))
                     .draw()
                     .map_err(e)?;
             }};

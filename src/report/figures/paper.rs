@@ -19,6 +19,7 @@
 //! included, as in the fit).
 
 use super::model;
+use crate::fit::Estimate;
 use crate::langevin;
 use crate::report::ordered_params;
 use crate::report::plot::{Curve, Figure, Style};
@@ -78,6 +79,8 @@ impl Entry {
 pub struct PaperFigure {
     pub stem: String,
     pub figure: Figure,
+    /// Further panels drawn beside `figure` in the same image (Fig. 4: one per N).
+    pub panels: Vec<Figure>,
 }
 
 /// Paper Table I (physics.md section 4): the case, Gamma, and
@@ -425,6 +428,7 @@ pub fn fig1b(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
         }
         out.push(PaperFigure {
             stem: format!("fig1b_{}", slug(&g)),
+            panels: vec![],
             figure: Figure {
                 title: format!("Fig. 1B: MSD, {g}, Gamma = {}", e.gamma),
                 xlabel: "t [s]".into(),
@@ -453,6 +457,7 @@ pub fn fig2_5(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
         }
         out.push(PaperFigure {
             stem: format!("fig2_5_{}", e.id),
+            panels: vec![],
             figure: psd_figure(
                 format!(
                     "Figs. 2, 5: blade PSD, {} ({}), Gamma = {}",
@@ -493,53 +498,90 @@ pub fn fig3(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
         }
         out.push(PaperFigure {
             stem: format!("fig3_{}", slug(&g)),
+            panels: vec![],
             figure: psd_figure(format!("Fig. 3: PSD of Omega, {g}"), curves),
         });
     }
     Ok(out)
 }
 
-/// Fig. 4: MSDs of Theta and of the integrals of Omega_s (each tau_f), per group, at the
-/// Gamma nearest 39.8.
+/// A group's label without its `n_grains=...` part (`sim` when nothing else is left), and
+/// that part.
+fn split_n(group: &str) -> (String, Option<String>) {
+    let (n, rest): (Vec<&str>, Vec<&str>) =
+        group.split(", ").partition(|p| p.starts_with("n_grains="));
+    let rest = if rest.is_empty() {
+        "sim".to_string()
+    } else {
+        rest.join(", ")
+    };
+    (rest, n.first().map(|s| s.to_string()))
+}
+
+/// Fig. 4: MSDs of Theta and of the integrals of Omega_s (each tau_f) at the Gamma nearest
+/// 39.8, one file per group; when `n_grains` is swept, one file per group of the other axes
+/// with one panel per N (as the paper's Fig. 4).
 pub fn fig4(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
-    let mut out = vec![];
+    let mut by_rest: Vec<(String, Vec<String>)> = vec![];
     for g in groups(entries) {
-        let Some(e) = nearest_39_8(entries, &g, "omega") else {
-            continue;
-        };
-        let mut curves = vec![Curve::new(
-            "Theta",
-            e.read("msd/omega/lag")?,
-            e.read("msd/omega/msd")?,
-            Style::Line,
-        )];
-        let f = hdf5::File::open(&e.analysis)?;
-        let mut names = f
-            .group("msd")
-            .and_then(|g| g.member_names())
-            .unwrap_or_default();
-        names.sort();
-        for m in names.iter().filter(|m| m.starts_with("omega_s")) {
-            curves.push(Curve::new(
-                format!("Theta_s, tau_f = {} s", &m["omega_s".len()..]),
-                e.read(&format!("msd/{m}/lag"))?,
-                e.read(&format!("msd/{m}/msd"))?,
-                Style::Dashed,
-            ));
+        let (rest, _) = split_n(&g);
+        match by_rest.iter_mut().find(|(r, _)| *r == rest) {
+            Some((_, gs)) => gs.push(g),
+            None => by_rest.push((rest, vec![g])),
         }
+    }
+    let mut out = vec![];
+    for (rest, gs) in by_rest {
+        let mut panels = vec![];
+        for g in &gs {
+            if let Some(e) = nearest_39_8(entries, g, "omega") {
+                panels.push(fig4_panel(e, g)?);
+            }
+        }
+        if panels.is_empty() {
+            continue;
+        }
+        let figure = panels.remove(0);
+        let stem = if gs.len() == 1 { &gs[0] } else { &rest };
         out.push(PaperFigure {
-            stem: format!("fig4_{}", slug(&g)),
-            figure: Figure {
-                title: format!("Fig. 4: MSD of Theta and Theta_s, {g}, Gamma = {}", e.gamma),
-                xlabel: "t [s]".into(),
-                ylabel: "MSD [rad^2]".into(),
-                logx: true,
-                logy: true,
-                curves,
-            },
+            stem: format!("fig4_{}", slug(stem)),
+            figure,
+            panels,
         });
     }
     Ok(out)
+}
+
+/// One panel of Fig. 4: the MSD of Theta and of each Theta_s of entry `e` of group `g`.
+fn fig4_panel(e: &Entry, g: &str) -> Result<Figure> {
+    let mut curves = vec![Curve::new(
+        "Theta",
+        e.read("msd/omega/lag")?,
+        e.read("msd/omega/msd")?,
+        Style::Line,
+    )];
+    let f = hdf5::File::open(&e.analysis)?;
+    let mut names = f
+        .group("msd")
+        .and_then(|g| g.member_names())
+        .unwrap_or_default();
+    names.sort();
+    for m in names.iter().filter(|m| m.starts_with("omega_s")) {
+        curves.push(Curve::new(
+            format!("Theta_s, tau_f = {} s", &m["omega_s".len()..]),
+            e.read(&format!("msd/{m}/lag"))?,
+            e.read(&format!("msd/{m}/msd"))?,
+            Style::Dashed,
+        ));
+    }
+    Ok(Figure {
+        title: format!("Fig. 4: MSD of Theta and Theta_s, {g}, Gamma = {}", e.gamma),
+        xlabel: "t [s]".into(),
+        ylabel: "MSD [rad^2]".into(),
+        logx: true,
+        logy: true,
+        curves,
+    })
 }
 
 /// Fig. 6: tracer3 spectra (Eq. A7) from Table I's Gamma = 39.8 experimental row, and with
@@ -595,6 +637,7 @@ pub fn fig6() -> Result<Vec<PaperFigure>> {
     }
     Ok(vec![PaperFigure {
         stem: "fig6_tracer3_shapes".into(),
+        panels: vec![],
         figure: psd_figure(
             "Fig. 6: tracer3 spectra (Eq. A7), one pair changed".into(),
             curves,
@@ -603,7 +646,11 @@ pub fn fig6() -> Result<Vec<PaperFigure>> {
 }
 
 /// Fig. `fig_no`: a parameter of (series, model) against Gamma, one point series per group
-/// with +-1 s.e., and the paper's rows of `cases` as squares; stem `fig<no>_<param>`.
+/// (bars: +-1 s.e. where the curvature error is trustworthy, else the 95 % profile interval),
+/// the one-sided 95 % bounds of points where the data do not determine the parameter as
+/// triangles (up: lower bound, down: upper bound; a point without any bound is left out, as
+/// its value means nothing), and the paper's rows of `cases` as squares; stem
+/// `fig<no>_<param>`.
 fn param_vs_gamma(
     entries: &[Entry],
     series: &str,
@@ -615,26 +662,67 @@ fn param_vs_gamma(
 ) -> Option<PaperFigure> {
     let k = TABLE_I_PARAMS.iter().position(|p| *p == param)?;
     let mut curves = vec![];
+    let mut any_fit = false;
     for (ci, g) in groups(entries).iter().enumerate() {
-        let (mut x, mut y, mut e) = (vec![], vec![], vec![]);
+        let (mut x, mut y, mut bars) = (vec![], vec![], vec![]);
+        let mut bounds = [(vec![], vec![]), (vec![], vec![])];
         for en in entries.iter().filter(|en| &en.group == g) {
-            if let Some(r) = en.fit(series, model_name) {
-                if let Some(v) = r.params.get(param) {
+            let Some(r) = en.fit(series, model_name) else {
+                continue;
+            };
+            let Some(&v) = r.params.get(param) else {
+                continue;
+            };
+            any_fit = true;
+            let se = r.stderr.get(param).copied().flatten();
+            match (r.estimates.get(param), se) {
+                (Some(Estimate::Undetermined { lower, upper, .. }), _) => {
+                    for (k, b) in [lower, upper].into_iter().enumerate() {
+                        if let Some(b) = b {
+                            bounds[k].0.push(en.gamma);
+                            bounds[k].1.push(*b);
+                        }
+                    }
+                }
+                (Some(Estimate::Interval { lo, hi }), _) => {
                     x.push(en.gamma);
-                    y.push(*v);
-                    e.push(r.stderr.get(param).copied().flatten().unwrap_or(f64::NAN));
+                    y.push(v);
+                    bars.push([*lo, *hi]);
+                }
+                (_, se) => {
+                    let s = se.unwrap_or(f64::NAN);
+                    x.push(en.gamma);
+                    y.push(v);
+                    bars.push([v - s, v + s]);
                 }
             }
         }
-        if x.is_empty() {
-            continue;
+        if !x.is_empty() {
+            let mut c = Curve::new(format!("{g} (this run)"), x, y, Style::Points);
+            c.bars = Some(bars);
+            c.color = Some(ci + 1);
+            curves.push(c);
         }
-        let mut c = Curve::new(format!("{g} (this run)"), x, y, Style::Points);
-        c.err = Some(e);
-        c.color = Some(ci + 1);
-        curves.push(c);
+        for (k, (bx, by)) in bounds.into_iter().enumerate() {
+            if bx.is_empty() {
+                continue;
+            }
+            let (what, style) = if k == 0 {
+                ("lower", Style::LowerBound)
+            } else {
+                ("upper", Style::UpperBound)
+            };
+            let mut c = Curve::new(
+                format!("{g}: undetermined, 95 % {what} bound"),
+                bx,
+                by,
+                style,
+            );
+            c.color = Some(ci + 1);
+            curves.push(c);
+        }
     }
-    if curves.is_empty() {
+    if !any_fit {
         return None;
     }
     for (ci, case) in cases.iter().enumerate() {
@@ -657,6 +745,7 @@ fn param_vs_gamma(
     }
     Some(PaperFigure {
         stem: format!("fig{fig_no}_{param}"),
+        panels: vec![],
         figure: Figure {
             title: format!("Fig. {fig_no}: {model_name} {param} of {series} vs Gamma"),
             xlabel: "Gamma".into(),
@@ -737,6 +826,7 @@ pub fn fig8(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
         ));
         out.push(PaperFigure {
             stem: "fig8_q_vs_var".into(),
+            panels: vec![],
             figure: Figure {
                 title: "Fig. 8: tracer3 q vs the measured var(omega)".into(),
                 xlabel: "var(omega) [s^-2]".into(),
@@ -762,6 +852,16 @@ pub fn all(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
     Ok(out)
 }
 
+/// The data behind a paper figure: [`sidecar`] of its figure, with `panels` (the same for each
+/// further panel) where it has them.
+pub fn paper_sidecar(f: &PaperFigure) -> serde_json::Value {
+    let mut v = sidecar(&f.figure);
+    if !f.panels.is_empty() {
+        v["panels"] = f.panels.iter().map(sidecar).collect();
+    }
+    v
+}
+
 /// The data behind a figure: its title, axes and every curve (label, x, y, err).
 pub fn sidecar(fig: &Figure) -> serde_json::Value {
     serde_json::json!({
@@ -773,6 +873,8 @@ pub fn sidecar(fig: &Figure) -> serde_json::Value {
             "x": c.x,
             "y": c.y,
             "err": c.err,
+            "bars": c.bars,
+            "style": format!("{:?}", c.style),
         })).collect::<Vec<_>>(),
     })
 }
@@ -782,8 +884,9 @@ pub fn write(figs: &[PaperFigure], figdir: &Path, size: (u32, u32)) -> Result<Ve
     let mut out = vec![];
     for f in figs {
         let stem = figdir.join(&f.stem);
-        f.figure.render(&stem, size)?;
-        let json = serde_json::to_string_pretty(&sidecar(&f.figure))?;
+        let panels: Vec<&Figure> = std::iter::once(&f.figure).chain(&f.panels).collect();
+        crate::report::plot::render_panels(&panels, &stem, size)?;
+        let json = serde_json::to_string_pretty(&paper_sidecar(f))?;
         crate::workflow::write_atomic(
             &crate::report::plot::with_ext(&stem, "json"),
             json.as_bytes(),
