@@ -196,6 +196,17 @@ fn data_entries_are_validated_with_their_line() {
     let tmp = tempfile::tempdir().unwrap();
     let wf = workflow(tmp.path());
     let text = std::fs::read_to_string(&wf).unwrap();
+    // a valid workflow's check lists its data sets beside the points
+    let o = shaker(&["config", "check", wf.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}");
+    for name in ["exp-h5", "exp-csv"] {
+        let line = out
+            .lines()
+            .find(|l| l.trim_start().starts_with(&format!("data {name} ")))
+            .unwrap_or_else(|| panic!("{name} not listed:\n{out}"));
+        assert!(line.contains("blade at Gamma = 39.8"), "{line}");
+    }
     let bad = text.replace("gamma = 39.8\n\n[[data]]", "gamma = -1\n\n[[data]]");
     let line = bad.lines().position(|l| l == "gamma = -1").unwrap() + 1;
     std::fs::write(&wf, &bad).unwrap();

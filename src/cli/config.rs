@@ -38,6 +38,18 @@ pub fn run(c: ConfigCmd) -> anyhow::Result<()> {
                     d.contact_time / d.timestep
                 );
             }
+            let base = file.parent().unwrap_or(std::path::Path::new("."));
+            for d in &w.workflow.data {
+                let path = base.join(&d.path);
+                println!(
+                    "  data {:<23} {} at Gamma = {} from {}{}",
+                    d.name,
+                    d.series,
+                    d.gamma,
+                    path.display(),
+                    if path.is_file() { "" } else { " (missing)" }
+                );
+            }
             Ok(())
         }
         ConfigCmd::Show { file, point } => {
