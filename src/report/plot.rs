@@ -414,7 +414,47 @@ impl Figure {
 
 #[cfg(test)]
 mod tests {
-    use super::tick;
+    use super::*;
+
+    fn points(label: &str, x: Vec<f64>, y: Vec<f64>) -> Figure {
+        Figure {
+            title: label.into(),
+            xlabel: "x".into(),
+            ylabel: "y".into(),
+            logx: false,
+            logy: false,
+            curves: vec![Curve::new(label, x, y, Style::Points)],
+        }
+    }
+
+    #[test]
+    fn panels_are_side_by_side_in_one_image() {
+        let dir = tempfile::tempdir().unwrap();
+        let stem = dir.path().join("two");
+        let (a, b) = (
+            points("N = 500", vec![1.0, 2.0], vec![1.0, 4.0]),
+            points("N = 2600", vec![1.0, 2.0], vec![2.0, 3.0]),
+        );
+        render_panels(&[&a, &b], &stem, (300, 200)).unwrap();
+        let png = std::fs::read(with_ext(&stem, "png")).unwrap();
+        // IHDR: width and height, big-endian, at bytes 16..24
+        let be = |k: usize| u32::from_be_bytes(png[k..k + 4].try_into().unwrap());
+        assert_eq!((be(16), be(20)), (600, 200));
+        let svg = std::fs::read_to_string(with_ext(&stem, "svg")).unwrap();
+        assert!(svg.contains("N = 500") && svg.contains("N = 2600"));
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_data_are_not() {
+        // every point in the upper right quarter: the legend goes elsewhere (upper left)
+        let f = points("p", vec![8.0, 9.0, 10.0], vec![8.0, 9.0, 10.0]);
+        let pos = f.legend_corner((0.0, 10.0), (0.0, 10.0));
+        assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+        // points in three corners: the fourth
+        let f = points("p", vec![9.0, 1.0, 9.0], vec![9.0, 9.0, 1.0]);
+        let pos = f.legend_corner((0.0, 10.0), (0.0, 10.0));
+        assert!(matches!(pos, SeriesLabelPosition::LowerLeft));
+    }
 
     #[test]
     fn tick_labels_are_short() {

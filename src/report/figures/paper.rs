@@ -895,3 +895,25 @@ pub fn write(figs: &[PaperFigure], figdir: &Path, size: (u32, u32)) -> Result<Ve
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn fig4_groups_by_the_axes_other_than_n() {
+        assert_eq!(
+            super::split_n("n_grains=500, blade.enabled=true"),
+            (
+                "blade.enabled=true".to_string(),
+                Some("n_grains=500".to_string())
+            )
+        );
+        assert_eq!(
+            super::split_n("n_grains=2600"),
+            ("sim".to_string(), Some("n_grains=2600".to_string()))
+        );
+        assert_eq!(
+            super::split_n("blade.enabled=false"),
+            ("blade.enabled=false".to_string(), None)
+        );
+    }
+}
