@@ -333,34 +333,38 @@ fn slow_study(
 }
 
 /// The acceptance study of issue 17 (expensive, ignored: `cargo test --release --test
-/// fit_coverage slow_time_coverage -- --ignored --nocapture`; `SHAKER_SEEDS=N` for fewer
-/// seeds): two-OU with Table I's fast pair (tau1 = 1.2e-2 s, q1 = 2e-3 s^-2, Gamma = 39.8) and
-/// tau2 / T in {0.1, 1, 10} at 10^6 samples (T = 1000 s) and the slow f^-2 amplitude
-/// q2/tau2 = 5e-7 s^-3 (the slow part above the fast one below 0.02 Hz, as in the paper's
-/// spectra; Table I's own 6.1e-6 / 1.2e3 s^-3 puts it above only at the lowest ordinate of a
-/// 1000 s record, where nothing about it is determined); and the tracer row Gamma = 19.5
-/// (exp., tau2 = 4.6e3 s = 4.6 T), q held. Debiased Whittle (asserted) beside whittle-plain
-/// (printed: its bias measured on the same series).
+/// fit_coverage slow_time_coverage -- --ignored --nocapture`; `SHAKER_SEEDS=N` sets the seeds
+/// of every case, `SHAKER_CASES=0,1,2,3` picks cases): two-OU with Table I's fast pair
+/// (tau1 = 1.2e-2 s, q1 = 2e-3 s^-2, Gamma = 39.8) and tau2 / T in {0.1, 1, 10} at 10^6
+/// samples (T = 1000 s) and the slow f^-2 amplitude q2/tau2 = 5e-7 s^-3 (the slow part above
+/// the fast one below 0.02 Hz, as in the paper's spectra; Table I's own 6.1e-6 / 1.2e3 s^-3
+/// puts it above only at the lowest ordinate of a 1000 s record, where nothing about it is
+/// determined); and the tracer row Gamma = 19.5 (exp., tau2 = 4.6e3 s = 4.6 T), q held. The
+/// default (Hann-tapered debiased Whittle, asserted) beside the debiased Whittle of the boxcar
+/// periodogram (0.3.0's default) and whittle-plain (printed: their bias on the same series).
 ///
-/// Measured (20 seeds, 2026-12-16): tau1, q1 pass everywhere; tau2 is covered or bounded in
-/// 18-20/20; the mean of q2/tau2 over truth is 0.96 / 1.54 / 1.23 (debiased) against
-/// 1.06 / 1.92 / 1.81 (plain) at tau2 = 0.1 / 1 / 10 T, so the study FAILS its 10 % criterion
-/// at tau2 >= T. Cause: with the boxcar the ordinates the slow part dominates are not
-/// independent: a large share of each is Fejer leakage of the record's own low-frequency
-/// content (one common, chi^2_1-like factor), which the debiased expectation includes but the
-/// Whittle independence assumption does not (per-seed scatter of q2/tau2 0.6-0.9 against a
-/// reported 0.3-0.4). The remedy is a tapered (Hann) periodogram, whose leakage falls as k^-6.
-/// The tracer row fails too: coverage of tau1 15, tau2 16, tau 13, alpha 14 of 20 (plain: 17,
-/// 15, 16, 16), q2/tau2 1.45 (plain 1.99), and a few seeds run off (alpha ~ 1e12, tau2 ~ 1e15:
-/// a spurious optimum the starts do not avoid at tau2 > T). Run time ~25 min on a loaded
-/// 2-core machine.
+/// Seeds: 60 for the two-OU cases, 20 for the tracer. The slow amplitude's per-seed scatter is
+/// 0.35-0.45 of itself, so with 20 seeds the standard error of its mean (0.08-0.10) is as
+/// large as the 10 % criterion and an unbiased estimator would fail it in one case of five;
+/// with 60 it is 0.045.
+///
+/// Measured 2026-12-16 (shaker 0.4.0): tau1, q1 covered in 17-19/20, their means within
+/// 0.3 stderr of the truth; tau2 covered or bounded in 20/20; q2/tau2 mean / truth
+/// 1.02 +- 0.10, 0.99 +- 0.09 (20 seeds) and 1.08 +- 0.045 (60 seeds) at tau2 = 0.1, 1, 10 T,
+/// its reported error matching its scatter (0.41 / 0.36 / 0.38 against 0.45 / 0.39 / 0.35) and
+/// covering 18/20, 18/20, 58/60 -- against 0.96 / 1.54 / 1.46 (boxcar debiased; covers 42/60
+/// at 10 T) and 1.06 / 1.92 / 1.96 (plain; 35/60). The tracer: tau1 19, tau2 18, tau 19,
+/// alpha 20 of 20, q2/tau2 1.07 +- 0.09 (boxcar debiased 1.45, plain 1.99; alpha ran off to
+/// ~1e12 in some seeds there). The price of the taper: the fast pair's errors are sqrt(35/18)
+/// = 1.39 times the boxcar's (tests/fit_exact.rs), and at tau2 = 0.1 T the slow amplitude
+/// scatters 0.45 against the boxcar's 0.27. About 6 min on 2 cores.
 #[test]
 #[ignore]
 fn slow_time_coverage() {
-    let seeds: u64 = std::env::var("SHAKER_SEEDS")
+    let given: Option<u64> = std::env::var("SHAKER_SEEDS")
         .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(SEEDS);
+        .and_then(|s| s.parse().ok());
+    let (seeds_ou, seeds) = (given.unwrap_or(3 * SEEDS), given.unwrap_or(SEEDS));
     // SHAKER_CASES=0,1,2,3 (default all): two-ou at tau2 = 0.1, 1, 10 T, the tracer row
     let cases: Vec<usize> = std::env::var("SHAKER_CASES")
         .ok()
@@ -379,7 +383,7 @@ fn slow_time_coverage() {
             &[1.2e-2, 2e-3, tau2, amp * tau2],
             &[],
             5000 + 100 * c as u64,
-            seeds,
+            seeds_ou,
         ));
     }
     let p = [1.03e-01, 1.0e-03, 4.6e+03, 4.2e-01, 2.8e-03, 4.5e-01, 6.8];

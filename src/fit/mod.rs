@@ -624,11 +624,13 @@ fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> (FitResult, Option
             ))
         } else if pi.units == "s"
             && pi.kind == crate::langevin::ParamKind::Positive
-            && problem.sampling.is_some_and(|dt| params[i] < dt)
+            && problem
+                .sampling
+                .is_some_and(|dt| params[i] <= dt * (1.0 + 1e-6))
         {
             Some(format!(
-                "{} = {:.3e} s is shorter than the sampling step ({:.3e} s): the samples see it only \
-                 through the aliased spectrum",
+                "{} = {:.3e} s is at the sampling step ({:.3e} s), the shortest time searched: the \
+                 samples see a time that short only as white noise",
                 pi.name,
                 params[i],
                 problem.sampling.unwrap_or(f64::NAN)
