@@ -234,10 +234,16 @@ impl Figure {
         render_panels(&[self], stem, size)
     }
 
-    /// The corner of the plot whose quarter (in axis coordinates, log where the axis is)
-    /// holds the fewest points, for the legend box (upper right on a tie), so it covers as
-    /// little data as it can.
-    fn legend_corner(&self, xr: (f64, f64), yr: (f64, f64)) -> SeriesLabelPosition {
+    /// Where the legend box goes: the corner whose box (in axis coordinates, log where the
+    /// axis is: 55 % of the width, 5 % + 5.5 % per curve of the height) holds the fewest
+    /// points (upper right on a tie). When every corner holds some, the y range is widened
+    /// upwards by the box's height, so the legend sits over no data. Returns the corner and
+    /// the y range to draw.
+    fn legend_corner(
+        &self,
+        xr: (f64, f64),
+        yr: (f64, f64),
+    ) -> (SeriesLabelPosition, (f64, f64)) {
         let unit = |v: f64, (a, b): (f64, f64), log: bool| {
             if log {
                 (v.ln() - a.ln()) / (b.ln() - a.ln())
@@ -245,6 +251,8 @@ impl Figure {
                 (v - a) / (b - a)
             }
         };
+        let h = (0.05 + 0.055 * self.curves.len() as f64).min(0.9);
+        let w = 0.55;
         let mut count = [0usize; 4]; // upper right, upper left, lower right, lower left
         for c in &self.curves {
             for (&x, &y) in c.x.iter().zip(&c.y) {
@@ -252,23 +260,34 @@ impl Figure {
                 if !(u.is_finite() && v.is_finite()) {
                     continue;
                 }
-                let (right, upper) = (u > 0.5, v > 0.5);
-                count[match (upper, right) {
-                    (true, true) => 0,
-                    (true, false) => 1,
-                    (false, true) => 2,
-                    (false, false) => 3,
-                }] += 1;
+                let (right, left) = (u > 1.0 - w, u < w);
+                let (upper, lower) = (v > 1.0 - h, v < h);
+                for (k, inside) in [upper && right, upper && left, lower && right, lower && left]
+                    .into_iter()
+                    .enumerate()
+                {
+                    count[k] += usize::from(inside);
+                }
             }
         }
         let best = (0..4).min_by_key(|&k| (count[k], k)).unwrap_or(0);
-        [
+        let corner = [
             SeriesLabelPosition::UpperRight,
             SeriesLabelPosition::UpperLeft,
             SeriesLabelPosition::LowerRight,
             SeriesLabelPosition::LowerLeft,
-        ][best]
-            .clone()
+        ];
+        if count[best] == 0 {
+            return (corner[best].clone(), yr);
+        }
+        // widen upwards: the old range becomes the lower 1 - h of the new one
+        let grow = 1.0 / (1.0 - h);
+        let y1 = if self.logy {
+            (yr.0.ln() + (yr.1.ln() - yr.0.ln()) * grow).exp()
+        } else {
+            yr.0 + (yr.1 - yr.0) * grow
+        };
+        (SeriesLabelPosition::UpperRight, (yr.0, y1))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
@@ -279,6 +298,7 @@ impl Figure {
         root.fill(&WHITE).map_err(e)?;
         let (x0, x1) = self.range(true, self.logx).unwrap_or((1.0, 10.0));
         let (y0, y1) = self.range(false, self.logy).unwrap_or((1.0, 10.0));
+        let (legend_at, (y0, y1)) = self.legend_corner((x0, x1), (y0, y1));
         let mut b = ChartBuilder::on(root);
         b.caption(&self.title, ("sans-serif", 22))
             .margin(12)
@@ -391,7 +411,7 @@ impl Figure {
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK)
                     .label_font(("sans-serif", 15))
-                    .position(self.legend_corner((x0, x1), (y0, y1)))
+                    .position(legend_at.clone())
                     .draw()
                     .map_err(e)?;
             }};
@@ -446,14 +466,23 @@ mod tests {
 
     #[test]
     fn the_legend_goes_where_the_data_are_not() {
-        // every point in the upper right quarter: the legend goes elsewhere (upper left)
-        let f = points("p", vec![8.0, 9.0, 10.0], vec![8.0, 9.0, 10.0]);
-        let pos = f.legend_corner((0.0, 10.0), (0.0, 10.0));
+        let (xr, yr) = ((0.0, 10.0), (0.0, 10.0));
+        // every point in the upper right corner: the legend goes elsewhere (upper left)
+        let f = points("p", vec![8.0, 9.0, 10.0], vec![9.5, 9.7, 10.0]);
+        let (pos, y) = f.legend_corner(xr, yr);
         assert!(matches!(pos, SeriesLabelPosition::UpperLeft));
+        assert_eq!(y, yr);
         // points in three corners: the fourth
-        let f = points("p", vec![9.0, 1.0, 9.0], vec![9.0, 9.0, 1.0]);
-        let pos = f.legend_corner((0.0, 10.0), (0.0, 10.0));
+        let f = points("p", vec![9.0, 1.0, 9.0], vec![9.8, 9.8, 0.2]);
+        let (pos, _) = f.legend_corner(xr, yr);
         assert!(matches!(pos, SeriesLabelPosition::LowerLeft));
+        // points in all four: the range grows upwards by the box (one curve: 10.5 %), and
+        // the legend sits above every point
+        let f = points("p", vec![9.0, 1.0, 9.0, 1.0], vec![9.8, 9.8, 0.2, 0.2]);
+        let (pos, (lo, hi)) = f.legend_corner(xr, yr);
+        assert!(matches!(pos, SeriesLabelPosition::UpperRight));
+        assert_eq!(lo, 0.0);
+        assert!((hi - 10.0 / (1.0 - 0.105)).abs() < 1e-9, "{hi}");
     }
 
     #[test]
