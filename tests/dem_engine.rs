@@ -239,7 +239,7 @@ fn resumed_run_equals_uninterrupted_run() {
         Simulation::new(full.sim.params.clone(), full.sim.state.clone(), 0.0).expect("sim");
     let err =
         checkpoint::load(&full_dir.join(native::CHECKPOINT_FILE), &mut sim2, "other").unwrap_err();
-    assert!(err.contains("another configuration"), "{err}");
+    assert!(err.contains("another run configuration"), "{err}");
 }
 
 #[test]
