@@ -239,11 +239,7 @@ impl Figure {
     /// points (upper right on a tie). When every corner holds some, the y range is widened
     /// upwards by the box's height, so the legend sits over no data. Returns the corner and
     /// the y range to draw.
-    fn legend_corner(
-        &self,
-        xr: (f64, f64),
-        yr: (f64, f64),
-    ) -> (SeriesLabelPosition, (f64, f64)) {
+    fn legend_corner(&self, xr: (f64, f64), yr: (f64, f64)) -> (SeriesLabelPosition, (f64, f64)) {
         let unit = |v: f64, (a, b): (f64, f64), log: bool| {
             if log {
                 (v.ln() - a.ln()) / (b.ln() - a.ln())
