@@ -65,6 +65,21 @@ impl Entry {
         crate::store::read_attr_f64(&ds, "dt")?
             .with_context(|| format!("{}: /series/{name} has no dt", self.analysis.display()))
     }
+    /// The MSD of `msd/NAME` (from the series `series`' record) as a curve, cut at a tenth of
+    /// the record (beyond, an MSD estimate averages fewer than ten independent windows).
+    fn msd_curve(&self, name: &str, series: &str, label: String, style: Style) -> Result<Curve> {
+        let f = hdf5::File::open(&self.analysis)?;
+        let t = f.dataset(&format!("series/{series}"))?.size() as f64 * self.dt(series)?;
+        let lag = self.read(&format!("msd/{name}/lag"))?;
+        let msd = self.read(&format!("msd/{name}/msd"))?;
+        let keep = lag.iter().take_while(|&&l| l <= t / 10.0).count();
+        Ok(Curve::new(
+            label,
+            lag[..keep].to_vec(),
+            msd[..keep].to_vec(),
+            style,
+        ))
+    }
     /// Variance of /series/NAME.
     fn variance(&self, name: &str) -> Result<f64> {
         let v = self.read(&format!("series/{name}"))?;
@@ -421,9 +436,7 @@ pub fn fig1b(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
         let mut curves = vec![];
         for (s, label) in [("blade", "blade angle"), ("omega", "Theta = int Omega dt")] {
             if e.has(s) {
-                let lag = e.read(&format!("msd/{s}/lag"))?;
-                let msd = e.read(&format!("msd/{s}/msd"))?;
-                curves.push(Curve::new(label, lag, msd, Style::Line));
+                curves.push(e.msd_curve(s, s, label.into(), Style::Line)?);
             }
         }
         out.push(PaperFigure {
@@ -518,8 +531,8 @@ fn split_n(group: &str) -> (String, Option<String>) {
     (rest, n.first().map(|s| s.to_string()))
 }
 
-/// Fig. 4: MSDs of Theta and of the integrals of Omega_s (each tau_f) at the Gamma nearest
-/// 39.8, one file per group; when `n_grains` is swept, one file per group of the other axes
+/// Fig. 4: MSDs of Theta and of the integrals of Omega_s (each tau_f, lags up to T/10) at the
+/// Gamma nearest 39.8, one file per group; when `n_grains` is swept, one file per group of the other axes
 /// with one panel per N (as the paper's Fig. 4).
 pub fn fig4(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
     let mut by_rest: Vec<(String, Vec<String>)> = vec![];
@@ -554,12 +567,7 @@ pub fn fig4(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
 
 /// One panel of Fig. 4: the MSD of Theta and of each Theta_s of entry `e` of group `g`.
 fn fig4_panel(e: &Entry, g: &str) -> Result<Figure> {
-    let mut curves = vec![Curve::new(
-        "Theta",
-        e.read("msd/omega/lag")?,
-        e.read("msd/omega/msd")?,
-        Style::Line,
-    )];
+    let mut curves = vec![e.msd_curve("omega", "omega", "Theta".into(), Style::Line)?];
     let f = hdf5::File::open(&e.analysis)?;
     let mut names = f
         .group("msd")
@@ -567,12 +575,12 @@ fn fig4_panel(e: &Entry, g: &str) -> Result<Figure> {
         .unwrap_or_default();
     names.sort();
     for m in names.iter().filter(|m| m.starts_with("omega_s")) {
-        curves.push(Curve::new(
+        curves.push(e.msd_curve(
+            m,
+            "omega",
             format!("Theta_s, tau_f = {} s", &m["omega_s".len()..]),
-            e.read(&format!("msd/{m}/lag"))?,
-            e.read(&format!("msd/{m}/msd"))?,
             Style::Dashed,
-        ));
+        )?);
     }
     Ok(Figure {
         title: format!("Fig. 4: MSD of Theta and Theta_s, {g}, Gamma = {}", e.gamma),
