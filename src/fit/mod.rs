@@ -407,14 +407,8 @@ pub fn fit(
             nm = Some(r);
         }
     }
-    let nm = nm.expect("at least one start");
-    let polished = optimize::lbfgs(&problem, &nm.x, 200);
-    let (x, cost) = if polished.cost < nm.cost {
-        (polished.x, polished.cost)
-    } else {
-        (nm.x.clone(), nm.cost)
-    };
-    let converged = nm.converged || polished.converged;
+    let optimize::Local { x, cost, converged } =
+        optimize::polish(&problem, nm.expect("at least one start"), 200);
 
     let mut params = problem.full(&x);
     model.canonical(&mut params, &fixed);
@@ -506,12 +500,7 @@ fn fit_exact(
     .with_series(&y);
     let x0 = problem.to_x(&start.params);
     let nm = optimize::nelder_mead(&problem, &x0, 0.05, 300 * free.len() as u64);
-    let polished = optimize::lbfgs(&problem, &nm.x, 100);
-    let (x, cost) = if polished.cost < nm.cost {
-        (polished.x, polished.cost)
-    } else {
-        (nm.x, nm.cost)
-    };
+    let optimize::Local { x, cost, converged } = optimize::polish(&problem, nm, 100);
     let unc = uncertainty::from_hessian(&problem, &x, cost);
     let mut warnings = vec![];
     if opts.fmin.is_some() || opts.fmax.is_some() || !opts.exclude.is_empty() {
@@ -529,7 +518,7 @@ fn fit_exact(
         Fitted {
             x,
             cost,
-            converged: nm.converged || polished.converged,
+            converged,
             unc,
             n_points: y.len(),
             n_effective: y.len() as f64,
@@ -646,15 +635,19 @@ fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> (FitResult, Option
             None
         }
     };
-    for (a, &i) in free.iter().enumerate() {
-        let pi = &info[i];
-        // the variance q_k of a mode goes with its time tau_k: when the time is not
-        // determined its variance is not either (only q_k / tau_k is)
-        let partner = pi
+    // the time tau_k of the mode whose variance is parameter i (q_k)
+    let time_of = |i: usize| {
+        info[i]
             .name
             .strip_prefix('q')
             .filter(|k| !k.is_empty())
             .and_then(|k| model.param_index(&format!("tau{k}")))
+    };
+    for (a, &i) in free.iter().enumerate() {
+        let pi = &info[i];
+        // the variance q_k of a mode goes with its time tau_k: when the time is not
+        // determined its variance is not either (only q_k / tau_k is)
+        let partner = time_of(i)
             .and_then(&untrusted)
             .map(|w| format!("its time: {w}"));
         let why = untrusted(i).or(partner);
@@ -727,12 +720,7 @@ fn finish(problem: &Problem, r: Fitted, opts: &FitOptions) -> (FitResult, Option
     // direction the data do not see, so an upper end of its profile is where the held
     // time (or the search's cap) stopped it, not the data
     for &i in free {
-        let Some(t) = info[i]
-            .name
-            .strip_prefix('q')
-            .filter(|k| !k.is_empty())
-            .and_then(|k| model.param_index(&format!("tau{k}")))
-        else {
+        let Some(t) = time_of(i) else {
             continue;
         };
         if !matches!(estimates[t], Estimate::Undetermined { upper: None, .. }) {
@@ -794,12 +782,7 @@ fn finish_or_restart(problem: &Problem, mut r: Fitted, opts: &FitOptions) -> Fit
             return result;
         };
         let nm = optimize::nelder_mead(problem, &xb, 0.05, 300 * xb.len() as u64);
-        let polished = optimize::lbfgs(problem, &nm.x, 200);
-        let (x, cost) = if polished.cost < nm.cost {
-            (polished.x, polished.cost)
-        } else {
-            (nm.x, nm.cost)
-        };
+        let optimize::Local { x, cost, converged } = optimize::polish(problem, nm, 200);
         if cost >= r.cost {
             return result;
         }
@@ -817,7 +800,7 @@ fn finish_or_restart(problem: &Problem, mut r: Fitted, opts: &FitOptions) -> Fit
         };
         r.x = x;
         r.cost = cost;
-        r.converged = nm.converged || polished.converged;
+        r.converged = converged;
     }
     unreachable!("the last round returns")
 }

@@ -37,6 +37,19 @@ pub struct Local {
     pub converged: bool,
 }
 
+/// L-BFGS (at most `max_iters`) from the optimum of a Nelder-Mead search `nm`: the better of
+/// the two, converged when either met its tolerance.
+pub fn polish(p: &Problem, nm: Local, max_iters: u64) -> Local {
+    let polished = lbfgs(p, &nm.x, max_iters);
+    let converged = nm.converged || polished.converged;
+    let best = if polished.cost < nm.cost {
+        polished
+    } else {
+        nm
+    };
+    Local { converged, ..best }
+}
+
 /// Nelder-Mead from `x0` with an initial simplex of steps `step` (log units) along each axis.
 pub fn nelder_mead(p: &Problem, x0: &[f64], step: f64, max_iters: u64) -> Local {
     let k = x0.len();
