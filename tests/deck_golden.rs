@@ -90,13 +90,16 @@ fn check(variant: &str, files: &[(String, String)]) -> Vec<String> {
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(&path, &hashes).unwrap();
     } else if std::fs::read_to_string(&path).unwrap_or_default() != hashes {
-        wrong.push(format!("{variant}: data or mesh files differ from hashes.txt:\n{hashes}"));
+        wrong.push(format!(
+            "{variant}: data or mesh files differ from hashes.txt:\n{hashes}"
+        ));
     }
     wrong
 }
 
 /// LAMMPS: the fresh start (stock, and patched for the first point) and the resume decks.
 fn lammps_variants(tag: &str, pts: &[Point], wrong: &mut Vec<String>) {
+    assert!(!pts.is_empty(), "{tag}: no point");
     for (k, p) in pts.iter().enumerate() {
         let d = lammps::render(p, &Default::default()).unwrap();
         let mut files = masked(&d, None);
@@ -134,7 +137,10 @@ fn liggghts_variants(tag: &str, pts: &[Point], text_dump: bool, wrong: &mut Vec<
             ..Default::default()
         };
         let d = liggghts::render(p, &opts).unwrap();
-        wrong.extend(check(&format!("{tag}-liggghts-{}", p.id), &masked(&d, None)));
+        wrong.extend(check(
+            &format!("{tag}-liggghts-{}", p.id),
+            &masked(&d, None),
+        ));
     }
 }
 
@@ -152,11 +158,20 @@ fn decks_equal_their_golden_files() {
     let ring = ("[analysis]\n", "[analysis]\nomega_ring = [0.005, 0.012]\n");
     let variants: [(&str, Vec<(&str, &str)>); 5] = [
         ("lab-ring", vec![frame, ring]),
-        ("down", vec![("orientation = \"up\"", "orientation = \"down\"")]),
-        ("flat", vec![("orientation = \"up\"", "orientation = \"flat\""), frame]),
+        (
+            "down",
+            vec![("orientation = \"up\"", "orientation = \"down\"")],
+        ),
+        (
+            "flat",
+            vec![("orientation = \"up\"", "orientation = \"flat\""), frame],
+        ),
         (
             "restitution",
-            vec![("friction = 0.3\n", "friction = 0.3\ndamping = \"restitution\"\n")],
+            vec![(
+                "friction = 0.3\n",
+                "friction = 0.3\ndamping = \"restitution\"\n",
+            )],
         ),
         (
             "viscoelastic",
@@ -178,6 +193,23 @@ fn decks_equal_their_golden_files() {
             liggghts_variants(tag, &with(lig[0])[..1], true, &mut wrong);
         }
     }
+    // dumps (text dumps with them), with and without the blade
+    let dumps = ("seed = 2020\n", "seed = 2020\ndump_interval = 0.01\n");
+    let with_blade = |engine| -> Vec<Point> {
+        points("plati2020.toml", &[dumps, engine])
+            .into_iter()
+            .filter(|p| p.config.system.blade.enabled)
+            .take(1)
+            .collect()
+    };
+    lammps_variants("dumps", &with_blade(lmp[0]), &mut wrong);
+    liggghts_variants("dumps", &with_blade(lig[0]), true, &mut wrong);
+    let dumps = ("seed = 7\n", "seed = 7\ndump_interval = 1e-3\n");
+    lammps_variants(
+        "dumps-ci",
+        &points("ci.toml", &[dumps, lmp[0]])[..1],
+        &mut wrong,
+    );
     // a given initial state (the native engine's bed), for both engines
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("bed.data");
@@ -200,4 +232,40 @@ fn decks_equal_their_golden_files() {
     let d = liggghts::render(&points("ci.toml", &lig)[0], &opts).unwrap();
     wrong.extend(check("initial-liggghts", &masked(&d, Some(&data))));
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    // every section of every template went into some deck above
+    let unused = shaker::deck::template::unused_sections();
+    assert!(unused.is_empty(), "sections no deck uses: {unused:?}");
+}
+
+/// Every file of lammps_inputs/ is a template the binary carries (or its README).
+#[test]
+fn every_file_of_lammps_inputs_is_a_template_in_use() {
+    let dir = root().join("lammps_inputs");
+    let mut files = vec![];
+    for sub in ["", "lammps", "liggghts"] {
+        for e in std::fs::read_dir(dir.join(sub)).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_file() && e.file_name() != "README.md" {
+                let name = e.file_name().to_string_lossy().to_string();
+                files.push(if sub.is_empty() {
+                    name
+                } else {
+                    format!("{sub}/{name}")
+                });
+            }
+        }
+    }
+    files.sort();
+    let mut carried: Vec<String> = shaker::deck::template::all()
+        .iter()
+        .map(|t| t.path.to_string())
+        .collect();
+    carried.sort();
+    assert_eq!(files, carried);
+    for t in shaker::deck::template::all() {
+        let text = std::fs::read_to_string(dir.join(t.path)).unwrap();
+        for name in t.section_names() {
+            assert!(text.contains(&format!("#: {name}\n")), "{}: {name}", t.path);
+        }
+    }
 }

@@ -1,4 +1,7 @@
-//! LAMMPS decks (Debian 20220106 = 29 Sep 2021 code) for the shaken cylinder.
+//! LAMMPS decks (Debian 20220106 = 29 Sep 2021 code) for the shaken cylinder: [`plan`] derives
+//! every number from the point, and the renderers fill the sections of the templates in
+//! `lammps_inputs/lammps/` (`in.shaker`, `in.resume`, `runs.lmp`, `in.model`, `walls.lmp`,
+//! `blade.lmp`) and `lammps_inputs/{header,series}.lmp` with them ([`super::template`]).
 //!
 //! Files of a run directory:
 //! - `in.shaker`: fresh start (segment 0): settings, box, grains (and blade), `include in.model`,
@@ -27,11 +30,14 @@
 //! damping continues the uninterrupted one closely, not bit for bit (tests/lammps_resume.rs).
 
 use super::restitution;
-use super::{num, Deck};
+use super::template::{
+    self,
+    Value::{self, Int, Label, Num, Word},
+};
+use super::Deck;
 use crate::config::{Damping, Frame, Orientation, Point, G};
 use crate::series::AXIS_R2_MIN;
 use anyhow::{bail, Result};
-use std::fmt::Write;
 
 /// Boltzmann constant of LAMMPS's `units si` [J/K].
 const BOLTZ_SI: f64 = 1.380649e-23;
@@ -278,60 +284,34 @@ fn blade_geom(point: &Point) -> Result<BladeGeom> {
     })
 }
 
-/// The grain-grain contact model (pair_coeff arguments after `* *`).
-fn contact(point: &Point, p: &Plan, modulus: f64, friction: f64) -> String {
+/// The values of the contact model, shared by `pair_coeff` and the wall fixes
+/// (lammps_inputs/lammps/in.model section pair, walls.lmp section fixes): Hertz with modulus
+/// `modulus` and the damping input, Mindlin with 8 G* = `p.kt` and friction `friction`.
+fn contact(point: &Point, p: &Plan, modulus: f64, friction: f64) -> Vec<(&'static str, Value)> {
     let g = &point.config.system.grains;
     let damping = match g.damping {
         Damping::Viscoelastic => "viscoelastic",
         Damping::Tsuji | Damping::Restitution => "tsuji",
     };
-    format!(
-        "hertz/material {} {} {} tangential mindlin {} 1e0 {} damping {damping}",
-        num(modulus),
-        num(p.damping_coeff),
-        num(g.poisson_ratio),
-        num(p.kt),
-        num(friction)
-    )
+    vec![
+        ("E", Num(modulus)),
+        ("coeff", Num(p.damping_coeff)),
+        ("nu", Num(g.poisson_ratio)),
+        ("kt", Num(p.kt)),
+        ("mu", Num(friction)),
+        ("damping", Word(damping)),
+    ]
 }
 
-fn header(out: &mut String, point: &Point, what: &str) {
-    let _ = writeln!(out, "# shaker {} -- {what}", env!("CARGO_PKG_VERSION"));
-    let _ = writeln!(
-        out,
-        "# point {} (Gamma = {}), seed {}, config hash {}",
-        point.id,
-        num(point.gamma),
-        point.seed,
-        point.config_hash()
-    );
-    let _ = writeln!(out, "# Generated from typed configuration values only; regenerate with `shaker deck` instead of editing.");
+/// Section settings of in.shaker: units, atom style, the output segment `seg`.
+fn settings(seg: u32) -> Result<String> {
+    template::get("lammps/in.shaker").fill("settings", &[("seg", Int(seg.into()))])
 }
 
-fn settings(out: &mut String, seg: u32) {
-    let _ = writeln!(
-        out,
-        "variable    seg string {seg}    # output segment: 0 = fresh start, k = k-th resume"
-    );
-    out.push_str(
-        "units       si\n\
-         atom_style  sphere\n\
-         atom_modify map array    # per-atom values in variables/thermo need the map (PITFALLS)\n\
-         boundary    f f f\n\
-         newton      off\n\
-         comm_modify vel yes\n\
-         processors  * * 1        # split x, y only: the box is tall, the grains sit at the bottom (PITFALLS)\n",
-    );
-}
-
-/// The fresh-start deck: `in.shaker` and `in.model`.
+/// The fresh-start deck: `in.shaker` and `in.model` (lammps_inputs/lammps/in.shaker).
 pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     let p = plan(point)?;
-    let cfg = &point.config;
-    let g = &cfg.system.grains;
-    let mut s = String::new();
-    header(&mut s, point, "LAMMPS fresh start (segment 0)");
-    settings(&mut s, 0);
+    let t = template::get("lammps/in.shaker");
     let initial = opts
         .initial_state
         .as_ref()
@@ -341,105 +321,111 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
             })
         })
         .transpose()?;
-    if let Some(path) = &opts.initial_state {
-        let _ = writeln!(
-            s,
-            "# grains: the given initial state ({}), copied verbatim as {INITIAL_DATA}",
-            path.display()
-        );
-        let _ = writeln!(
-            s,
-            "read_data   {INITIAL_DATA}    # box, 2 atom types, type 1 grains with velocities"
-        );
-    } else {
-        let _ = writeln!(
-        s,
-        "region      box block {} {} {} {} {} {} units box    # regions in box units, not lattice units (PITFALLS)",
-        num(p.box_lo[0]),
-        num(p.box_hi[0]),
-        num(p.box_lo[1]),
-        num(p.box_hi[1]),
-        num(p.box_lo[2]),
-        num(p.box_hi[2])
-    );
-        s.push_str("create_box  2 box    # type 1 grains, type 2 blade spheres\n");
+    let mut s = super::header(point, "LAMMPS fresh start (segment 0)")?;
+    s += &settings(0)?;
+    match &opts.initial_state {
+        Some(path) => {
+            s += &t.fill(
+                "initial_state",
+                &[("path", Label(path.display().to_string()))],
+            )?
+        }
+        None => {
+            let (lo, hi) = (p.box_lo, p.box_hi);
+            s += &t.fill(
+                "box",
+                &[
+                    ("xlo", Num(lo[0])),
+                    ("xhi", Num(hi[0])),
+                    ("ylo", Num(lo[1])),
+                    ("yhi", Num(hi[1])),
+                    ("zlo", Num(lo[2])),
+                    ("zhi", Num(hi[2])),
+                ],
+            )?
+        }
     }
     if let Some(b) = &p.blade {
-        let _ = writeln!(s, "# blade: {} fused spheres in the x-z plane, symmetric about the axis (centre of mass on it)", b.centres.len());
-        for (x, z) in &b.centres {
-            let _ = writeln!(
-                s,
-                "create_atoms 2 single {} 0e0 {} units box",
-                num(*x),
-                num(*z)
-            );
-        }
-        let _ = writeln!(s, "set         type 2 diameter {}", num(b.sphere_diameter));
-        let _ = writeln!(
-            s,
-            "set         type 2 density {}    # gives the configured moment of inertia about z",
-            num(b.density)
-        );
+        s += &blade_atoms(b)?;
     }
     if initial.is_none() {
-        let _ = writeln!(s, "# grains: a random subset of the sites of a simple cubic lattice (spacing 1.05 d) above the floor,");
-        let _ = writeln!(
-            s,
-            "# no overlap; sites at (i + 1/2) a in x and y, so none is on the axis"
-        );
-        let _ = writeln!(s, "lattice     sc {} origin 0.5 0.5 0.0", num(p.lattice));
-        let ins0 = if p.blade.is_some() { "ins0" } else { "ins" };
-        let _ = writeln!(
-            s,
-            "region      {ins0} cylinder z 0e0 0e0 {} {} {} units box",
-            num(p.ins_radius),
-            num(p.ins_z[0]),
-            num(p.ins_z[1])
-        );
-        if let Some(b) = &p.blade {
-            let bl = &cfg.system.blade;
-            let m = 0.6 * g.diameter;
-            let _ = writeln!(
-            s,
-            "region      slot block {} {} {} {} {} {} side out units box    # keep the blade free",
-            num(-0.5 * bl.length - m),
-            num(0.5 * bl.length + m),
-            num(-0.5 * bl.thickness - m),
-            num(0.5 * bl.thickness + m),
-            num(b.z_bottom - m),
-            num(b.z_top + m)
-        );
-            s.push_str("region      ins intersect 2 ins0 slot\n");
-        }
-        let _ = writeln!(
-            s,
-            "create_atoms 1 region ins subset {} {}",
-            cfg.run.n_grains, p.seed
-        );
-        let _ = writeln!(s, "set         type 1 diameter {}", num(g.diameter));
-        let _ = writeln!(s, "set         type 1 density {}", num(g.density));
-        // small random velocities (rms 5 cm/s) break the lattice's symmetry; `loop geom` makes them
-        // independent of the MPI split, `mom yes rot yes` removes total momentum and angular momentum
-        let v_rms: f64 = 0.05;
-        let temp = crate::config::grain_mass(g) * v_rms * v_rms / (3.0 * BOLTZ_SI);
-        if cfg.run.n_grains >= 3 {
-            let _ = writeln!(s, "group       grains type 1");
-            let _ = writeln!(
-            s,
-            "velocity    grains create {} {} dist uniform loop geom mom yes rot yes    # rms speed {} m/s",
-            num(temp),
-            p.seed,
-            num(v_rms)
-        );
-        }
+        s += &insertion(point, &p)?;
     }
-    let _ = writeln!(s, "include     {MODEL}");
-    runs(&mut s, &p, 0);
-    let mut files = vec![(MAIN.into(), s), (MODEL.into(), model(point, &p, opts))];
+    s += &t.text("include")?;
+    s += &runs(&p, 0)?;
+    let mut files = vec![(MAIN.into(), s), (MODEL.into(), model(point, &p, opts)?)];
     if let Some(text) = initial {
         files.push((INITIAL_DATA.into(), text));
     }
     Ok(Deck { files })
+}
+
+/// The blade's spheres (lammps_inputs/lammps/blade.lmp sections atoms, sphere, material).
+fn blade_atoms(b: &BladeGeom) -> Result<String> {
+    let t = template::get("lammps/blade.lmp");
+    let mut s = t.fill("atoms", &[("n", Int(b.centres.len() as u64))])?;
+    for &(x, z) in &b.centres {
+        s += &t.fill("sphere", &[("x", Num(x)), ("z", Num(z))])?;
+    }
+    s += &t.fill(
+        "material",
+        &[("d", Num(b.sphere_diameter)), ("rho", Num(b.density))],
+    )?;
+    Ok(s)
+}
+
+/// The lattice insertion of the grains (in.shaker sections lattice, slot, insert,
+/// velocities): a random subset of the lattice sites, rms speed 5 cm/s at temperature
+/// T = m v_rms^2 / (3 k_B).
+fn insertion(point: &Point, p: &Plan) -> Result<String> {
+    let cfg = &point.config;
+    let g = &cfg.system.grains;
+    let t = template::get("lammps/in.shaker");
+    let region = if p.blade.is_some() { "ins0" } else { "ins" };
+    let mut s = t.fill(
+        "lattice",
+        &[
+            ("a", Num(p.lattice)),
+            ("region", Word(region)),
+            ("r", Num(p.ins_radius)),
+            ("z0", Num(p.ins_z[0])),
+            ("z1", Num(p.ins_z[1])),
+        ],
+    )?;
+    if let Some(b) = &p.blade {
+        let bl = &cfg.system.blade;
+        let m = 0.6 * g.diameter;
+        s += &t.fill(
+            "slot",
+            &[
+                ("xlo", Num(-0.5 * bl.length - m)),
+                ("xhi", Num(0.5 * bl.length + m)),
+                ("ylo", Num(-0.5 * bl.thickness - m)),
+                ("yhi", Num(0.5 * bl.thickness + m)),
+                ("zlo", Num(b.z_bottom - m)),
+                ("zhi", Num(b.z_top + m)),
+            ],
+        )?;
+    }
+    let seed = Int(p.seed.into());
+    s += &t.fill(
+        "insert",
+        &[
+            ("n", Int(cfg.run.n_grains)),
+            ("seed", seed.clone()),
+            ("d", Num(g.diameter)),
+            ("rho", Num(g.density)),
+        ],
+    )?;
+    if cfg.run.n_grains >= 3 {
+        let v_rms: f64 = 0.05;
+        let temp = crate::config::grain_mass(g) * v_rms * v_rms / (3.0 * BOLTZ_SI);
+        s += &t.fill(
+            "velocities",
+            &[("temp", Num(temp)), ("seed", seed), ("v_rms", Num(v_rms))],
+        )?;
+    }
+    Ok(s)
 }
 
 /// The resume deck (`in.resume`): continue from `restart.<step>` as output segment `seg`.
@@ -451,333 +437,158 @@ pub fn render_resume(point: &Point, restart_step: u64, seg: u32) -> Result<Strin
             p.total_steps
         );
     }
-    let mut s = String::new();
-    header(
-        &mut s,
-        point,
-        &format!("LAMMPS resume from step {restart_step} (segment {seg})"),
-    );
-    settings(&mut s, seg);
-    let _ = writeln!(s, "read_restart restart.{restart_step}    # write_restart keeps the contact history (write_data drops it)");
-    let _ = writeln!(s, "include     {MODEL}");
-    runs(&mut s, &p, restart_step);
+    let title = format!("LAMMPS resume from step {restart_step} (segment {seg})");
+    let mut s = super::header(point, &title)?;
+    s += &settings(seg)?;
+    s += &template::get("lammps/in.resume").fill("read_restart", &[("step", Int(restart_step))])?;
+    s += &template::get("lammps/in.shaker").text("include")?;
+    s += &runs(&p, restart_step)?;
     Ok(s)
 }
 
-/// The settling and shaking runs from `from_step` on (`run N upto`).
-fn runs(s: &mut String, p: &Plan, from_step: u64) {
-    if from_step < p.settle_steps {
-        let _ = writeln!(
-            s,
-            "run         {} upto    # settling under plain gravity",
-            p.settle_steps
-        );
-        if p.frame == Frame::Container {
-            let _ = writeln!(
-                s,
-                "# container frame: the lab wall starts at speed +A w at t_s, so the grains get -A w here\n\
-                 velocity    grains set NULL NULL {} sum yes units box",
-                num(-p.amplitude * p.omega)
-            );
-        }
-    } else if from_step == p.settle_steps && p.frame == Frame::Container {
-        // a restart written exactly at t_s was written before the kick of the velocity
-        let _ = writeln!(
-            s,
-            "velocity    grains set NULL NULL {} sum yes units box",
-            num(-p.amplitude * p.omega)
-        );
-    }
-    if from_step < p.settle_steps {
-        // PITFALLS (found here): `FixWallGran::init()` applies Tsuji's polynomial alpha(e) to
-        // the wall's damping coefficient on EVERY init, i.e. at the setup of every `run`
-        // without `pre no`: the second run's walls damp with alpha(alpha(e_in)) (the pair
-        // style converts once, in `coeff`). On workflows/ci.toml that left the bed 40 % colder
-        // (KE 3.6e-4 vs 5.9e-4 J, bed height 6.0 vs 7.0 mm). So the shaking continues the
-        // settling run with `pre no` (no init; the kick changes velocities only).
-        let _ = writeln!(
-            s,
-            "run         {} upto pre no    # shaking (continues the settling run: no setup)",
-            p.total_steps
-        );
-    } else {
-        let _ = writeln!(s, "run         {} upto    # shaking", p.total_steps);
-    }
-}
-
-/// The lines of the series `omega_ring` when the plan has a ring (the output column to add,
-/// ` v_OmR`, or ""): Omega over the grains with r_min <= r <= r_max at each instant,
-/// `series::omega_ring` (grains nearer the axis than AXIS_R2_MIN count 0 and are counted, an
-/// empty ring gives 0).
-pub(crate) fn ring_series(s: &mut String, p: &Plan) -> &'static str {
-    let Some([lo, hi]) = p.ring else {
-        return "";
-    };
-    s.push_str(
-        "# Omega_ring = Omega over the grains with r_min <= r <= r_max (series::omega_ring)\n",
-    );
-    let _ = writeln!(
-        s,
-        "variable    inring atom (v_r2>={})*(v_r2<={})",
-        num(lo * lo),
-        num(hi * hi)
-    );
-    s.push_str("variable    omring atom v_omi*v_inring\n");
-    s.push_str("compute     OmR grains reduce sum v_omring v_inring\n");
-    s.push_str("variable    OmR equal c_OmR[1]/(c_OmR[2]+(c_OmR[2]<=0))\n");
-    " v_OmR"
-}
-
-/// On-the-fly kinetic energy and bed height of the grains (needs `v_t`, `v_zw`), the same
-/// estimators as `engine::native::{kinetic_energy, bed_height}`, shared with the LIGGGHTS deck:
-/// - `v_KE` [J]: container frame, `sum (1/2) m |v - v_w e_z|^2` (`v_w` = A w cos(w (t - t_s))
-///   in the lab frame, 0 in the container frame) plus `compute erotate/sphere`
-///   (`sum (1/2)(2/5) m r^2 |w|^2`);
-/// - `v_hbed` [m]: mean grain z minus z_w (lab frame) minus the floor top `floor_top`.
-pub(crate) fn bulk_series(s: &mut String, point: &Point, p: &Plan) {
-    let lab = p.frame == Frame::Lab;
-    let ts = num(p.settle_time);
-    let w = num(p.omega);
-    s.push_str(
-        "# kinetic energy of the grains in the container frame [J]: translational + rotational\n",
-    );
-    if lab {
-        let _ = writeln!(
-            s,
-            "variable    vw equal \"(v_t > {ts}) * {} * cos({w} * (v_t - {ts}))\"    # wall velocity",
-            num(p.amplitude * p.omega)
-        );
-        s.push_str("variable    ket atom 0.5*mass*(vx*vx+vy*vy+(vz-v_vw)*(vz-v_vw))\n");
-    } else {
-        s.push_str("variable    ket atom 0.5*mass*(vx*vx+vy*vy+vz*vz)\n");
-    }
-    s.push_str("compute     KEt grains reduce sum v_ket\ncompute     KEr grains erotate/sphere\n");
-    s.push_str("variable    KE equal c_KEt+c_KEr\n");
-    let top = num(point.derived().floor_top);
-    let _ = writeln!(
-        s,
-        "# bed height [m]: mean grain z above the floor top ({top} m), container frame"
-    );
-    s.push_str("compute     zbed grains reduce ave z\n");
-    let _ = writeln!(
-        s,
-        "variable    hbed equal c_zbed-{top}{}",
-        if lab { "-v_zw" } else { "" }
-    );
-}
-
-/// `in.model`: contacts, walls, drive, blade, outputs.
-fn model(point: &Point, p: &Plan, opts: &Options) -> String {
-    let cfg = &point.config;
-    let g = &cfg.system.grains;
-    let c = &cfg.system.container;
+/// The settling and shaking runs from `from_step` on (lammps_inputs/lammps/runs.lmp).
+fn runs(p: &Plan, from_step: u64) -> Result<String> {
+    let t = template::get("lammps/runs.lmp");
+    let kick = [("v", Num(-p.amplitude * p.omega))];
+    let total = [("total_steps", Int(p.total_steps))];
+    let container = p.frame == Frame::Container;
     let mut s = String::new();
-    header(
-        &mut s,
+    if from_step < p.settle_steps {
+        s += &t.fill("settle", &[("settle_steps", Int(p.settle_steps))])?;
+        if container {
+            s += &t.fill("kick", &kick)?;
+        }
+        s += &t.fill("shake_continued", &total)?;
+    } else {
+        if from_step == p.settle_steps && container {
+            s += &t.fill("kick_at_restart", &kick)?;
+        }
+        s += &t.fill("shake", &total)?;
+    }
+    Ok(s)
+}
+
+/// `in.model` (lammps_inputs/lammps/in.model): contacts, drive, walls, blade, outputs.
+fn model(point: &Point, p: &Plan, opts: &Options) -> Result<String> {
+    let g = &point.config.system.grains;
+    let t = template::get("lammps/in.model");
+    let mut s = super::header(
         point,
         "physics and outputs (included by in.shaker and in.resume)",
-    );
-    s.push_str("group       grains type 1\ngroup       blade type 2\n");
-    let _ = writeln!(s, "# Hertz normal force, Mindlin tangential with history and Coulomb limit (pair granular: torque");
-    let _ = writeln!(
-        s,
-        "# lever arm R - delta/2, angular momentum conserved; physics.md section 5)"
-    );
-    let _ = writeln!(s, "# PITFALLS item 4: damping tsuji does not return its input restitution with Hertz contacts;");
-    match g.damping {
-        Damping::Tsuji => {
-            let _ = writeln!(s, "# the input {} is the one whose head-on contact restitutes e = {} (deck::restitution).", num(p.damping_coeff), num(g.restitution));
-        }
-        Damping::Restitution => {
-            let _ = writeln!(s, "# the input {} gives alpha = -sqrt(5) ln e / sqrt(ln^2 e + pi^2), LIGGGHTS's law for e = {}.", num(p.damping_coeff), num(g.restitution));
-        }
-        Damping::Viscoelastic => {
-            let _ = writeln!(
-                s,
-                "# (not used here: viscoelastic damping eta_n = eta_n0 a m*, eta_n0 = {})",
-                num(p.damping_coeff)
-            );
-        }
+    )?;
+    s += &t.text("groups")?;
+    let (coeff, e) = (Num(p.damping_coeff), Num(g.restitution));
+    s += &match g.damping {
+        Damping::Tsuji => t.fill("damping_tsuji", &[("coeff", coeff), ("e", e)]),
+        Damping::Restitution => t.fill("damping_restitution", &[("coeff", coeff), ("e", e)]),
+        Damping::Viscoelastic => t.fill("damping_viscoelastic", &[("coeff", coeff)]),
+    }?;
+    let (ts, w) = (Num(p.settle_time), Num(p.omega));
+    let mut pair = contact(point, p, g.young_modulus, g.friction);
+    pair.extend([
+        ("skin", Num(0.1 * g.diameter)),
+        ("dt", Num(p.dt)),
+        ("ts", ts.clone()),
+        ("a", Num(p.amplitude)),
+        ("w", w.clone()),
+    ]);
+    s += &t.fill("pair", &pair)?;
+    s += &match p.frame {
+        Frame::Lab => t.fill("gravity_lab", &[("g", Num(G))]),
+        Frame::Container => t.fill(
+            "gravity_container",
+            &[
+                ("g", Num(G)),
+                ("ts", ts),
+                ("aw2", Num(p.amplitude * p.omega * p.omega)),
+                ("w", w),
+            ],
+        ),
+    }?;
+    s += &t.text("integrate")?;
+    s += &walls(point, p, opts)?;
+    if let Some(b) = &p.blade {
+        s += &template::get("lammps/blade.lmp").fill("rigid", &[("z", Num(b.z_bottom))])?;
     }
-    let _ = writeln!(s, "# PITFALLS item 4b: the tangential stiffness 8 G* = 2 E / ((2 - nu)(1 + nu)) is given explicitly.");
-    s.push_str("pair_style  granular\n");
-    let _ = writeln!(
-        s,
-        "pair_coeff  * * {}",
-        contact(point, p, g.young_modulus, g.friction)
-    );
-    s.push_str("neigh_modify exclude type 2 2    # the blade's own spheres do not interact\n");
-    let _ = writeln!(s, "neighbor    {} bin", num(0.1 * g.diameter));
-    s.push_str("neigh_modify delay 0 every 1 check yes\n");
-    let _ = writeln!(s, "timestep    {}", num(p.dt));
-    // drive
-    let ts = num(p.settle_time);
-    let (a, w) = (num(p.amplitude), num(p.omega));
-    let _ = writeln!(
-        s,
-        "# drive after t_s = {ts} s (physics.md section 1): A = {a} m, w = {w} rad/s"
-    );
-    let _ = writeln!(s, "# PITFALLS item 5: not fix wall/gran wiggle (it moves as A (1 - cos w t)); z_w = A sin(w (t - t_s))");
-    // simulated time from the step: `time` restarts at 0 after read_restart in this version
-    let _ = writeln!(
-        s,
-        "variable    t equal \"step * {}\"    # simulated time (read_restart resets `time`)",
-        num(p.dt)
-    );
-    let _ = writeln!(
-        s,
-        "variable    zw equal \"(v_t > {ts}) * {a} * sin({w} * (v_t - {ts}))\""
-    );
-    let lab = p.frame == Frame::Lab;
-    if lab {
-        s.push_str("# lab frame: walls move with z_w(t) under constant gravity\n");
-        let _ = writeln!(
-            s,
-            "fix         grav grains gravity {} vector 0 0 -1",
-            num(G)
-        );
-    } else {
-        s.push_str("# container frame: static walls, gravity g_eff(t) = -g + A w^2 sin(w (t - t_s)) along z,\n");
-        s.push_str("# given as a magnitude along -z that changes sign (PITFALLS: exact for a free grain)\n");
-        let _ = writeln!(
-            s,
-            "variable    geff equal \"{} - (v_t > {ts}) * {} * sin({w} * (v_t - {ts}))\"",
-            num(G),
-            num(p.amplitude * p.omega * p.omega)
-        );
-        s.push_str("fix         grav grains gravity v_geff vector 0 0 -1\n");
-    }
-    s.push_str("fix         integ grains nve/sphere\n");
-    // walls
-    let mv = if lab { " move NULL NULL v_zw" } else { "" };
-    let _ = writeln!(
-        s,
-        "# PITFALLS item 2: one primitive region per wall fix{}",
-        if lab {
-            ", each moved in the lab frame (moving unions/intersects get zero wall velocity)"
-        } else {
-            ""
-        }
-    );
-    let _ = writeln!(s, "region      side cylinder z 0e0 0e0 {} {} {} side in open 1{mv} units box    # side wall and lid", num(c.radius), num(p.z_bottom), num(c.height));
-    let h = c.cone_apex_height;
-    match c.orientation {
-        Orientation::Up => {
-            let r0 = c.cap_radius + c.radius * (h - p.z_bottom) / h;
-            let _ = writeln!(s, "# raised cone z(r) = h - (h/R)(r - r_cap), cap radius {} m >= grain radius (PITFALLS item 3)", num(c.cap_radius));
-            let _ = writeln!(
-                s,
-                "region      floor cone z 0e0 0e0 {} {} {} {} side out{mv} units box",
-                num(r0),
-                num(c.cap_radius),
-                num(p.z_bottom),
-                num(h)
-            );
-        }
-        Orientation::Down => {
-            let r1 = c.cap_radius + c.radius * c.height / h;
-            let _ = writeln!(s, "# funnel z(r) = (h/R)(r - r_cap), cap radius {} m >= grain radius (PITFALLS item 3)", num(c.cap_radius));
-            let _ = writeln!(
-                s,
-                "region      floor cone z 0e0 0e0 {} {} 0e0 {} side in open 2{mv} units box",
-                num(c.cap_radius),
-                num(r1),
-                num(c.height)
-            );
-        }
-        Orientation::Flat => {
-            let _ = writeln!(
-                s,
-                "region      floor plane 0e0 0e0 0e0 0e0 0e0 1e0 side in{mv} units box"
-            );
-        }
-    }
-    let wall_e = if opts.patched_walls {
-        s.push_str("# PITFALLS item 1: this lmp is patched (0003-fix-wall-gran-material-mixing): its walls use\n");
-        s.push_str("# E* = E / (2 (1 - nu^2)), the grain-grain value, so E is passed unchanged\n");
-        g.young_modulus
-    } else {
-        let _ = writeln!(s, "# PITFALLS item 1: fix wall/gran hertz/material uses E* = E / (2 (1 - nu)); passing E / (1 + nu) = {}", num(p.wall_modulus));
-        s.push_str("# gives the wall E* = E / (2 (1 - nu^2)), the grain-grain value (a wall of the grains' material)\n");
-        p.wall_modulus
-    };
-    let wmodel = contact(point, p, wall_e, g.wall_friction.unwrap_or(g.friction));
-    let _ = writeln!(
-        s,
-        "fix         wside grains wall/gran/region granular {wmodel} region side"
-    );
-    let _ = writeln!(
-        s,
-        "fix         wfloor grains wall/gran/region granular {wmodel} region floor"
-    );
-    // blade
-    let blade_col = if let Some(b) = &p.blade {
-        let _ = writeln!(
-            s,
-            "# blade: one rigid body, no translation, rotation about z only; lower edge {} m",
-            num(b.z_bottom)
-        );
-        s.push_str("# (PITFALLS item 6: no blade-wall contact exists; the clearance keeps it off the floor)\n");
-        s.push_str(
-            "fix         rblade blade rigid single force * off off off torque * off off on\n",
-        );
-        s.push_str("compute     bom blade property/atom omegaz\ncompute     bomega blade reduce ave c_bom\n");
-        " c_bomega"
-    } else {
-        ""
-    };
-    // on-the-fly series, same estimators and axis rule as crate::series
-    let axis = num(AXIS_R2_MIN);
-    s.push_str("# Omega = (1/N) sum (x v_y - y v_x) / r^2, grains with r^2 < AXIS_R2_MIN count 0 (series::omega_paper)\n");
-    s.push_str("variable    r2 atom x*x+y*y\n");
-    let _ = writeln!(
-        s,
-        "variable    omi atom (x*vy-y*vx)*(v_r2>={axis})/(v_r2+(v_r2<{axis}))"
-    );
-    s.push_str("compute     Om grains reduce ave v_omi\n");
-    s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
-    s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI grains reduce sum v_lzi v_r2\n");
-    s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
-    let ring_col = ring_series(&mut s, p);
-    bulk_series(&mut s, point, p);
-    s.push_str("thermo_style custom step time atoms c_Om v_OmI ke\n");
-    s.push_str("thermo_modify lost error norm no flush yes\n");
-    let _ = writeln!(s, "thermo      {}", p.thermo_every);
-    let _ = writeln!(
-        s,
-        "fix         series all ave/time {0} 1 {0} c_Om v_OmI{blade_col} v_zw v_KE v_hbed{ring_col} file series.${{seg}}.dat format \" %.17g\"",
-        p.output_every
-    );
+    s += &t.fill("omega", &[("axis", Num(AXIS_R2_MIN))])?;
+    s += &super::shared_series(point, p)?;
+    let blade_column = if p.blade.is_some() { " c_bomega" } else { "" };
+    let ring_column = if p.ring.is_some() { " v_OmR" } else { "" };
+    s += &t.fill(
+        "outputs",
+        &[
+            ("thermo_every", Int(p.thermo_every)),
+            ("every", Int(p.output_every)),
+            ("blade_column", Word(blade_column)),
+            ("ring_column", Word(ring_column)),
+        ],
+    )?;
     if let Some(n) = p.dump_every {
-        s.push_str("# binary dump: full double precision\n");
-        let _ = writeln!(
-            s,
-            "dump        dbin grains custom {n} dump.${{seg}}.bin id type x y z vx vy vz"
-        );
+        let every = [("every", Int(n))];
+        s += &t.fill("dump", &every)?;
         if p.blade.is_some() {
-            s.push_str("# the blade's spheres: positions, velocities and angular velocities\n");
-            let _ = writeln!(s, "dump        dblade blade custom {n} blade.${{seg}}.bin id x y z vx vy vz omegax omegay omegaz");
+            s += &t.fill("dump_blade", &every)?;
         }
         if opts.text_dump {
-            s.push_str("# text dump: %.10g, not the default 6 digits (PITFALLS)\n");
-            let _ = writeln!(
-                s,
-                "dump        dtxt grains custom {n} dump.${{seg}}.txt id type x y z vx vy vz"
-            );
-            s.push_str("dump_modify dtxt format float %.10g\n");
-            s.push_str("# spins and radii, full precision (checks of the kinetic energy series)\n");
-            let _ = writeln!(
-                s,
-                "dump        dspin grains custom {n} spin.${{seg}}.txt id radius omegax omegay omegaz"
-            );
-            s.push_str("dump_modify dspin format float %.17g\n");
+            s += &t.fill("dump_text", &every)?;
         }
     }
     if let Some(n) = p.restart_every {
-        let _ = writeln!(
-            s,
-            "restart     {n} restart.*    # exact continuation (contact history kept)"
-        );
+        s += &t.fill("restart", &[("every", Int(n))])?;
     }
-    s
+    Ok(s)
+}
+
+/// The walls (lammps_inputs/lammps/walls.lmp): one region per wall fix, moved with z_w in the
+/// lab frame; the wall modulus of a stock or patched `lmp` (PITFALLS item 1).
+fn walls(point: &Point, p: &Plan, opts: &Options) -> Result<String> {
+    let g = &point.config.system.grains;
+    let c = &point.config.system.container;
+    let t = template::get("lammps/walls.lmp");
+    let lab = p.frame == Frame::Lab;
+    let mv = Word(if lab { " move NULL NULL v_zw" } else { "" });
+    let mut s = t.text(if lab { "note_lab" } else { "note_container" })?;
+    s += &t.fill(
+        "side",
+        &[
+            ("r", Num(c.radius)),
+            ("z0", Num(p.z_bottom)),
+            ("height", Num(c.height)),
+            ("move", mv.clone()),
+        ],
+    )?;
+    let h = c.cone_apex_height;
+    let cap = Num(c.cap_radius);
+    s += &match c.orientation {
+        Orientation::Up => t.fill(
+            "floor_up",
+            &[
+                ("r0", Num(c.cap_radius + c.radius * (h - p.z_bottom) / h)),
+                ("cap", cap),
+                ("z0", Num(p.z_bottom)),
+                ("h", Num(h)),
+                ("move", mv),
+            ],
+        ),
+        Orientation::Down => t.fill(
+            "floor_down",
+            &[
+                ("cap", cap),
+                ("r1", Num(c.cap_radius + c.radius * c.height / h)),
+                ("height", Num(c.height)),
+                ("move", mv),
+            ],
+        ),
+        Orientation::Flat => t.fill("floor_flat", &[("move", mv)]),
+    }?;
+    let wall_e = if opts.patched_walls {
+        s += &t.text("modulus_patched")?;
+        g.young_modulus
+    } else {
+        s += &t.fill("modulus_stock", &[("E", Num(p.wall_modulus))])?;
+        p.wall_modulus
+    };
+    let mu_w = g.wall_friction.unwrap_or(g.friction);
+    s += &t.fill("fixes", &contact(point, p, wall_e, mu_w))?;
+    Ok(s)
 }

@@ -1,6 +1,7 @@
 //! LIGGGHTS 3.8.0 decks for the shaken cylinder: the same system as `deck::lammps` from the
 //! same point (its [`lammps::plan`] gives every number: time step, steps, drive, box, insertion
-//! lattice), with LIGGGHTS's own syntax.
+//! lattice), with LIGGGHTS's own syntax: the templates `lammps_inputs/liggghts/in.shaker` and
+//! `mesh.lmp` (and `lammps_inputs/{header,series}.lmp`), filled by [`render`].
 //!
 //! Files of a run directory: `in.shaker` (the deck), `grains.data` (atom_style granular: the
 //! grains on a random subset of the insertion lattice, small random velocities with zero total
@@ -42,6 +43,10 @@
 
 use super::lammps::{self, Plan};
 use super::stl::{self, Mesh};
+use super::template::{
+    self,
+    Value::{self, Int, Num, Word},
+};
 use super::{num, Deck};
 use crate::config::{Damping, Frame, Point, G};
 use crate::deck::restitution;
@@ -297,232 +302,80 @@ pub fn meshes(point: &Point, segments: u32) -> Result<Vec<(&'static str, Mesh)>>
     ])
 }
 
-/// The fresh-start deck, the data file and the meshes.
+/// The fresh-start deck (lammps_inputs/liggghts/in.shaker and mesh.lmp), the data file and
+/// the meshes.
 pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
-    let cfg = &point.config;
     let p = lammps::plan(point)?;
-    let g = &cfg.system.grains;
-    let e_in = deck_restitution(point)?;
-    let mu_w = g.wall_friction.unwrap_or(g.friction);
+    let g = &point.config.system.grains;
+    let t = template::get("liggghts/in.shaker");
+    let mesh = template::get("liggghts/mesh.lmp");
     let meshes = meshes(point, opts.segments)?;
-    let nfacets: usize = meshes.iter().map(|(_, m)| m.facets.len()).sum();
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "# shaker {} -- LIGGGHTS 3.8.0 deck",
-        env!("CARGO_PKG_VERSION")
-    );
-    let _ = writeln!(
-        s,
-        "# point {} (Gamma = {}), seed {}, config hash {}",
-        point.id,
-        num(point.gamma),
-        point.seed,
-        point.config_hash()
-    );
-    s.push_str("# Generated from typed configuration values only; regenerate with `shaker deck` instead of editing.\n");
-    s.push_str(
-        "# Run with stdout redirected, never `-screen none` (it segfaults while reading a mesh).\n",
-    );
-    s.push_str(
-        "atom_style  granular\n\
-         atom_modify map array\n\
-         boundary    f f f\n\
-         newton      off\n\
-         communicate single vel yes\n\
-         units       si\n",
-    );
+    let mut s = super::header(point, "LIGGGHTS 3.8.0 deck")?;
+    s += &t.text("screen")?;
+    s += &t.text("settings")?;
     if g.young_modulus > SOFT_LIMIT {
-        let _ = writeln!(
-            s,
-            "hard_particles yes    # E = {} Pa > 1e9 Pa is refused in SI units without it",
-            num(g.young_modulus)
-        );
+        s += &t.fill("hard_particles", &[("E", Num(g.young_modulus))])?;
     }
-    s.push_str("processors  * * 1\n");
-    let _ = writeln!(
-        s,
-        "read_data   {DATA}    # type 1 grains, type 2 the walls' material, type 3 the blade"
-    );
-    s.push_str("group       grains type 1\ngroup       blade type 3\n");
+    s += &t.text("data")?;
     if p.blade.is_some() {
-        s.push_str("neigh_modify exclude type 3 3    # the blade's own spheres do not interact\n");
+        s += &t.text("blade_groups")?;
     }
-    let _ = writeln!(s, "neighbor    {} bin", num(0.1 * g.diameter));
-    s.push_str("neigh_modify delay 0\n");
-    let e = num(g.young_modulus);
-    let nu = num(g.poisson_ratio);
-    let _ = writeln!(
-        s,
-        "fix         m1 all property/global youngsModulus peratomtype {e} {e} {e}"
-    );
-    let _ = writeln!(
-        s,
-        "fix         m2 all property/global poissonsRatio peratomtype {nu} {nu} {nu}"
-    );
-    let er = num(e_in);
-    let _ = writeln!(
-        s,
-        "# restitution input {er} (configured e = {}, damping {:?})",
-        num(g.restitution),
-        g.damping
-    );
-    let _ = writeln!(
-        s,
-        "fix         m3 all property/global coefficientRestitution peratomtypepair 3 {er} {er} {er} {er} {er} {er} {er} {er} {er}"
-    );
-    let (mu, mw) = (num(g.friction), num(mu_w));
-    let _ = writeln!(
-        s,
-        "fix         m4 all property/global coefficientFriction peratomtypepair 3 {mu} {mw} {mu} {mw} {mw} {mw} {mu} {mw} {mu}"
-    );
-    s.push_str("pair_style  gran model hertz tangential history\npair_coeff  * *\n");
-    let _ = writeln!(s, "timestep    {}", num(p.dt));
-    let ts = num(p.settle_time);
-    let (a, w) = (num(p.amplitude), num(p.omega));
-    let _ = writeln!(
-        s,
-        "# drive after t_s = {ts} s (physics.md section 1): A = {a} m, w = {w} rad/s"
-    );
-    let _ = writeln!(s, "variable    t equal \"step * {}\"", num(p.dt));
-    let _ = writeln!(
-        s,
-        "variable    zw equal \"(v_t > {ts}) * {a} * sin({w} * (v_t - {ts}))\""
-    );
+    s += &t.fill("contact", &contact(point, &p)?)?;
+    let (ts, w, dt) = (Num(p.settle_time), Num(p.omega), Num(p.dt));
+    s += &t.fill(
+        "drive",
+        &[
+            ("ts", ts.clone()),
+            ("a", Num(p.amplitude)),
+            ("w", w.clone()),
+            ("dt", dt),
+        ],
+    )?;
     let lab = p.frame == Frame::Lab;
+    s += &if lab {
+        t.fill("gravity_lab", &[("g", Num(G))])
+    } else {
+        t.fill(
+            "gravity_container",
+            &[
+                ("g", Num(G)),
+                ("ts", ts),
+                ("aw2", Num(p.amplitude * p.omega * p.omega)),
+                ("w", w),
+            ],
+        )
+    }?;
+    let facets: usize = meshes.iter().map(|(_, m)| m.facets.len()).sum();
+    let radius = point.config.system.container.radius;
+    s += &mesh.fill(
+        "meshes",
+        &[
+            ("facets", Int(facets as u64)),
+            ("segments", Int(opts.segments.into())),
+            ("sag", Num(stl::radial_sag(radius, opts.segments))),
+        ],
+    )?;
+    s += &t.text("integrate")?;
+    if let Some(b) = &p.blade {
+        s += &t.fill(
+            "blade",
+            &[("n", Int(b.centres.len() as u64)), ("z", Num(b.z_bottom))],
+        )?;
+    }
+    s += &t.fill("omega", &[("axis", Num(AXIS_R2_MIN))])?;
+    s += &super::shared_series(point, &p)?;
+    s += &outputs(&p, opts)?;
+    s += &t.fill("settle", &[("steps", Int(p.settle_steps))])?;
     if lab {
-        let _ = writeln!(
-            s,
-            "fix         grav grains gravity {} vector 0 0 -1",
-            num(G)
-        );
+        let period = 2.0 * std::f64::consts::PI / p.omega;
+        s += &mesh.fill(
+            "wiggle",
+            &[("a", Num(p.amplitude)), ("period", Num(period))],
+        )?;
     } else {
-        s.push_str("# container frame: static walls, g_eff(t) = -g + A w^2 sin(w (t - t_s)) as a magnitude along -z\n");
-        let _ = writeln!(
-            s,
-            "variable    geff equal \"{} - (v_t > {ts}) * {} * sin({w} * (v_t - {ts}))\"",
-            num(G),
-            num(p.amplitude * p.omega * p.omega)
-        );
-        s.push_str("fix         grav grains gravity v_geff vector 0 0 -1\n");
+        s += &t.fill("kick", &[("v", Num(-p.amplitude * p.omega))])?;
     }
-    let _ = writeln!(
-        s,
-        "# walls: {nfacets} facets, {} segments per circle (radial sag {} m, deck::stl)",
-        opts.segments,
-        num(stl::radial_sag(cfg.system.container.radius, opts.segments))
-    );
-    for (name, _) in &meshes {
-        let _ = writeln!(
-            s,
-            "fix         {name} all mesh/surface file {name}.stl type 2"
-        );
-    }
-    let names: Vec<&str> = meshes.iter().map(|m| m.0).collect();
-    let _ = writeln!(
-        s,
-        "fix         walls grains wall/gran model hertz tangential history mesh n_meshes {} meshes {}",
-        names.len(),
-        names.join(" ")
-    );
-    s.push_str("fix         integr grains nve/sphere\n");
-    let blade_col = if let Some(b) = &p.blade {
-        let _ = writeln!(
-            s,
-            "# blade: {} fused spheres, one rigid body turning about z only; lower edge {} m",
-            b.centres.len(),
-            num(b.z_bottom)
-        );
-        s.push_str(
-            "fix         rblade blade rigid single force * off off off torque * off off on\n",
-        );
-        s.push_str("compute     bom blade property/atom omegaz\ncompute     bomega blade reduce ave c_bom\n");
-        s.push_str("variable    bomega equal c_bomega\n");
-        (" ${bomega}", " bomega")
-    } else {
-        ("", "")
-    };
-    // on-the-fly series, same estimators and axis rule as crate::series
-    let axis = num(AXIS_R2_MIN);
-    s.push_str("# Omega = (1/N) sum (x v_y - y v_x) / r^2, r^2 < AXIS_R2_MIN counts 0 (series::omega_paper)\n");
-    s.push_str("variable    r2 atom x*x+y*y\n");
-    let _ = writeln!(
-        s,
-        "variable    omi atom (x*vy-y*vx)*(v_r2>={axis})/(v_r2+(v_r2<{axis}))"
-    );
-    s.push_str("compute     Om grains reduce ave v_omi\nvariable    Om equal c_Om\n");
-    s.push_str("# Omega_I = sum L_z / sum r^2 (series::omega_inertia)\n");
-    s.push_str("variable    lzi atom x*vy-y*vx\ncompute     OmI grains reduce sum v_lzi v_r2\n");
-    s.push_str("variable    OmI equal c_OmI[1]/(c_OmI[2]+(c_OmI[2]<=0))\n");
-    let ring_col = match super::lammps::ring_series(&mut s, &p) {
-        "" => ("", ""),
-        _ => (" ${OmR}", " OmR"),
-    };
-    super::lammps::bulk_series(&mut s, point, &p);
-    s.push_str("variable    step equal step\n");
-    s.push_str(
-        "# fix ave/time of LIGGGHTS 3.8.0 has no `format` (6 digits); fix print writes %.15g\n",
-    );
-    let _ = writeln!(
-        s,
-        "fix         series all print {} \"${{step}} ${{Om}} ${{OmI}} ${{zw}} ${{KE}} ${{hbed}}{}{}\" file {SERIES} screen no title \"# step Om OmI zw KE hbed{}{}\"",
-        p.output_every, blade_col.0, ring_col.0, blade_col.1, ring_col.1
-    );
-    s.push_str("thermo_style custom step atoms ke c_Om\n");
-    s.push_str("thermo_modify lost error norm no\n");
-    let _ = writeln!(s, "thermo      {}", p.thermo_every);
-    if let Some(n) = p.dump_every {
-        let cols = DUMP_COLUMNS.join(" ");
-        let _ = writeln!(
-            s,
-            "dump        dbin grains custom {n} {DUMP_BIN} {cols}    # old binary header, no magic"
-        );
-        if p.blade.is_some() {
-            let _ = writeln!(
-                s,
-                "dump        dblade blade custom {n} {BLADE_BIN} {}",
-                BLADE_COLUMNS.join(" ")
-            );
-        }
-        if opts.text_dump {
-            let _ = writeln!(s, "dump        dtxt grains custom {n} {DUMP_TXT} {cols}");
-            // 3.8.0 knows only the whole-line form of `dump_modify format` (not `format float`)
-            s.push_str("dump_modify dtxt format \"%d %d %.10g %.10g %.10g %.10g %.10g %.10g\"\n");
-            s.push_str("# spins and radii, full precision (checks of the kinetic energy series)\n");
-            let _ = writeln!(
-                s,
-                "dump        dspin grains custom {n} {SPIN_TXT} {}",
-                SPIN_COLUMNS.join(" ")
-            );
-            s.push_str("dump_modify dspin format \"%d %.17g %.17g %.17g %.17g\"\n");
-        }
-    }
-    let _ = writeln!(
-        s,
-        "run         {}    # settling under plain gravity",
-        p.settle_steps
-    );
-    if lab {
-        let period = num(2.0 * std::f64::consts::PI / p.omega);
-        s.push_str("# lab frame: wiggle is A sin(w (t - t_def)) from its definition, here t_s\n");
-        for name in &names {
-            let _ = writeln!(
-                s,
-                "fix         mv_{name} all move/mesh mesh {name} wiggle amplitude 0 0 {a} period {period}"
-            );
-        }
-    } else {
-        let _ = writeln!(
-            s,
-            "velocity    all set NULL NULL {} sum yes units box    # the lab wall starts at +A w",
-            num(-p.amplitude * p.omega)
-        );
-    }
-    let _ = writeln!(
-        s,
-        "run         {}    # shaking",
-        p.total_steps - p.settle_steps
-    );
+    s += &t.fill("shake", &[("steps", Int(p.total_steps - p.settle_steps))])?;
     let mut files = vec![
         (MAIN.to_string(), s),
         (DATA.to_string(), data_file(point, &p, opts)?),
@@ -531,4 +384,56 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
         files.push((format!("{name}.stl"), m.to_stl(name)));
     }
     Ok(Deck { files })
+}
+
+/// The values of section contact: the materials of the three atom types (grains, walls,
+/// blade: all the grains' E and nu), LIGGGHTS's input restitution, the friction of the
+/// grain-grain and grain-wall pairs, the neighbour skin d / 10 and the time step.
+fn contact(point: &Point, p: &Plan) -> Result<Vec<(&'static str, Value)>> {
+    let g = &point.config.system.grains;
+    let law = match g.damping {
+        Damping::Tsuji => "Tsuji",
+        Damping::Restitution => "Restitution",
+        Damping::Viscoelastic => "Viscoelastic",
+    };
+    Ok(vec![
+        ("skin", Num(0.1 * g.diameter)),
+        ("E", Num(g.young_modulus)),
+        ("nu", Num(g.poisson_ratio)),
+        ("e", Num(deck_restitution(point)?)),
+        ("e_conf", Num(g.restitution)),
+        ("law", Word(law)),
+        ("mu", Num(g.friction)),
+        ("mu_w", Num(g.wall_friction.unwrap_or(g.friction))),
+        ("dt", Num(p.dt)),
+    ])
+}
+
+/// The series file, thermo and the dumps (sections outputs, dump, dump_blade, dump_text).
+fn outputs(p: &Plan, opts: &Options) -> Result<String> {
+    let t = template::get("liggghts/in.shaker");
+    let blade = p.blade.is_some();
+    let ring = p.ring.is_some();
+    let mut s = t.fill(
+        "outputs",
+        &[
+            ("every", Int(p.output_every)),
+            ("blade_value", Word(if blade { " ${bomega}" } else { "" })),
+            ("ring_value", Word(if ring { " ${OmR}" } else { "" })),
+            ("blade_title", Word(if blade { " bomega" } else { "" })),
+            ("ring_title", Word(if ring { " OmR" } else { "" })),
+            ("thermo_every", Int(p.thermo_every)),
+        ],
+    )?;
+    if let Some(n) = p.dump_every {
+        let every = [("every", Int(n))];
+        s += &t.fill("dump", &every)?;
+        if blade {
+            s += &t.fill("dump_blade", &every)?;
+        }
+        if opts.text_dump {
+            s += &t.fill("dump_text", &every)?;
+        }
+    }
+    Ok(s)
 }

@@ -4,17 +4,21 @@
 //! file reaches a deck (LAMMPS has a `shell` command). A deck is a pure function of the point
 //! (its configuration and seed), so it is deterministic.
 //!
-//! `lammps` renders LAMMPS decks, `liggghts` LIGGGHTS decks (with `stl` meshes); [`for_point`]
-//! picks the one of a point's engine.
+//! The decks' text lives in `lammps_inputs/` as LAMMPS / LIGGGHTS files cut into sections with
+//! typed placeholders (`template`); `lammps` renders LAMMPS decks, `liggghts` LIGGGHTS decks
+//! (with `stl` meshes); [`for_point`] picks the one of a point's engine. tests/deck_golden.rs
+//! pins the rendered decks of the CI and paper workflows.
 
 pub mod lammps;
 pub mod liggghts;
 pub mod restitution;
 pub mod stl;
+pub mod template;
 
-use crate::config::{EngineKind, Engines, Point};
+use crate::config::{EngineKind, Engines, Frame, Point};
 use anyhow::Context;
 use std::path::Path;
+use template::Value::{Int, Label, Num, Word};
 
 /// Version of the deck generator: part of the deck stage's inputs, bumped when a rendered deck
 /// changes (the decks' golden files in tests/golden change with it).
@@ -101,4 +105,55 @@ impl Deck {
 /// A number in a deck: shortest representation that parses back to the same f64.
 pub fn num(x: f64) -> String {
     format!("{x:e}")
+}
+
+/// The first lines of every deck file (lammps_inputs/header.lmp): tool version, `title`, and
+/// the point's provenance (id, Gamma, seed, config hash).
+pub(crate) fn header(point: &Point, title: &str) -> anyhow::Result<String> {
+    template::get("header.lmp").fill(
+        "header",
+        &[
+            ("version", Word(env!("CARGO_PKG_VERSION"))),
+            ("title", Label(title.into())),
+            ("point", Label(point.id.clone())),
+            ("gamma", Num(point.gamma)),
+            ("seed", Int(point.seed)),
+            ("hash", Label(point.config_hash())),
+        ],
+    )
+}
+
+/// The series both engines compute with the same commands (lammps_inputs/series.lmp): Omega
+/// over the ring `[analysis] omega_ring` when it is set, the kinetic energy (the lab frame
+/// subtracts the wall velocity A w cos(w (t - t_s))) and the bed height.
+pub(crate) fn shared_series(point: &Point, p: &lammps::Plan) -> anyhow::Result<String> {
+    let t = template::get("series.lmp");
+    let mut s = String::new();
+    if let Some([lo, hi]) = p.ring {
+        s += &t.fill(
+            "ring",
+            &[("r2_min", Num(lo * lo)), ("r2_max", Num(hi * hi))],
+        )?;
+    }
+    let lab = p.frame == Frame::Lab;
+    if lab {
+        s += &t.fill(
+            "kinetic_lab",
+            &[
+                ("ts", Num(p.settle_time)),
+                ("aw", Num(p.amplitude * p.omega)),
+                ("w", Num(p.omega)),
+            ],
+        )?;
+    } else {
+        s += &t.text("kinetic_container")?;
+    }
+    s += &t.fill(
+        "bed",
+        &[
+            ("top", Num(point.derived().floor_top)),
+            ("minus_zw", Word(if lab { "-v_zw" } else { "" })),
+        ],
+    )?;
+    Ok(s)
 }
