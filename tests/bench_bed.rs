@@ -119,8 +119,12 @@ fn bench_bed_gives_both_engines_the_same_state_and_forces() {
     // the data file round-trips the state bit for bit
     let again = dir.path().join("again.data");
     let plan = shaker::deck::lammps::plan(&point).expect("plan");
-    bed::write_lammps_data(&again, &state, 7800.0, plan.box_lo, plan.box_hi).expect("write");
-    assert_eq!(bed::read_lammps_data(&again).expect("read"), state);
+    shaker::deck::data::write_lammps_data(&again, &state, 7800.0, plan.box_lo, plan.box_hi)
+        .expect("write");
+    assert_eq!(
+        shaker::deck::data::read_lammps_data(&again).expect("read"),
+        state
+    );
 
     // the Morton re-sort only permutes storage: the same grains by id
     let mut sorted = state.clone();
@@ -149,8 +153,9 @@ fn bench_bed_gives_both_engines_the_same_state_and_forces() {
         pre.run(50).expect("run");
     }
     let data = dir.path().join("probe.data");
-    bed::write_lammps_data(&data, &pre.state, 7800.0, plan.box_lo, plan.box_hi).expect("write");
-    let state = bed::read_lammps_data(&data).expect("read");
+    shaker::deck::data::write_lammps_data(&data, &pre.state, 7800.0, plan.box_lo, plan.box_hi)
+        .expect("write");
+    let state = shaker::deck::data::read_lammps_data(&data).expect("read");
     for i in 0..pre.state.len() {
         let j = state
             .id

@@ -4,8 +4,8 @@
 //! line and column; the data file's content is part of its targets' stamps;
 //! `shaker series FILE.csv` gives the series the workflow imports.
 
+use shaker::fit::PointFits;
 use shaker::store::read_series;
-use shaker::workflow::stages::PointFits;
 use std::path::Path;
 use std::process::Command;
 

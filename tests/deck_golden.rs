@@ -218,7 +218,7 @@ fn decks_equal_their_golden_files() {
     let st = shaker::engine::native::initial_state(p, &params).unwrap();
     let plan = lammps::plan(p).unwrap();
     let rho = p.config.system.grains.density;
-    shaker::engine::bed::write_lammps_data(&data, &st, rho, plan.box_lo, plan.box_hi).unwrap();
+    shaker::deck::data::write_lammps_data(&data, &st, rho, plan.box_lo, plan.box_hi).unwrap();
     let opts = lammps::Options {
         initial_state: Some(data.clone()),
         ..Default::default()

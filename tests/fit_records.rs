@@ -2,9 +2,10 @@
 //! never carries a standard error that is not trustworthy.
 
 use shaker::config::Fit;
+use shaker::fit::FitRecord;
 use shaker::fit::{fit, Estimate, FitOptions, SpectrumData};
 use shaker::langevin::by_name;
-use shaker::workflow::stages::{models_for, FitRecord};
+use shaker::workflow::stages::models_for;
 
 #[test]
 fn models_fit_the_series_they_describe() {

@@ -275,8 +275,7 @@ fn a_given_initial_state_replaces_the_insertion_and_travels_verbatim() {
     let plan = lammps::plan(p).unwrap();
     let data = tmp.path().join("bed.data");
     let g = &p.config.system.grains;
-    shaker::engine::bed::write_lammps_data(&data, &st, g.density, plan.box_lo, plan.box_hi)
-        .unwrap();
+    shaker::deck::data::write_lammps_data(&data, &st, g.density, plan.box_lo, plan.box_hi).unwrap();
     let own = lammps::render(p, &Default::default()).unwrap();
     let opts = lammps::Options {
         initial_state: Some(data.clone()),
@@ -307,7 +306,7 @@ fn a_given_initial_state_replaces_the_insertion_and_travels_verbatim() {
         .find(|f| f.0 == lammps::INITIAL_DATA)
         .unwrap();
     assert_eq!(copy.1, std::fs::read_to_string(&data).unwrap());
-    let back = shaker::engine::bed::read_lammps_data(&data).unwrap();
+    let back = shaker::deck::data::read_lammps_data(&data).unwrap();
     assert_eq!((back.x, back.v), (st.x, st.v));
     // a missing file is an error naming it
     let bad = lammps::Options {

@@ -172,8 +172,7 @@ fn a_given_initial_state_becomes_the_grains_of_the_data_file() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("bed.data");
     let g = &p.config.system.grains;
-    shaker::engine::bed::write_lammps_data(&data, &st, g.density, plan.box_lo, plan.box_hi)
-        .unwrap();
+    shaker::deck::data::write_lammps_data(&data, &st, g.density, plan.box_lo, plan.box_hi).unwrap();
     let opts = Options {
         initial_state: Some(data),
         ..Options::default()
@@ -188,7 +187,7 @@ fn a_given_initial_state_becomes_the_grains_of_the_data_file() {
     // atom_style granular has the columns of atom_style sphere: read it back as such
     let out = tmp.path().join("grains.data");
     std::fs::write(&out, &grains.1).unwrap();
-    let back = shaker::engine::bed::read_lammps_data(&out).unwrap();
+    let back = shaker::deck::data::read_lammps_data(&out).unwrap();
     assert_eq!((&back.x, &back.v, &back.omega), (&st.x, &st.v, &st.omega));
     assert!(back.radius.iter().all(|r| *r == 0.5 * g.diameter));
     assert!(back.mass.iter().zip(&st.mass).all(|(a, b)| a == b));

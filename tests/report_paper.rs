@@ -5,7 +5,7 @@
 //! the tables (summary.json's Table I, the points' fits.json) and the model curves.
 
 use shaker::fit::Estimate;
-use shaker::workflow::stages::PointFits;
+use shaker::fit::PointFits;
 use std::path::Path;
 use std::process::Command;
 
@@ -136,7 +136,7 @@ fn drawn(
     fig: &serde_json::Value,
     group: &str,
     gamma: f64,
-    r: &shaker::workflow::stages::FitRecord,
+    r: &shaker::fit::FitRecord,
     p: &str,
 ) -> Option<f64> {
     let at = |label: String| -> Option<f64> {

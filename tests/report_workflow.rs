@@ -2,7 +2,7 @@
 //! (PNG and SVG), the self-contained HTML, the Markdown twin and summary.json, checked against
 //! the points' fits.json and the series' provenance.
 
-use shaker::workflow::stages::PointFits;
+use shaker::fit::PointFits;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

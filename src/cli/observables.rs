@@ -2,8 +2,8 @@
 //! errors (kinetic energy, bed height, variances, kurtosis, two-OU fits, cost), as Markdown or
 //! JSON ([`crate::report::observables`]).
 
-use crate::report::observables::{markdown, of_workspace};
-use crate::workflow::Workspace;
+use crate::report::observables::{markdown, of_point, PointObservables};
+use crate::workflow::{Stage, Workspace};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -37,4 +37,22 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         print!("{}", markdown(&obs, &missing, a.warmup));
     }
     Ok(())
+}
+
+/// Observables of every point whose run is done, and the ids of the others (not run).
+fn of_workspace(
+    ws: &mut Workspace,
+    warmup: f64,
+    also: &[String],
+) -> anyhow::Result<(Vec<PointObservables>, Vec<String>)> {
+    let mut done = Vec::new();
+    let mut missing = Vec::new();
+    for p in ws.points.clone() {
+        if ws.state(Some(&p), Stage::Run).is_done() {
+            done.push(of_point(&ws.point_dir(&p), &p, warmup, also)?);
+        } else {
+            missing.push(p.id.clone());
+        }
+    }
+    Ok((done, missing))
 }

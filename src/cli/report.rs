@@ -44,7 +44,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let ws = Workspace::open(&a.workflow)?;
     if a.validate {
         let v = validate(
-            &ws,
+            &ws.workflow,
+            &ws.points,
+            &ws.dir,
             &ValidateOptions {
                 inject_wall_modulus: a.inject_wall_modulus,
                 inject_restitution: match a.inject_restitution.as_deref() {
@@ -79,7 +81,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let t = std::time::Instant::now();
-    let r = crate::report::write_report(&ws, &ws.dir)?;
+    let r = crate::report::write_report(&ws.report_sources(), &ws.dir)?;
     println!(
         "report of {} point(s) in {:.2} s: {} ({} figures)",
         r.points.len(),

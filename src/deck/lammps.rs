@@ -59,7 +59,7 @@ pub struct Options {
     /// is passed instead of the stock build's workaround E / (1 + nu) (PITFALLS item 1).
     pub patched_walls: bool,
     /// Start from this state instead of inserting grains: an `atom_style sphere` data file
-    /// (type-1 grains, 2 atom types, the box of [`plan`]; `engine::bed::write_lammps_data`).
+    /// (type-1 grains, 2 atom types, the box of [`plan`]; `deck::data::write_lammps_data`).
     /// The deck carries a verbatim copy as [`INITIAL_DATA`] and `read_data`s it in place of
     /// the lattice, `create_atoms ... subset` and `velocity create` lines; settling, the
     /// container-frame kick, shaking and the outputs are unchanged.

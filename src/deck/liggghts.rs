@@ -89,7 +89,7 @@ pub struct Options {
     /// Also write a text dump (`%.10g`).
     pub text_dump: bool,
     /// Start from this state instead of the deck's own lattice insertion ([`grains`]): an
-    /// `atom_style sphere` data file (`engine::bed::write_lammps_data`); its type-1 grains
+    /// `atom_style sphere` data file (`deck::data::write_lammps_data`); its type-1 grains
     /// (positions, velocities, angular velocities) become the grains of [`DATA`], whose
     /// `atom_style granular` columns are the same (id type diameter density x y z;
     /// id vx vy vz wx wy wz), diameter and density from the configuration.
@@ -200,7 +200,7 @@ fn data_grains(point: &Point, p: &Plan, opts: &Options) -> Result<Vec<[[f64; 3];
             .map(|(x, v)| [x, v, [0.0; 3]])
             .collect());
     };
-    let st = crate::engine::bed::read_lammps_data(path)?;
+    let st = crate::deck::data::read_lammps_data(path)?;
     if st.len() as u64 != point.config.run.n_grains {
         bail!(
             "{}: {} grains, run.n_grains is {}",

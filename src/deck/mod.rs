@@ -9,6 +9,7 @@
 //! (with `stl` meshes); [`for_point`] picks the one of a point's engine. tests/deck_golden.rs
 //! pins the rendered decks of the CI and paper workflows.
 
+pub mod data;
 pub mod lammps;
 pub mod liggghts;
 pub mod restitution;

@@ -34,6 +34,7 @@ pub mod objective;
 pub mod optimize;
 mod output;
 pub mod profile;
+mod record;
 mod special;
 pub mod start;
 pub mod uncertainty;
@@ -43,6 +44,7 @@ pub use output::{spectrum_for, write_fit};
 
 use crate::langevin::Model;
 use objective::Problem;
+pub use record::{FailedFit, FitRecord, PointFits};
 use serde::Serialize;
 
 /// Errors of the fitter.

@@ -45,7 +45,7 @@ fn num(v: f64) -> String {
 /// Parameter `n` of a fit: `value ± s.e.` only where the error is trustworthy, else the value
 /// with its 95 % profile interval, or `undetermined` with its one-sided bound (`held` when
 /// the fit held it).
-fn with_err(f: &crate::workflow::stages::FitRecord, n: &str) -> String {
+fn with_err(f: &crate::fit::FitRecord, n: &str) -> String {
     f.params.get(n).map_or_else(String::new, |&v| {
         estimate_cell(v, f.estimates.get(n), f.stderr.get(n).copied())
     })

@@ -27,11 +27,12 @@ pub mod observables;
 pub mod plot;
 pub mod validate;
 
+use crate::config::{LoadedWorkflow, Point};
 use crate::fit;
+use crate::fit::{FitRecord, PointFits};
 use crate::langevin::{self, Model};
+use crate::store::write_atomic;
 use crate::store::{self, Provenance};
-use crate::workflow::stages::{FitRecord, PointFits};
-use crate::workflow::{write_atomic, Workspace};
 use anyhow::{anyhow, Context, Result};
 use plot::{Curve, Figure, Style};
 use std::collections::BTreeMap;
@@ -99,17 +100,37 @@ fn read_group_vec(file: &hdf5::File, path: &str, what: &Path) -> Result<Vec<f64>
         .with_context(|| format!("{}: reading {path}", what.display()))
 }
 
-/// Build the figures and the HTML/Markdown report of `ws` under `dir/report/`; also writes
+/// What the report reads: the workflow (name, file, hash) and, per point, its configuration,
+/// its directory (`fits.json`, `analysis.h5`, `run/series.h5`) and whether it is a `[[data]]`
+/// set (`workflow::Workspace::report_sources` gives them for a workspace).
+pub struct Sources<'a> {
+    pub workflow: &'a LoadedWorkflow,
+    pub points: Vec<Source<'a>>,
+}
+
+/// One point of [`Sources`].
+pub struct Source<'a> {
+    pub point: &'a Point,
+    pub dir: PathBuf,
+    pub is_data: bool,
+}
+
+/// Build the figures and the HTML/Markdown report of `src` under `dir/report/`; also writes
 /// `summary.md` and `summary.json` (the fits of every point, with provenance).
-pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
+pub fn write_report(src: &Sources, dir: &Path) -> Result<Report> {
     let out = dir.join("report");
     let figdir = out.join("figures");
     std::fs::create_dir_all(&figdir).with_context(|| figdir.display().to_string())?;
     let mut points = Vec::new();
     let mut group_of = BTreeMap::new();
-    for p in &ws.points {
-        group_of.insert(p.id.clone(), group_label(ws, p));
-        let pdir = ws.point_dir(p);
+    let mut data_sets = std::collections::BTreeSet::new();
+    for source in &src.points {
+        let p = source.point;
+        group_of.insert(p.id.clone(), group_label(source));
+        if source.is_data {
+            data_sets.insert(p.id.clone());
+        }
+        let pdir = source.dir.clone();
         let path = pdir.join("fits.json");
         let text =
             std::fs::read_to_string(&path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
@@ -141,7 +162,7 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
             id: fits.point.clone(),
             gamma: fits.gamma,
             group: group_of[&fits.point].clone(),
-            is_data: ws.data.contains_key(&fits.point),
+            is_data: data_sets.contains(&fits.point),
             fits: fits.clone(),
             analysis: pdir.join("analysis.h5"),
         })
@@ -161,8 +182,8 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
     let paper_figures = figures::paper::write(&figures::paper::all(&entries)?, &figdir, FIG_SIZE)?;
     let table_one = figures::paper::table_one(&entries);
     let mut report = Report {
-        workflow: ws.workflow.path.display().to_string(),
-        workflow_hash: ws.workflow.hash(),
+        workflow: src.workflow.path.display().to_string(),
+        workflow_hash: src.workflow.hash(),
         shaker_version: env!("CARGO_PKG_VERSION").to_string(),
         points: reports,
         sweep_figures,
@@ -171,7 +192,7 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
         html: out.join("report.html"),
         markdown: out.join("report.md"),
     };
-    let name = &ws.workflow.workflow.workflow.name;
+    let name = &src.workflow.workflow.workflow.name;
     let (html, md) = html::render(name, &report, &out)?;
     write_atomic(&report.html, html.as_bytes())?;
     write_atomic(&report.markdown, md.as_bytes())?;
@@ -196,8 +217,9 @@ pub fn write_report(ws: &Workspace, dir: &Path) -> Result<Report> {
 /// The series a point belongs to in the paper's figures: `data` for a `[[data]]` set, else
 /// its swept values other than Gamma (`blade.enabled=true, n_grains=500`, the first part of
 /// each dotted path dropped), `sim` without such axes.
-fn group_label(ws: &Workspace, p: &crate::config::Point) -> String {
-    if ws.data.contains_key(&p.id) {
+fn group_label(source: &Source) -> String {
+    let p = source.point;
+    if source.is_data {
         return "data".into();
     }
     let parts: Vec<String> = p

@@ -17,7 +17,6 @@
 //!   steps and wall time of the last session of the run, so a loaded machine shows up here).
 
 use super::validate::{mean_se, per_block, variance, BLOCKS};
-use crate::workflow::{Stage, Workspace};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -112,14 +111,13 @@ fn two_ou(point_dir: &Path, series: &str) -> BTreeMap<String, (f64, Option<f64>)
     out
 }
 
-/// Observables of one point from the series files in its run directory.
+/// Observables of point `p` from the series files in its run directory `point_dir/run`.
 pub fn of_point(
-    ws: &Workspace,
+    point_dir: &Path,
     p: &crate::config::Point,
     warmup: f64,
     also: &[String],
 ) -> anyhow::Result<PointObservables> {
-    let point_dir = ws.point_dir(p);
     let run_dir = point_dir.join("run");
     // (file, label suffix): the series of a further file are named `name (file stem)`
     let mut files = vec![(run_dir.join(crate::engine::SERIES_FILE), String::new())];
@@ -196,24 +194,6 @@ pub fn of_point(
         series,
         sim_s_per_hour: cost(&run_dir, timestep),
     })
-}
-
-/// Observables of every point whose run is done (the others are listed as not run).
-pub fn of_workspace(
-    ws: &mut Workspace,
-    warmup: f64,
-    also: &[String],
-) -> anyhow::Result<(Vec<PointObservables>, Vec<String>)> {
-    let mut done = Vec::new();
-    let mut missing = Vec::new();
-    for p in ws.points.clone() {
-        if ws.state(Some(&p), Stage::Run).is_done() {
-            done.push(of_point(ws, &p, warmup, also)?);
-        } else {
-            missing.push(p.id.clone());
-        }
-    }
-    Ok((done, missing))
 }
 
 fn pm(e: &Estimate) -> String {

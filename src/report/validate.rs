@@ -3,7 +3,7 @@
 //! LAMMPS ran) and bulk statistics of the same small vibrated bed run by each engine.
 //!
 //! Every engine starts from ONE state: the native engine's insertion of the point
-//! (`engine::native::initial_state`), written as [`INITIAL_STATE`] (`engine::bed::write_lammps_data`)
+//! (`engine::native::initial_state`), written as [`INITIAL_STATE`] (`deck::data::write_lammps_data`)
 //! and given to LAMMPS (`deck::lammps::Options::initial_state`: `read_data` in place of the
 //! lattice insertion) and LIGGGHTS (`deck::liggghts::Options::initial_state`: its grains.data);
 //! all three then settle, apply the container-frame kick -A w at t_s and shake (the bed keeps a
@@ -392,30 +392,31 @@ fn not_comparable(engine: &str, p: &crate::config::Point) -> Vec<String> {
     }
 }
 
-/// Run the first (lowest-Gamma) point of `ws` with the native DEM, LAMMPS (the workflow's
-/// `[engines] lammps`) and LIGGGHTS under `ws.dir/validate/`, each for the validation length;
+/// Run the first (lowest-Gamma) of `points` with the native DEM, LAMMPS (the workflow's
+/// `[engines] lammps`) and LIGGGHTS under `dir/validate/`, each for the validation length;
 /// compare the bulk statistics of every analysed series and of the kinetic energy and bed
 /// height of each external engine with the native ones, check the wall modulus of the deck
 /// LAMMPS ran, and run the engine audit of all three; write `validate/validate.{md,json}`.
 pub fn validate(
-    ws: &crate::workflow::Workspace,
+    workflow: &crate::config::LoadedWorkflow,
+    points: &[crate::config::Point],
+    dir: &std::path::Path,
     opts: &ValidateOptions,
 ) -> anyhow::Result<Validation> {
     use crate::config::{Damping, EngineKind};
     use crate::engine::{Engine, RunOptions};
     use anyhow::Context;
-    let p = ws
-        .points
+    let p = points
         .iter()
         .min_by(|a, b| a.gamma.total_cmp(&b.gamma))
-        .ok_or_else(|| anyhow::anyhow!("{}: no points", ws.workflow.path.display()))?;
+        .ok_or_else(|| anyhow::anyhow!("{}: no points", workflow.path.display()))?;
     let run_time = opts.run_time.unwrap_or(p.config.run.run_time.max(RUN_TIME));
     let warmup = opts.warmup.unwrap_or(WARMUP);
     anyhow::ensure!(
         run_time > warmup && warmup >= 0.0,
         "validate: run time {run_time} s must exceed the warm-up {warmup} s"
     );
-    let out = ws.dir.join("validate");
+    let out = dir.join("validate");
     let ropts = RunOptions {
         progress: true,
         resume: false,
@@ -428,7 +429,7 @@ pub fn validate(
         let params = crate::engine::native::dem_params(p)?;
         let st = crate::engine::native::initial_state(p, &params)?;
         let plan = crate::deck::lammps::plan(p)?;
-        crate::engine::bed::write_lammps_data(
+        crate::deck::data::write_lammps_data(
             &initial_path,
             &st,
             p.config.system.grains.density,
@@ -444,7 +445,7 @@ pub fn validate(
             p.config.run.settle_time
         )
     };
-    let mut lmp = crate::engine::lammps::Lammps::new(&ws.workflow.workflow.engines);
+    let mut lmp = crate::engine::lammps::Lammps::new(&workflow.workflow.engines);
     lmp.deck.initial_state = Some(initial_path.clone());
     if opts.inject_wall_modulus {
         lmp.deck.patched_walls = true;
@@ -458,7 +459,7 @@ pub fn validate(
         engines.push((
             EngineKind::Liggghts,
             Box::new({
-                let mut lig = crate::engine::liggghts::Liggghts::new(&ws.workflow.workflow.engines);
+                let mut lig = crate::engine::liggghts::Liggghts::new(&workflow.workflow.engines);
                 lig.deck.initial_state = Some(initial_path.clone());
                 lig
             }),
@@ -507,7 +508,7 @@ pub fn validate(
         let handles: Vec<_> = jobs
             .iter()
             .map(|(eng, q, dir, _)| {
-                let wf = &ws.workflow;
+                let wf = workflow;
                 let ropts = &ropts;
                 sc.spawn(move || {
                     eng.run(wf, q, dir, ropts).with_context(|| {
@@ -623,7 +624,7 @@ pub fn validate(
             ));
         }
         if !opts.skip_liggghts {
-            let lig = crate::engine::liggghts::Liggghts::new(&ws.workflow.workflow.engines);
+            let lig = crate::engine::liggghts::Liggghts::new(&workflow.workflow.engines);
             targets.push(("liggghts", Target::Liggghts(lig.bin.into())));
         }
         for (engine, target) in &targets {
@@ -647,8 +648,8 @@ pub fn validate(
     let md_path = out.join("validate.md");
     let json_path = out.join("validate.json");
     let v = Validation {
-        workflow: ws.workflow.path.display().to_string(),
-        workflow_hash: ws.workflow.hash(),
+        workflow: workflow.path.display().to_string(),
+        workflow_hash: workflow.hash(),
         point: p.id.clone(),
         gamma: p.gamma,
         initial_state: initial,
@@ -664,8 +665,8 @@ pub fn validate(
         markdown: md_path.clone(),
         json: json_path.clone(),
     };
-    crate::workflow::write_atomic(&md_path, markdown(&v).as_bytes())?;
-    crate::workflow::write_atomic(&json_path, serde_json::to_string_pretty(&v)?.as_bytes())?;
+    crate::store::write_atomic(&md_path, markdown(&v).as_bytes())?;
+    crate::store::write_atomic(&json_path, serde_json::to_string_pretty(&v)?.as_bytes())?;
     Ok(v)
 }
 

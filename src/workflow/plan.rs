@@ -143,6 +143,23 @@ fn section_hashes(p: &Point) -> BTreeMap<&'static str, String> {
 }
 
 impl Workspace {
+    /// What the report reads of this workspace: the workflow and every point with its
+    /// directory (the report is given data, not the workspace).
+    pub fn report_sources(&self) -> crate::report::Sources<'_> {
+        crate::report::Sources {
+            workflow: &self.workflow,
+            points: self
+                .points
+                .iter()
+                .map(|p| crate::report::Source {
+                    point: p,
+                    dir: self.point_dir(p),
+                    is_data: self.data.contains_key(&p.id),
+                })
+                .collect(),
+        }
+    }
+
     /// Load and validate a workflow; engines are identified lazily.
     pub fn open(path: &Path) -> anyhow::Result<Self> {
         let workflow = crate::config::load(path)?;

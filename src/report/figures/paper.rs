@@ -20,10 +20,10 @@
 
 use super::model;
 use crate::fit::Estimate;
+use crate::fit::{FitRecord, PointFits};
 use crate::langevin;
 use crate::report::ordered_params;
 use crate::report::plot::{Curve, Figure, Style};
-use crate::workflow::stages::{FitRecord, PointFits};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 
@@ -895,7 +895,7 @@ pub fn write(figs: &[PaperFigure], figdir: &Path, size: (u32, u32)) -> Result<Ve
         let panels: Vec<&Figure> = std::iter::once(&f.figure).chain(&f.panels).collect();
         crate::report::plot::render_panels(&panels, &stem, size)?;
         let json = serde_json::to_string_pretty(&paper_sidecar(f))?;
-        crate::workflow::write_atomic(
+        crate::store::write_atomic(
             &crate::report::plot::with_ext(&stem, "json"),
             json.as_bytes(),
         )?;
