@@ -169,7 +169,7 @@ pub fn of_point(
                             variance: Estimate::of_blocks(&vars),
                             block_spread: hi / lo,
                             kurtosis: kurtosis(x),
-                            two_ou: two_ou(&point_dir, &name),
+                            two_ou: two_ou(point_dir, &name),
                         },
                     );
                 }
