@@ -4,42 +4,23 @@
 //! shaking run's steps per second from LIGGGHTS's `Loop time`, with the ratio to 16 segments.
 //! Run: cargo bench --bench liggghts_facets (needs `liggghts`; SHAKER_LIGGGHTS overrides).
 
-use shaker::config;
 use shaker::deck::liggghts::{meshes, Options};
 use shaker::deck::stl::radial_sag;
 use shaker::engine::{liggghts::Liggghts, Engine, RunOptions};
 
-const WF: &str = r#"
-[workflow]
-name = "bench"
-workspace = "ws"
-[system.container]
-radius = 0.015
-height = 0.06
-cone_apex_height = 0.002
-cap_radius = 0.003
-orientation = "up"
-[system.grains]
-damping = "restitution"
-[drive]
-frequency = 200
-gamma = 40.0
-[run]
-engine = "liggghts"
-n_grains = 150
-timestep = 1e-6
-seed = 7
-settle_time = 0.03
-run_time = 0.01
-output_interval = 2e-4
-"#;
+#[path = "../tests/fixture/mod.rs"]
+mod fixture;
+
+/// The small system of the tests on LIGGGHTS, settled 0.03 s and shaken 0.01 s.
+const WF: &str = concat!(
+    fixture::small_system!("liggghts", "[system.grains]\ndamping = \"restitution\"\n"),
+    "settle_time = 0.03\nrun_time = 0.01\noutput_interval = 2e-4\n"
+);
 
 fn main() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let path = dir.path().join("wf.toml");
-    std::fs::write(&path, WF).expect("write workflow");
-    let w = config::parse(&path, WF.to_string()).expect("workflow");
-    let point = w.points().expect("points").remove(0);
+    let (w, points) = fixture::workflow(dir.path(), WF);
+    let point = points[0].clone();
     let mut base = None;
     println!("segments  facets  sag [um]  shaking steps/s  ratio to 16");
     for n in [16u32, 32, 64, 128] {

@@ -3,7 +3,6 @@
 //! (VmHWM) does not grow; the long run's file starts with exactly the short run's samples.
 //! (The only test of this binary, so no other test shares the process's memory.)
 
-use shaker::config;
 use shaker::engine::native;
 use shaker::engine::RunOptions;
 use shaker::store::{read_series, Provenance};
@@ -17,39 +16,18 @@ fn vm_hwm_kb() -> u64 {
         .expect("VmHWM")
 }
 
+#[path = "fixture/mod.rs"]
+mod fixture;
+
+/// The small system (tests/fixture) with 12 grains, one sample per step for `run_time`.
 fn workflow(dir: &std::path::Path, run_time: f64) -> shaker::config::Point {
-    let text = format!(
-        r#"
-[workflow]
-name = "long"
-workspace = "ws"
-[system.grains]
-diameter = 4e-3
-density = 7850
-young_modulus = 2e9
-[system.container]
-radius = 0.015
-height = 0.06
-cone_apex_height = 0.002
-cap_radius = 0.003
-orientation = "up"
-[drive]
-frequency = 200
-gamma = 40.0
-[run]
-engine = "native"
-n_grains = 12
-timestep = 1e-6
-settle_time = 0.001
-run_time = {run_time}
-output_interval = 1e-6
-seed = 3
-"#
-    );
-    let path = dir.join(format!("wf{run_time}.toml"));
-    std::fs::write(&path, &text).expect("write");
-    let w = config::parse(&path, text).unwrap_or_else(|e| panic!("{e}"));
-    w.points().unwrap_or_else(|e| panic!("{e}")).remove(0)
+    let text = fixture::small_system!("native")
+        .replace("n_grains = 150", "n_grains = 12")
+        .replace("seed = 7", "seed = 3")
+        + &format!("settle_time = 0.001\nrun_time = {run_time}\noutput_interval = 1e-6\n");
+    let sub = dir.join(format!("wf{run_time}"));
+    std::fs::create_dir_all(&sub).expect("dir");
+    fixture::workflow(&sub, &text).1.remove(0)
 }
 
 #[test]

@@ -1,11 +1,12 @@
 //! The audit decks for LAMMPS (29Sep2021 syntax; stock Debian `lmp` and the patched build).
 
+use super::checks::{
+    self, angmom_check, measured_restitution, slide_check, slide_e_star, BELT_V, SLIDE_E, SLIDE_MU,
+    SLIDE_VN, SLIDE_VT, WALL_E,
+};
 use super::deck::{num, run_deck, Deck};
 use super::expect::{self, NormalModel};
-use super::{
-    angmom_change, Check, Material, Oblique, ANGMOM_TOL, MEANING_ANGMOM, MEANING_MOVING_WALL,
-    MEANING_RESTITUTION, MEANING_WALL_LEVER, MEANING_WALL_MODULUS,
-};
+use super::{Check, Material, Oblique};
 use anyhow::Result;
 use std::path::Path;
 
@@ -193,11 +194,6 @@ fn wall_fix(m: &Material, e: f64, region: &str) -> String {
     )
 }
 
-/// Restitution used by the wall decks (strongly damped so the sphere settles quickly).
-pub const WALL_E: f64 = 0.3;
-/// Belt speed of the moving-region deck [m/s].
-pub const BELT_V: f64 = 0.1;
-
 /// A sphere put on a plane region z = 0 under gravity; `moving`: the plane moves along x at
 /// [`BELT_V`] (`move v_xw NULL NULL`). Thermo prints `v_z1` and `v_vx1`.
 pub fn wall_deck(m: &Material, z0: f64, moving: bool) -> Deck {
@@ -224,14 +220,6 @@ pub fn wall_deck(m: &Material, z0: f64, moving: bool) -> Deck {
         .line("run 30000");
     d
 }
-
-/// Soft modulus of the sliding wall impact [Pa]: overlaps of a few % of R make the lever arm
-/// R - delta/2 measurably different from R.
-pub const SLIDE_E: f64 = 2.0e7;
-/// Friction coefficient, tangential and normal speed of the sliding wall impact.
-pub const SLIDE_MU: f64 = 0.1;
-pub const SLIDE_VT: f64 = 1.0;
-pub const SLIDE_VN: f64 = 0.5;
 
 /// An oblique impact on a static plane wall in full sliding (`tangential linear_nohistory` with
 /// a large damping, so |F_t| = mu |F_n| throughout); thermo prints the spin `v_wy`.
@@ -267,70 +255,6 @@ pub fn slide_deck(m: &Material) -> Deck {
     d
 }
 
-/// The sliding-impact check: the spin `spin` after the impact (sphere centre at `z_end` at the
-/// end) against (mu / I) int (R - delta/2) |F_n| dt of the normal contact ODE `model`
-/// (built for E = [`SLIDE_E`] and the wall's R* = R, m* = m).
-pub(crate) fn slide_check(spin: f64, z_end: f64, m: &Material, model: NormalModel) -> Check {
-    let c = expect::contact_integrals(model, m.mass(), SLIDE_VN);
-    let want = expect::sliding_spin(&c, SLIDE_MU, m.mass(), m.radius(), true);
-    let at_r = expect::sliding_spin(&c, SLIDE_MU, m.mass(), m.radius(), false);
-    // tolerance 0.5 %: the lever-arm effect here is 2.2 % (delta/2 against R); engines with a
-    // tangential spring (Mindlin / LIGGGHTS history) start each contact with a short stick
-    // phase and differ from the full-sliding integral by up to 0.2 %
-    let mut ch = Check::new("wall/torque-lever-arm", spin, want, 5e-3 * want, "rad/s")
-        .meaning(MEANING_WALL_LEVER)
-        .detail(format!(
-            "spin after a sliding impact (mu = {SLIDE_MU}, E = {SLIDE_E:e}); lever R would give {at_r:.5} rad/s"
-        ));
-    if z_end <= m.radius() {
-        ch.pass = false;
-        ch.detail = "the sphere did not leave the wall within the deck".into();
-    }
-    ch
-}
-
-/// E* of the sliding impact's soft material.
-pub(crate) fn slide_e_star(m: &Material) -> f64 {
-    expect::effective_modulus(SLIDE_E, m.poisson)
-}
-
-/// Angular momentum check of one style from its thermo block.
-pub(crate) fn angmom_check(name: String, t: &super::thermo::Thermo, d: f64) -> Result<Check> {
-    let l: Vec<Vec<f64>> = ["c_L[1]", "c_L[2]", "c_L[3]"]
-        .iter()
-        .map(|c| t.series(c))
-        .collect::<Result<_>>()?;
-    let r12 = t.series("v_r12")?;
-    let n = r12.len();
-    let first = [l[0][0], l[1][0], l[2][0]];
-    let last = [l[0][n - 1], l[1][n - 1], l[2][n - 1]];
-    let rmin = r12.iter().cloned().fold(f64::INFINITY, f64::min);
-    let touched = rmin < d && r12[0] > d && r12[n - 1] > d;
-    let rel = angmom_change(first, last);
-    let mut c = Check::new(name, rel, 0.0, ANGMOM_TOL, "1")
-        .meaning(MEANING_ANGMOM)
-        .detail(format!(
-            "|dL|/|L| across one contact; min r12/d = {:.5}",
-            rmin / d
-        ));
-    if !touched {
-        c.pass = false;
-        c.detail = format!(
-            "no complete contact in the deck (min r12/d = {:.5})",
-            rmin / d
-        );
-    }
-    Ok(c)
-}
-
-/// Restitution e = -(v2 - v1)_after / (v2 - v1)_before from a head-on thermo block.
-pub(crate) fn measured_restitution(t: &super::thermo::Thermo, c1: &str, c2: &str) -> Result<f64> {
-    let v1 = t.series(c1)?;
-    let v2 = t.series(c2)?;
-    let n = v1.len();
-    Ok(-(v2[n - 1] - v1[n - 1]) / (v2[0] - v1[0]))
-}
-
 /// Every LAMMPS check.
 pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
     let mut out = Vec::new();
@@ -351,57 +275,41 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
 
     // static overlap on a hertz/material wall
     let mass = m.mass();
-    let delta = expect::hertz_static_overlap(mass, 9.81, m.e_star(), m.radius());
+    let delta = checks::wall_overlap(m);
     let stock =
         expect::hertz_static_overlap(mass, 9.81, m.young / (2.0 * (1.0 - m.poisson)), m.radius());
     let t = run_deck(bin, dir, "wall_static", &wall_deck(m, m.radius(), false))?;
-    let z = t.tail_mean("v_z1", 0.7)?;
-    out.push(
-        Check::new(
-            "wall/static-overlap",
-            m.radius() - z,
-            delta,
-            0.01 * delta,
-            "m",
-        )
-        .meaning(MEANING_WALL_MODULUS)
-        .detail(format!(
-            "Hertz with E* = E/(2(1-nu^2)); a wall with E/(2(1-nu)) gives {stock:.6e} m"
-        )),
-    );
+    out.push(checks::static_overlap(
+        t.tail_mean("v_z1", 0.7)?,
+        m,
+        format!("Hertz with E* = E/(2(1-nu^2)); a wall with E/(2(1-nu)) gives {stock:.6e} m"),
+    ));
 
     // head-on restitution
     let m_eff = mass / 2.0;
-    let r_eff = m.radius() / 2.0;
-    let tsuji = expect::restitution(
-        NormalModel::HertzTsuji {
-            e_star: m.e_star(),
-            r_eff,
-            e_in: m.restitution,
-        },
-        m_eff,
-        1.0,
-    );
     let t = run_deck(
         bin,
         dir,
         "headon_granular",
         &headon_deck(PairStyle::Granular, m),
     )?;
-    out.push(
-        Check::new(
-            "restitution/granular-hertz-tsuji",
-            measured_restitution(&t, "v_v1", "v_v2")?,
-            tsuji,
-            2e-3,
-            "1",
-        )
-        .meaning(MEANING_RESTITUTION)
-        .detail(format!(
-            "input e = {}; Tsuji's alpha(e) is a fit, its contact ODE gives {tsuji:.4}",
-            m.restitution
-        )),
-    );
+    let tsuji = NormalModel::HertzTsuji {
+        e_star: m.e_star(),
+        r_eff: m.radius() / 2.0,
+        e_in: m.restitution,
+    };
+    out.push(checks::restitution(
+        "restitution/granular-hertz-tsuji",
+        measured_restitution(&t, "v_v1", "v_v2")?,
+        tsuji,
+        m,
+        |want| {
+            format!(
+                "input e = {}; Tsuji's alpha(e) is a fit, its contact ODE gives {want:.4}",
+                m.restitution
+            )
+        },
+    ));
     let gn = expect::hooke_gamma_for(m.restitution, HOOKE_K, m_eff);
     let hooke = expect::hooke_restitution(HOOKE_K, gn, m_eff);
     let t = run_deck(bin, dir, "headon_hooke", &headon_deck(PairStyle::Hooke, m))?;
@@ -413,7 +321,7 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
             2e-3,
             "1",
         )
-        .meaning(MEANING_RESTITUTION)
+        .meaning(super::MEANING_RESTITUTION)
         .detail(format!(
             "input e = {}; linear spring-dashpot: e = exp(-pi beta / w_d) exactly",
             m.restitution
@@ -441,14 +349,12 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
         "wall_moving",
         &wall_deck(m, m.radius() - delta, true),
     )?;
-    let u = t.tail_mean("v_vx1", 0.67)?;
-    let want = expect::belt_rolling_speed(BELT_V);
-    out.push(
-        Check::new("wall/moving-region", u, want, 0.02 * want, "m/s")
-            .meaning(MEANING_MOVING_WALL)
-            .detail(format!(
-                "plane region moved at {BELT_V} m/s along x; rolling at 2V/7; 0 if the wall velocity is not seen"
-            )),
-    );
+    out.push(checks::belt(
+        "wall/moving-region",
+        t.tail_mean("v_vx1", 0.67)?,
+        format!(
+            "plane region moved at {BELT_V} m/s along x; rolling at 2V/7; 0 if the wall velocity is not seen"
+        ),
+    ));
     Ok(out)
 }

@@ -2,15 +2,13 @@
 //! material through `fix property/global`, primitive walls). Atoms come from a generated data
 //! file (atom_style granular: id type diameter density x y z; velocities with omega).
 
-use super::deck::{num, run_deck, Deck};
-use super::expect::{self, NormalModel};
-use super::lammps::{
-    angmom_check, measured_restitution, slide_check, slide_e_star, BELT_V, SLIDE_E, SLIDE_MU,
+use super::checks::{
+    self, angmom_check, measured_restitution, slide_check, slide_e_star, BELT_V, SLIDE_E, SLIDE_MU,
     SLIDE_VN, SLIDE_VT, WALL_E,
 };
-use super::{
-    Check, Material, Oblique, MEANING_MOVING_WALL, MEANING_RESTITUTION, MEANING_WALL_MODULUS,
-};
+use super::deck::{num, run_deck, Deck};
+use super::expect::NormalModel;
+use super::{Check, Material, Oblique};
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -148,33 +146,24 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
         .line("thermo 100")
         .line("run 8000");
     let t = run_deck(bin, dir, "headon", &d)?;
-    let mass = m.mass();
-    let want = expect::restitution(
-        NormalModel::HertzLiggghts {
-            e_star: m.e_star(),
-            r_eff: m.radius() / 2.0,
-            e_in: m.restitution,
-        },
-        mass / 2.0,
-        1.0,
-    );
-    out.push(
-        Check::new(
-            "restitution/hertz-liggghts",
-            measured_restitution(&t, "v_v1", "v_v2")?,
-            want,
-            2e-3,
-            "1",
-        )
-        .meaning(MEANING_RESTITUTION)
-        .detail(format!(
+    let model = NormalModel::HertzLiggghts {
+        e_star: m.e_star(),
+        r_eff: m.radius() / 2.0,
+        e_in: m.restitution,
+    };
+    out.push(checks::restitution(
+        "restitution/hertz-liggghts",
+        measured_restitution(&t, "v_v1", "v_v2")?,
+        model,
+        m,
+        |want| format!(
             "input e = {}; LIGGGHTS's damping gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), its contact ODE gives {want:.4}",
             m.restitution
-        )),
-    );
+        ),
+    ));
 
     // static overlap and belt on a primitive plane wall
-    let delta = expect::hertz_static_overlap(mass, 9.81, m.e_star(), m.radius());
+    let delta = checks::wall_overlap(m);
     let wall = |name: &str, z0: f64, shear: bool| -> Result<super::thermo::Thermo> {
         let data = format!("data_{name}");
         write(
@@ -210,18 +199,11 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
         run_deck(bin, dir, name, &d)
     };
     let t = wall("wall_static", m.radius(), false)?;
-    let z = t.tail_mean("v_z1", 0.7)?;
-    out.push(
-        Check::new(
-            "wall/static-overlap",
-            m.radius() - z,
-            delta,
-            0.01 * delta,
-            "m",
-        )
-        .meaning(MEANING_WALL_MODULUS)
-        .detail("Hertz with E* = E/(2(1-nu^2)) (primitive plane wall)"),
-    );
+    out.push(checks::static_overlap(
+        t.tail_mean("v_z1", 0.7)?,
+        m,
+        "Hertz with E* = E/(2(1-nu^2)) (primitive plane wall)",
+    ));
     // friction torque lever arm: sliding impact on a soft plane wall
     let soft = Material {
         young: SLIDE_E,
@@ -265,14 +247,12 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
     ));
 
     let t = wall("wall_moving", m.radius() - delta, true)?;
-    let u = t.tail_mean("v_vx1", 0.67)?;
-    let want = expect::belt_rolling_speed(BELT_V);
-    out.push(
-        Check::new("wall/moving-shear", u, want, 0.02 * want, "m/s")
-            .meaning(MEANING_MOVING_WALL)
-            .detail(format!(
-                "primitive plane with `shear x {BELT_V}`; rolling at 2V/7; 0 if the wall velocity is not seen"
-            )),
-    );
+    out.push(checks::belt(
+        "wall/moving-shear",
+        t.tail_mean("v_vx1", 0.67)?,
+        format!(
+            "primitive plane with `shear x {BELT_V}`; rolling at 2V/7; 0 if the wall velocity is not seen"
+        ),
+    ));
     Ok(out)
 }

@@ -15,6 +15,7 @@
 //! - `wall/moving-region`: a sphere at rest dropped on a plane region that moves sideways at V
 //!   must reach rolling at 2 V / 7; a wall whose velocity is not seen leaves it at rest.
 
+pub mod checks;
 pub mod deck;
 pub mod expect;
 pub mod lammps;

@@ -8,11 +8,12 @@
 //! overlap of m (g + a_wall(t)); a wall velocity missing from the damping adds a damping force
 //! eta v_wall (several weights here) and shifts the overlap by a multiple of itself.
 
+use super::checks::{
+    self, slide_check, slide_e_star, SLIDE_E, SLIDE_MU, SLIDE_VN, SLIDE_VT, WALL_E,
+};
 use super::expect::{self, NormalModel};
-use super::lammps::{slide_check, slide_e_star, SLIDE_E, SLIDE_MU, SLIDE_VN, SLIDE_VT, WALL_E};
 use super::{
     angmom_change, Check, Material, Oblique, ANGMOM_TOL, MEANING_ANGMOM, MEANING_MOVING_WALL,
-    MEANING_RESTITUTION, MEANING_WALL_MODULUS,
 };
 use crate::dem::contact::damping::Damping;
 use crate::dem::{ContactLaw, Container, Drive, Frame, Guards, Params, Simulation, State};
@@ -112,17 +113,11 @@ pub fn audit(m: &Material) -> Result<Vec<Check>> {
         m,
     )?;
     let z = sample(&mut s, 30_000, 100, |s| s.state.x[0][2])?;
-    out.push(
-        Check::new(
-            "wall/static-overlap",
-            m.radius() - tail_mean(&z, 0.7),
-            delta,
-            0.01 * delta,
-            "m",
-        )
-        .meaning(MEANING_WALL_MODULUS)
-        .detail("Hertz with E* = E/(2(1-nu^2)), wall of the grain material (ContactLaw::pair)"),
-    );
+    out.push(checks::static_overlap(
+        tail_mean(&z, 0.7),
+        m,
+        "Hertz with E* = E/(2(1-nu^2)), wall of the grain material (ContactLaw::pair)",
+    ));
 
     // head-on restitution
     let x = m.radius() + 0.0002;
@@ -136,23 +131,23 @@ pub fn audit(m: &Material) -> Result<Vec<Check>> {
     )?;
     s.run(8000).context("native DEM run")?;
     let e = s.state.v[0][0] - s.state.v[1][0];
-    let want = expect::restitution(
-        NormalModel::HertzTsuji {
-            e_star: m.e_star(),
-            r_eff: m.radius() / 2.0,
-            e_in: m.restitution,
-        },
-        mass / 2.0,
-        1.0,
-    );
-    out.push(
-        Check::new("restitution/native-hertz-tsuji", -e, want, 2e-3, "1")
-            .meaning(MEANING_RESTITUTION)
-            .detail(format!(
+    let model = NormalModel::HertzTsuji {
+        e_star: m.e_star(),
+        r_eff: m.radius() / 2.0,
+        e_in: m.restitution,
+    };
+    out.push(checks::restitution(
+        "restitution/native-hertz-tsuji",
+        -e,
+        model,
+        m,
+        |want| {
+            format!(
                 "input e = {} to Tsuji's alpha(e); its contact ODE gives {want:.4}",
                 m.restitution
-            )),
-    );
+            )
+        },
+    ));
 
     // friction torque lever arm at a wall: sliding impact
     let soft = Material {

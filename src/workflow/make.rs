@@ -11,6 +11,7 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::{BTreeMap, VecDeque};
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Condvar, Mutex};
 
 /// Options of `shaker make`.
@@ -169,18 +170,56 @@ fn execute(
 
 /// Make the targets of a workspace.
 pub fn make(ws: &mut Workspace, opts: &MakeOptions) -> anyhow::Result<MakeSummary> {
-    let _lock = if opts.dry_run || opts.point_lock {
+    let _lock = workspace_lock(ws, opts)?;
+    let (goals, want_report) = select(ws, &opts.targets)?;
+    let mut summary = MakeSummary::default();
+    let queue = plan_points(ws, &goals, &mut summary)?;
+    let report_state = want_report.then(|| ws.state(None, Stage::Report));
+    if let Some(st) = report_state.as_ref().filter(|st| !st.is_done()) {
+        summary
+            .planned
+            .push(("-".into(), Stage::Report, reason(st)));
+    }
+    if opts.dry_run {
+        return Ok(summary);
+    }
+    let _point_locks: Vec<WorkspaceLock> = if opts.point_lock {
+        queue
+            .iter()
+            .map(|(i, _)| WorkspaceLock::acquire(&ws.point_dir(&ws.points[*i])))
+            .collect::<Result<_, _>>()?
+    } else {
+        vec![]
+    };
+    let (ran, failed) = run_points(ws, queue, opts);
+    summary.ran = ran;
+    summary.failed = failed;
+    if let Some(st) = report_state {
+        make_report(ws, &st, &mut summary);
+    }
+    Ok(summary)
+}
+
+/// The workspace lock of a make (none for a dry run, or with per-point locks).
+fn workspace_lock(ws: &Workspace, opts: &MakeOptions) -> anyhow::Result<Option<WorkspaceLock>> {
+    Ok(if opts.dry_run || opts.point_lock {
         None
     } else if opts.wait {
         Some(WorkspaceLock::acquire_wait(&ws.dir)?)
     } else {
         Some(WorkspaceLock::acquire(&ws.dir)?)
-    };
-    let (goals, want_report) = select(ws, &opts.targets)?;
-    let mut summary = MakeSummary::default();
-    // Plan: every target of the chain up to its goal that is not done.
-    let mut queue: VecDeque<(usize, Vec<Job>)> = VecDeque::new();
-    for &(i, last) in &goals {
+    })
+}
+
+/// Per goal point, every target of its chain up to the goal that is not done (recorded in
+/// `summary.planned`); a target another process is building is an error.
+fn plan_points(
+    ws: &mut Workspace,
+    goals: &[(usize, Stage)],
+    summary: &mut MakeSummary,
+) -> anyhow::Result<VecDeque<(usize, Vec<Job>)>> {
+    let mut queue = VecDeque::new();
+    for &(i, last) in goals {
         let p = ws.points[i].clone();
         let mut jobs = Vec::new();
         for stage in Stage::POINT.into_iter().filter(|s| *s <= last) {
@@ -206,28 +245,14 @@ pub fn make(ws: &mut Workspace, opts: &MakeOptions) -> anyhow::Result<MakeSummar
             queue.push_back((i, jobs));
         }
     }
-    let report_state = want_report.then(|| ws.state(None, Stage::Report));
-    if let Some(st) = &report_state {
-        if !st.is_done() {
-            summary
-                .planned
-                .push(("-".into(), Stage::Report, reason(st)));
-        }
-    }
-    if opts.dry_run {
-        return Ok(summary);
-    }
-    let _point_locks: Vec<WorkspaceLock> = if opts.point_lock {
-        queue
-            .iter()
-            .map(|(i, _)| WorkspaceLock::acquire(&ws.point_dir(&ws.points[*i])))
-            .collect::<Result<_, _>>()?
-    } else {
-        vec![]
-    };
+    Ok(queue)
+}
 
-    let budget = opts.jobs.max(1);
-    let n_jobs: usize = queue.iter().map(|(_, j)| j.len()).sum();
+/// Targets built, and targets failed with their error.
+type Outcome = (Vec<(String, Stage)>, Vec<(String, Stage, String)>);
+
+/// The overall progress bar of a sweep (drawn on a terminal only).
+fn sweep_bars(n_jobs: usize) -> (MultiProgress, ProgressBar) {
     let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
     } else {
@@ -242,95 +267,122 @@ pub fn make(ws: &mut Workspace, opts: &MakeOptions) -> anyhow::Result<MakeSummar
         .progress_chars("=> "),
     );
     overall.set_prefix("sweep");
+    (multi, overall)
+}
+
+/// Build the queued points' targets on `opts.jobs` cores: each worker takes the next point,
+/// waits for the cores of its MPI ranks, and builds its targets in order; a failure stops the
+/// point (and, without `keep_going`, the sweep).
+fn run_points(ws: &Workspace, queue: VecDeque<(usize, Vec<Job>)>, opts: &MakeOptions) -> Outcome {
+    let budget = opts.jobs.max(1);
+    let n_jobs: usize = queue.iter().map(|(_, j)| j.len()).sum();
+    let (multi, overall) = sweep_bars(n_jobs);
     let slots = Slots {
         free: Mutex::new(budget),
         cv: Condvar::new(),
     };
     let queue = Mutex::new(queue);
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let ran = Mutex::new(Vec::new());
-    let failed = Mutex::new(Vec::new());
-    let quiet_log = !std::io::stderr().is_terminal();
-    let ws_ref: &Workspace = ws;
+    let stop = AtomicBool::new(false);
+    let outcome = Mutex::new((Vec::new(), Vec::new()));
     std::thread::scope(|scope| {
         for _ in 0..budget.min(n_jobs.max(1)) {
             scope.spawn(|| loop {
-                if stop.load(std::sync::atomic::Ordering::SeqCst) {
+                if stop.load(Ordering::SeqCst) {
                     return;
                 }
                 let Some((i, jobs)) = queue.lock().expect("queue").pop_front() else {
                     return;
                 };
-                let p = &ws_ref.points[i];
+                let p = &ws.points[i];
                 let need = (p.config.run.mpi_ranks as usize).clamp(1, budget);
                 slots.take(need);
-                let bar = multi.add(ProgressBar::new_spinner());
-                bar.set_style(
-                    ProgressStyle::with_template("{prefix:>8} {spinner} {msg}").expect("template"),
-                );
-                bar.set_prefix(p.id.chars().take(24).collect::<String>());
-                bar.enable_steady_tick(std::time::Duration::from_millis(200));
-                for job in &jobs {
-                    bar.set_message(job.stage.name());
-                    let t0 = std::time::Instant::now();
-                    match execute(ws_ref, Some(p), job, Some(&bar)) {
-                        Ok(()) => {
-                            ran.lock().expect("ran").push((p.id.clone(), job.stage));
-                            if quiet_log {
-                                eprintln!(
-                                    "shaker: {} {} done ({:.1} s)",
-                                    p.id,
-                                    job.stage.name(),
-                                    t0.elapsed().as_secs_f64()
-                                );
-                            }
-                            overall.inc(1);
-                        }
-                        Err(e) => {
-                            let msg = format!("{e:#}");
-                            let _ = multi.println(format!(
-                                "shaker: {} {} FAILED: {}",
-                                p.id,
-                                job.stage.name(),
-                                msg.lines().next().unwrap_or("")
-                            ));
-                            failed
-                                .lock()
-                                .expect("failed")
-                                .push((p.id.clone(), job.stage, msg));
-                            if !opts.keep_going {
-                                stop.store(true, std::sync::atomic::Ordering::SeqCst);
-                            }
-                            break;
-                        }
-                    }
+                let ok = run_point(ws, p, &jobs, &multi, &overall, &outcome);
+                if !ok && !opts.keep_going {
+                    stop.store(true, Ordering::SeqCst);
                 }
-                bar.finish_and_clear();
                 slots.give(need);
             });
         }
     });
     overall.finish_and_clear();
-    summary.ran = ran.into_inner().expect("ran");
-    summary.failed = failed.into_inner().expect("failed");
-    if let Some(st) = report_state {
-        let all_fit = ws
-            .points
-            .clone()
-            .iter()
-            .all(|p| ws.state(Some(p), Stage::Fit).is_done());
-        if !st.is_done() && summary.failed.is_empty() && all_fit {
-            let job = Job {
-                stage: Stage::Report,
-                inputs: ws.report_inputs(),
-            };
-            match execute(ws, None, &job, None) {
-                Ok(()) => summary.ran.push(("-".into(), Stage::Report)),
-                Err(e) => summary
-                    .failed
-                    .push(("-".into(), Stage::Report, format!("{e:#}"))),
+    outcome.into_inner().expect("outcome")
+}
+
+/// Build the targets `jobs` of point `p` in order under a spinner; false at the first failure.
+fn run_point(
+    ws: &Workspace,
+    p: &Point,
+    jobs: &[Job],
+    multi: &MultiProgress,
+    overall: &ProgressBar,
+    outcome: &Mutex<Outcome>,
+) -> bool {
+    let quiet_log = !std::io::stderr().is_terminal();
+    let bar = multi.add(ProgressBar::new_spinner());
+    bar.set_style(ProgressStyle::with_template("{prefix:>8} {spinner} {msg}").expect("template"));
+    bar.set_prefix(p.id.chars().take(24).collect::<String>());
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let mut ok = true;
+    for job in jobs {
+        bar.set_message(job.stage.name());
+        let t0 = std::time::Instant::now();
+        match execute(ws, Some(p), job, Some(&bar)) {
+            Ok(()) => {
+                outcome
+                    .lock()
+                    .expect("outcome")
+                    .0
+                    .push((p.id.clone(), job.stage));
+                if quiet_log {
+                    eprintln!(
+                        "shaker: {} {} done ({:.1} s)",
+                        p.id,
+                        job.stage.name(),
+                        t0.elapsed().as_secs_f64()
+                    );
+                }
+                overall.inc(1);
+            }
+            Err(e) => {
+                let msg = format!("{e:#}");
+                let _ = multi.println(format!(
+                    "shaker: {} {} FAILED: {}",
+                    p.id,
+                    job.stage.name(),
+                    msg.lines().next().unwrap_or("")
+                ));
+                outcome
+                    .lock()
+                    .expect("outcome")
+                    .1
+                    .push((p.id.clone(), job.stage, msg));
+                ok = false;
+                break;
             }
         }
     }
-    Ok(summary)
+    bar.finish_and_clear();
+    ok
+}
+
+/// The report, when it is out of date, nothing failed and every point's fit is done.
+fn make_report(ws: &mut Workspace, state: &TargetState, summary: &mut MakeSummary) {
+    let all_fit = ws
+        .points
+        .clone()
+        .iter()
+        .all(|p| ws.state(Some(p), Stage::Fit).is_done());
+    if state.is_done() || !summary.failed.is_empty() || !all_fit {
+        return;
+    }
+    let job = Job {
+        stage: Stage::Report,
+        inputs: ws.report_inputs(),
+    };
+    match execute(ws, None, &job, None) {
+        Ok(()) => summary.ran.push(("-".into(), Stage::Report)),
+        Err(e) => summary
+            .failed
+            .push(("-".into(), Stage::Report, format!("{e:#}"))),
+    }
 }
