@@ -7,7 +7,6 @@ mod liggghts_util;
 
 use shaker::deck::liggghts::DUMP_COLUMNS;
 use shaker::dump;
-use shaker::series::{omega_inertia, omega_paper, omega_ring};
 use shaker::store::{read_series, Provenance};
 
 #[test]
@@ -58,32 +57,13 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
     let mut compared = 0;
     for s in snaps.iter().filter(|s| s.timestep > 30_000) {
         assert_eq!(s.natoms(), 150, "grains lost at step {}", s.timestep);
-        let (x, y) = (s.column("x").unwrap(), s.column("y").unwrap());
-        let (vx, vy) = (s.column("vx").unwrap(), s.column("vy").unwrap());
         let z = s.column("z").unwrap();
         assert!(z.iter().all(|&z| z > -0.001 && z < 0.06), "grain outside");
         let k = ((s.timestep - 30_000) / 200 - 1) as usize;
-        let (a, b) = (omega_paper(&x, &y, &vx, &vy), om.values[k]);
-        assert!(
-            b.abs() > 1e-6,
-            "the bed does not rotate at all: Omega = {b}"
-        );
-        assert!(
-            (a - b).abs() <= 1e-13 * b.abs(),
-            "step {}: dump {a} vs on-the-fly {b}",
-            s.timestep
-        );
-        let (a, b) = (omega_inertia(&x, &y, &vx, &vy), omi.values[k]);
-        assert!(
-            (a - b).abs() <= 1e-13 * b.abs(),
-            "step {}: dump {a} vs on-the-fly {b}",
-            s.timestep
-        );
-        let (a, b) = (omega_ring(&x, &y, &vx, &vy, [0.004, 0.011]), ring.values[k]);
-        assert!(
-            (a - b).abs() <= 1e-13 * b.abs().max(1e-3),
-            "step {}: ring from the dump {a} vs on-the-fly {b}",
-            s.timestep
+        liggghts_util::fixture::assert_dump_matches_series(
+            s,
+            [om.values[k], omi.values[k], ring.values[k]],
+            1e-13,
         );
         compared += 1;
     }

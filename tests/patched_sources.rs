@@ -7,14 +7,14 @@ use shaker::engine::patched::{
 };
 
 const DEB822: &str = "Types: deb
-# http://snapshot.debian.org/archive/debian/20250520T000000Z
-URIs: http://deb.debian.org/debian
+# http://snapshot.mirror.example/archive/debian/20250520T000000Z
+URIs: http://mirror.example/debian
 Suites: bookworm bookworm-updates
 Components: main
 Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
 
 Types: deb
-URIs: http://deb.debian.org/debian-security
+URIs: http://mirror.example/debian-security
 Suites: bookworm-security
 Components: main
 Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
@@ -35,11 +35,11 @@ fn deb822_entries_and_the_release_mirror() {
         ["bookworm", "bookworm-updates", "bookworm-security"]
     );
     let m = pick_mirror(&e).expect("a release mirror");
-    assert_eq!(m.uri, "http://deb.debian.org/debian");
+    assert_eq!(m.uri, "http://mirror.example/debian");
     assert_eq!(m.suite, "bookworm");
     assert_eq!(
         m.deb_src_line(),
-        "deb-src [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] http://deb.debian.org/debian bookworm main\n"
+        "deb-src [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] http://mirror.example/debian bookworm main\n"
     );
 }
 

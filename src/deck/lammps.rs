@@ -35,7 +35,7 @@ use super::template::{
     Value::{self, Int, Label, Num, Word},
 };
 use super::Deck;
-use crate::config::{Damping, Frame, Orientation, Point, G};
+use crate::config::{Damping, Frame, Orientation, Point};
 use crate::series::AXIS_R2_MIN;
 use anyhow::{bail, Result};
 
@@ -488,23 +488,13 @@ fn model(point: &Point, p: &Plan, opts: &Options) -> Result<String> {
     pair.extend([
         ("skin", Num(0.1 * g.diameter)),
         ("dt", Num(p.dt)),
-        ("ts", ts.clone()),
+        ("ts", ts),
         ("a", Num(p.amplitude)),
-        ("w", w.clone()),
+        ("w", w),
     ]);
     s += &t.fill("pair", &pair)?;
-    s += &match p.frame {
-        Frame::Lab => t.fill("gravity_lab", &[("g", Num(G))]),
-        Frame::Container => t.fill(
-            "gravity_container",
-            &[
-                ("g", Num(G)),
-                ("ts", ts),
-                ("aw2", Num(p.amplitude * p.omega * p.omega)),
-                ("w", w),
-            ],
-        ),
-    }?;
+    s += &super::gravity(t, p)?;
+
     s += &t.text("integrate")?;
     s += &walls(point, p, opts)?;
     if let Some(b) = &p.blade {

@@ -48,7 +48,7 @@ use super::template::{
     Value::{self, Int, Num, Word},
 };
 use super::{num, Deck};
-use crate::config::{Damping, Frame, Point, G};
+use crate::config::{Damping, Frame, Point};
 use crate::deck::restitution;
 use crate::series::AXIS_R2_MIN;
 use anyhow::{bail, Result};
@@ -324,27 +324,11 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     let (ts, w, dt) = (Num(p.settle_time), Num(p.omega), Num(p.dt));
     s += &t.fill(
         "drive",
-        &[
-            ("ts", ts.clone()),
-            ("a", Num(p.amplitude)),
-            ("w", w.clone()),
-            ("dt", dt),
-        ],
+        &[("ts", ts), ("a", Num(p.amplitude)), ("w", w), ("dt", dt)],
     )?;
     let lab = p.frame == Frame::Lab;
-    s += &if lab {
-        t.fill("gravity_lab", &[("g", Num(G))])
-    } else {
-        t.fill(
-            "gravity_container",
-            &[
-                ("g", Num(G)),
-                ("ts", ts),
-                ("aw2", Num(p.amplitude * p.omega * p.omega)),
-                ("w", w),
-            ],
-        )
-    }?;
+    s += &super::gravity(t, &p)?;
+
     let facets: usize = meshes.iter().map(|(_, m)| m.facets.len()).sum();
     let radius = point.config.system.container.radius;
     s += &mesh.fill(

@@ -16,7 +16,7 @@ pub mod restitution;
 pub mod stl;
 pub mod template;
 
-use crate::config::{EngineKind, Engines, Frame, Point};
+use crate::config::{EngineKind, Engines, Frame, Point, G};
 use anyhow::Context;
 use std::path::Path;
 use template::Value::{Int, Label, Num, Word};
@@ -157,4 +157,22 @@ pub(crate) fn shared_series(point: &Point, p: &lammps::Plan) -> anyhow::Result<S
         ],
     )?;
     Ok(s)
+}
+
+/// Section `gravity_lab` or `gravity_container` of an engine's template `t`: constant g in the
+/// lab frame (the walls move); in the container frame g_eff(t) = -g + A w^2 sin(w (t - t_s)),
+/// given as the magnitude g - A w^2 sin(w (t - t_s)) along -z (physics.md section 1).
+pub(crate) fn gravity(t: &template::Template, p: &lammps::Plan) -> anyhow::Result<String> {
+    match p.frame {
+        Frame::Lab => t.fill("gravity_lab", &[("g", Num(G))]),
+        Frame::Container => t.fill(
+            "gravity_container",
+            &[
+                ("g", Num(G)),
+                ("ts", Num(p.settle_time)),
+                ("aw2", Num(p.amplitude * p.omega * p.omega)),
+                ("w", Num(p.omega)),
+            ],
+        ),
+    }
 }

@@ -6,8 +6,9 @@
 //!   `tsuji`, `viscoelastic` (LAMMPS) or restitution (LIGGGHTS) damping, Mindlin tangential
 //!   force k_t = 8 G* a with history and a Coulomb limit; torques with the lever arm
 //!   R_i - delta/2 (contact point), which conserves angular momentum exactly;
-//! - [`walls`]: analytic plane, cylinder and cone-with-cap surfaces with the rigid-wall modulus
-//!   E* = E/(1 - nu^2) (not LAMMPS's E/(2(1 - nu)), PITFALLS item 1);
+//! - [`walls`]: analytic plane, cylinder and cone-with-cap surfaces; a wall is a sphere of the
+//!   wall contact law's material with infinite radius and mass (the engine gives it the grains'
+//!   material: E* = E/(2(1 - nu^2)), not LAMMPS's stock E/(2(1 - nu)), PITFALLS item 1);
 //! - [`params::Drive`]: container frame g_eff(t) = -g + A w^2 sin(w (t - t_s)), or lab frame
 //!   walls at z_w(t) = A sin(w (t - t_s)) whose velocity enters damping and friction;
 //! - [`blade`]: a rigid plate rotating about z;

@@ -20,8 +20,9 @@
 //! - tsuji damping is given the alpha whose measured restitution is `grains.restitution`
 //!   (PITFALLS item 4); `restitution` damping uses LIGGGHTS's beta(e); `viscoelastic` uses
 //!   `grains.viscoelastic_eta`;
-//! - walls and blade: rigid, same material, E* = E/(1 - nu^2), 8G* = 4E/((2-nu)(1+nu)),
-//!   torque lever R - delta/2 (LIGGGHTS; LAMMPS walls use R);
+//! - walls and blade: rigid, of the grains' material: a contact with a sphere of infinite
+//!   radius and mass, E* = E/(2(1 - nu^2)) and the pair's 8G* = 2E/((2-nu)(1+nu)), torque
+//!   lever R - delta/2 (LIGGGHTS; LAMMPS walls use R);
 //! - shaking starts at t_s = settle_time with phase 0: g_eff = -g + A w^2 sin(w (t - t_s))
 //!   (container frame; the grains get the velocity -A w at t_s, [`container_kick`], as in the
 //!   decks) or z_w = A sin(w (t - t_s)) (lab frame; blade axle moves with the walls);

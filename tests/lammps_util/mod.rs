@@ -6,7 +6,7 @@ use shaker::engine::{lammps::Lammps, Engine, RunOptions, RunOutput};
 use std::path::Path;
 
 #[path = "../fixture/mod.rs"]
-mod fixture;
+pub mod fixture;
 pub use fixture::workflow;
 
 /// The small system (tests/fixture) on LAMMPS.
