@@ -165,16 +165,7 @@ pub fn plan(point: &Point) -> Result<Plan> {
     let total_steps = sched.total_steps();
     let thermo_every = (total_steps / 200).max(1);
     let nu = g.poisson_ratio;
-    let damping_coeff = match g.damping {
-        Damping::Tsuji => restitution::tsuji_input(g.restitution),
-        Damping::Restitution => restitution::liggghts_input(g.restitution),
-        Damping::Viscoelastic => match g.viscoelastic_eta {
-            Some(eta) => eta,
-            None => {
-                bail!("system.grains.viscoelastic_eta is required with damping = \"viscoelastic\"")
-            }
-        },
-    };
+    let damping_coeff = damping_input(g)?;
     let amp = d.amplitude;
     let lab = cfg.drive.frame == Frame::Lab;
     let swing = if lab { amp } else { 0.0 };
@@ -184,10 +175,64 @@ pub fn plan(point: &Point) -> Result<Plan> {
     } else {
         None
     };
+    let (lattice, ins_radius, ins_z) = insertion_lattice(point, blade.as_ref())?;
+    let half = c.radius + 2.0 * g.diameter;
+    Ok(Plan {
+        dt,
+        settle_steps,
+        total_steps,
+        output_every,
+        dump_every,
+        restart_every,
+        thermo_every,
+        amplitude: amp,
+        omega: d.omega_drive,
+        settle_time: settle_steps as f64 * dt,
+        frame: cfg.drive.frame,
+        damping_coeff,
+        wall_modulus: g.young_modulus / (1.0 + nu),
+        kt: 2.0 * g.young_modulus / ((2.0 - nu) * (1.0 + nu)),
+        seed: (point.seed % 900_000_000) as u32 + 1,
+        blade,
+        box_lo: [-half, -half, z_bottom - g.diameter],
+        box_hi: [half, half, c.height + swing + 2.0 * g.diameter],
+        z_bottom,
+        ins_radius,
+        ins_z,
+        lattice,
+        ring: cfg.analysis.omega_ring,
+    })
+}
+
+/// The damping input of `pair_coeff` for the configured law: Tsuji's input whose head-on Hertz
+/// contact restitutes e (PITFALLS item 4), LIGGGHTS's input for e, or the viscoelastic eta_n0.
+fn damping_input(g: &crate::config::Grains) -> Result<f64> {
+    Ok(match g.damping {
+        Damping::Tsuji => restitution::tsuji_input(g.restitution),
+        Damping::Restitution => restitution::liggghts_input(g.restitution),
+        Damping::Viscoelastic => match g.viscoelastic_eta {
+            Some(eta) => eta,
+            None => {
+                bail!("system.grains.viscoelastic_eta is required with damping = \"viscoelastic\"")
+            }
+        },
+    })
+}
+
+/// The insertion lattice: a simple cubic lattice of spacing a = 1.05 d with sites at
+/// (i + 1/2) a in x and y (none on the axis) inside radius R - 0.6 d, outside the blade's slot,
+/// from one diameter above the floor top; 15 % more sites than grains plus one layer, all
+/// below the lid. Returns (a, radius, [z_lo, z_hi]).
+fn insertion_lattice(point: &Point, blade: Option<&BladeGeom>) -> Result<(f64, f64, [f64; 2])> {
+    let cfg = &point.config;
+    let g = &cfg.system.grains;
+    let c = &cfg.system.container;
+    let run = &cfg.run;
+    let d = point.derived();
     // insertion: simple cubic lattice of spacing 1.05 d above the floor, off the axis
     let lattice = 1.05 * g.diameter;
     let ins_radius = c.radius - 0.6 * g.diameter;
-    let slot = blade.as_ref().map(|_| {
+    let slot = blade.map(|_| {
         let b = &cfg.system.blade;
         (
             0.5 * b.length + 0.6 * g.diameter,
@@ -215,32 +260,7 @@ pub fn plan(point: &Point) -> Result<Plan> {
             c.height
         );
     }
-    let half = c.radius + 2.0 * g.diameter;
-    Ok(Plan {
-        dt,
-        settle_steps,
-        total_steps,
-        output_every,
-        dump_every,
-        restart_every,
-        thermo_every,
-        amplitude: amp,
-        omega: d.omega_drive,
-        settle_time: settle_steps as f64 * dt,
-        frame: cfg.drive.frame,
-        damping_coeff,
-        wall_modulus: g.young_modulus / (1.0 + nu),
-        kt: 2.0 * g.young_modulus / ((2.0 - nu) * (1.0 + nu)),
-        seed: (point.seed % 900_000_000) as u32 + 1,
-        blade,
-        box_lo: [-half, -half, z_bottom - g.diameter],
-        box_hi: [half, half, c.height + swing + 2.0 * g.diameter],
-        z_bottom,
-        ins_radius,
-        ins_z,
-        lattice,
-        ring: cfg.analysis.omega_ring,
-    })
+    Ok((lattice, ins_radius, ins_z))
 }
 
 fn blade_geom(point: &Point) -> Result<BladeGeom> {
