@@ -88,6 +88,11 @@ pub struct Case {
     pub native_cost_vs_2600: Option<f64>,
     pub lammps_cost_vs_2600: Option<f64>,
     pub native_profile: String,
+    /// With 2 cores: the summed steps/s of two independent one-thread native runs of the same
+    /// bed at the same time (the other way to use two cores: `shaker make -j 2`, one thread per
+    /// point), and that sum over the two-thread run's steps/s.
+    pub native_two_single_runs_steps_per_s: Option<f64>,
+    pub two_single_runs_vs_two_threads: Option<f64>,
 }
 
 pub fn run(c: BenchCmd) -> anyhow::Result<()> {
@@ -356,9 +361,35 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
             native_cost_vs_2600: None,
             lammps_cost_vs_2600: None,
             native_profile: prof,
+            native_two_single_runs_steps_per_s: None,
+            two_single_runs_vs_two_threads: None,
         });
     }
+    if let Some(c) = cases.iter_mut().find(|c| c.cores == 2) {
+        let mut sums = Vec::new();
+        for _ in 0..a.repeat.max(1) {
+            sums.push(two_single_runs(&point, &state, steps, warm)?);
+        }
+        let sum = median(sums);
+        c.native_two_single_runs_steps_per_s = Some(sum);
+        c.two_single_runs_vs_two_threads = Some(sum / c.native_steps_per_s);
+    }
     Ok(cases)
+}
+
+/// Two one-thread native runs of the same bed at the same time, on two threads of this
+/// process: the sum of their steps/s.
+fn two_single_runs(point: &Point, state: &State, steps: u64, warm: u64) -> anyhow::Result<f64> {
+    let run = || native_case(point, state, 1, steps, warm).map(|r| r.0);
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(run);
+        let b = s.spawn(run);
+        (a.join(), b.join())
+    });
+    let join = |r: std::thread::Result<anyhow::Result<f64>>| {
+        r.map_err(|_| anyhow::anyhow!("a bench run panicked"))?
+    };
+    Ok(join(a)? + join(b)?)
 }
 
 fn print_table(cases: &[Case]) {
@@ -400,6 +431,14 @@ fn print_table(cases: &[Case]) {
             "        native profile ({} cores): {}",
             c.cores, c.native_profile
         );
+        if let (Some(sum), Some(r)) = (
+            c.native_two_single_runs_steps_per_s,
+            c.two_single_runs_vs_two_threads,
+        ) {
+            println!(
+                "        two one-thread runs side by side: {sum:.0} steps/s together, {r:.2} x the two-thread run"
+            );
+        }
     }
     println!("\nscaling: ns per particle-step (ratio to N = 2600, same engine and cores)");
     println!(
