@@ -49,12 +49,11 @@ fn one(
     seed: u64,
 ) -> FitResult {
     let m = by_name(name).unwrap();
-    let c = m.observable();
-    let x = m.build(truth).unwrap().simulate(dt, n, seed).unwrap();
-    let y: Vec<f64> = (0..n)
-        .map(|i| c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum())
-        .collect();
-    drop(x);
+    let y = m
+        .build(truth)
+        .unwrap()
+        .simulate_observed(m.observable(), dt, n, seed)
+        .unwrap();
     let opts = FitOptions {
         sampling: Some(dt),
         fixed: fixed.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
@@ -213,12 +212,11 @@ fn slow_study(
     let runs: Vec<[FitResult; 3]> = (seed0..seed0 + seeds)
         .into_par_iter()
         .map(|s| {
-            let c = m.observable();
-            let x = m.build(truth).unwrap().simulate(dt, n, s).unwrap();
-            let y: Vec<f64> = (0..n)
-                .map(|i| c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum())
-                .collect();
-            drop(x);
+            let y = m
+                .build(truth)
+                .unwrap()
+                .simulate_observed(m.observable(), dt, n, s)
+                .unwrap();
             let tapered = SpectrumData::periodogram(&y, dt);
             let raw = SpectrumData::raw_periodogram(&y, dt);
             let go = |data: &SpectrumData, objective| {

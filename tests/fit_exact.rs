@@ -21,11 +21,11 @@ fn both(
 ) -> (FitResult, FitResult, FitResult) {
     let (dt, n) = (1e-3, 100_000);
     let m = by_name(name).unwrap();
-    let c = m.observable();
-    let x = m.build(truth).unwrap().simulate(dt, n, seed).unwrap();
-    let y: Vec<f64> = (0..n)
-        .map(|i| c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum())
-        .collect();
+    let y = m
+        .build(truth)
+        .unwrap()
+        .simulate_observed(m.observable(), dt, n, seed)
+        .unwrap();
     let data = SpectrumData::periodogram(&y, dt);
     // the exact fit without profiles (each profile point is a fit of 10^5 Kalman steps per
     // evaluation): its curvature errors are compared where both are trustworthy
@@ -125,11 +125,11 @@ fn hann_whittle_differs_from_exact_as_its_efficiency_says() {
     let z: Vec<[f64; 4]> = (1..=12u64)
         .into_par_iter()
         .map(|seed| {
-            let c = m.observable();
-            let x = m.build(&p).unwrap().simulate(dt, n, seed).unwrap();
-            let y: Vec<f64> = (0..n)
-                .map(|i| c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum())
-                .collect();
+            let y = m
+                .build(&p)
+                .unwrap()
+                .simulate_observed(m.observable(), dt, n, seed)
+                .unwrap();
             let go = |d: &SpectrumData, objective| {
                 let o = FitOptions {
                     objective,

@@ -5,14 +5,7 @@
 
 use shaker::fit::objective::Problem;
 use shaker::fit::{fit, Estimate, FitOptions, FitResult, Objective, SpectrumData};
-use shaker::langevin::{by_name, Model};
-
-fn observe(m: &dyn Model, x: &[Vec<f64>]) -> Vec<f64> {
-    let c = m.observable();
-    (0..x[0].len())
-        .map(|i| c.iter().zip(x).map(|(ck, xk)| ck * xk[i]).sum())
-        .collect()
-}
+use shaker::langevin::by_name;
 
 /// Simulate, fit, and check; returns the result for extra checks.
 fn recover(
@@ -26,7 +19,7 @@ fn recover(
 ) -> FitResult {
     let m = by_name(name).unwrap();
     let sde = m.build(truth).unwrap();
-    let y = observe(m.as_ref(), &sde.simulate(dt, n, seed).unwrap());
+    let y = sde.simulate_observed(m.observable(), dt, n, seed).unwrap();
     let data = SpectrumData::periodogram(&y, dt);
     let opts = FitOptions {
         sampling: Some(dt),
@@ -274,13 +267,11 @@ fn aliasing_matters_near_nyquist() {
 fn aic_selects_two_ou_over_ou() {
     let truth = [1.1e-2, 1.4e-3, 5.0, 9.9e-5];
     let m2 = by_name("two-ou").unwrap();
-    let y = observe(
-        m2.as_ref(),
-        &m2.build(&truth)
-            .unwrap()
-            .simulate(1e-3, 400_000, 3)
-            .unwrap(),
-    );
+    let y = m2
+        .build(&truth)
+        .unwrap()
+        .simulate_observed(m2.observable(), 1e-3, 400_000, 3)
+        .unwrap();
     let data = SpectrumData::periodogram(&y, 1e-3);
     let opts = FitOptions {
         sampling: Some(1e-3),
@@ -352,10 +343,11 @@ fn fisher_and_observed_information_agree() {
     let truth = [1.1e-2, 1.4e-3, 5.0, 9.9e-5 * 3.9e3 / 5.0];
     let (dt, n) = (1e-3, 1_000_000);
     let m = by_name("two-ou").unwrap();
-    let y = observe(
-        m.as_ref(),
-        &m.build(&truth).unwrap().simulate(dt, n, 21).unwrap(),
-    );
+    let y = m
+        .build(&truth)
+        .unwrap()
+        .simulate_observed(m.observable(), dt, n, 21)
+        .unwrap();
     let data = SpectrumData::periodogram(&y, dt);
     let opts = FitOptions {
         sampling: Some(dt),

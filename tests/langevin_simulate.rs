@@ -21,6 +21,16 @@ fn simulation_is_reproducible_bit_for_bit() {
             .all(|(x, y)| x.to_bits() == y.to_bits()));
         assert!(a[k].iter().zip(&c[k]).any(|(x, y)| x != y));
     }
+    // the observed series (in chunks) is c . x of the whole simulation, bit for bit
+    let n = 150_000; // more than one chunk
+    let x = sde.simulate(1e-3, n, 42).unwrap();
+    let y = sde.simulate_observed(m.observable(), 1e-3, n, 42).unwrap();
+    let c = m.observable();
+    assert_eq!(y.len(), n);
+    for (i, yi) in y.iter().enumerate() {
+        let want: f64 = c.iter().zip(&x).map(|(ck, xk)| ck * xk[i]).sum();
+        assert_eq!(yi.to_bits(), want.to_bits(), "sample {i}");
+    }
 }
 
 /// Sample covariance of each pair against Sigma, with Bartlett's error

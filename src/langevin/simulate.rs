@@ -62,6 +62,20 @@ impl LinearSde {
         Ok(out)
     }
 
+    /// The observed series y_i = c . X_i of [`Self::simulate`] (`c` a model's
+    /// `observable()`, e.g. Omega of the two-OU model): the same numbers, without holding every
+    /// variable's samples at once.
+    pub fn simulate_observed(&self, c: &[f64], dt: f64, n: usize, seed: u64) -> Result<Vec<f64>> {
+        let mut y = Vec::with_capacity(n);
+        self.simulate_chunks(dt, n, seed, 65_536, |x: &[Vec<f64>]| {
+            y.extend(
+                (0..x[0].len()).map(|i| c.iter().zip(x).map(|(ck, xk)| ck * xk[i]).sum::<f64>()),
+            );
+            Ok::<(), LangevinError>(())
+        })?;
+        Ok(y)
+    }
+
     /// [`Self::simulate`] handing the samples to `sink` in consecutive blocks of at most
     /// `chunk` per variable (the same numbers, bit for bit), so memory does not grow with `n`.
     pub fn simulate_chunks<E: From<LangevinError>>(
