@@ -109,10 +109,13 @@ fn lammps_variants(tag: &str, pts: &[Point], wrong: &mut Vec<String>) {
             (2, plan.settle_steps),
             (3, plan.total_steps - plan.output_every),
         ] {
-            files.push((
-                format!("in.resume.{seg}"),
-                lammps::render_resume(p, step, seg).unwrap(),
-            ));
+            let resume = Deck {
+                files: vec![(
+                    format!("in.resume.{seg}"),
+                    lammps::render_resume(p, step, seg).unwrap(),
+                )],
+            };
+            files.extend(masked(&resume, None));
         }
         wrong.extend(check(&format!("{tag}-lammps-{}", p.id), &files));
         if k == 0 {

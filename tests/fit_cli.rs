@@ -10,12 +10,10 @@ fn shaker(args: &[&str]) -> std::process::Output {
         .expect("run shaker")
 }
 
-#[test]
-fn simulate_then_fit() {
-    let dir = tempfile::tempdir().unwrap();
-    let f = dir.path().join("sim.h5");
-    let fs = f.to_str().unwrap();
-    let out = shaker(&[
+/// `shaker simulate two-ou` of the Table I set at Gamma = 30.6 with tau2 = 5 s, 300 s at
+/// dt = 1e-3 s, seed 17, into `path`.
+fn simulate_two_ou(path: &str) -> std::process::Output {
+    shaker(&[
         "simulate",
         "two-ou",
         "--param",
@@ -33,8 +31,16 @@ fn simulate_then_fit() {
         "--seed",
         "17",
         "-o",
-        fs,
-    ]);
+        path,
+    ])
+}
+
+#[test]
+fn simulate_then_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("sim.h5");
+    let fs = f.to_str().unwrap();
+    let out = simulate_two_ou(fs);
     assert!(
         out.status.success(),
         "{}",
@@ -50,26 +56,7 @@ fn simulate_then_fit() {
     }
     // the same seed gives the same file contents
     let g = dir.path().join("again.h5");
-    let out = shaker(&[
-        "simulate",
-        "two-ou",
-        "--param",
-        "tau1=0.011",
-        "--param",
-        "q1=1.4e-3",
-        "--param",
-        "tau2=5",
-        "--param",
-        "q2=9.9e-5",
-        "--dt",
-        "1e-3",
-        "--duration",
-        "300",
-        "--seed",
-        "17",
-        "-o",
-        g.to_str().unwrap(),
-    ]);
+    let out = simulate_two_ou(g.to_str().unwrap());
     assert!(out.status.success());
     assert_eq!(
         shaker::store::read_series(&g, "omega").unwrap().values,

@@ -12,15 +12,11 @@
 use std::path::Path;
 use std::process::Command;
 
+#[path = "fixture/mod.rs"]
+mod fixture;
+
 fn validate(tmp: &Path, extra: &[&str]) -> (bool, String, serde_json::Value) {
-    let dir = tmp.join("workflows");
-    std::fs::create_dir_all(&dir).unwrap();
-    let wf = dir.join("ci.toml");
-    std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/workflows/ci.toml"),
-        &wf,
-    )
-    .unwrap();
+    let wf = fixture::ci_workflow_copy(tmp);
     let mut args = vec!["report", "--validate", wf.to_str().unwrap()];
     args.extend(extra);
     let out = Command::new(env!("CARGO_BIN_EXE_shaker"))

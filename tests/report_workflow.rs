@@ -13,17 +13,12 @@ fn shaker(args: &[&str]) -> std::process::Output {
         .expect("run shaker")
 }
 
+#[path = "fixture/mod.rs"]
+mod fixture;
+
 /// The CI workflow copied into a temporary directory (its workspace is `../runs/ci`).
 fn workflow(tmp: &Path) -> PathBuf {
-    let dir = tmp.join("workflows");
-    std::fs::create_dir_all(&dir).unwrap();
-    let wf = dir.join("ci.toml");
-    std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/workflows/ci.toml"),
-        &wf,
-    )
-    .unwrap();
-    wf
+    fixture::ci_workflow_copy(tmp)
 }
 
 #[test]
