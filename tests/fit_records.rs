@@ -82,3 +82,28 @@ fn records_carry_errors_only_where_trustworthy() {
     );
     assert!(rec.warnings.iter().any(|w| w.contains("tau2")), "{json}");
 }
+
+/// A Gaussian series gets no warning; the same series with rare spikes (the paper's Omega when
+/// a grain passes near the axis) is flagged, with its kurtosis.
+#[test]
+fn far_from_gaussian_series_are_flagged() {
+    let m = shaker::langevin::by_name("ou").unwrap();
+    let mut y = m
+        .build(&[0.01, 1.0])
+        .unwrap()
+        .simulate_observed(m.observable(), 1e-3, 100_000, 4)
+        .unwrap();
+    let k = shaker::series::kurtosis(&y);
+    assert!((k - 3.0).abs() < 0.2, "OU kurtosis {k}");
+    assert_eq!(shaker::fit::non_gaussian_warning(k), None);
+    for i in (0..y.len()).step_by(10_000) {
+        y[i] += 40.0;
+    }
+    let k = shaker::series::kurtosis(&y);
+    assert!(k > shaker::fit::NON_GAUSSIAN_KURTOSIS, "spiky kurtosis {k}");
+    let w = shaker::fit::non_gaussian_warning(k).unwrap();
+    assert!(
+        w.contains(&format!("kurtosis {k:.0}")) && w.contains("lower bounds"),
+        "{w}"
+    );
+}

@@ -111,6 +111,22 @@ impl std::fmt::Display for Objective {
     }
 }
 
+/// Kurtosis above which a fitted series counts as far from Gaussian (3): the Whittle
+/// likelihood, its curvature errors and its profiles all assume a Gaussian process.
+pub const NON_GAUSSIAN_KURTOSIS: f64 = 10.0;
+
+/// The warning a fit of a series of kurtosis `k` carries when `k` exceeds
+/// [`NON_GAUSSIAN_KURTOSIS`]: its errors and intervals understate the scatter between records
+/// (measured on the paper-scale Omega, kurtosis 100-5000: fits of its first 5, 10 and 20 s
+/// differ by many of their own standard errors, results/plati2020/run_length.md).
+pub fn non_gaussian_warning(k: f64) -> Option<String> {
+    (k > NON_GAUSSIAN_KURTOSIS).then(|| {
+        format!(
+            "the series is far from Gaussian (kurtosis {k:.0}, Gaussian 3): the errors and intervals assume a Gaussian process and understate the scatter between records; read them as lower bounds"
+        )
+    })
+}
+
 /// What the data say about one parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 #[serde(tag = "status", rename_all = "kebab-case")]

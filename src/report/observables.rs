@@ -66,13 +66,7 @@ pub struct PointObservables {
     pub sim_s_per_hour: Option<f64>,
 }
 
-fn kurtosis(x: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let m = x.iter().sum::<f64>() / n;
-    let m2 = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n;
-    let m4 = x.iter().map(|v| (v - m).powi(4)).sum::<f64>() / n;
-    m4 / (m2 * m2)
-}
+use crate::series::kurtosis;
 
 /// `N steps, T s` of native_timing.txt -> simulated s per wall hour at step `dt`.
 fn cost(run_dir: &Path, dt: f64) -> Option<f64> {

@@ -216,6 +216,16 @@ pub fn blade_omega_from_angle(angle: &[f64], dt: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Kurtosis `<dx^4> / <dx^2>^2` of a series about its mean (3 for a Gaussian process): Omega,
+/// which weights each grain by 1/r^2, has tens to thousands where grains pass near the axis.
+pub fn kurtosis(x: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    let m2 = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n;
+    let m4 = x.iter().map(|v| (v - m).powi(4)).sum::<f64>() / n;
+    m4 / (m2 * m2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -218,6 +218,7 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
             p.config.analysis.log_bins as usize,
         );
         let values: std::sync::Arc<[f64]> = series.values.clone().into();
+        let gaussian = fit::non_gaussian_warning(series::kurtosis(&series.values));
         for model_name in &models {
             let model = crate::langevin::by_name(model_name)
                 .ok_or_else(|| anyhow::anyhow!("unknown model `{model_name}`"))?;
@@ -244,7 +245,7 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
                 series: (objective == fit::Objective::Exact).then(|| values.clone()),
                 ..Default::default()
             };
-            let r = match fit::fit(model.as_ref(), &data, &opts) {
+            let mut r = match fit::fit(model.as_ref(), &data, &opts) {
                 Ok(r) => r,
                 Err(e) => {
                     failed.push(FailedFit {
@@ -258,6 +259,7 @@ fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
                     continue;
                 }
             };
+            r.warnings.extend(gaussian.clone());
             fit::write_fit(out.file(), out.target(), &name, &r, &exclude)?;
             records.push(FitRecord::of(&name, &r));
         }
