@@ -46,6 +46,11 @@ convergence: build
 reproduce: build convergence
 	./target/release/shaker make workflows/plati2020.toml -j 2 -k
 	./target/release/shaker status workflows/plati2020.toml
+	./target/release/shaker observables workflows/plati2020.toml > results/plati2020/observables_study.md.tmp && mv results/plati2020/observables_study.md.tmp results/plati2020/observables_study.md
+	sh results/plati2020/fit_tables.sh
+	rm -rf results/plati2020/report && mkdir -p results/plati2020/report/figures
+	cp runs/plati2020/report/report.md runs/plati2020/report/summary.md runs/plati2020/report/summary.json results/plati2020/report/
+	cp runs/plati2020/report/figures/*.png results/plati2020/report/figures/
 
 lint: deps
 	$(CARGO) fmt --check

@@ -247,7 +247,8 @@ impl Figure {
                 (v - a) / (b - a)
             }
         };
-        let h = (0.05 + 0.055 * self.curves.len() as f64).min(0.9);
+        let entries = self.curves.iter().filter(|c| !c.label.is_empty()).count();
+        let h = (0.05 + 0.055 * entries as f64).min(0.9);
         let w = 0.55;
         let mut count = [0usize; 4]; // upper right, upper left, lower right, lower left
         for c in &self.curves {
@@ -380,6 +381,9 @@ impl Figure {
                         }
                     };
                     let style = c.style;
+                    if c.label.is_empty() {
+                        continue; // drawn without a legend entry
+                    }
                     anno.label(c.label.as_str()).legend(
                         move |(x, y)| -> DynElement<'static, DB, (i32, i32)> {
                             match style {

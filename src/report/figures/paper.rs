@@ -500,7 +500,7 @@ pub fn fig3(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
             curves.push(c);
             if let Some(r) = e.fit("omega", "two-ou") {
                 if let Some(mut m) = model_psd(r, &f, e.dt("omega")?)? {
-                    m.label = format!("Gamma = {}, two-OU fit", e.gamma);
+                    m.label = String::new(); // the line of the points' colour (title)
                     m.color = Some(k);
                     curves.push(m);
                 }
@@ -512,7 +512,10 @@ pub fn fig3(entries: &[Entry]) -> Result<Vec<PaperFigure>> {
         out.push(PaperFigure {
             stem: format!("fig3_{}", slug(&g)),
             panels: vec![],
-            figure: psd_figure(format!("Fig. 3: PSD of Omega, {g}"), curves),
+            figure: psd_figure(
+                format!("Fig. 3: PSD of Omega, {g} (lines: two-OU fits)"),
+                curves,
+            ),
         });
     }
     Ok(out)
