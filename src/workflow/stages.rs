@@ -189,8 +189,10 @@ fn spectra(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
 /// analysed series it describes ([`models_for`]), on the periodogram of the series (debiased
 /// Whittle against the expected periodogram of the record by default, see
 /// [`crate::fit::Objective`]). With `fix_variance`, a model parameter named `q` is held at the
-/// measured variance of the series (the paper's practice for the tracer model). A model that
-/// fails to fit is recorded in `failed` with its reason; the other fits go on.
+/// measured variance of the series (the paper's practice for the tracer model). A series of
+/// kurtosis above `fit::NON_GAUSSIAN_KURTOSIS` gives each of its fits the warning that their
+/// errors are lower bounds. A model that fails to fit is recorded in `failed` with its reason;
+/// the other fits go on.
 fn fit(_ws: &Workspace, p: &Point, dir: &Path) -> anyhow::Result<()> {
     let input = dir.join("analysis.h5");
     let f = &p.config.fit;
