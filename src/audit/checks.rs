@@ -24,10 +24,40 @@ pub const SLIDE_MU: f64 = 0.1;
 pub const SLIDE_VT: f64 = 1.0;
 pub const SLIDE_VN: f64 = 0.5;
 
+/// The normal damping of an engine's Hertz contacts; each check builds its own case's contact
+/// (effective modulus and radius) with it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum HertzDamping {
+    /// LAMMPS pair granular `damping tsuji` (and the native engine's).
+    Tsuji,
+    /// LIGGGHTS's restitution law.
+    Liggghts,
+}
+
+impl HertzDamping {
+    /// The Hertz contact of effective modulus `e_star` and radius `r_eff` with this damping
+    /// and input restitution `e_in`.
+    fn model(self, e_star: f64, r_eff: f64, e_in: f64) -> NormalModel {
+        match self {
+            Self::Tsuji => NormalModel::HertzTsuji {
+                e_star,
+                r_eff,
+                e_in,
+            },
+            Self::Liggghts => NormalModel::HertzLiggghts {
+                e_star,
+                r_eff,
+                e_in,
+            },
+        }
+    }
+}
+
 /// The sliding-impact check: the spin `spin` after the impact (sphere centre at `z_end` at the
-/// end) against (mu / I) int (R - delta/2) |F_n| dt of the normal contact ODE `model`
-/// (built for E = [`SLIDE_E`] and the wall's R* = R, m* = m).
-pub(crate) fn slide_check(spin: f64, z_end: f64, m: &Material, model: NormalModel) -> Check {
+/// end) against (mu / I) int (R - delta/2) |F_n| dt of the normal contact ODE with `damping`,
+/// E = [`SLIDE_E`] and the wall's R* = R, m* = m.
+pub(crate) fn slide_check(spin: f64, z_end: f64, m: &Material, damping: HertzDamping) -> Check {
+    let model = damping.model(slide_e_star(m), m.radius(), m.restitution);
     let c = expect::contact_integrals(model, m.mass(), SLIDE_VN);
     let want = expect::sliding_spin(&c, SLIDE_MU, m.mass(), m.radius(), true);
     let at_r = expect::sliding_spin(&c, SLIDE_MU, m.mass(), m.radius(), false);
@@ -47,7 +77,7 @@ pub(crate) fn slide_check(spin: f64, z_end: f64, m: &Material, model: NormalMode
 }
 
 /// E* of the sliding impact's soft material.
-pub(crate) fn slide_e_star(m: &Material) -> f64 {
+fn slide_e_star(m: &Material) -> f64 {
     expect::effective_modulus(SLIDE_E, m.poisson)
 }
 
@@ -109,15 +139,17 @@ pub(crate) fn wall_overlap(m: &Material) -> f64 {
     expect::hertz_static_overlap(m.mass(), 9.81, m.e_star(), m.radius())
 }
 
-/// A head-on restitution check: `measured` against the restitution of the contact ODE
-/// `model` for two grains (m* = m/2) meeting at 1 m/s, within 2e-3; `detail` gets the expected value.
+/// A head-on restitution check: `measured` against the restitution of the Hertz contact ODE
+/// with `damping` for two grains (E*, R* = R/2, m* = m/2, input restitution e) meeting at
+/// 1 m/s, within 2e-3; `detail` gets the expected value.
 pub(crate) fn restitution(
     name: &str,
     measured: f64,
-    model: NormalModel,
+    damping: HertzDamping,
     m: &Material,
     detail: impl FnOnce(f64) -> String,
 ) -> Check {
+    let model = damping.model(m.e_star(), m.radius() / 2.0, m.restitution);
     let want = expect::restitution(model, m.mass() / 2.0, 1.0);
     Check::new(name, measured, want, 2e-3, "1")
         .meaning(MEANING_RESTITUTION)

@@ -1,11 +1,11 @@
 //! The audit decks for LAMMPS (29Sep2021 syntax; stock Debian `lmp` and the patched build).
 
 use super::checks::{
-    self, angmom_check, measured_restitution, slide_check, slide_e_star, BELT_V, SLIDE_E, SLIDE_MU,
+    self, angmom_check, measured_restitution, slide_check, HertzDamping, BELT_V, SLIDE_E, SLIDE_MU,
     SLIDE_VN, SLIDE_VT, WALL_E,
 };
 use super::deck::{num, run_deck, Deck};
-use super::expect::{self, NormalModel};
+use super::expect;
 use super::{Check, Material, Oblique};
 use anyhow::Result;
 use std::path::Path;
@@ -293,15 +293,10 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
         "headon_granular",
         &headon_deck(PairStyle::Granular, m),
     )?;
-    let tsuji = NormalModel::HertzTsuji {
-        e_star: m.e_star(),
-        r_eff: m.radius() / 2.0,
-        e_in: m.restitution,
-    };
     out.push(checks::restitution(
         "restitution/granular-hertz-tsuji",
         measured_restitution(&t, "v_v1", "v_v2")?,
-        tsuji,
+        HertzDamping::Tsuji,
         m,
         |want| {
             format!(
@@ -335,11 +330,7 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
         wy[wy.len() - 1],
         z[z.len() - 1],
         m,
-        NormalModel::HertzTsuji {
-            e_star: slide_e_star(m),
-            r_eff: m.radius(),
-            e_in: m.restitution,
-        },
+        HertzDamping::Tsuji,
     ));
 
     // moving region wall: belt

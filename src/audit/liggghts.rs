@@ -3,11 +3,11 @@
 //! file (atom_style granular: id type diameter density x y z; velocities with omega).
 
 use super::checks::{
-    self, angmom_check, measured_restitution, slide_check, slide_e_star, BELT_V, SLIDE_E, SLIDE_MU,
+    self, angmom_check, measured_restitution, slide_check, HertzDamping, BELT_V, SLIDE_E, SLIDE_MU,
     SLIDE_VN, SLIDE_VT, WALL_E,
 };
 use super::deck::{num, run_deck, Deck};
-use super::expect::NormalModel;
+
 use super::{Check, Material, Oblique};
 use anyhow::{Context, Result};
 use std::path::Path;
@@ -146,15 +146,10 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
         .line("thermo 100")
         .line("run 8000");
     let t = run_deck(bin, dir, "headon", &d)?;
-    let model = NormalModel::HertzLiggghts {
-        e_star: m.e_star(),
-        r_eff: m.radius() / 2.0,
-        e_in: m.restitution,
-    };
     out.push(checks::restitution(
         "restitution/hertz-liggghts",
         measured_restitution(&t, "v_v1", "v_v2")?,
-        model,
+        HertzDamping::Liggghts,
         m,
         |want| format!(
             "input e = {}; LIGGGHTS's damping gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*), its contact ODE gives {want:.4}",
@@ -239,11 +234,7 @@ pub fn audit(bin: &Path, dir: &Path, m: &Material) -> Result<Vec<Check>> {
         wy[wy.len() - 1],
         z[z.len() - 1],
         m,
-        NormalModel::HertzLiggghts {
-            e_star: slide_e_star(m),
-            r_eff: m.radius(),
-            e_in: m.restitution,
-        },
+        HertzDamping::Liggghts,
     ));
 
     let t = wall("wall_moving", m.radius() - delta, true)?;

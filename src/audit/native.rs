@@ -9,9 +9,9 @@
 //! eta v_wall (several weights here) and shifts the overlap by a multiple of itself.
 
 use super::checks::{
-    self, slide_check, slide_e_star, SLIDE_E, SLIDE_MU, SLIDE_VN, SLIDE_VT, WALL_E,
+    self, slide_check, HertzDamping, SLIDE_E, SLIDE_MU, SLIDE_VN, SLIDE_VT, WALL_E,
 };
-use super::expect::{self, NormalModel};
+use super::expect;
 use super::{
     angmom_change, Check, Material, Oblique, ANGMOM_TOL, MEANING_ANGMOM, MEANING_MOVING_WALL,
 };
@@ -131,15 +131,10 @@ pub fn audit(m: &Material) -> Result<Vec<Check>> {
     )?;
     s.run(8000).context("native DEM run")?;
     let e = s.state.v[0][0] - s.state.v[1][0];
-    let model = NormalModel::HertzTsuji {
-        e_star: m.e_star(),
-        r_eff: m.radius() / 2.0,
-        e_in: m.restitution,
-    };
     out.push(checks::restitution(
         "restitution/native-hertz-tsuji",
         -e,
-        model,
+        HertzDamping::Tsuji,
         m,
         |want| {
             format!(
@@ -169,11 +164,7 @@ pub fn audit(m: &Material) -> Result<Vec<Check>> {
         s.state.omega[0][1],
         s.state.x[0][2],
         m,
-        NormalModel::HertzTsuji {
-            e_star: slide_e_star(m),
-            r_eff: m.radius(),
-            e_in: m.restitution,
-        },
+        HertzDamping::Tsuji,
     ));
 
     // moving floor (lab frame), Gamma = 0.5 at 50 Hz
