@@ -89,7 +89,7 @@ fn same_seed_same_bits_and_threads_do_not_matter() {
         &format!("{RUN}mpi_ranks = 1\ndump_interval = 0.002"),
     );
     let p1 = point(&w1);
-    let out = Native
+    let out = Native::default()
         .run(&w1, &p1, &dir.path().join("a"), &RunOptions::default())
         .expect("run a");
     let a = shaker::store::read_series(&out.series_file, "omega").expect("omega");
@@ -192,6 +192,7 @@ fn resumed_run_equals_uninterrupted_run() {
         &prov(),
         native::RunLimits {
             stop_after_checkpoints: Some(2),
+            ..Default::default()
         },
     )
     .expect("killed run");
@@ -218,6 +219,7 @@ fn resumed_run_equals_uninterrupted_run() {
         &prov(),
         native::RunLimits {
             stop_after_checkpoints: Some(4),
+            ..Default::default()
         },
     )
     .expect("killed run 2");

@@ -62,7 +62,7 @@ fn native_ring_series_equals_the_dump_and_the_cli() {
     let w = load(tmp.path(), &text);
     let p = w.points().unwrap_or_else(|e| panic!("{e}"))[0].clone();
     let dir = tmp.path().join("native");
-    let out = shaker::engine::native::Native
+    let out = shaker::engine::native::Native::default()
         .run(&w, &p, &dir, &Default::default())
         .unwrap_or_else(|e| panic!("{e:#}"));
     let ring = read_series(&out.series_file, "omega_ring").unwrap();

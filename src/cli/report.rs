@@ -38,6 +38,15 @@ pub struct Args {
     /// With --validate: part of the shaken run dropped before the statistics [s] (default 0.1).
     #[arg(long, requires = "validate")]
     pub warmup: Option<f64>,
+    /// With --validate: LAMMPS continues an earlier validation run of the same deck and initial
+    /// state from its newest restart (a killed run, or a longer --run-time); native and
+    /// LIGGGHTS start over.
+    #[arg(long, requires = "validate")]
+    pub resume: bool,
+    /// With --validate, a diagnostic: the native engine's wall torque lever R - C delta instead
+    /// of R - delta/2 (C = 0: stock LAMMPS's lever R).
+    #[arg(long, requires = "validate", value_name = "C")]
+    pub native_wall_lever: Option<f64>,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -62,6 +71,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 skip_lammps: a.skip_lammps,
                 run_time: a.run_time,
                 warmup: a.warmup,
+                resume: a.resume,
+                native_wall_lever: a.native_wall_lever,
             },
         )?;
         print!("{}", crate::audit::table(&v.checks));

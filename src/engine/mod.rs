@@ -62,7 +62,7 @@ pub trait Engine {
 /// The engine of a kind, configured with the binaries of `[engines]`.
 pub fn for_kind(kind: EngineKind, engines: &Engines) -> anyhow::Result<Box<dyn Engine>> {
     match kind {
-        EngineKind::Native => Ok(Box::new(native::Native)),
+        EngineKind::Native => Ok(Box::new(native::Native::default())),
         EngineKind::Lammps => Ok(Box::new(lammps::Lammps::new(engines))),
         EngineKind::Liggghts => Ok(Box::new(liggghts::Liggghts::new(engines))),
     }

@@ -50,7 +50,12 @@ pub const DUMP_FILE: &str = "dump.native.txt";
 
 /// The native DEM engine.
 #[derive(Debug, Clone, Default)]
-pub struct Native;
+pub struct Native {
+    /// Diagnostic (`shaker report --validate --native-wall-lever C`): the torque lever of wall
+    /// contacts R - C delta instead of the engine's R - delta/2 (C = 0: stock LAMMPS's R). Not
+    /// part of any configuration; such a run's checkpoints carry their own tag.
+    pub wall_lever_overlap: Option<f64>,
+}
 
 /// `dem` parameters of a point.
 pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
@@ -345,12 +350,15 @@ fn dump_bounds(p: &Params, zw: f64) -> [[f64; 2]; 3] {
     ]
 }
 
-/// Limits of a run that are not part of its configuration.
+/// Settings of a run that are not part of its configuration: limits and diagnostics.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RunLimits {
     /// Stop (as a crash would, leaving the checkpoint and the partial series file) right after
     /// writing this many checkpoints.
     pub stop_after_checkpoints: Option<u64>,
+    /// Wall torque lever R - C delta with this C instead of [`Params::wall_lever_overlap`]'s
+    /// 0.5 ([`Native::wall_lever_overlap`]).
+    pub wall_lever_overlap: Option<f64>,
 }
 
 /// What [`run_point`] did.
@@ -392,7 +400,10 @@ pub fn run_point_limited(
     limits: RunLimits,
 ) -> anyhow::Result<RunReport> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let params = dem_params(point)?;
+    let mut params = dem_params(point)?;
+    if let Some(c) = limits.wall_lever_overlap {
+        params.wall_lever_overlap = c;
+    }
     let sched = Schedule::of(point, params.dt)?;
     let state = initial_state(point, &params)?;
     let floor_top = point.derived().floor_top;
@@ -607,7 +618,15 @@ impl Engine for Native {
     ) -> anyhow::Result<RunOutput> {
         let version = self.version()?;
         let prov = provenance(workflow, point, &version);
-        let r = run_point(point, dir, opts, &checkpoint_tag(point), &prov)?;
+        let mut tag = checkpoint_tag(point);
+        if let Some(c) = self.wall_lever_overlap {
+            tag.push_str(&format!("+wall_lever_overlap={c}"));
+        }
+        let limits = RunLimits {
+            wall_lever_overlap: self.wall_lever_overlap,
+            ..RunLimits::default()
+        };
+        let r = run_point_limited(point, dir, opts, &tag, &prov, limits)?;
         let timing = dir.join("native_timing.txt");
         std::fs::write(&timing, r.sim.counters.report())
             .with_context(|| format!("writing {}", timing.display()))?;

@@ -310,6 +310,59 @@ pub struct ValidateOptions {
     pub run_time: Option<f64>,
     /// Part of the shaken run dropped before the statistics [s]; `None`: [`WARMUP`].
     pub warmup: Option<f64>,
+    /// Continue LAMMPS from the newest restart of an earlier validation run in the same
+    /// directory (a killed one, or a longer `run_time`), when that run's physics deck and initial
+    /// state are the ones this validation would run ([`resumable`]); the native run and LIGGGHTS
+    /// start over (the native checkpoints belong to one run length, LIGGGHTS does not resume).
+    pub resume: bool,
+    /// Diagnostic: the native engine's wall torque lever R - C delta with this C instead of 0.5
+    /// ([`crate::engine::native::Native::wall_lever_overlap`]; 0 = stock LAMMPS's R).
+    pub native_wall_lever: Option<f64>,
+}
+
+/// Whether LAMMPS may continue the validation run in `dir`: it has a restart file, its
+/// `in.model` is the one rendered now but for comments (tool version, config hash) and the
+/// `thermo` interval (the log's cadence, which follows the run length), and its `initial.data`
+/// is `initial` byte for byte after the title line (which names the tool's version, and which
+/// LAMMPS skips). `Ok(None)`: nothing to resume; an error names what differs.
+pub fn resumable(
+    dir: &std::path::Path,
+    model: &str,
+    initial: &[u8],
+) -> anyhow::Result<Option<u64>> {
+    use anyhow::Context;
+    let Some(step) = crate::engine::lammps::restart_steps(dir).into_iter().max() else {
+        return Ok(None);
+    };
+    let strip = |t: &str| -> Vec<String> {
+        t.lines()
+            .filter(|l| !l.starts_with('#') && !l.starts_with("thermo "))
+            .map(str::to_string)
+            .collect()
+    };
+    let path = dir.join("in.model");
+    let old =
+        std::fs::read_to_string(&path).with_context(|| format!("{}: read", path.display()))?;
+    anyhow::ensure!(
+        strip(&old) == strip(model),
+        "--resume: {} is not the deck this validation runs (the workflow or the tool changed its physics): run without --resume",
+        path.display()
+    );
+    let data = dir.join("initial.data");
+    let old = std::fs::read(&data).with_context(|| format!("{}: read", data.display()))?;
+    let body = |b: &[u8]| -> Vec<u8> {
+        let start = b
+            .iter()
+            .position(|&c| c == b'\n')
+            .map_or(b.len(), |i| i + 1);
+        b[start..].to_vec()
+    };
+    anyhow::ensure!(
+        body(&old) == body(initial),
+        "--resume: {} is not this validation's initial state: run without --resume",
+        data.display()
+    );
+    Ok(Some(step))
 }
 
 /// What one validation run was: engine, version, seed, lengths, files.
@@ -416,12 +469,13 @@ pub fn validate(
         run_time > warmup && warmup >= 0.0,
         "validate: run time {run_time} s must exceed the warm-up {warmup} s"
     );
+    if let Some(c) = opts.native_wall_lever {
+        anyhow::ensure!(
+            c.is_finite() && (0.0..=1.0).contains(&c),
+            "--native-wall-lever {c}: expected C in [0, 1] (the lever R - C delta)"
+        );
+    }
     let out = dir.join("validate");
-    let ropts = RunOptions {
-        progress: true,
-        resume: false,
-        bar: None,
-    };
     // one initial state for every engine: the native engine's insertion of the point
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let initial_path = out.join(INITIAL_STATE);
@@ -450,8 +504,11 @@ pub fn validate(
     if opts.inject_wall_modulus {
         lmp.deck.patched_walls = true;
     }
+    let native = crate::engine::native::Native {
+        wall_lever_overlap: opts.native_wall_lever,
+    };
     let mut engines: Vec<(EngineKind, Box<dyn Engine + Send + Sync>)> =
-        vec![(EngineKind::Native, Box::new(crate::engine::native::Native))];
+        vec![(EngineKind::Native, Box::new(native))];
     if !opts.skip_lammps {
         engines.push((EngineKind::Lammps, Box::new(lmp.clone())));
     }
@@ -497,19 +554,52 @@ pub fn validate(
             ));
             g.restitution = raw;
         }
-        let dir = out.join(eng.name());
-        if dir.exists() {
-            std::fs::remove_dir_all(&dir).with_context(|| dir.display().to_string())?;
+        if *kind == EngineKind::Native {
+            if let Some(c) = opts.native_wall_lever {
+                changes.push(format!(
+                    "DIAGNOSTIC: wall torque lever R - {c} delta instead of R - delta/2"
+                ));
+            }
         }
-        jobs.push((eng, q, dir, changes));
+        let dir = out.join(eng.name());
+        let mut resume = false;
+        if opts.resume && *kind == EngineKind::Lammps && dir.exists() {
+            let model = crate::deck::lammps::render(&q, &lmp.deck)?;
+            let model = model
+                .files
+                .iter()
+                .find(|f| f.0 == "in.model")
+                .map(|f| f.1.as_str())
+                .unwrap_or_default();
+            let initial = std::fs::read(&initial_path)
+                .with_context(|| format!("{}: read", initial_path.display()))?;
+            if let Some(step) = resumable(&dir, model, &initial)? {
+                resume = true;
+                changes.push(format!(
+                    "resumed: continues the earlier validation run in {} from its restart at step {step}",
+                    dir.display()
+                ));
+            }
+        }
+        let ropts = RunOptions {
+            progress: true,
+            resume,
+            bar: None,
+        };
+        jobs.push((eng, q, dir, changes, ropts));
+    }
+    // every resume decided (and refused) before an earlier run is removed
+    for (_, _, dir, _, ropts) in &jobs {
+        if !ropts.resume && dir.exists() {
+            std::fs::remove_dir_all(dir).with_context(|| dir.display().to_string())?;
+        }
     }
     // the engines run side by side (each is serial), the reports keep their order
     let results: Vec<anyhow::Result<crate::engine::RunOutput>> = std::thread::scope(|sc| {
         let handles: Vec<_> = jobs
             .iter()
-            .map(|(eng, q, dir, _)| {
+            .map(|(eng, q, dir, _, ropts)| {
                 let wf = workflow;
-                let ropts = &ropts;
                 sc.spawn(move || {
                     eng.run(wf, q, dir, ropts).with_context(|| {
                         format!("validate: running {} on point {}", eng.name(), q.id)
@@ -526,7 +616,7 @@ pub fn validate(
             .collect()
     });
     let mut runs = Vec::new();
-    for ((_, q, _, changes), r) in jobs.into_iter().zip(results) {
+    for ((_, q, _, changes, _), r) in jobs.into_iter().zip(results) {
         let r = r?;
         let om = crate::store::read_series(&r.series_file, "omega")
             .with_context(|| format!("{}: /series/omega", r.series_file.display()))?;
@@ -817,5 +907,30 @@ mod tests {
         assert!(Blocking::new(300, 1e-4, 0.0, None).is_err());
         let bl = Blocking::new(400, 1e-4, 0.0, None).unwrap();
         assert!(bulk_checks("bulk/x", "omega", &[0.0; 399], &[0.0; 400], &bl).is_err());
+    }
+
+    /// A LAMMPS validation run resumes only from its own physics deck and initial state: the
+    /// comments and the thermo cadence may differ, a physics line or the data may not.
+    #[test]
+    fn resume_needs_the_same_deck_and_initial_state() {
+        let d = tempfile::tempdir().unwrap();
+        let model = "# shaker 0.4.2\n# config hash aa\npair_style granular\nthermo      82000\n";
+        std::fs::write(d.path().join("in.model"), model).unwrap();
+        std::fs::write(d.path().join("initial.data"), b"by 0.4.2\natoms").unwrap();
+        assert_eq!(
+            resumable(d.path(), model, b"by 0.4.2\natoms").unwrap(),
+            None
+        );
+        for step in [250, 1000, 500] {
+            std::fs::write(d.path().join(format!("restart.{step}")), b"").unwrap();
+        }
+        let later = "# shaker 0.4.3\n# config hash bb\npair_style granular\nthermo      42000\n";
+        assert_eq!(
+            resumable(d.path(), later, b"by 0.4.3\natoms").unwrap(),
+            Some(1000)
+        );
+        let other = "# shaker 0.4.2\npair_style granular/other\nthermo      82000\n";
+        assert!(resumable(d.path(), other, b"by 0.4.2\natoms").is_err());
+        assert!(resumable(d.path(), model, b"by 0.4.2\nother atoms").is_err());
     }
 }
