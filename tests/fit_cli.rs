@@ -265,3 +265,45 @@ fn bad_arguments_are_clear_errors() {
     let e = err(&["fit", fs, "--model", "ou", "--fix", "alpha=1"]);
     assert!(e.contains("tau q"), "{e}");
 }
+
+/// A spiky series (an OU record with rare large kicks, as the paper's Omega when a grain passes
+/// near the axis): `shaker fit` warns, as the fit stage does, and prints no `+-`, only
+/// lower bounds of the errors.
+#[test]
+fn fit_of_a_far_from_gaussian_series_prints_lower_bounds() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("spiky.h5");
+    let m = shaker::langevin::by_name("ou").unwrap();
+    let mut y = m
+        .build(&[0.01, 1.0])
+        .unwrap()
+        .simulate_observed(m.observable(), 1e-3, 100_000, 4)
+        .unwrap();
+    for i in (0..y.len()).step_by(10_000) {
+        y[i] += 40.0;
+    }
+    {
+        let h = hdf5::File::create(&f).unwrap();
+        shaker::store::Provenance::now().write(&h).unwrap();
+        let meta = shaker::store::SeriesMeta {
+            dt: 1e-3,
+            ..Default::default()
+        };
+        shaker::store::write_series(&h, "omega", &y, &meta).unwrap();
+    }
+    let out = shaker(&["fit", f.to_str().unwrap(), "--model", "ou"]);
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains(shaker::fit::NON_GAUSSIAN) && stderr.contains("lower bounds"),
+        "{stderr}"
+    );
+    assert!(!stdout.contains("+-"), "{stdout}");
+    assert!(
+        stdout.contains("s.e. >=") || stdout.contains("too narrow"),
+        "{stdout}"
+    );
+}

@@ -10,7 +10,9 @@
 //! log-bins the periodogram first ([`crate::spectra::log_bin`], the paper's practice).
 //!
 //! A parameter is printed `value +- stderr` only where the curvature error is trustworthy;
-//! otherwise with its 95 % profile interval, or as undetermined with its one-sided bound.
+//! otherwise with its 95 % profile interval, or as undetermined with its one-sided bound. A
+//! series of kurtosis above [`crate::fit::NON_GAUSSIAN_KURTOSIS`] gets the fit stage's warning
+//! and its errors are printed as what they are, lower bounds (`s.e. >= e`).
 
 use super::simulate::{model_by_name, parse_assignments};
 use crate::fit::{fit, spectrum_for, write_fit, FitOptions, FitResult, Objective};
@@ -124,8 +126,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         series: (a.objective == Objective::Exact).then(|| series.values.clone().into()),
         ..Default::default()
     };
-    let r = fit(model.as_ref(), &data, &opts)
+    let mut r = fit(model.as_ref(), &data, &opts)
         .with_context(|| format!("{}: /series/{}", path.display(), a.series))?;
+    // as the workflow's fit stage: a series far from Gaussian has lower-bound errors
+    r.warnings
+        .extend(crate::fit::non_gaussian_warning(crate::series::kurtosis(
+            &series.values,
+        )));
     // keep the file's provenance (engine, seed, hashes); record this command and time
     let old = hdf5::File::open(path)
         .and_then(|f| Provenance::read(&f))
@@ -191,19 +198,20 @@ fn table(r: &FitResult, series: &str, info: &[crate::langevin::ParamInfo]) -> St
         "{:<8} {:>13}  {:<10} {}\n",
         "param", "value", "units", "error"
     );
+    let non_gaussian = crate::fit::is_non_gaussian(&r.warnings);
     for (i, p) in info.iter().enumerate() {
         s += &format!(
             "{:<8} {:>13.5e}  {:<10} {}\n",
             p.name,
             r.params[i],
             p.units,
-            r.estimates[i].describe()
+            r.estimates[i].describe_for(non_gaussian)
         );
     }
     for d in &r.derived {
-        let e = d
-            .stderr
-            .map_or("no error".to_string(), |e| format!("+- {e:.3e}"));
+        let e = d.stderr.map_or("no error".to_string(), |e| {
+            crate::fit::Estimate::Stderr { stderr: e }.describe_for(non_gaussian)
+        });
         s += &format!("{:<8} {:>13.5e}  {:<10} {e}\n", d.name, d.value, d.units);
     }
     s += &format!(

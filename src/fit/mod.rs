@@ -122,9 +122,18 @@ pub const NON_GAUSSIAN_KURTOSIS: f64 = 10.0;
 pub fn non_gaussian_warning(k: f64) -> Option<String> {
     (k > NON_GAUSSIAN_KURTOSIS).then(|| {
         format!(
-            "the series is far from Gaussian (kurtosis {k:.0}, Gaussian 3): the errors and intervals assume a Gaussian process and understate the scatter between records; read them as lower bounds"
+            "{NON_GAUSSIAN} (kurtosis {k:.0}, Gaussian 3): the errors and intervals assume a Gaussian process and understate the scatter between records; read them as lower bounds"
         )
     })
+}
+
+/// How [`non_gaussian_warning`] begins.
+pub const NON_GAUSSIAN: &str = "the series is far from Gaussian";
+
+/// Whether a fit's warnings say its series is far from Gaussian ([`non_gaussian_warning`]):
+/// then its errors are lower bounds and its intervals too narrow, and no `x +- e` is printed.
+pub fn is_non_gaussian(warnings: &[String]) -> bool {
+    warnings.iter().any(|w| w.starts_with(NON_GAUSSIAN))
 }
 
 /// What the data say about one parameter.
@@ -152,6 +161,20 @@ impl Estimate {
         match self {
             Self::Stderr { stderr } => Some(*stderr),
             _ => None,
+        }
+    }
+
+    /// [`Self::describe`] for the fit of a series far from Gaussian ([`is_non_gaussian`]):
+    /// the error is a lower bound (`s.e. >= 1.2e-3 (non-Gaussian)`), the interval too narrow.
+    pub fn describe_for(&self, non_gaussian: bool) -> String {
+        match self {
+            Self::Stderr { stderr } if non_gaussian => {
+                format!("s.e. >= {stderr:.3e} (non-Gaussian)")
+            }
+            Self::Interval { .. } if non_gaussian => {
+                format!("{}, too narrow (non-Gaussian)", self.describe())
+            }
+            _ => self.describe(),
         }
     }
 

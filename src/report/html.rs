@@ -47,26 +47,48 @@ fn num(v: f64) -> String {
 /// the fit held it).
 fn with_err(f: &crate::fit::FitRecord, n: &str) -> String {
     f.params.get(n).map_or_else(String::new, |&v| {
-        estimate_cell(v, f.estimates.get(n), f.stderr.get(n).copied())
+        estimate_cell(
+            v,
+            f.estimates.get(n),
+            f.stderr.get(n).copied(),
+            crate::fit::is_non_gaussian(&f.warnings),
+        )
     })
 }
 
 /// A fitted value as the data support it: `x ± e` only with a trustworthy error, else its
 /// profile interval, its bound, or "(no error)"; `stderr` is the record's entry (`None`: held).
+/// For a series far from Gaussian the error is a lower bound (`x (s.e. ≥ e, non-Gaussian)`)
+/// and the interval too narrow.
 fn estimate_cell(
     v: f64,
     estimate: Option<&crate::fit::Estimate>,
     stderr: Option<Option<f64>>,
+    non_gaussian: bool,
 ) -> String {
     use crate::fit::Estimate;
+    let narrow = if non_gaussian {
+        ", too narrow: non-Gaussian"
+    } else {
+        ""
+    };
     match (estimate, stderr) {
         (Some(Estimate::Interval { lo, hi }), _) => {
-            format!("{} (95%: {}..{})", num(v), num(*lo), num(*hi))
+            format!("{} (95%: {}..{}{narrow})", num(v), num(*lo), num(*hi))
         }
         (Some(e @ Estimate::Undetermined { .. }), _) => format!("{} ({})", num(v), e.describe()),
-        (_, Some(Some(e))) => format!("{} ± {:.1e}", num(v), e),
+        (_, Some(Some(e))) => error_cell(v, e, non_gaussian),
         (_, Some(None)) => format!("{} (no error)", num(v)),
         (_, None) => format!("{} (held)", num(v)),
+    }
+}
+
+/// `x ± e`, or `x (s.e. ≥ e, non-Gaussian)` where `e` is only a lower bound.
+fn error_cell(v: f64, e: f64, non_gaussian: bool) -> String {
+    if non_gaussian {
+        format!("{} (s.e. ≥ {e:.1e}, non-Gaussian)", num(v))
+    } else {
+        format!("{} ± {e:.1e}", num(v))
     }
 }
 
@@ -208,7 +230,9 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
                     t.point.clone().unwrap_or_default(),
                     t.group.clone().unwrap_or_default(),
                     t.value
-                        .map(|v| estimate_cell(v, t.estimate.as_ref(), Some(t.stderr)))
+                        .map(|v| {
+                            estimate_cell(v, t.estimate.as_ref(), Some(t.stderr), t.non_gaussian)
+                        })
                         .unwrap_or_default(),
                     t.ratio.map(|v| format!("{v:.3}")).unwrap_or_default(),
                 ]
@@ -281,11 +305,14 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
                 .collect();
             // combinations (q2/tau2; alpha_17c = alpha tau1, the Eq. 17c reading of the
             // tracer coupling, beside alpha, the rate of Eq. A7)
+            let non_gaussian = crate::fit::is_non_gaussian(&f.warnings);
             params.extend(f.derived.iter().map(|d| {
-                let e = d
+                let v = d
                     .stderr
-                    .map_or(" (no error)".into(), |e| format!(" ± {e:.1e}"));
-                format!("{} = {}{e}", d.name, num(d.value))
+                    .map_or(format!("{} (no error)", num(d.value)), |e| {
+                        error_cell(d.value, e, non_gaussian)
+                    });
+                format!("{} = {v}", d.name)
             }));
             let mut state = if f.converged {
                 "converged".to_string()
@@ -412,6 +439,24 @@ pub fn render(name: &str, r: &Report, out: &Path) -> Result<(String, String)> {
 
 #[cfg(test)]
 mod tests {
+    use crate::fit::Estimate;
+
+    /// `x ± e` only where e is trustworthy: a non-Gaussian series's error is a lower bound and
+    /// its interval too narrow, whatever kind of estimate the fit gave.
+    #[test]
+    fn non_gaussian_errors_are_printed_as_lower_bounds() {
+        let se = Estimate::Stderr { stderr: 1e-4 };
+        let cell = |e: &Estimate, ng| super::estimate_cell(4.68e-3, Some(e), Some(Some(1e-4)), ng);
+        assert_eq!(cell(&se, false), "4.680e-3 ± 1.0e-4");
+        assert_eq!(cell(&se, true), "4.680e-3 (s.e. ≥ 1.0e-4, non-Gaussian)");
+        let iv = Estimate::Interval { lo: 4e-3, hi: 5e-3 };
+        assert_eq!(cell(&iv, false), "4.680e-3 (95%: 4.000e-3..5.000e-3)");
+        assert!(cell(&iv, true).ends_with("too narrow: non-Gaussian)"));
+        assert!(!cell(&se, true).contains('±') && !cell(&iv, true).contains('±'));
+        assert_eq!(se.describe_for(true), "s.e. >= 1.000e-4 (non-Gaussian)");
+        assert_eq!(se.describe_for(false), se.describe());
+    }
+
     #[test]
     fn base64_matches_rfc4648_vectors() {
         for (i, o) in [

@@ -309,6 +309,9 @@ pub struct TableRow {
     pub estimate: Option<crate::fit::Estimate>,
     /// value / paper.
     pub ratio: Option<f64>,
+    /// The fitted series is far from Gaussian ([`crate::fit::is_non_gaussian`]): the error is
+    /// a lower bound.
+    pub non_gaussian: bool,
 }
 
 /// Table I: every paper row and parameter beside each matching point of this run (same case
@@ -335,6 +338,7 @@ pub fn table_one(entries: &[Entry]) -> Vec<TableRow> {
                 stderr: None,
                 estimate: None,
                 ratio: None,
+                non_gaussian: false,
             };
             if matched.is_empty() {
                 rows.push(base.clone());
@@ -348,6 +352,7 @@ pub fn table_one(entries: &[Entry]) -> Vec<TableRow> {
                     stderr: f.stderr.get(*name).copied().flatten(),
                     estimate: f.estimates.get(*name).cloned(),
                     ratio: value.map(|v| v / paper),
+                    non_gaussian: crate::fit::is_non_gaussian(&f.warnings),
                     ..base.clone()
                 });
             }
