@@ -29,14 +29,18 @@ print("%.3e %.1f" % (v, np.mean(y ** 4) / v ** 2))
 import json, sys
 r = json.load(sys.stdin)
 label, var, kurt = sys.argv[1:4]
+# a series far from Gaussian (shaker fit warns): its errors are lower bounds, its intervals too narrow
+rough = any(w.startswith("the series is far from Gaussian") for w in r.get("warnings", []))
 def cell(k):
     e = r.get("estimates", {}).get(k)
     v = r["params"][k]
     kind = (e or {}).get("status")
     if kind == "stderr":
+        if rough:
+            return "%.3g (s.e. >= %.2g)" % (v, e["stderr"])
         return "%.3g +- %.2g" % (v, e["stderr"])
     if kind == "interval":
-        return "%.3g [%.2g, %.2g]" % (v, e["lo"], e["hi"])
+        return "%.3g [%.2g, %.2g]%s" % (v, e["lo"], e["hi"], " (too narrow)" if rough else "")
     if kind == "undetermined":
         b = [("> %.2g" % e["lower"]) if e.get("lower") else "",
              ("< %.2g" % e["upper"]) if e.get("upper") else ""]
@@ -70,7 +74,8 @@ header() {
   echo "Two-OU fits with the fit stage's settings (debiased Hann Whittle, f >= 1e-3 Hz, 190-210 Hz"
   echo "excluded). \`+-\`: curvature error where trustworthy; \`[a, b]\`: 95 % profile interval;"
   echo "\`undetermined\`: the data do not decide it (with the one-sided 95 % bounds that exist)."
-  echo "var and kurtosis: of the fitted series."
+  echo "var and kurtosis: of the fitted series. Kurtosis above 10 (shaker fit warns: far from"
+  echo "Gaussian): the errors are lower bounds, \`s.e. >= e\`, and the intervals too narrow."
   echo
 }
 
