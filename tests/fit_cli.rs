@@ -3,6 +3,9 @@
 
 use std::process::Command;
 
+#[path = "fixture/mod.rs"]
+mod fixture;
+
 fn shaker(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_shaker"))
         .args(args)
@@ -273,15 +276,8 @@ fn bad_arguments_are_clear_errors() {
 fn fit_of_a_far_from_gaussian_series_prints_lower_bounds() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("spiky.h5");
-    let m = shaker::langevin::by_name("ou").unwrap();
-    let mut y = m
-        .build(&[0.01, 1.0])
-        .unwrap()
-        .simulate_observed(m.observable(), 1e-3, 100_000, 4)
-        .unwrap();
-    for i in (0..y.len()).step_by(10_000) {
-        y[i] += 40.0;
-    }
+    let mut y = fixture::ou_record();
+    fixture::add_spikes(&mut y);
     {
         let h = hdf5::File::create(&f).unwrap();
         shaker::store::Provenance::now().write(&h).unwrap();

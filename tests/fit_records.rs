@@ -7,6 +7,9 @@ use shaker::fit::{fit, Estimate, FitOptions, SpectrumData};
 use shaker::langevin::by_name;
 use shaker::workflow::stages::models_for;
 
+#[path = "fixture/mod.rs"]
+mod fixture;
+
 #[test]
 fn models_fit_the_series_they_describe() {
     let mut f = Fit {
@@ -87,18 +90,11 @@ fn records_carry_errors_only_where_trustworthy() {
 /// a grain passes near the axis) is flagged, with its kurtosis.
 #[test]
 fn far_from_gaussian_series_are_flagged() {
-    let m = shaker::langevin::by_name("ou").unwrap();
-    let mut y = m
-        .build(&[0.01, 1.0])
-        .unwrap()
-        .simulate_observed(m.observable(), 1e-3, 100_000, 4)
-        .unwrap();
+    let mut y = fixture::ou_record();
     let k = shaker::series::kurtosis(&y);
     assert!((k - 3.0).abs() < 0.2, "OU kurtosis {k}");
     assert_eq!(shaker::fit::non_gaussian_warning(k), None);
-    for i in (0..y.len()).step_by(10_000) {
-        y[i] += 40.0;
-    }
+    fixture::add_spikes(&mut y);
     let k = shaker::series::kurtosis(&y);
     assert!(k > shaker::fit::NON_GAUSSIAN_KURTOSIS, "spiky kurtosis {k}");
     let w = shaker::fit::non_gaussian_warning(k).unwrap();
