@@ -75,6 +75,15 @@ pub fn restart_steps(dir: &Path) -> Vec<u64> {
     v
 }
 
+/// The restart a resumed run of `total_steps` continues from: the newest `restart.<step>` in
+/// `dir` before the run's end, provided an earlier segment wrote its output there.
+pub fn resume_step(dir: &Path, total_steps: u64) -> Option<u64> {
+    if segments(dir) == 0 {
+        return None;
+    }
+    restart_steps(dir).into_iter().rfind(|&s| s < total_steps)
+}
+
 /// Number of output segments already in `dir` (`series.<k>.dat` for k = 0, 1, ...).
 fn segments(dir: &Path) -> u32 {
     (0..)
@@ -464,15 +473,13 @@ impl Engine for Lammps {
             bail!("run.mpi_ranks = {ranks}: the patched LAMMPS build is serial (no MPI); set run.mpi_ranks = 1");
         }
         let restart = if opts.resume {
-            restart_steps(dir)
-                .into_iter()
-                .rfind(|&s| s < plan.total_steps)
+            resume_step(dir, plan.total_steps)
         } else {
             None
         };
         let nseg = segments(dir);
         let (input, seg) = match restart {
-            Some(step) if nseg > 0 => {
+            Some(step) => {
                 let text = deck::render_resume(point, step, nseg)?;
                 let d = deck::render(point, &self.deck)?;
                 d.write_to(dir)?; // in.model as of this configuration

@@ -320,42 +320,44 @@ pub struct ValidateOptions {
     pub native_wall_lever: Option<f64>,
 }
 
-/// Whether LAMMPS may continue the validation run in `dir`: it has a restart file, its
+/// Whether LAMMPS may continue the validation run in `dir` as a run of `total_steps`: the step
+/// of the restart it continues from ([`crate::engine::lammps::resume_step`]) when there is one,
+/// its
 /// `in.model` is the one rendered now but for comments (tool version, config hash) and the
 /// `thermo` interval (the log's cadence, which follows the run length), and its `initial.data`
 /// is `initial` byte for byte after the title line (which names the tool's version, and which
 /// LAMMPS skips). `Ok(None)`: nothing to resume; an error names what differs.
 pub fn resumable(
     dir: &std::path::Path,
+    total_steps: u64,
     model: &str,
     initial: &[u8],
 ) -> anyhow::Result<Option<u64>> {
     use anyhow::Context;
-    let Some(step) = crate::engine::lammps::restart_steps(dir).into_iter().max() else {
+    let Some(step) = crate::engine::lammps::resume_step(dir, total_steps) else {
         return Ok(None);
     };
-    let strip = |t: &str| -> Vec<String> {
+    let physics = |t: &str| {
         t.lines()
             .filter(|l| !l.starts_with('#') && !l.starts_with("thermo "))
             .map(str::to_string)
-            .collect()
+            .collect::<Vec<_>>()
     };
     let path = dir.join("in.model");
     let old =
         std::fs::read_to_string(&path).with_context(|| format!("{}: read", path.display()))?;
     anyhow::ensure!(
-        strip(&old) == strip(model),
+        physics(&old) == physics(model),
         "--resume: {} is not the deck this validation runs (the workflow or the tool changed its physics): run without --resume",
         path.display()
     );
     let data = dir.join("initial.data");
     let old = std::fs::read(&data).with_context(|| format!("{}: read", data.display()))?;
-    let body = |b: &[u8]| -> Vec<u8> {
-        let start = b
-            .iter()
-            .position(|&c| c == b'\n')
-            .map_or(b.len(), |i| i + 1);
-        b[start..].to_vec()
+    let body = |b: &[u8]| {
+        b.splitn(2, |&c| c == b'\n')
+            .nth(1)
+            .unwrap_or_default()
+            .to_vec()
     };
     anyhow::ensure!(
         body(&old) == body(initial),
@@ -564,16 +566,17 @@ pub fn validate(
         let dir = out.join(eng.name());
         let mut resume = false;
         if opts.resume && *kind == EngineKind::Lammps && dir.exists() {
-            let model = crate::deck::lammps::render(&q, &lmp.deck)?;
-            let model = model
+            let deck = crate::deck::lammps::render(&q, &lmp.deck)?;
+            let model = deck
                 .files
                 .iter()
                 .find(|f| f.0 == "in.model")
                 .map(|f| f.1.as_str())
-                .unwrap_or_default();
+                .context("the LAMMPS deck has no in.model")?;
             let initial = std::fs::read(&initial_path)
                 .with_context(|| format!("{}: read", initial_path.display()))?;
-            if let Some(step) = resumable(&dir, model, &initial)? {
+            let total = crate::deck::lammps::plan(&q)?.total_steps;
+            if let Some(step) = resumable(&dir, total, model, &initial)? {
                 resume = true;
                 changes.push(format!(
                     "resumed: continues the earlier validation run in {} from its restart at step {step}",
@@ -918,19 +921,30 @@ mod tests {
         std::fs::write(d.path().join("in.model"), model).unwrap();
         std::fs::write(d.path().join("initial.data"), b"by 0.4.2\natoms").unwrap();
         assert_eq!(
-            resumable(d.path(), model, b"by 0.4.2\natoms").unwrap(),
+            resumable(d.path(), 2000, model, b"by 0.4.2\natoms").unwrap(),
             None
         );
         for step in [250, 1000, 500] {
             std::fs::write(d.path().join(format!("restart.{step}")), b"").unwrap();
         }
+        // restarts but no output segment: nothing to continue
+        assert_eq!(
+            resumable(d.path(), 2000, model, b"by 0.4.2\natoms").unwrap(),
+            None
+        );
+        std::fs::write(d.path().join("series.0.dat"), b"").unwrap();
         let later = "# shaker 0.4.3\n# config hash bb\npair_style granular\nthermo      42000\n";
         assert_eq!(
-            resumable(d.path(), later, b"by 0.4.3\natoms").unwrap(),
+            resumable(d.path(), 2000, later, b"by 0.4.3\natoms").unwrap(),
             Some(1000)
         );
+        // the newest restart before the run's end, the one LAMMPS continues from
+        assert_eq!(
+            resumable(d.path(), 1000, later, b"by 0.4.3\natoms").unwrap(),
+            Some(500)
+        );
         let other = "# shaker 0.4.2\npair_style granular/other\nthermo      82000\n";
-        assert!(resumable(d.path(), other, b"by 0.4.2\natoms").is_err());
-        assert!(resumable(d.path(), model, b"by 0.4.2\nother atoms").is_err());
+        assert!(resumable(d.path(), 2000, other, b"by 0.4.2\natoms").is_err());
+        assert!(resumable(d.path(), 2000, model, b"by 0.4.2\nother atoms").is_err());
     }
 }
