@@ -103,7 +103,7 @@ fn main() {
     let script = dir.path().join("np_reader.py");
     std::fs::write(&script, NUMPY_READER).unwrap();
     let numpy_once = || -> Option<f64> {
-        let o = std::process::Command::new("python3")
+        let o = shaker::spawn::command("python3")
             .arg(&script)
             .arg(&text)
             .output()
@@ -115,7 +115,7 @@ fn main() {
             .ok()
     };
     let numpy_cpu = || -> Option<f64> {
-        let o = std::process::Command::new("python3")
+        let o = shaker::spawn::command("python3")
             .arg(&script)
             .arg(&text)
             .output()

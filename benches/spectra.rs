@@ -21,7 +21,6 @@ use shaker::spectra::{self, msd_fft, AnalysisOpts, WelchOpts};
 use shaker::store::{write_series, AtomicFile, Provenance, SeriesMeta, CHUNK};
 use std::io::Write;
 use std::path::Path;
-use std::process::Command;
 use std::time::Instant;
 
 const DT: f64 = 1e-3;
@@ -86,7 +85,7 @@ fn main() -> anyhow::Result<()> {
 }
 
 fn python_ok() -> bool {
-    Command::new("python3")
+    shaker::spawn::command("python3")
         .args(["-c", "import numpy, scipy"])
         .output()
         .map(|o| o.status.success())
@@ -181,7 +180,7 @@ impl std::fmt::Display for Timing {
 }
 
 fn run_child(mode: &str, file: &Path) -> anyhow::Result<(Timing, f64)> {
-    let out = Command::new(std::env::current_exe()?)
+    let out = shaker::spawn::command(std::env::current_exe()?)
         .args(["--child", mode, file.to_str().unwrap_or_default()])
         .output()?;
     anyhow::ensure!(
@@ -331,7 +330,7 @@ fn run_size(n: usize, dir: &Path, python: bool) -> anyhow::Result<()> {
     let py_msd_mb = 40.0 * (2 * n).next_power_of_two() as f64 / 1e6;
     let do_msd = py_msd_mb < 0.7 * mem_available_mb() as f64;
     drop(th);
-    let out = Command::new("python3")
+    let out = shaker::spawn::command("python3")
         .args([
             "-c",
             PY,

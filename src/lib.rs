@@ -15,6 +15,7 @@ pub mod fit;
 pub mod langevin;
 pub mod report;
 pub mod series;
+pub mod spawn;
 pub mod spectra;
 pub mod store;
 pub mod workflow;

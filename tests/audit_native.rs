@@ -25,7 +25,7 @@ fn native_dem_passes_every_check() {
 
 #[test]
 fn cli_json_lists_name_measured_expected_pass() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let out = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(["engine", "audit", "--engine", "native", "--json"])
         .output()
         .unwrap();
@@ -46,7 +46,7 @@ fn cli_json_lists_name_measured_expected_pass() {
 
 #[test]
 fn cli_rejects_an_unknown_engine_path() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let out = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(["engine", "audit", "--engine", "/nonexistent/lmp_x"])
         .output()
         .unwrap();

@@ -6,7 +6,6 @@
 use shaker::dem::{Simulation, State};
 use shaker::engine::bed;
 use std::collections::HashMap;
-use std::process::Command;
 
 const N: u64 = 300;
 
@@ -197,7 +196,7 @@ fn bench_bed_gives_both_engines_the_same_state_and_forces() {
                  dump_modify fd format float %.17g sort id\n\
                  run         1\n";
     std::fs::write(&main_path, main.replace("run         1\n", probe)).expect("probe deck");
-    let out = Command::new("lmp")
+    let out = shaker::spawn::command("lmp")
         .current_dir(&run_dir)
         .args([
             "-in",

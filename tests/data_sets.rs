@@ -7,10 +7,9 @@
 use shaker::fit::PointFits;
 use shaker::store::read_series;
 use std::path::Path;
-use std::process::Command;
 
 fn shaker(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_shaker"))
+    shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(args)
         .output()
         .expect("run shaker")
@@ -59,7 +58,7 @@ with open(d + "/data/encoder.csv", "w") as f:
     for a, b in zip(t, wrapped):
         f.write("%.12f,%.17g\n" % (a, b))
 "##;
-    let o = Command::new("python3")
+    let o = shaker::spawn::command("python3")
         .args(["-c", py, dir.to_str().unwrap()])
         .output()
         .unwrap();

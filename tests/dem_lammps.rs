@@ -13,7 +13,6 @@ use dem_support::*;
 use shaker::dem::contact::damping::Damping;
 use shaker::dem::{ContactLaw, Container, Drive, Simulation};
 use std::path::Path;
-use std::process::Command;
 
 type Snap = (u64, Vec<[f64; 9]>);
 
@@ -30,7 +29,7 @@ fn run_lammps(deck: &str, vars: &[(&str, String)], extra_files: &[(&str, &str)])
     let deck_path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/lammps")
         .join(deck);
-    let mut cmd = Command::new(lmp());
+    let mut cmd = shaker::spawn::command(lmp());
     cmd.current_dir(dir.path())
         .arg("-in")
         .arg(&deck_path)

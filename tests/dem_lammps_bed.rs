@@ -11,7 +11,6 @@
 mod dem_support;
 use shaker::dem::contact::damping::{tsuji_input_for, Damping};
 use shaker::dem::{ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation, State};
-use std::process::Command;
 
 const N: usize = 150;
 const DT: f64 = 2e-6;
@@ -120,7 +119,7 @@ fn vibrated_bed_statistics_match_lammps() {
         ("nrun", format!("{}", SETTLE + SHAKE)),
     ];
     let lmp = std::env::var("SHAKER_LMP").unwrap_or_else(|_| "lmp".into());
-    let mut cmd = Command::new(&lmp);
+    let mut cmd = shaker::spawn::command(&lmp);
     cmd.current_dir(dir.path()).arg("-in").arg(&deck).args([
         "-log",
         "log.lammps",

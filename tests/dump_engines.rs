@@ -5,7 +5,6 @@
 
 use shaker::dump::{read_bytes, read_file, read_log};
 use std::path::Path;
-use std::process::Command;
 
 const EXAMPLE: &str = "/usr/share/lammps/examples/granular/in.pour.flatwall";
 
@@ -20,7 +19,7 @@ fn lammps_granular_example_dump_and_log() {
         .replace("run             5000", "run             1000");
     assert_ne!(deck, src);
     std::fs::write(tmp.path().join("in.example"), &deck).unwrap();
-    let st = Command::new("lmp")
+    let st = shaker::spawn::command("lmp")
         .args(["-in", "in.example"])
         .current_dir(tmp.path())
         .output()
@@ -69,7 +68,7 @@ set atom * diameter 0.004 density 2500 vx 0.1 vy 0.05\nfix integr all nve/sphere
 dump d1 all custom 100 dump.txt id type x y z vx vy vz\ndump d2 all custom 100 dump.bin id type x y z vx vy vz\nrun 3000\n";
     std::fs::write(dir.join("in.lg"), deck).unwrap();
     // not -screen none (PITFALLS: it can segfault)
-    let st = Command::new("liggghts")
+    let st = shaker::spawn::command("liggghts")
         .args(["-in", "in.lg"])
         .current_dir(dir)
         .output()
@@ -116,7 +115,7 @@ fn liggghts_text_and_old_binary_dumps_agree_and_feed_shaker_series() {
     assert_eq!(log.timestep, Some(1e-5));
     // shaker series on the binary dump, time step from the log
     let out = tmp.path().join("s.h5");
-    let st = Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let st = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .arg("series")
         .arg(tmp.path().join("dump.bin"))
         .args(["--columns", "id,type,x,y,z,vx,vy,vz", "--log"])
@@ -148,7 +147,7 @@ fn liggghts_text_and_old_binary_dumps_agree_and_feed_shaker_series() {
     let cut = tmp.path().join("cut.bin");
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     let out2 = tmp.path().join("cut.h5");
-    let st = Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let st = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .arg("series")
         .arg(&cut)
         .args(["--columns", "id,type,x,y,z,vx,vy,vz", "--dt", "1e-5", "-o"])

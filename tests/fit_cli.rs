@@ -1,13 +1,11 @@
 //! `shaker simulate` and `shaker fit` end to end: the simulated file's layout and provenance,
 //! the fit's JSON and its /fits group, and clear errors for bad arguments.
 
-use std::process::Command;
-
 #[path = "fixture/mod.rs"]
 mod fixture;
 
 fn shaker(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_shaker"))
+    shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(args)
         .output()
         .expect("run shaker")

@@ -159,7 +159,7 @@ fn shaker_deck_selects_points_by_gamma_or_id() {
     .unwrap();
     let shaker = env!("CARGO_BIN_EXE_shaker");
     let run = |args: &[&str]| {
-        std::process::Command::new(shaker)
+        shaker::spawn::command(shaker)
             .arg("deck")
             .arg(&wf)
             .args(args)

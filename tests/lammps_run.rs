@@ -88,7 +88,7 @@ fn deck_runs_and_dump_omega_equals_on_the_fly_omega() {
 
     // `shaker series` on the binary dump, time step read from the log: same Omega
     let h5 = tmp.path().join("from_dump.h5");
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let st = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .arg("series")
         .arg(dir.join("dump.0.bin"))
         .arg("--log")

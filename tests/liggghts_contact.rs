@@ -23,7 +23,6 @@ use shaker::deck::restitution;
 use shaker::dem::contact::damping::Damping;
 use shaker::dem::{ContactLaw, Container, Drive, Simulation, State};
 use shaker::dump;
-use std::process::Command;
 
 const E_REST: f64 = 0.9;
 const DT: f64 = 1e-7;
@@ -94,7 +93,7 @@ fn run_liggghts(
     std::fs::write(dir.path().join("in.test"), deck).expect("write deck");
     let bin = std::env::var("SHAKER_LIGGGHTS").unwrap_or_else(|_| "liggghts".into());
     // stdout captured, never `-screen none` (segfaults with meshes in 3.8.0)
-    let out = Command::new(&bin)
+    let out = shaker::spawn::command(&bin)
         .current_dir(dir.path())
         .args(["-in", "in.test", "-log", "log.test"])
         .output()

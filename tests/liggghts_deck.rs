@@ -7,7 +7,7 @@ mod liggghts_util;
 
 use shaker::deck::liggghts::{input_restitution, render, Options, MAIN};
 use shaker::deck::restitution::{hertz_restitution, liggghts_alpha};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
 fn point(extra: &str) -> shaker::config::Point {
     let tmp = tempfile::tempdir().unwrap();
@@ -141,7 +141,7 @@ fn a_liggghts_error_is_reported_with_its_log_line() {
         .map(|l| format!("{l}\n"))
         .collect();
     d.write_to(dir.path()).unwrap();
-    let out = Command::new(liggghts_util::bin())
+    let out = shaker::spawn::command(liggghts_util::bin())
         .current_dir(dir.path())
         .args(["-in", MAIN, "-log", "log.liggghts"])
         .stdin(Stdio::null())

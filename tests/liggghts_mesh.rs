@@ -12,7 +12,6 @@
 use shaker::deck::stl::Mesh;
 use shaker::dump;
 use std::f64::consts::PI;
-use std::process::Command;
 
 const R_CYL: f64 = 0.015;
 const RAD: f64 = 0.002;
@@ -55,11 +54,13 @@ fn run(n: u32) -> Measured {
     );
     std::fs::write(dir.path().join("in.mesh"), deck).expect("deck");
     let t = std::time::Instant::now();
-    let out = Command::new(std::env::var("SHAKER_LIGGGHTS").unwrap_or_else(|_| "liggghts".into()))
-        .current_dir(dir.path())
-        .args(["-in", "in.mesh", "-log", "log.mesh"])
-        .output()
-        .expect("cannot run liggghts");
+    let out = shaker::spawn::command(
+        std::env::var("SHAKER_LIGGGHTS").unwrap_or_else(|_| "liggghts".into()),
+    )
+    .current_dir(dir.path())
+    .args(["-in", "in.mesh", "-log", "log.mesh"])
+    .output()
+    .expect("cannot run liggghts");
     let secs = t.elapsed().as_secs_f64();
     let log = std::fs::read_to_string(dir.path().join("log.mesh")).unwrap_or_default();
     assert!(out.status.success() && !log.contains("ERROR"), "{log}");

@@ -4,10 +4,9 @@
 //! sampled OU, and the two-OU MSD (physics.md section 3). All to 1e-10 relative.
 
 use std::f64::consts::PI;
-use std::process::Command;
 
 fn shaker(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_shaker"))
+    shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(args)
         .output()
         .expect("run shaker")

@@ -105,7 +105,7 @@ fn native_ring_series_equals_the_dump_and_the_cli() {
     // shaker series --ring on the same dump; the ring [0, R] of the container is Omega
     let h5 = tmp.path().join("dump.h5");
     let cli = |ring: &str, out: &Path| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+        let o = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
             .args([
                 "series",
                 dump_path.to_str().unwrap(),

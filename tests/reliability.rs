@@ -3,7 +3,7 @@
 //! `SHAKER_TEST_BIN` runs them against another build (how the failures of 0.2.1 were shown).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 
 fn bin() -> PathBuf {
     std::env::var_os("SHAKER_TEST_BIN")
@@ -12,7 +12,10 @@ fn bin() -> PathBuf {
 }
 
 fn shaker(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("run shaker")
+    shaker::spawn::command(bin())
+        .args(args)
+        .output()
+        .expect("run shaker")
 }
 
 fn text(o: &Output) -> String {
@@ -335,7 +338,11 @@ fn c2_simulate_streams_a_long_series_in_bounded_memory() {
         bin().display(),
         out.display()
     );
-    let o = Command::new("sh").arg("-c").arg(&cmd).output().unwrap();
+    let o = shaker::spawn::command("sh")
+        .arg("-c")
+        .arg(&cmd)
+        .output()
+        .unwrap();
     ok(&o);
     let s = shaker::store::SeriesChunks::open(&out, "omega", 1).unwrap();
     assert_eq!(s.len, 30_000_000);
@@ -353,7 +360,7 @@ fn c2_simulate_streams_a_long_series_in_bounded_memory() {
 /// (SIGPIPE or success), with nothing on stderr.
 fn closed_pipe(args: &[&str]) {
     use std::io::Read;
-    let mut c = Command::new(bin())
+    let mut c = shaker::spawn::command(bin())
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -550,7 +557,7 @@ fn c6_a_run_failing_on_a_full_disk_is_failed_not_missing() {
     let d = tmp("c6c");
     let ws = d.join("ws");
     std::fs::create_dir_all(&ws).unwrap();
-    let mounted = Command::new("mount")
+    let mounted = shaker::spawn::command("mount")
         .args(["-t", "tmpfs", "-o", "size=256k", "tmpfs", p(&ws)])
         .status()
         .is_ok_and(|s| s.success());
@@ -562,7 +569,7 @@ fn c6_a_run_failing_on_a_full_disk_is_failed_not_missing() {
     let wf = ci_with(&d, &[("seed = 7", "seed = 7\ndump_interval = 1e-4")]);
     let o = shaker(&["make", p(&wf), "gamma-20:run"]);
     let status = shaker(&["status", p(&wf), "--json"]);
-    let _ = Command::new("umount").arg(&ws).status();
+    let _ = shaker::spawn::command("umount").arg(&ws).status();
     assert!(!o.status.success(), "{}", text(&o));
     let v: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
     let row = &v["points"][0];
@@ -649,12 +656,12 @@ fn c3_concurrent_spectra_and_fit_keep_each_others_groups() {
     for k in 0..4 {
         let f = d.join(format!("f{k}.h5"));
         std::fs::copy(&src, &f).unwrap();
-        let a = Command::new(bin())
+        let a = shaker::spawn::command(bin())
             .args(["spectra", p(&f)])
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let b = Command::new(bin())
+        let b = shaker::spawn::command(bin())
             .args(["fit", p(&f), "--model", "ou"])
             .stdout(Stdio::null())
             .spawn()
@@ -671,7 +678,7 @@ fn c3_concurrent_spectra_and_fit_keep_each_others_groups() {
 fn c3_temporary_files_of_killed_commands_are_removed() {
     let d = tmp("c3d");
     let f = ou_series(&d);
-    let mut c = Command::new("true").spawn().unwrap();
+    let mut c = shaker::spawn::command("true").spawn().unwrap();
     let dead = c.id();
     c.wait().unwrap();
     let orphan = d.join(format!(".ou.h5.tmp-{dead}"));
@@ -700,7 +707,7 @@ fn series_of(dir: &Path, dumps: &[(&str, String)]) -> (PathBuf, String) {
         "--dt".into(),
         "1e-6".into(),
     ]);
-    let o = Command::new(bin()).args(&args).output().unwrap();
+    let o = shaker::spawn::command(bin()).args(&args).output().unwrap();
     ok(&o);
     (out, String::from_utf8_lossy(&o.stderr).to_string())
 }

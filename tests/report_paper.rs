@@ -7,10 +7,9 @@
 use shaker::fit::Estimate;
 use shaker::fit::PointFits;
 use std::path::Path;
-use std::process::Command;
 
 fn shaker(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_shaker"))
+    shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(args)
         .output()
         .expect("run shaker")
@@ -61,7 +60,7 @@ with open(d + "/data/enc.csv", "w") as f:
     for i, a in enumerate(np.angle(np.exp(1j * th))):
         f.write("%.9f,%.17g\n" % (i * dt, a))
 "##;
-    let o = Command::new("python3")
+    let o = shaker::spawn::command("python3")
         .args(["-c", py, dir.to_str().unwrap()])
         .output()
         .unwrap();

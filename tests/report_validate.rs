@@ -10,7 +10,6 @@
 //!   every bulk statistic.
 
 use std::path::Path;
-use std::process::Command;
 
 #[path = "fixture/mod.rs"]
 mod fixture;
@@ -19,7 +18,7 @@ fn validate(tmp: &Path, extra: &[&str]) -> (bool, String, serde_json::Value) {
     let wf = fixture::ci_workflow_copy(tmp);
     let mut args = vec!["report", "--validate", wf.to_str().unwrap()];
     args.extend(extra);
-    let out = Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let out = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(&args)
         .output()
         .expect("run shaker");

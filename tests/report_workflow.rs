@@ -4,10 +4,9 @@
 
 use shaker::fit::PointFits;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn shaker(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_shaker"))
+    shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(args)
         .output()
         .expect("run shaker")

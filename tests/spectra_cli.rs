@@ -5,14 +5,13 @@ use shaker::series::theta;
 use shaker::spectra::msd_direct;
 use shaker::store::{read_attr_str, read_attr_u64, read_series};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn fixture() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/scipy_spectra.h5")
 }
 
 fn shaker(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_shaker"))
+    shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(args)
         .output()
         .expect("run shaker")

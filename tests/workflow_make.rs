@@ -3,7 +3,7 @@
 
 use shaker::store;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// A tiny bed: 30 grains, 12 ms shaken, series every 0.1 ms.
 fn workflow(dir: &Path, gammas: &str, run_extra: &str, tail: &str) -> PathBuf {
@@ -24,7 +24,7 @@ fn workflow(dir: &Path, gammas: &str, run_extra: &str, tail: &str) -> PathBuf {
 fn shaker(args: &[&str], wf: &Path) -> Output {
     let (flags, targets): (Vec<&str>, Vec<&str>) =
         args[1..].iter().partition(|a| a.starts_with('-'));
-    Command::new(env!("CARGO_BIN_EXE_shaker"))
+    shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .arg(args[0])
         .args(flags)
         .arg(wf)
@@ -102,7 +102,7 @@ fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
     let wf_ref = lengthen(workflow(&reference, "30.0", extra, ""));
     ok(shaker(&["make", "run"], &wf_ref));
     let wf = lengthen(workflow(&killed, "30.0", extra, ""));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let mut child = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .arg("make")
         .arg(&wf)
         .arg("run")
@@ -122,7 +122,7 @@ fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
     }
     // stopped (not ended): status sees a running point and says where it is
     let pid = child.id().to_string();
-    assert!(Command::new("kill")
+    assert!(shaker::spawn::command("kill")
         .args(["-STOP", &pid])
         .status()
         .unwrap()
@@ -168,7 +168,7 @@ fn keep_going_past_a_failed_point() {
     let dir = tempfile::tempdir().unwrap();
     // the lammps point fails (no such binary); the native point completes with -k
     let wf = workflow(dir.path(), "20.0", "", "[sweep]\naxes = { \"run.engine\" = [\"native\", \"lammps\"] }\n[engines]\nlammps = \"/nonexistent/lmp\"");
-    let out = Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let out = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(["make", "-k"])
         .arg(&wf)
         .arg("run")

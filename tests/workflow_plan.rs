@@ -105,7 +105,7 @@ fn lock_refuses_a_second_make_and_takes_over_a_dead_one() {
     assert!(e.contains("--wait"), "{e}");
     drop(held);
     // a lock left by a dead process (pid of a finished child) is stale
-    let child = std::process::Command::new("true").spawn().unwrap();
+    let child = shaker::spawn::command("true").spawn().unwrap();
     let pid = child.id();
     let mut child = child;
     child.wait().unwrap();
@@ -131,7 +131,7 @@ fn a_dead_running_marker_reads_as_interrupted() {
     let wf = write_workflow(dir.path(), "[drive]\ngamma = 20.0\n");
     let mut ws = Workspace::open(&wf).unwrap();
     let p = ws.points[0].clone();
-    let mut child = std::process::Command::new("true").spawn().unwrap();
+    let mut child = shaker::spawn::command("true").spawn().unwrap();
     let pid = child.id();
     child.wait().unwrap();
     let marker = ws.state_path(Some(&p), Stage::Run, "running");
@@ -218,7 +218,7 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
     );
     let sacct = "for a in \"$@\"; do last=$a; done\necho \"$last\" | tr ',' '\\n' | while read id; do\n  if [ \"$id\" = 1001 ]; then echo \"$id|RUNNING\"; else echo \"$id|PENDING\"; fi\ndone";
     let path = fake_bin(dir.path(), &[("sbatch", &sbatch), ("sacct", sacct)]);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let out = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(["make", "--scheduler", "slurm"])
         .arg(&wf)
         .env("PATH", &path)
@@ -237,7 +237,7 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
         calls.lines().next().unwrap().starts_with("--chdir "),
         "{calls}"
     );
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let st = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .arg("status")
         .arg(&wf)
         .env("PATH", &path)
@@ -261,7 +261,7 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
         "{table}"
     );
     // a second submission leaves the queued jobs alone
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let out = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(["make", "--scheduler", "slurm"])
         .arg(&wf)
         .env("PATH", &path)
@@ -274,7 +274,7 @@ fn slurm_script_matches_golden_file_and_fake_sbatch_sacct_round_trip() {
     );
     assert!(!again.contains("submitted job"), "{again}");
     // --no-submit writes scripts without calling sbatch
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+    let out = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .args(["make", "--scheduler", "slurm", "--no-submit"])
         .arg(&wf)
         .env("PATH", "/nonexistent")
@@ -368,7 +368,7 @@ fn a_marker_left_on_another_node_by_an_ended_job_reads_interrupted_and_is_cleare
     std::fs::write(point.join(".shaker.lock"), owner).unwrap();
     std::fs::write(point.join(".state/run.slurm"), "1001").unwrap();
     let shaker = |args: &[&str]| {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_shaker"))
+        let o = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
             .args(args)
             .arg(&wf)
             .env("PATH", &path)

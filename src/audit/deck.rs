@@ -3,7 +3,7 @@
 use super::thermo::{last_block, Thermo};
 use anyhow::{bail, Context, Result};
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
 /// A deck under construction: one command per line. Numbers are written with `{:e}` (shortest
 /// round-trip form), so the engine reads exactly the typed value.
@@ -33,7 +33,7 @@ pub fn run_deck(bin: &Path, dir: &Path, name: &str, deck: &Deck) -> Result<Therm
     std::fs::write(&input, &deck.0).with_context(|| input.display().to_string())?;
     let out = std::fs::File::create(&screen).with_context(|| screen.display().to_string())?;
     let err = out.try_clone().context("dup of the screen file")?;
-    let status = Command::new(bin)
+    let status = crate::spawn::command(bin)
         .arg("-in")
         .arg(format!("in.{name}"))
         .arg("-log")

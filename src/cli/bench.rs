@@ -18,7 +18,6 @@ use crate::dem::{Simulation, State};
 use crate::engine::bed;
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Instant;
 
 #[derive(Debug, clap::Subcommand)]
@@ -195,11 +194,11 @@ fn lammps_case(
     deck.write_to(tmp.path())?;
     std::os::unix::fs::symlink(std::fs::canonicalize(data)?, tmp.path().join("bench.data"))?;
     let mut cmd = if cores > 1 {
-        let mut m = Command::new(&a.mpirun);
+        let mut m = crate::spawn::command(&a.mpirun);
         m.args(["--allow-run-as-root", "-np", &cores.to_string(), &a.lmp]);
         m
     } else {
-        Command::new(&a.lmp)
+        crate::spawn::command(&a.lmp)
     };
     cmd.current_dir(tmp.path()).args([
         "-in",

@@ -215,7 +215,7 @@ impl Lammps {
         let lmp = self.binary()?;
         let mut c;
         if ranks > 1 {
-            c = Command::new(&self.mpirun);
+            c = crate::spawn::command(&self.mpirun);
             if is_root() && self.mpirun != "srun" {
                 c.arg("--allow-run-as-root");
             }
@@ -223,7 +223,7 @@ impl Lammps {
                 .arg(ranks.to_string())
                 .arg(&lmp);
         } else {
-            c = Command::new(&lmp);
+            c = crate::spawn::command(&lmp);
         }
         c.arg("-in").arg(input).arg("-log").arg(log);
         Ok(c)
@@ -439,7 +439,7 @@ impl Engine for Lammps {
 
     /// The version `lmp -h` prints, e.g. `29 Sep 2021 - Update 2`.
     fn version(&self) -> Result<String> {
-        let out = Command::new(self.binary()?)
+        let out = crate::spawn::command(self.binary()?)
             .arg("-h")
             .stdin(Stdio::null())
             .output()

@@ -18,7 +18,7 @@ use crate::deck::liggghts::{
 use crate::store::Provenance;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 
 /// Name of the log file.
 pub const LOG: &str = "log.liggghts";
@@ -137,7 +137,7 @@ impl Engine for Liggghts {
     /// The version the binary prints at start, e.g.
     /// `LIGGGHTS-PUBLIC 3.8.0, compiled 2022-01-26-19:42:32 by buildd, git commit unknown`.
     fn version(&self) -> Result<String> {
-        let out = Command::new(&self.bin)
+        let out = crate::spawn::command(&self.bin)
             .args(["-log", "none", "-h"]) // a bare `-h` leaves log.liggghts in the cwd
             .stdin(Stdio::null())
             .output()

@@ -392,7 +392,7 @@ pub fn fetch_source(root: &Path) -> Result<PathBuf> {
         format!("Dir::Cache={}", apt.join("cache").display()),
     ];
     let apt_get = |args: &[&str]| {
-        let mut c = Command::new("apt-get");
+        let mut c = crate::spawn::command("apt-get");
         for o in &opts {
             c.arg("-o").arg(o);
         }
@@ -515,14 +515,17 @@ pub fn build(opts: &BuildOptions) -> Result<BuiltEngine> {
         step("[2/5] dpkg-source -x (Debian's quilt series)");
         let tmp = bdir.join("src.unpack");
         run_checked(
-            Command::new("dpkg-source").arg("-x").arg(&dsc).arg(&tmp),
+            crate::spawn::command("dpkg-source")
+                .arg("-x")
+                .arg(&dsc)
+                .arg(&tmp),
             "dpkg-source -x",
             Some(&bdir.join("unpack.log")),
         )?;
         step(&format!("[3/5] applying {} patches", patch_files.len()));
         for p in &patch_files {
             run_checked(
-                Command::new("patch")
+                crate::spawn::command("patch")
                     .args(["-p1", "--batch", "--forward", "-i"])
                     .arg(p)
                     .current_dir(&tmp),
@@ -539,7 +542,7 @@ pub fn build(opts: &BuildOptions) -> Result<BuiltEngine> {
     let t0 = Instant::now();
     step("[4/5] cmake configure (serial, GRANULAR + RIGID)");
     run_checked(
-        Command::new("nice")
+        crate::spawn::command("nice")
             .args(["-n", "19", "cmake"])
             .arg(srcdir.join("cmake"))
             .args(CMAKE_OPTIONS)
@@ -580,7 +583,7 @@ pub fn build(opts: &BuildOptions) -> Result<BuiltEngine> {
 /// `cmake --build` with `nice -n 19`, logging to `log`; progress from make's `[ NN%]` lines.
 fn compile(build: &Path, jobs: u32, log: &Path, progress: bool) -> Result<()> {
     use std::io::Write;
-    let mut child = Command::new("nice")
+    let mut child = crate::spawn::command("nice")
         .args(["-n", "19", "cmake", "--build", "."])
         .arg(format!("-j{jobs}"))
         .current_dir(build)

@@ -13,7 +13,6 @@ use super::stamp::write_atomic;
 use crate::config::{EngineKind, Point, Scheduler};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// Options of the Slurm back end.
 #[derive(Debug, Clone)]
@@ -244,7 +243,7 @@ fn recorded(ws: &Workspace) -> Vec<(Whose, String)> {
 /// command cannot run or refuses (sacct: "Slurm accounting storage is disabled").
 fn query(cmd: &str, ids: &[&str]) -> Option<BTreeMap<String, (String, String)>> {
     let list = ids.join(",");
-    let mut c = Command::new(cmd);
+    let mut c = crate::spawn::command(cmd);
     match cmd {
         "sacct" => c.args(["-n", "-P", "-X", "-o", "JobID,State", "-j", &list]),
         _ => c.args(["-h", "-t", "all", "-o", "%i|%T|%r", "-j", &list]),
@@ -451,7 +450,7 @@ pub struct Submission {
 }
 
 fn sbatch(dir: &Path, script: &Path) -> anyhow::Result<String> {
-    let o = Command::new("sbatch")
+    let o = crate::spawn::command("sbatch")
         .arg("--chdir")
         .arg(dir)
         .arg(script)
@@ -529,7 +528,7 @@ pub fn submit_all(ws: &mut Workspace, opts: &SlurmOptions) -> anyhow::Result<Vec
         old => {
             if let Some(j) = old.filter(|j| j.state.alive()) {
                 // it waits for jobs that were replaced: cancel it (our own recorded job)
-                let _ = Command::new("scancel").arg(&j.id).status();
+                let _ = crate::spawn::command("scancel").arg(&j.id).status();
             }
             write_atomic(
                 &script,

@@ -35,7 +35,7 @@ pub fn run(
 /// Run `lmp` on a deck text in `dir`, returning the log text.
 pub fn lmp(dir: &Path, deck: &str) -> String {
     std::fs::write(dir.join("in.test"), deck).expect("write deck");
-    let out = std::process::Command::new("lmp")
+    let out = shaker::spawn::command("lmp")
         .args(["-in", "in.test", "-log", "log.test"])
         .current_dir(dir)
         .output()

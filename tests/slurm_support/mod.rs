@@ -28,7 +28,7 @@ const SIGTERM: c_ulong = 15;
 /// `shaker CMD [FLAGS...] WORKFLOW [TARGETS...]`: flags start with `-`, the rest are targets.
 fn shaker_cmd(args: &[&str], wf: &Path) -> Command {
     let (flags, rest): (Vec<&str>, Vec<&str>) = args[1..].iter().partition(|a| a.starts_with('-'));
-    let mut c = Command::new(env!("CARGO_BIN_EXE_shaker"));
+    let mut c = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"));
     c.arg(args[0]).args(flags).arg(wf).args(rest);
     c
 }
@@ -48,7 +48,7 @@ pub struct Cluster {
 impl Cluster {
     /// A Slurm client command pointed at this cluster.
     pub fn cmd(&self, prog: &str) -> Command {
-        let mut c = Command::new(prog);
+        let mut c = shaker::spawn::command(prog);
         c.env("SLURM_CONF", &self.conf);
         c
     }
@@ -115,7 +115,7 @@ impl Cluster {
             .map_err(|e| e.to_string())?;
         let socket = d.join("munge.socket");
         let host = String::from_utf8_lossy(
-            &Command::new("hostname")
+            &shaker::spawn::command("hostname")
                 .arg("-s")
                 .output()
                 .map_err(|e| e.to_string())?
@@ -165,7 +165,7 @@ impl Cluster {
             // the child dies with the thread that forked it: one that never exits
             std::thread::spawn(move || {
                 let r = std::fs::File::create(&out).and_then(|f| {
-                    let mut c = Command::new(name);
+                    let mut c = shaker::spawn::command(name);
                     c.args(&args)
                         .env("SLURM_CONF", &conf)
                         .stdin(Stdio::null())
@@ -299,7 +299,7 @@ impl Drop for Cluster {
             std::thread::sleep(Duration::from_millis(200));
         }
         for (_, c) in self.children.iter_mut().rev() {
-            let _ = Command::new("kill")
+            let _ = shaker::spawn::command("kill")
                 .arg("-TERM")
                 .arg(c.id().to_string())
                 .status();
