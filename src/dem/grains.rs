@@ -18,6 +18,7 @@
 
 use super::blade::{self, BladeState};
 use super::contact::{self, Geometry};
+use super::drift;
 use super::integrate;
 use super::params::{BladeParams, ContactLaw, Escape};
 use super::vec3::{add, all_finite, cross, scale, sub, V3};
@@ -112,7 +113,8 @@ impl Flags {
 ///
 /// Two loops: the walls and the blade ([`contacts`]: over the grains near a wall, every grain
 /// when there is a blade), adding their forces to F and T in place; then one streaming loop
-/// over all grains for gravity, the guards, the kicks and the drift. A pass that drifts does
+/// over all grains for gravity, the guards, the kicks and the drift ([`drift`] when the pass
+/// drifts). A pass that drifts does
 /// not write F_n back with gravity: [`restore_step`] adds it again (the same operation) when
 /// a guard trips.
 pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_>) -> Flags {
@@ -149,31 +151,28 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                     && nx.f.len() == n
                     && nx.t.len() == n
             );
-            let (xr, xq, ox, ov, ow) = (r.x_ref, r.x_in, nx.x, nx.v, nx.w);
-            let (mut moved, mut inner_moved) = (false, false);
-            for i in 0..n {
-                let xi = x[i];
-                let (mut vi, mut wi) = (v[i], w[i]);
-                let (mut fi, ti) = (f[i], t[i]);
-                if FINAL {
-                    fi[2] += mass[i] * c.g_eff;
-                    if c.kick {
-                        integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
-                    }
-                }
-                integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
-                let xn = [xi[0] + dt * vi[0], xi[1] + dt * vi[1], xi[2] + dt * vi[2]];
-                ox[i] = xn;
-                ov[i] = vi;
-                ow[i] = wi;
-                let d = [xn[0] - xr[i][0], xn[1] - xr[i][1], xn[2] - xr[i][2]];
-                // NaN (a non-finite x_n, v or F) fails the test too
-                #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                let out = !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= c.skin_limit);
-                moved |= out;
-                let e = [xn[0] - xq[i][0], xn[1] - xq[i][1], xn[2] - xq[i][2]];
-                inner_moved |= e[0] * e[0] + e[1] * e[1] + e[2] * e[2] > c.inner_limit;
-            }
+            let consts = drift::Consts {
+                g_eff: c.g_eff,
+                kick: c.kick,
+                dt,
+                skin_limit: c.skin_limit,
+                inner_limit: c.inner_limit,
+            };
+            let arrays = drift::Arrays {
+                x,
+                v,
+                w,
+                f,
+                t,
+                coef,
+                mass,
+                x_ref: r.x_ref,
+                x_in: r.x_in,
+                ox: nx.x,
+                ov: nx.v,
+                ow: nx.w,
+            };
+            let (moved, inner_moved) = drift::run::<FINAL>(consts, arrays);
             nx.f.fill([0.0; 3]);
             nx.t.fill([0.0; 3]);
             flags.moved = moved;

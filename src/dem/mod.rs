@@ -14,7 +14,8 @@
 //! - [`blade`]: a rigid plate rotating about z;
 //! - [`integrate`]: velocity Verlet as LAMMPS `fix nve/sphere`; [`grains`]: the per-grain
 //!   pass (walls near a grain, gravity, guards, final kick of one step fused with the initial
-//!   kick and drift of the next);
+//!   kick and drift of the next), its streaming loop in [`drift`] (scalar, and AVX2 with the
+//!   same bits);
 //! - [`neighbor`]: cell list + Verlet list with skin and an inner list of the pairs near
 //!   contact, contact history in flat arrays;
 //! - [`pairs`]: grain-grain forces by blocks of the pair list (Newton's third law);
@@ -35,6 +36,7 @@ pub mod blade;
 pub mod checkpoint;
 pub mod contact;
 pub mod counters;
+pub mod drift;
 pub mod dump;
 pub mod grains;
 pub mod integrate;

@@ -148,16 +148,7 @@ pub fn pass(
         contacts: a.contacts + b.contacts,
     };
     let members = team.threads();
-    // member m owns the consecutive blocks whose first pair lies in its share of all pairs
-    // (block b's first pair is seg[blocks[b]])
-    let total = seg[n] as u64;
-    let first = |b: usize| seg[blocks[b] as usize] as u64;
-    let owner = |b: usize| -> usize {
-        (0..members)
-            .rev()
-            .find(|&m| total * m as u64 / members as u64 <= first(b))
-            .unwrap_or(0)
-    };
+    let owner = |b: usize| block_owner(nbr_first(seg, blocks, b), seg[n] as u64, members);
     let evens_done: [AtomicBool; MAX_THREADS] = std::array::from_fn(|_| AtomicBool::new(false));
     let wait_for = |o: usize| {
         while !evens_done[o].load(Ordering::Acquire) {
@@ -204,6 +195,47 @@ pub fn pass(
         nbr.inner_builds += 1;
     }
     stats
+}
+
+/// The member that owns block b, whose first pair is `first` of `total`: member m owns the
+/// consecutive blocks whose first pair lies in its share of all pairs, from total m / members
+/// on.
+fn block_owner(first: u64, total: u64, members: usize) -> usize {
+    (0..members)
+        .rev()
+        .find(|&m| total * m as u64 / members as u64 <= first)
+        .unwrap_or(0)
+}
+
+/// The first pair of block b (that of its first grain).
+fn nbr_first(seg: &[u32], blocks: &[u32], b: usize) -> u64 {
+    seg[blocks[b] as usize] as u64
+}
+
+/// The first grain of each member's blocks in the pair pass of a team of `members`, and N at
+/// the end (`members + 1` entries, non-decreasing), or `None` before the first list build.
+/// The per-grain pass cuts its ranges there, so that a member streams the grains whose forces
+/// it has just written.
+pub fn member_starts(nbr: &Neighbor, members: usize) -> Option<Vec<usize>> {
+    let (seg, blocks) = (&nbr.seg_start, &nbr.blocks);
+    let nb = blocks.len().checked_sub(1).filter(|&nb| nb > 0)?;
+    let n = *blocks.last()? as usize;
+    if seg.len() != n + 1 {
+        return None;
+    }
+    let total = seg[n] as u64;
+    // the owners are non-decreasing in b: member m starts at its first block, a member
+    // without blocks where the next one starts
+    let mut starts = Vec::with_capacity(members + 1);
+    let mut b = 0;
+    for m in 0..members {
+        while b < nb && block_owner(nbr_first(seg, blocks, b), total, members) < m {
+            b += 1;
+        }
+        starts.push(if b < nb { blocks[b] as usize } else { n });
+    }
+    starts.push(n);
+    Some(starts)
 }
 
 /// Partners tested per round of the candidate filter in [`block`].
@@ -425,6 +457,14 @@ mod tests {
         };
         let mut results = Vec::new();
         for threads in [1, 2, 3, 5] {
+            // the per-grain pass's cuts: from 0 to N, non-decreasing, at block boundaries
+            let st = member_starts(&nbr0, threads).expect("built");
+            assert!(st.len() == threads + 1 && st[0] == 0 && st[threads] == n);
+            assert!(st.windows(2).all(|w| w[0] <= w[1]), "{st:?}");
+            assert!(st.iter().all(|&g| nbr0.blocks.contains(&(g as u32))));
+            if threads > 1 {
+                assert!(st[1] > 0 && st[1] < n, "member 1 has no grains: {st:?}");
+            }
             let team = Team::new(threads).expect("team");
             let mut nbr = nbr0.clone();
             let mut out = Vec::new();

@@ -64,6 +64,8 @@ pub struct Simulation {
     blade_partials: Vec<f64>,
     /// Largest pair overlap of the last force pass.
     pair_max_overlap: f64,
+    /// The largest grain radius, fixed at [`Simulation::new`] (as the neighbour cutoff is).
+    max_radius: f64,
     /// Per grain: the half-kick factors of [`integrate::coefficients`].
     kick: Vec<[f64; 2]>,
     /// Grains with a non-zero wall mask.
@@ -110,6 +112,7 @@ impl Simulation {
             spare: std::array::from_fn(|_| vec![[0.0; 3]; n]),
             blade_partials: vec![0.0; n.div_ceil(grains::CHUNK)],
             pair_max_overlap: 0.0,
+            max_radius: state.max_radius(),
             near_walls: 0,
             every_face: false,
             kick: Vec::new(),
@@ -255,7 +258,7 @@ impl Simulation {
 
     /// Overlap limit of the guards: a fraction of the largest diameter [m].
     fn overlap_limit(&self) -> f64 {
-        self.params.guards.max_overlap_fraction * 2.0 * self.state.max_radius()
+        self.params.guards.max_overlap_fraction * 2.0 * self.max_radius
     }
 
     /// Forces and torques of the current state from zero (setup: no kick, `update` as given).
@@ -287,7 +290,8 @@ impl Simulation {
     }
 
     /// The per-grain pass of [`grains`] over all grains, shared among the team in ranges cut
-    /// at multiples of [`grains::CHUNK`]: walls, blade, gravity and (`kick`) the final half
+    /// at multiples of [`grains::CHUNK`] next to where the members' pair blocks start
+    /// ([`pairs::member_starts`]): walls, blade, gravity and (`kick`) the final half
     /// kick when `FINAL`, the next step's initial kick and drift into the spare arrays when
     /// `INITIAL`. With `FINAL` sets the blade torque (its partials summed in order).
     fn grain_pass<const FINAL: bool, const INITIAL: bool>(
@@ -336,8 +340,17 @@ impl Simulation {
         );
         let (coef, mask, near) = (&self.kick[..], &self.wall_mask[..], &self.wall_near[..]);
         let members = self.team.threads();
+        // each member takes the grains of its pair blocks (in its core's cache from the pair
+        // pass), cut at multiples of CHUNK
+        let starts = pairs::member_starts(&self.nbr, members);
         let job = |m: usize| -> Flags {
-            let (lo, hi) = team::share(n, grains::CHUNK, members, m);
+            let (lo, hi) = match &starts {
+                Some(st) => {
+                    let cut = |k: usize| (st[k].div_ceil(grains::CHUNK) * grains::CHUNK).min(n);
+                    (cut(m), cut(m + 1))
+                }
+                None => team::share(n, grains::CHUNK, members, m),
+            };
             let (c0, c1) = (lo.div_ceil(grains::CHUNK), hi.div_ceil(grains::CHUNK));
             // SAFETY: the members' ranges lo..hi (and their chunk ranges) are disjoint, and
             // each array is taken once per member.

@@ -1,0 +1,386 @@
+//! The streaming loop of the per-grain pass ([`super::grains`], steps 1, 3 and 4 without the
+//! walls): for each grain
+//!
+//! - gravity F_z += m g_eff (when `FINAL`),
+//! - the final half kick of step n (when `FINAL` and `kick`) and the initial half kick of step
+//!   n + 1: v += (dt/2) F/m, w += (dt/2) T/I, twice as two separate additions
+//!   ([`integrate::kick`]),
+//! - the drift x_(n+1) = x_n + dt v_(n+1/2) into the next arrays,
+//! - the skin tests !(|x_(n+1) - x_ref|^2 <= skin^2/4) (true for NaN too) and
+//!   |x_(n+1) - x_in|^2 > skin_in^2/4, the squares summed as (d_x^2 + d_y^2) + d_z^2.
+//!
+//! Two implementations of the same floating-point operations in the same order: a scalar
+//! loop, and (x86-64 with AVX2, detected at run time) four grains at a time on the
+//! array-of-structures layout as it is, 12 doubles = three 256-bit registers per array. No
+//! fused multiply-add is used (that would round once instead of twice), so the two give the
+//! same bits; `tests` checks it on random data with NaN and infinities, and
+//! `tests/dem_bits.rs` checks the whole engine against the reference run.
+
+use super::integrate;
+use super::vec3::V3;
+
+/// The constants of the loop.
+#[derive(Clone, Copy)]
+pub struct Consts {
+    pub g_eff: f64,
+    pub kick: bool,
+    pub dt: f64,
+    pub skin_limit: f64,
+    pub inner_limit: f64,
+}
+
+/// The arrays of one range (all of one length): the current state, the reference positions
+/// of the two lists and the next step's x, v, w.
+pub struct Arrays<'a> {
+    pub x: &'a [V3],
+    pub v: &'a [V3],
+    pub w: &'a [V3],
+    pub f: &'a [V3],
+    pub t: &'a [V3],
+    pub coef: &'a [[f64; 2]],
+    pub mass: &'a [f64],
+    pub x_ref: &'a [V3],
+    pub x_in: &'a [V3],
+    pub ox: &'a mut [V3],
+    pub ov: &'a mut [V3],
+    pub ow: &'a mut [V3],
+}
+
+/// Run the loop over all grains of `a`; returns (moved, inner_moved). Uses AVX2 where the
+/// CPU has it.
+pub fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { avx2::run::<FINAL>(c, a) };
+    }
+    scalar::<FINAL>(c, a, 0)
+}
+
+/// The scalar loop over grains `from..`.
+pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool, bool) {
+    let n = a.x.len();
+    assert!(
+        a.v.len() == n
+            && a.w.len() == n
+            && a.f.len() == n
+            && a.t.len() == n
+            && a.coef.len() == n
+            && a.mass.len() == n
+            && a.x_ref.len() == n
+            && a.x_in.len() == n
+            && a.ox.len() == n
+            && a.ov.len() == n
+            && a.ow.len() == n
+    );
+    let (mut moved, mut inner_moved) = (false, false);
+    for i in from..n {
+        let xi = a.x[i];
+        let (mut vi, mut wi) = (a.v[i], a.w[i]);
+        let (mut fi, ti) = (a.f[i], a.t[i]);
+        if FINAL {
+            fi[2] += a.mass[i] * c.g_eff;
+            if c.kick {
+                integrate::kick(&mut vi, &mut wi, fi, ti, a.coef[i]);
+            }
+        }
+        integrate::kick(&mut vi, &mut wi, fi, ti, a.coef[i]);
+        let xn = [
+            xi[0] + c.dt * vi[0],
+            xi[1] + c.dt * vi[1],
+            xi[2] + c.dt * vi[2],
+        ];
+        a.ox[i] = xn;
+        a.ov[i] = vi;
+        a.ow[i] = wi;
+        let (xr, xq) = (a.x_ref[i], a.x_in[i]);
+        let d = [xn[0] - xr[0], xn[1] - xr[1], xn[2] - xr[2]];
+        // NaN (a non-finite x_n, v or F) fails the test too
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let out = !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= c.skin_limit);
+        moved |= out;
+        let e = [xn[0] - xq[0], xn[1] - xq[1], xn[2] - xq[2]];
+        inner_moved |= e[0] * e[0] + e[1] * e[1] + e[2] * e[2] > c.inner_limit;
+    }
+    (moved, inner_moved)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{scalar, Arrays, Consts};
+    use std::arch::x86_64::*;
+
+    /// `_mm256_permute4x64_pd` immediates: lane k of the result is source lane s_k, the
+    /// immediate sum_k s_k 4^k.
+    const fn perm(s: [i32; 4]) -> i32 {
+        s[0] | (s[1] << 2) | (s[2] << 4) | (s[3] << 6)
+    }
+    /// Four per-grain values [c0 c1 c2 c3] spread over the x, y, z slots of the three
+    /// registers of four grains: [c0 c0 c0 c1], [c1 c1 c2 c2], [c2 c3 c3 c3].
+    const SPREAD: [i32; 3] = [perm([0, 0, 0, 1]), perm([1, 1, 2, 2]), perm([2, 3, 3, 3])];
+
+    /// Three registers of four grains' vectors, A = [x0 y0 z0 x1], B = [y1 z1 x2 y2],
+    /// C = [z2 x3 y3 z3].
+    #[derive(Clone, Copy)]
+    struct Four([__m256d; 3]);
+
+    #[inline(always)]
+    unsafe fn load(s: &[[f64; 3]], i: usize) -> Four {
+        let p = s.as_ptr().add(i) as *const f64;
+        Four([
+            _mm256_loadu_pd(p),
+            _mm256_loadu_pd(p.add(4)),
+            _mm256_loadu_pd(p.add(8)),
+        ])
+    }
+
+    #[inline(always)]
+    unsafe fn store(s: &mut [[f64; 3]], i: usize, v: Four) {
+        let p = s.as_mut_ptr().add(i) as *mut f64;
+        _mm256_storeu_pd(p, v.0[0]);
+        _mm256_storeu_pd(p.add(4), v.0[1]);
+        _mm256_storeu_pd(p.add(8), v.0[2]);
+    }
+
+    /// a + c b with c per grain (spread), as the scalar a + c * b.
+    #[inline(always)]
+    unsafe fn add_scaled(a: Four, c: [__m256d; 3], b: Four) -> Four {
+        Four(std::array::from_fn(|k| {
+            _mm256_add_pd(a.0[k], _mm256_mul_pd(c[k], b.0[k]))
+        }))
+    }
+
+    #[inline(always)]
+    unsafe fn spread(c: __m256d) -> [__m256d; 3] {
+        [
+            _mm256_permute4x64_pd::<{ SPREAD[0] }>(c),
+            _mm256_permute4x64_pd::<{ SPREAD[1] }>(c),
+            _mm256_permute4x64_pd::<{ SPREAD[2] }>(c),
+        ]
+    }
+
+    /// |a - b|^2 of the four grains, each as (d_x^2 + d_y^2) + d_z^2.
+    #[inline(always)]
+    unsafe fn dist2(a: Four, b: Four) -> __m256d {
+        let s: [__m256d; 3] = std::array::from_fn(|k| {
+            let d = _mm256_sub_pd(a.0[k], b.0[k]);
+            _mm256_mul_pd(d, d)
+        });
+        let [p, q, r] = s;
+        // x: [A0 A3 B2 C1], y: [A1 B0 B3 C2], z: [A2 B1 C0 C3]
+        let x = _mm256_permute4x64_pd::<{ perm([0, 3, 2, 1]) }>(_mm256_blend_pd::<0b0010>(
+            _mm256_blend_pd::<0b0100>(p, q),
+            r,
+        ));
+        let y = _mm256_permute4x64_pd::<{ perm([1, 0, 3, 2]) }>(_mm256_blend_pd::<0b0100>(
+            _mm256_blend_pd::<0b1001>(p, q),
+            r,
+        ));
+        let z = _mm256_permute4x64_pd::<{ perm([2, 1, 0, 3]) }>(_mm256_blend_pd::<0b1001>(
+            _mm256_blend_pd::<0b0010>(p, q),
+            r,
+        ));
+        _mm256_add_pd(_mm256_add_pd(x, y), z)
+    }
+
+    /// The loop four grains at a time, the remainder by [`scalar`].
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
+        let n = a.x.len();
+        assert!(
+            a.v.len() == n
+                && a.w.len() == n
+                && a.f.len() == n
+                && a.t.len() == n
+                && a.coef.len() == n
+                && a.mass.len() == n
+                && a.x_ref.len() == n
+                && a.x_in.len() == n
+                && a.ox.len() == n
+                && a.ov.len() == n
+                && a.ow.len() == n
+        );
+        let (g, dt) = (_mm256_set1_pd(c.g_eff), _mm256_set1_pd(c.dt));
+        let (skin, inner) = (_mm256_set1_pd(c.skin_limit), _mm256_set1_pd(c.inner_limit));
+        let mut moved = _mm256_setzero_pd();
+        let mut inner_moved = _mm256_setzero_pd();
+        let n4 = n / 4 * 4;
+        let mut i = 0;
+        while i < n4 {
+            // [dtfm dtirot] of four grains -> [dtfm0..3], [dtirot0..3]
+            let cp = a.coef.as_ptr().add(i) as *const f64;
+            let (p, q) = (_mm256_loadu_pd(cp), _mm256_loadu_pd(cp.add(4)));
+            let cv = spread(_mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(
+                _mm256_unpacklo_pd(p, q),
+            ));
+            let cw = spread(_mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(
+                _mm256_unpackhi_pd(p, q),
+            ));
+            let (x, mut v, mut w) = (load(a.x, i), load(a.v, i), load(a.w, i));
+            let (mut f, t) = (load(a.f, i), load(a.t, i));
+            if FINAL {
+                // F_z += m g: the z slots are A2, B1, C0 and C3
+                let mg = spread(_mm256_mul_pd(_mm256_loadu_pd(a.mass.as_ptr().add(i)), g));
+                f = Four([
+                    _mm256_blend_pd::<0b0100>(f.0[0], _mm256_add_pd(f.0[0], mg[0])),
+                    _mm256_blend_pd::<0b0010>(f.0[1], _mm256_add_pd(f.0[1], mg[1])),
+                    _mm256_blend_pd::<0b1001>(f.0[2], _mm256_add_pd(f.0[2], mg[2])),
+                ]);
+                if c.kick {
+                    v = add_scaled(v, cv, f);
+                    w = add_scaled(w, cw, t);
+                }
+            }
+            v = add_scaled(v, cv, f);
+            w = add_scaled(w, cw, t);
+            let xn = add_scaled(x, [dt; 3], v);
+            store(a.ox, i, xn);
+            store(a.ov, i, v);
+            store(a.ow, i, w);
+            // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
+            moved = _mm256_or_pd(
+                moved,
+                _mm256_cmp_pd::<_CMP_NLE_UQ>(dist2(xn, load(a.x_ref, i)), skin),
+            );
+            inner_moved = _mm256_or_pd(
+                inner_moved,
+                _mm256_cmp_pd::<_CMP_GT_OQ>(dist2(xn, load(a.x_in, i)), inner),
+            );
+            i += 4;
+        }
+        let (m, q) = scalar::<FINAL>(c, a, n4);
+        (
+            m || _mm256_movemask_pd(moved) != 0,
+            q || _mm256_movemask_pd(inner_moved) != 0,
+        )
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        /// The squared distances of the vector loop are the scalar (d_x^2 + d_y^2) + d_z^2 bit
+        /// for bit, each grain in its own lane (grains for which the other order of the sum
+        /// gives other bits).
+        #[test]
+        fn squared_distances_are_summed_in_the_scalar_order() {
+            if !std::arch::is_x86_feature_detected!("avx2") {
+                return;
+            }
+            // random grains for which the other order of the sum gives other bits
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            while a.len() < 4 {
+                let p: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                let q: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                let d: [f64; 3] = std::array::from_fn(|c| p[c] - q[c]);
+                let one = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let other = d[0] * d[0] + (d[1] * d[1] + d[2] * d[2]);
+                if one.to_bits() != other.to_bits() {
+                    a.push(p);
+                    b.push(q);
+                }
+            }
+            let mut out = [0.0; 4];
+            // SAFETY: AVX2 checked above; a and b hold four grains each.
+            unsafe {
+                #[target_feature(enable = "avx2")]
+                unsafe fn go(a: &[[f64; 3]], b: &[[f64; 3]], out: &mut [f64; 4]) {
+                    _mm256_storeu_pd(out.as_mut_ptr(), dist2(load(a, 0), load(b, 0)));
+                }
+                go(&a, &b, &mut out);
+            }
+            for k in 0..4 {
+                let d: [f64; 3] = std::array::from_fn(|c| a[k][c] - b[k][c]);
+                let want = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                assert_eq!(out[k].to_bits(), want.to_bits(), "grain {k}");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The AVX2 loop and the scalar loop give the same bits (next x, v, w) and the same flags,
+    /// for lengths that are and are not multiples of four, with and without gravity and the final
+    /// kick,
+    /// on data with NaN and infinities in some grains, and for limits that trip some grains
+    /// and none.
+    #[test]
+    fn the_vector_loop_gives_the_scalar_bits() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 here: only the scalar loop runs");
+            return;
+        }
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut v3 = |s: f64| -> V3 { std::array::from_fn(|_| rng.random_range(-s..s)) };
+        for n in [0usize, 1, 3, 4, 7, 64, 257] {
+            for (kick, limit) in [(true, 1e-12), (false, 1e-12), (true, 1.0)] {
+                let mk = |s: f64, v3: &mut dyn FnMut(f64) -> V3| (0..n).map(|_| v3(s)).collect();
+                let x: Vec<V3> = mk(0.05, &mut v3);
+                let mut v: Vec<V3> = mk(1.0, &mut v3);
+                let w: Vec<V3> = mk(100.0, &mut v3);
+                let f: Vec<V3> = mk(1e-2, &mut v3);
+                let t: Vec<V3> = mk(1e-5, &mut v3);
+                let x_ref: Vec<V3> = x.iter().map(|p| [p[0], p[1] + 1e-7, p[2]]).collect();
+                let x_in: Vec<V3> = mk(0.05, &mut v3);
+                if n > 5 {
+                    v[5][1] = f64::NAN;
+                    v[2][2] = f64::INFINITY;
+                }
+                let coef: Vec<[f64; 2]> = (0..n).map(|k| [1e-3 + k as f64 * 1e-6, 2.0]).collect();
+                let mass: Vec<f64> = (0..n).map(|k| 2.6e-4 + k as f64 * 1e-9).collect();
+                let c = Consts {
+                    g_eff: -9.81 * 3.7,
+                    kick,
+                    dt: 2e-6,
+                    skin_limit: limit,
+                    inner_limit: limit * 0.5,
+                };
+                let go = |vector: bool, fin: bool| {
+                    let (mut ox, mut ov, mut ow) =
+                        (vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+                    let a = Arrays {
+                        x: &x,
+                        v: &v,
+                        w: &w,
+                        f: &f,
+                        t: &t,
+                        coef: &coef,
+                        mass: &mass,
+                        x_ref: &x_ref,
+                        x_in: &x_in,
+                        ox: &mut ox,
+                        ov: &mut ov,
+                        ow: &mut ow,
+                    };
+                    let flags = match (vector, fin) {
+                        (true, true) => run::<true>(c, a),
+                        (true, false) => run::<false>(c, a),
+                        (false, true) => scalar::<true>(c, a, 0),
+                        (false, false) => scalar::<false>(c, a, 0),
+                    };
+                    let bits = |s: &[V3]| -> Vec<u64> {
+                        s.iter().flatten().map(|q| q.to_bits()).collect()
+                    };
+                    (flags, bits(&ox), bits(&ov), bits(&ow))
+                };
+                for fin in [true, false] {
+                    let (vector, scalar) = (go(true, fin), go(false, fin));
+                    assert_eq!(
+                        vector, scalar,
+                        "n {n}, kick {kick}, limit {limit}, final {fin}"
+                    );
+                    if n > 5 {
+                        assert!(scalar.0 .0, "a NaN grain fails the skin test");
+                    }
+                }
+            }
+        }
+    }
+}
