@@ -5,7 +5,8 @@
 //! - the final half kick of step n (when `FINAL` and `kick`) and the initial half kick of step
 //!   n + 1: v += (dt/2) F/m, w += (dt/2) T/I, twice as two separate additions
 //!   ([`integrate::kick`]),
-//! - the drift x_(n+1) = x_n + dt v_(n+1/2) into the next arrays,
+//! - the drift x_(n+1) = x_n + dt v_(n+1/2) into the next arrays, and the next F and T
+//!   zeroed for the pair pass,
 //! - the skin tests !(|x_(n+1) - x_ref|^2 <= skin^2/4) (true for NaN too) and
 //!   |x_(n+1) - x_in|^2 > skin_in^2/4, the squares summed as (d_x^2 + d_y^2) + d_z^2.
 //!
@@ -30,7 +31,7 @@ pub struct Consts {
 }
 
 /// The arrays of one range (all of one length): the current state, the reference positions
-/// of the two lists and the next step's x, v, w.
+/// of the two lists and the next step's x, v, w, F, T.
 pub struct Arrays<'a> {
     pub x: &'a [V3],
     pub v: &'a [V3],
@@ -44,6 +45,8 @@ pub struct Arrays<'a> {
     pub ox: &'a mut [V3],
     pub ov: &'a mut [V3],
     pub ow: &'a mut [V3],
+    pub of: &'a mut [V3],
+    pub ot: &'a mut [V3],
 }
 
 /// Run the loop over all grains of `a`; returns (moved, inner_moved). Uses AVX2 where the
@@ -72,6 +75,8 @@ pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool
             && a.ox.len() == n
             && a.ov.len() == n
             && a.ow.len() == n
+            && a.of.len() == n
+            && a.ot.len() == n
     );
     let (mut moved, mut inner_moved) = (false, false);
     for i in from..n {
@@ -93,6 +98,8 @@ pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool
         a.ox[i] = xn;
         a.ov[i] = vi;
         a.ow[i] = wi;
+        a.of[i] = [0.0; 3];
+        a.ot[i] = [0.0; 3];
         let (xr, xq) = (a.x_ref[i], a.x_in[i]);
         let d = [xn[0] - xr[0], xn[1] - xr[1], xn[2] - xr[2]];
         // NaN (a non-finite x_n, v or F) fails the test too
@@ -199,7 +206,10 @@ mod avx2 {
                 && a.ox.len() == n
                 && a.ov.len() == n
                 && a.ow.len() == n
+                && a.of.len() == n
+                && a.ot.len() == n
         );
+        let zero = Four([_mm256_setzero_pd(); 3]);
         let (g, dt) = (_mm256_set1_pd(c.g_eff), _mm256_set1_pd(c.dt));
         let (skin, inner) = (_mm256_set1_pd(c.skin_limit), _mm256_set1_pd(c.inner_limit));
         let mut moved = _mm256_setzero_pd();
@@ -237,6 +247,8 @@ mod avx2 {
             store(a.ox, i, xn);
             store(a.ov, i, v);
             store(a.ow, i, w);
+            store(a.of, i, zero);
+            store(a.ot, i, zero);
             // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
             moved = _mm256_or_pd(
                 moved,
@@ -345,6 +357,7 @@ mod tests {
                 let go = |vector: bool, fin: bool| {
                     let (mut ox, mut ov, mut ow) =
                         (vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+                    let (mut of, mut ot) = (vec![[1.0; 3]; n], vec![[-1.0; 3]; n]);
                     let a = Arrays {
                         x: &x,
                         v: &v,
@@ -358,6 +371,8 @@ mod tests {
                         ox: &mut ox,
                         ov: &mut ov,
                         ow: &mut ow,
+                        of: &mut of,
+                        ot: &mut ot,
                     };
                     let flags = match (vector, fin) {
                         (true, true) => run::<true>(c, a),
@@ -368,6 +383,8 @@ mod tests {
                     let bits = |s: &[V3]| -> Vec<u64> {
                         s.iter().flatten().map(|q| q.to_bits()).collect()
                     };
+                    let zeroed = |s: &[V3]| s.iter().flatten().all(|q| q.to_bits() == 0);
+                    assert!(zeroed(&of) && zeroed(&ot), "next F, T not zeroed");
                     (flags, bits(&ox), bits(&ov), bits(&ow))
                 };
                 for fin in [true, false] {

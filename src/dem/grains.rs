@@ -171,10 +171,10 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
                 ox: nx.x,
                 ov: nx.v,
                 ow: nx.w,
+                of: nx.f,
+                ot: nx.t,
             };
             let (moved, inner_moved) = drift::run::<FINAL>(consts, arrays);
-            nx.f.fill([0.0; 3]);
-            nx.t.fill([0.0; 3]);
             flags.moved = moved;
             flags.inner_moved = inner_moved;
         }
