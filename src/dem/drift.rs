@@ -49,6 +49,30 @@ pub struct Arrays<'a> {
     pub ot: &'a mut [V3],
 }
 
+impl Arrays<'_> {
+    /// The number of grains; panics unless every array has it.
+    fn len(&self) -> usize {
+        let n = self.x.len();
+        let lens = [
+            self.v.len(),
+            self.w.len(),
+            self.f.len(),
+            self.t.len(),
+            self.coef.len(),
+            self.mass.len(),
+            self.x_ref.len(),
+            self.x_in.len(),
+            self.ox.len(),
+            self.ov.len(),
+            self.ow.len(),
+            self.of.len(),
+            self.ot.len(),
+        ];
+        assert!(lens.iter().all(|&l| l == n), "arrays of unequal length");
+        n
+    }
+}
+
 /// Run the loop over all grains of `a`; returns (moved, inner_moved). Uses AVX2 where the
 /// CPU has it.
 pub fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
@@ -62,22 +86,7 @@ pub fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
 
 /// The scalar loop over grains `from..`.
 pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool, bool) {
-    let n = a.x.len();
-    assert!(
-        a.v.len() == n
-            && a.w.len() == n
-            && a.f.len() == n
-            && a.t.len() == n
-            && a.coef.len() == n
-            && a.mass.len() == n
-            && a.x_ref.len() == n
-            && a.x_in.len() == n
-            && a.ox.len() == n
-            && a.ov.len() == n
-            && a.ow.len() == n
-            && a.of.len() == n
-            && a.ot.len() == n
-    );
+    let n = a.len();
     let (mut moved, mut inner_moved) = (false, false);
     for i in from..n {
         let xi = a.x[i];
@@ -193,22 +202,7 @@ mod avx2 {
     /// The loop four grains at a time, the remainder by [`scalar`].
     #[target_feature(enable = "avx2")]
     pub unsafe fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
-        let n = a.x.len();
-        assert!(
-            a.v.len() == n
-                && a.w.len() == n
-                && a.f.len() == n
-                && a.t.len() == n
-                && a.coef.len() == n
-                && a.mass.len() == n
-                && a.x_ref.len() == n
-                && a.x_in.len() == n
-                && a.ox.len() == n
-                && a.ov.len() == n
-                && a.ow.len() == n
-                && a.of.len() == n
-                && a.ot.len() == n
-        );
+        let n = a.len();
         let zero = Four([_mm256_setzero_pd(); 3]);
         let (g, dt) = (_mm256_set1_pd(c.g_eff), _mm256_set1_pd(c.dt));
         let (skin, inner) = (_mm256_set1_pd(c.skin_limit), _mm256_set1_pd(c.inner_limit));
