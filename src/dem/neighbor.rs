@@ -40,6 +40,11 @@ pub struct Neighbor {
     /// before some grain has moved `skin_in`/2 from `x_in`.
     pub(super) inner: Vec<u32>,
     pub(super) inner_len: Vec<u32>,
+    /// Beside each inner-list entry: its pair (i, j), a copy of the checked list's, and its
+    /// live flag (kept equal to `live`), so the force loop reads the inner list in order
+    /// without going back to the checked list.
+    pub(super) inner_ij: Vec<[u32; 2]>,
+    pub(super) inner_live: Vec<bool>,
     /// Positions at the last inner build.
     pub(super) x_in: Vec<V3>,
     pub skin_in: f64,

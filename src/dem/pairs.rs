@@ -91,9 +91,12 @@ pub fn pass(
     let build = nbr.inner_stale || nbr.full_scan || nbr.x_in.len() != n;
     if build {
         nbr.inner.resize(nbr.pairs.len(), 0);
+        nbr.inner_ij.resize(nbr.pairs.len(), [0; 2]);
+        nbr.inner_live.resize(nbr.pairs.len(), false);
         nbr.inner_len.resize(nb, 0);
     }
     assert!(nbr.inner.len() == nbr.pairs.len() && nbr.inner_len.len() == nb);
+    assert!(nbr.inner_ij.len() == nbr.pairs.len() && nbr.inner_live.len() == nbr.pairs.len());
     let skin_in = nbr.skin_in;
     let (fp, tp, hp, lp, ip, np) = (
         Disjoint::new(f),
@@ -102,6 +105,10 @@ pub fn pass(
         Disjoint::new(&mut nbr.live),
         Disjoint::new(&mut nbr.inner),
         Disjoint::new(&mut nbr.inner_len),
+    );
+    let (ijp, ilp) = (
+        Disjoint::new(&mut nbr.inner_ij),
+        Disjoint::new(&mut nbr.inner_live),
     );
     let (ij, seg, blocks) = (&nbr.checked, &nbr.seg_start, &nbr.blocks);
     let run = |b: usize| -> PairStats {
@@ -112,7 +119,7 @@ pub fn pass(
         // SAFETY: blocks of one phase are b, b + 2, ...: block b writes grains lo..top =
         // blocks[b]..blocks[b + 2] and histories p0..p1, both disjoint from the ranges of the
         // other blocks of its phase; each block is run by one member.
-        let (fs, ts, hs, ls, is, nl) = unsafe {
+        let (fs, ts, hs, ls, is, nl, iij, il) = unsafe {
             (
                 fp.range(lo, top),
                 tp.range(lo, top),
@@ -120,6 +127,8 @@ pub fn pass(
                 lp.range(p0, p1),
                 ip.range(p0, p1),
                 &mut np.range(b, b + 1)[0],
+                ijp.range(p0, p1),
+                ilp.range(p0, p1),
             )
         };
         let list = Lists {
@@ -128,6 +137,8 @@ pub fn pass(
             live: ls,
             inner: is,
             inner_len: nl,
+            inner_ij: iij,
+            inner_live: il,
         };
         let c = BlockCtx {
             g,
@@ -249,6 +260,9 @@ struct Lists<'a> {
     /// The block's inner list region and its length.
     inner: &'a mut [u32],
     inner_len: &'a mut u32,
+    /// The pairs and live flags of the inner list's entries.
+    inner_ij: &'a mut [[u32; 2]],
+    inner_live: &'a mut [bool],
 }
 
 /// Constants of one block pass; `lo` is the block's first grain (where `fs`/`ts` start).
@@ -276,27 +290,34 @@ fn block<const BUILD: bool>(
     let g = c.g;
     let n = g.x.len();
     let (ij, hist, live, inner) = (l.ij, l.hist, l.live, l.inner);
+    let (inner_ij, inner_live) = (l.inner_ij, l.inner_live);
     assert!(g.radius.len() == n && hist.len() == ij.len() && live.len() == ij.len());
-    assert!(inner.len() == ij.len());
+    assert!(inner.len() == ij.len() && inner_ij.len() == ij.len() && inner_live.len() == ij.len());
     let m = if BUILD {
         ij.len()
     } else {
         (*l.inner_len as usize).min(ij.len())
     };
     let mut ni = 0usize;
+    // candidates by their inner-list slot
     let mut cand = [0u32; FILTER];
     let mut c0 = 0;
     while c0 < m {
         let c1 = (c0 + FILTER).min(m);
         let mut nc = 0usize;
         for q in c0..c1 {
-            let k = if BUILD { q } else { inner[q] as usize };
-            // SAFETY: every index of the checked list is below n (checked when the list is
-            // built: `Neighbor::build_csr`) and n is the length of x and radius (asserted
-            // above); `ij[k]` and `live[k]` are checked; nc <= q - c0 < FILTER and
-            // ni <= q < inner.len()
-            let [i, j] = ij[k];
-            let was = live[k];
+            // SAFETY: q < m <= every array's length (asserted above); ni <= q. Every pair
+            // index, of the checked list and of its copies in `inner_ij`, is below n (checked
+            // when the list is built: `Neighbor::build_csr`, which also marks the inner list
+            // stale, so `inner_ij` is always a copy from this list) and n is the length of x
+            // and radius (asserted above); nc <= q - c0 < FILTER.
+            let ([i, j], was) = unsafe {
+                if BUILD {
+                    (*ij.get_unchecked(q), *live.get_unchecked(q))
+                } else {
+                    (*inner_ij.get_unchecked(q), *inner_live.get_unchecked(q))
+                }
+            };
             let (d, radsum) = unsafe {
                 let (i, j) = (i as usize, j as usize);
                 (
@@ -305,22 +326,33 @@ fn block<const BUILD: bool>(
                 )
             };
             let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            if BUILD {
+            let slot = if BUILD {
                 let reach = radsum + c.skin_in;
-                unsafe { *inner.get_unchecked_mut(ni) = k as u32 };
+                unsafe {
+                    *inner.get_unchecked_mut(ni) = q as u32;
+                    *inner_ij.get_unchecked_mut(ni) = [i, j];
+                    *inner_live.get_unchecked_mut(ni) = was;
+                }
+                let slot = ni;
                 ni += usize::from((rsq < reach * reach) | was);
-            }
-            unsafe { *cand.get_unchecked_mut(nc) = k as u32 };
+                slot
+            } else {
+                q
+            };
+            // a candidate (touching or live) is also in the inner list (radsum <= reach)
+            unsafe { *cand.get_unchecked_mut(nc) = slot as u32 };
             nc += usize::from((rsq < radsum * radsum) | was);
         }
-        for &k in &cand[..nc] {
-            let k = k as usize;
-            let [i, j] = ij[k];
+        for &s in &cand[..nc] {
+            let s = s as usize;
+            let k = inner[s] as usize;
+            let [i, j] = inner_ij[s];
             let (i, j) = (i as usize, j as usize);
             let d = sub(g.x[i], g.x[j]);
             let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             let radsum = g.radius[i] + g.radius[j];
-            if rsq < radsum * radsum {
+            let touching = rsq < radsum * radsum;
+            if touching {
                 let delta = touch(
                     i,
                     j,
@@ -335,14 +367,14 @@ fn block<const BUILD: bool>(
                     c.dt,
                     c.update,
                 );
-                live[k] = true;
                 st.max_overlap = st.max_overlap.max(delta);
                 st.contacts += 1;
             } else {
                 // not touching: history zero (+0.0, as a plain store would leave it)
                 hist[k] = [0.0; 3];
-                live[k] = false;
             }
+            live[k] = touching;
+            inner_live[s] = touching;
         }
         c0 = c1;
     }
