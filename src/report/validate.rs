@@ -425,10 +425,12 @@ impl Validation {
     }
 }
 
-/// What the validation cannot compare between the native DEM and `engine`.
-fn not_comparable(engine: &str, p: &crate::config::Point) -> Vec<String> {
+/// What the validation cannot compare between the native DEM and `engine` (LAMMPS: the stock
+/// or the patched build, whose walls take the torque at R - delta/2 as the native engine's).
+fn not_comparable(engine: &str, p: &crate::config::Point, patched_binary: bool) -> Vec<String> {
     let common = format!("{engine}: trajectories (the engines start from the same state, but the dynamics is chaotic and round-off differs): only statistics are compared");
     match engine {
+        "lammps" if patched_binary => vec![common],
         "lammps" => vec![
             common,
             "lammps: wall torque lever arm R (native and LIGGGHTS R - delta/2; stock audit item wall/torque-lever-arm, reported not gated)".into(),
@@ -736,7 +738,7 @@ pub fn validate(
     }
     let not_comparable: Vec<String> = runs[1..]
         .iter()
-        .flat_map(|r| not_comparable(&r.engine, p))
+        .flat_map(|r| not_comparable(&r.engine, p, patched_binary))
         .collect();
     let md_path = out.join("validate.md");
     let json_path = out.join("validate.json");
@@ -903,6 +905,21 @@ mod tests {
         assert!((bad[0].measured / bad[0].expected - (1.0 + nu)).abs() < 1e-12);
         // The patched build takes E unchanged.
         assert!(deck_wall_checks(&line(e), "in.model", e, nu, true)[0].pass);
+    }
+
+    /// The stock build's wall lever is listed as not comparable; the patched build's walls
+    /// take the torque where the native engine's do, so it is not.
+    #[test]
+    fn the_wall_lever_is_not_comparable_only_for_the_stock_build() {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/workflows/ci.toml"))
+                .unwrap();
+        let w = crate::config::parse(std::path::Path::new("ci.toml"), text).unwrap();
+        let p = &w.points().unwrap()[0];
+        let lever = |v: Vec<String>| v.iter().any(|s| s.contains("lever"));
+        assert!(lever(not_comparable("lammps", p, false)));
+        assert!(!lever(not_comparable("lammps", p, true)));
+        assert_eq!(not_comparable("lammps", p, true).len(), 1);
     }
 
     #[test]
