@@ -144,13 +144,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
     let mut bad = false;
     match r.next {
         Some(nx) if INITIAL => {
-            assert!(
-                nx.x.len() == n
-                    && nx.v.len() == n
-                    && nx.w.len() == n
-                    && nx.f.len() == n
-                    && nx.t.len() == n
-            );
+            // drift::Arrays::len checks every array against x
             let consts = drift::Consts {
                 g_eff: c.g_eff,
                 kick: c.kick,

@@ -159,7 +159,7 @@ pub fn pass(
         contacts: a.contacts + b.contacts,
     };
     let members = team.threads();
-    let owner = |b: usize| block_owner(nbr_first(seg, blocks, b), seg[n] as u64, members);
+    let owner = |b: usize| block_owner(first_pair(seg, blocks, b), seg[n] as u64, members);
     let evens_done: [AtomicBool; MAX_THREADS] = std::array::from_fn(|_| AtomicBool::new(false));
     let wait_for = |o: usize| {
         while !evens_done[o].load(Ordering::Acquire) {
@@ -219,7 +219,7 @@ fn block_owner(first: u64, total: u64, members: usize) -> usize {
 }
 
 /// The first pair of block b (that of its first grain).
-fn nbr_first(seg: &[u32], blocks: &[u32], b: usize) -> u64 {
+fn first_pair(seg: &[u32], blocks: &[u32], b: usize) -> u64 {
     seg[blocks[b] as usize] as u64
 }
 
@@ -240,7 +240,7 @@ pub fn member_starts(nbr: &Neighbor, members: usize) -> Option<Vec<usize>> {
     let mut starts = Vec::with_capacity(members + 1);
     let mut b = 0;
     for m in 0..members {
-        while b < nb && block_owner(nbr_first(seg, blocks, b), total, members) < m {
+        while b < nb && block_owner(first_pair(seg, blocks, b), total, members) < m {
             b += 1;
         }
         starts.push(if b < nb { blocks[b] as usize } else { n });
