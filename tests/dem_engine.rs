@@ -244,6 +244,70 @@ fn resumed_run_equals_uninterrupted_run() {
     assert!(err.contains("another run configuration"), "{err}");
 }
 
+/// A finished run extended to a longer run time (`shaker report --validate --resume` with a
+/// longer `--run-time`) continues from its last checkpoint and equals the longer run made in
+/// one go, bit for bit; a checkpoint of a run of another length than the one named, or of a
+/// longer run, is not taken.
+#[test]
+fn a_run_extended_to_a_longer_run_time_equals_the_longer_run() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let w = workflow(
+        dir.path(),
+        "n_grains = 120\nsettle_time = 0.01\nrun_time = 0.004\nrestart_interval = 0.003",
+    );
+    let short = point(&w);
+    let mut long = short.clone();
+    long.config.run.run_time = 0.009;
+    let quiet = RunOptions::default();
+    let resume = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    let whole = Native::default()
+        .run(&w, &long, &dir.path().join("whole"), &quiet)
+        .expect("the long run");
+    let ext_dir = dir.path().join("extended");
+    Native::default()
+        .run(&w, &short, &ext_dir, &quiet)
+        .expect("the short run");
+    // the short run's checkpoint is taken for an extension of it, and only of it
+    let (step, extends) = Native::default()
+        .resumable(&long, &ext_dir, Some(0.004))
+        .expect("resumable");
+    assert_eq!((step, extends), (12_000, Some(0.004)));
+    assert!(Native::default()
+        .resumable(&long, &ext_dir, Some(0.005))
+        .is_err());
+    assert!(Native::default().resumable(&long, &ext_dir, None).is_err());
+    let shorter = {
+        let mut q = short.clone();
+        q.config.run.run_time = 0.002;
+        q
+    };
+    assert!(Native::default()
+        .resumable(&shorter, &ext_dir, Some(0.004))
+        .is_err());
+    let extended = Native {
+        extends_run_time: extends,
+        ..Native::default()
+    }
+    .run(&w, &long, &ext_dir, &resume)
+    .expect("the extension");
+    let (a, b) = (
+        series_bits(&whole.series_file),
+        series_bits(&extended.series_file),
+    );
+    assert!(a.iter().all(|(_, v)| v.len() == 90), "{:?}", a[0].1.len());
+    assert_eq!(a, b);
+    // and the extended run's own checkpoint is now the long run's
+    assert_eq!(
+        Native::default()
+            .resumable(&long, &ext_dir, None)
+            .map(|r| r.1),
+        Ok(None)
+    );
+}
+
 #[test]
 fn interrupted_library_run_resumes_bit_for_bit() {
     // a grain bed mid-flight: checkpoint at an arbitrary step, restore into a fresh simulation

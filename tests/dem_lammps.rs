@@ -86,6 +86,12 @@ fn parse_dump(text: &str) -> Vec<Snap> {
 
 /// Advance `sim` through the snapshots and compare; returns the worst relative deviation.
 fn compare(sim: &mut Simulation, snaps: &[Snap]) -> f64 {
+    deviations(sim, snaps, 1e-8).into_iter().fold(0.0, f64::max)
+}
+
+/// Advance `sim` through the snapshots, asserting every relative deviation below `tol`;
+/// returns the worst one of each snapshot.
+fn deviations(sim: &mut Simulation, snaps: &[Snap], tol: f64) -> Vec<f64> {
     let scale = |k: usize| {
         snaps
             .iter()
@@ -96,8 +102,9 @@ fn compare(sim: &mut Simulation, snaps: &[Snap]) -> f64 {
             .fold(0.0, f64::max)
     };
     let (sx, sv, sw) = (scale(0), scale(3), scale(6));
-    let mut worst: f64 = 0.0;
+    let mut out = Vec::new();
     for (step, rows) in snaps {
+        let mut worst: f64 = 0.0;
         sim.run(step - sim.step).expect("native run");
         for (i, r) in rows.iter().enumerate() {
             let s = &sim.state;
@@ -110,7 +117,7 @@ fn compare(sim: &mut Simulation, snaps: &[Snap]) -> f64 {
                     (native[k] - r[k]).abs()
                 };
                 assert!(
-                    d < 1e-8,
+                    d < tol,
                     "step {step}, grain {}, component {k}: native {} vs lammps {} (rel {d:e})",
                     i + 1,
                     native[k],
@@ -119,12 +126,14 @@ fn compare(sim: &mut Simulation, snaps: &[Snap]) -> f64 {
                 worst = worst.max(d);
             }
         }
+        out.push(worst);
     }
-    worst
+    out
 }
 
-fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
-    let (e_in, mu, dt) = (0.7, 0.5, 1e-7);
+/// `create_atoms` and `set` lines of 4 mm grains of `density` with positions, velocities and
+/// spins (shortest round-trip formatting: LAMMPS reads the very same doubles).
+fn atoms_input(atoms: &[([f64; 3], [f64; 3], [f64; 3])], density: f64) -> String {
     let mut data = String::new();
     for (x, _, _) in atoms {
         data += &format!(
@@ -132,7 +141,7 @@ fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
             x[0], x[1], x[2]
         );
     }
-    data += "set atom * diameter 0.004\nset atom * density 7800\n";
+    data += &format!("set atom * diameter 0.004\nset atom * density {density}\n");
     for (i, (_, v, w)) in atoms.iter().enumerate() {
         data += &format!(
             "set atom {} vx {:e} vy {:e} vz {:e}\n",
@@ -149,6 +158,39 @@ fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
             w[2]
         );
     }
+    data
+}
+
+/// The pairs of grains that overlap in some snapshot.
+fn touched_pairs(snaps: &[Snap]) -> std::collections::BTreeSet<(usize, usize)> {
+    let mut touched = std::collections::BTreeSet::new();
+    for (_, rows) in snaps {
+        for i in 0..rows.len() {
+            for j in i + 1..rows.len() {
+                let d2: f64 = (0..3).map(|k| (rows[i][k] - rows[j][k]).powi(2)).sum();
+                if d2 < (2.0 * R).powi(2) {
+                    touched.insert((i, j));
+                }
+            }
+        }
+    }
+    touched
+}
+
+/// LAMMPS's stock plane wall (`fix wall/gran ... zplane`) given the modulus `ew`: E* =
+/// Ew/(2(1-nu)) and Mindlin coefficient Ew (2-nu)(1+nu)/4 (PITFALLS items 1 and 4b).
+fn stock_plane_wall(ew: f64, mu: f64, damping: Damping) -> ContactLaw {
+    ContactLaw {
+        e_star: ew / (2.0 * (1.0 - NU)),
+        kt_coeff: ew * (2.0 - NU) * (1.0 + NU) / 4.0,
+        friction: mu,
+        damping,
+    }
+}
+
+fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
+    let (e_in, mu, dt) = (0.7, 0.5, 1e-7);
+    let data = atoms_input(atoms, 7800.0);
     let vars = [
         ("data", "atoms.in".to_string()),
         ("E", format!("{E:e}")),
@@ -177,17 +219,7 @@ fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
     let worst = compare(&mut s, &snaps);
     eprintln!("worst relative deviation from LAMMPS: {worst:e}");
     // the run really had contacts: count the pairs that touched in some snapshot
-    let mut touched = std::collections::BTreeSet::new();
-    for (_, rows) in &snaps {
-        for i in 0..rows.len() {
-            for j in i + 1..rows.len() {
-                let d2: f64 = (0..3).map(|k| (rows[i][k] - rows[j][k]).powi(2)).sum();
-                if d2 < (2.0 * R).powi(2) {
-                    touched.insert((i, j));
-                }
-            }
-        }
-    }
+    let touched = touched_pairs(&snaps);
     assert!(
         touched.len() >= atoms.len() - 1,
         "only {} pairs touched: {touched:?}",
@@ -257,12 +289,7 @@ fn wall_case(vx: f64, vz: f64, wy: f64, mu: f64) -> f64 {
         Container::floor_only(),
         Drive::gravity(9.81),
     );
-    p.wall = ContactLaw {
-        e_star: ew / (2.0 * (1.0 - NU)),
-        kt_coeff: ew * (2.0 - NU) * (1.0 + NU) / 4.0,
-        friction: mu,
-        damping: Damping::tsuji_from_input(e_in),
-    };
+    p.wall = stock_plane_wall(ew, mu, Damping::tsuji_from_input(e_in));
     p.wall_lever_overlap = 0.0;
     let mut st = shaker::dem::State::default();
     st.push([0.0, 0.0, z0], [vx, 0.0, vz], [0.0, wy, 0.0], R, 7800.0);
@@ -284,4 +311,203 @@ fn normal_wall_bounce_matches_lammps() {
 fn oblique_spinning_wall_bounce_matches_lammps() {
     let worst = wall_case(0.3, -0.5, 40.0, 0.3);
     eprintln!("worst relative deviation from LAMMPS: {worst:e}");
+}
+
+/// Pseudo-random number in [-1, 1) from an index (deterministic, no state).
+fn jitter(i: usize) -> f64 {
+    let h = (i as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let h = (h ^ (h >> 31)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    ((h >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+}
+
+/// A bed of 600 grains (a 10 x 10 x 6 lattice with gaps of 5 um, its bottom layer 0.1 um above
+/// the plane floor, velocities of up to 0.05 m/s) settling under gravity for 2500 steps of the
+/// paper workflow's 2e-6 s: over 600 pairs touch, many contacts endure, and neighbour lists are
+/// rebuilt with their contact histories. Every grain follows LAMMPS to 1e-8 relative at every
+/// snapshot (measured: 2e-12 after 250 steps, growing to ~5e-10 at 2500, as a perturbation of
+/// every velocity by 1e-15 grows in the native engine alone: round-off amplified by the chaotic
+/// dynamics). A force law that differs at all shows: the native Mindlin stiffness changed by
+/// 1e-9 gives 2e-9 after 250 steps and fails the bound.
+#[test]
+fn settling_bed_of_600_grains_follows_lammps() {
+    let (e_in, mu, dt, nrun) = (0.862, 0.3, 2e-6, 2500u64);
+    // lattice spacing: gaps of 5 um, closed within 0.1 ms
+    const A: f64 = 4.005e-3;
+    let mut atoms = Vec::new();
+    for k in 0..6 {
+        for j in 0..10 {
+            for i in 0..10 {
+                let n = atoms.len();
+                let x = [
+                    (i as f64 - 4.5) * A,
+                    (j as f64 - 4.5) * A,
+                    R + 1e-7 + k as f64 * A,
+                ];
+                let v = [
+                    0.05 * jitter(3 * n),
+                    0.05 * jitter(3 * n + 1),
+                    0.05 * jitter(3 * n + 2),
+                ];
+                atoms.push((x, v));
+            }
+        }
+    }
+    let grains: Vec<_> = atoms.iter().map(|(x, v)| (*x, *v, [0.0; 3])).collect();
+    let data = atoms_input(&grains, RHO);
+    let vars = [
+        ("data", "atoms.in".to_string()),
+        ("E", format!("{E:e}")),
+        ("Ew", format!("{E:e}")),
+        ("e", format!("{e_in}")),
+        ("mu", format!("{mu}")),
+        ("dt", format!("{dt:e}")),
+        ("nrun", format!("{nrun}")),
+        ("every", "250".to_string()),
+    ];
+    let snaps = run_lammps("settle.in", &vars, &[("atoms.in", &data)]);
+    assert_eq!(snaps.len() as u64, nrun / 250 + 1);
+    let damping = Damping::tsuji_from_input(e_in);
+    let mut p = params(
+        dt,
+        mu,
+        damping,
+        Container::floor_only(),
+        Drive::gravity(9.81),
+    );
+    // LAMMPS's stock zplane wall, its torque lever R
+    p.wall = stock_plane_wall(E, mu, damping);
+    p.wall_lever_overlap = 0.0;
+    let mut st = shaker::dem::State::default();
+    for (x, v, w) in &grains {
+        st.push(*x, *v, *w, R, RHO);
+    }
+    let mut s = Simulation::new(p, st, 0.0).expect("setup");
+    let dev = deviations(&mut s, &snaps, 1e-8);
+    eprintln!(
+        "worst relative deviation from LAMMPS per snapshot: {:?}",
+        dev.iter().map(|d| format!("{d:.1e}")).collect::<Vec<_>>()
+    );
+    // the bed was dense: pairs that touched in some snapshot, grains on the floor at the end
+    let touched = touched_pairs(&snaps);
+    let rows = &snaps.last().expect("snap").1;
+    let on_floor = rows.iter().filter(|r| r[2] < R).count();
+    assert!(
+        touched.len() > 600 && on_floor > 40,
+        "{} pairs touched, {on_floor} grains on the floor",
+        touched.len()
+    );
+}
+
+/// Contact time [s] (gap below zero, crossings interpolated) and normal restitution of a
+/// head-on impact along `n` (unit, out of the wall), from positions and velocities per step.
+fn impact(
+    rows: &[(f64, [f64; 3], [f64; 3])],
+    gap: impl Fn([f64; 3]) -> f64,
+    n: [f64; 3],
+) -> (f64, f64) {
+    let g: Vec<(f64, f64)> = rows.iter().map(|(t, x, _)| (*t, gap(*x))).collect();
+    let cross = |k: usize| {
+        let ((t0, g0), (t1, g1)) = (g[k], g[k + 1]);
+        t0 + (t1 - t0) * g0 / (g0 - g1)
+    };
+    let start = (0..g.len() - 1)
+        .find(|&k| g[k].1 >= 0.0 && g[k + 1].1 < 0.0)
+        .expect("impact");
+    let end = (start..g.len() - 1)
+        .find(|&k| g[k].1 < 0.0 && g[k + 1].1 >= 0.0)
+        .expect("rebound");
+    let dot = |v: [f64; 3]| v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+    let e = -dot(rows.last().expect("rows").2) / dot(rows[0].2);
+    (cross(end) - cross(start), e)
+}
+
+/// The walls of the paper's container in LAMMPS (`fix wall/gran/region` on the generated decks'
+/// regions) carry a curvature in the contact law: R* = r c / (r + c) with the region's contact
+/// radius c, which is -2 R_c on the inside of the side cylinder and, on the outside of the cone
+/// floor, -2 rho (rho its local radius: the convex cone is treated as concave). The native
+/// walls are locally flat (R* = r). The Hertz-Tsuji contact is self-similar in R*: the
+/// restitution is the same and the contact time scales as R*^(-1/5). Measured on head-on
+/// impacts at 0.5 m/s: the restitutions agree and the LAMMPS/native contact time ratio is that
+/// law's with LAMMPS's c (side 0.99552, cone at rho = 10 mm 0.97915; a convex cone would give
+/// 1.0192).
+#[test]
+fn lammps_region_walls_are_curved_for_the_contact_law_and_native_walls_flat() {
+    use shaker::dem::Floor;
+    let (e_in, dt, nrun, v0) = (0.862, 2e-8, 8000u64, 0.5);
+    let (rc, h, cap): (f64, f64, f64) = (0.045, 0.006, 0.003);
+    let s = h / rc;
+    let c = 1.0 / (1.0 + s * s).sqrt();
+    let slope_z = |rho: f64| h - s * (rho - cap);
+    let side_gap = |x: [f64; 3]| (rc - x[0].hypot(x[1])) - R;
+    let cone_gap = |x: [f64; 3]| (x[2] - slope_z(x[0].hypot(x[1]))) * c - R;
+    let rho_p = 0.010;
+    let n_cone = [s * c, 0.0, c];
+    let start = 2e-6;
+    let cases = [
+        (
+            "side",
+            [rc - R - start, 0.0, 0.1],
+            [-1.0, 0.0, 0.0],
+            (2.0 * rc / (2.0 * rc - R)).powf(-0.2),
+        ),
+        (
+            "cone",
+            [
+                rho_p + (R + start) * n_cone[0],
+                0.0,
+                slope_z(rho_p) + (R + start) * n_cone[2],
+            ],
+            n_cone,
+            (2.0 * rho_p / (2.0 * rho_p - R)).powf(-0.2),
+        ),
+    ];
+    for (name, x0, n, want) in cases {
+        let v = [-v0 * n[0], 0.0, -v0 * n[2]];
+        let vars = [
+            ("x0", format!("{:e}", x0[0])),
+            ("z0", format!("{:e}", x0[2])),
+            ("vx", format!("{:e}", v[0])),
+            ("vz", format!("{:e}", v[2])),
+            ("e", format!("{e_in}")),
+            ("dt", format!("{dt:e}")),
+            ("nrun", format!("{nrun}")),
+        ];
+        let snaps = run_lammps("curved.in", &vars, &[]);
+        let lmp_rows: Vec<_> = snaps
+            .iter()
+            .map(|(k, r)| {
+                (
+                    *k as f64 * dt,
+                    [r[0][0], r[0][1], r[0][2]],
+                    [r[0][3], r[0][4], r[0][5]],
+                )
+            })
+            .collect();
+        let damping = Damping::tsuji_from_input(e_in);
+        let container = Container {
+            radius: rc,
+            height: 0.2,
+            floor: Floor::Up { h, cap },
+            side_and_lid: true,
+            has_floor: true,
+        };
+        let mut p = params(dt, 0.3, damping, container, Drive::gravity(0.0));
+        p.wall = ContactLaw::pair(E, NU, 0.3, damping);
+        let mut sim = dem_support::sim(p, &[(x0, v, [0.0; 3])]);
+        let mut nat_rows = vec![(0.0, sim.state.x[0], sim.state.v[0])];
+        for k in 1..=nrun {
+            sim.run(1).expect("native run");
+            nat_rows.push((k as f64 * dt, sim.state.x[0], sim.state.v[0]));
+        }
+        let gap: &dyn Fn([f64; 3]) -> f64 = if name == "side" { &side_gap } else { &cone_gap };
+        let (tl, el) = impact(&lmp_rows, gap, n);
+        let (tn, en) = impact(&nat_rows, gap, n);
+        eprintln!("{name}: contact time LAMMPS {tl:e} s, native {tn:e} s, ratio {:.5} (R*^(-1/5) law {want:.5}); restitution {el:.6} / {en:.6}", tl / tn);
+        assert!((el - en).abs() < 1e-4, "{name}: restitution {el} vs {en}");
+        assert!(
+            ((tl / tn) - want).abs() < 5e-4,
+            "{name}: ratio {} vs {want}",
+            tl / tn
+        );
+    }
 }

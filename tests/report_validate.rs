@@ -1,5 +1,5 @@
 //! `shaker report --validate` on the CI workflow (150 grains, Gamma = 20, validation runs of
-//! 0.4 s of shaking with the first 0.1 s dropped, 20 blocks of whole drive periods, Z = 4):
+//! 0.8 s of shaking with the first 0.3 s dropped, 20 blocks of whole drive periods, Z = 4):
 //! - native DEM and LIGGGHTS agree in every bulk statistic and their contact-level audits pass;
 //!   a physics fault injected into LIGGGHTS (its contacts restitute 0.928 instead of 0.9, what
 //!   LAMMPS's `damping tsuji` does when given e unconverted, PITFALLS item 4) makes the run exit
@@ -36,6 +36,14 @@ fn validate(tmp: &Path, extra: &[&str]) -> (bool, String, serde_json::Value) {
     )
 }
 
+/// The bulk runs' length and dropped warm-up. The CI bed compacts for ~0.3 s after its
+/// settling (0.1 s means of a 3.2 s run: bed height 7.1 -> 6.7 mm, KE 6.1e-4 -> 5.6e-4 J), and
+/// a drift inside the statistics makes the tested block errors (report::validate::BatchMean)
+/// grow x1.6-1.7 over longer blocks. With the default 0.4 s and 0.1 s the injected restitution
+/// below sits at 0.9 of the KE band and 0.5 of the height band; with these it is caught at 2.4
+/// and 2.2 band widths (the same series' prefixes, re-blocked).
+const STATIONARY: [&str; 4] = ["--run-time", "0.8", "--warmup", "0.3"];
+
 fn check<'a>(v: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
     v["checks"]
         .as_array()
@@ -59,19 +67,19 @@ fn names_with(v: &serde_json::Value, prefix: &str) -> Vec<String> {
 #[test]
 fn liggghts_agrees_with_native_and_an_injected_restitution_is_caught_in_bulk() {
     let tmp = tempfile::tempdir().unwrap();
-    let (ok, log, v) = validate(tmp.path(), &["--skip-lammps"]);
+    let (ok, log, v) = validate(tmp.path(), &[&["--skip-lammps"][..], &STATIONARY].concat());
     assert!(ok, "{log}");
     // self-describing: the runs' engines, versions, seeds and lengths
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     for r in runs {
-        assert_eq!(r["run_time"], 0.4);
-        assert_eq!(r["samples"], 4000, "{r}");
+        assert_eq!(r["run_time"], 0.8);
+        assert_eq!(r["samples"], 8000, "{r}");
         assert!(r["seed"].as_u64().unwrap() > 0 && !r["version"].as_str().unwrap().is_empty());
     }
     assert_eq!(runs[0]["seed"], runs[1]["seed"]);
-    assert_eq!(v["blocking"]["skip"], 1000);
-    assert_eq!(v["blocking"]["block"], 150);
+    assert_eq!(v["blocking"]["skip"], 3000);
+    assert_eq!(v["blocking"]["block"], 250);
     let md = std::fs::read_to_string(tmp.path().join("runs/ci/validate/validate.md")).unwrap();
     assert!(
         md.contains(v["workflow_hash"].as_str().unwrap())
@@ -96,15 +104,13 @@ fn liggghts_agrees_with_native_and_an_injected_restitution_is_caught_in_bulk() {
     assert!(ke["tolerance"].as_f64().unwrap() < 0.1 * 6e-4, "{ke}");
 
     let tmp2 = tempfile::tempdir().unwrap();
-    let (ok, log, v) = validate(
-        tmp2.path(),
-        &[
-            "--skip-lammps",
-            "--skip-audit",
-            "--inject-restitution",
-            "liggghts",
-        ],
-    );
+    let fault = [
+        "--skip-lammps",
+        "--skip-audit",
+        "--inject-restitution",
+        "liggghts",
+    ];
+    let (ok, log, v) = validate(tmp2.path(), &[&fault[..], &STATIONARY].concat());
     assert!(!ok, "injected restitution not caught:\n{log}");
     assert!(log.contains("validation failed"), "{log}");
     for name in ["bulk/liggghts/ke/mean", "bulk/liggghts/bed_height/mean"] {
@@ -164,7 +170,8 @@ fn lammps_bulk_statistics_agree_with_native() {
     // every engine starts from the native engine's insertion; the LAMMPS deck continues its
     // settling run into the shaking run without a second setup (which left the bed 40 % colder)
     let tmp = tempfile::tempdir().unwrap();
-    let (ok, log, v) = validate(tmp.path(), &["--skip-liggghts", "--skip-audit"]);
+    let bulk = ["--skip-liggghts", "--skip-audit"];
+    let (ok, log, v) = validate(tmp.path(), &[&bulk[..], &STATIONARY].concat());
     assert!(ok, "{log}");
     assert_eq!(names_with(&v, "bulk/lammps/").len(), 10, "{log}");
     let init = v["initial_state"].as_str().unwrap();
@@ -182,15 +189,8 @@ fn lammps_bulk_statistics_agree_with_native() {
     // LAMMPS's contacts restituting 0.928 instead of 0.9 (damping tsuji given e unconverted):
     // a hotter, taller bed, caught in bulk from the same initial state
     let tmp2 = tempfile::tempdir().unwrap();
-    let (ok, log, v) = validate(
-        tmp2.path(),
-        &[
-            "--skip-liggghts",
-            "--skip-audit",
-            "--inject-restitution",
-            "lammps",
-        ],
-    );
+    let fault = [&bulk[..], &["--inject-restitution", "lammps"], &STATIONARY].concat();
+    let (ok, log, v) = validate(tmp2.path(), &fault);
     assert!(!ok, "injected restitution not caught:\n{log}");
     for name in ["bulk/lammps/ke/mean", "bulk/lammps/bed_height/mean"] {
         let c = check(&v, name);

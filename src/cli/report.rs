@@ -39,8 +39,9 @@ pub struct Args {
     #[arg(long, requires = "validate")]
     pub warmup: Option<f64>,
     /// With --validate: LAMMPS continues an earlier validation run of the same deck and initial
-    /// state from its newest restart (a killed run, or a longer --run-time); native and
-    /// LIGGGHTS start over.
+    /// state from its newest restart (a killed run, or a longer --run-time), the native engine
+    /// from its checkpoint (its own run's, or a shorter earlier run's: the longer run bit for
+    /// bit); LIGGGHTS starts over.
     #[arg(long, requires = "validate")]
     pub resume: bool,
     /// With --validate, a diagnostic: the native engine's wall torque lever R - C delta instead

@@ -127,28 +127,43 @@ pub fn save(path: &Path, sim: &Simulation, tag: &str, extra: &[&[f64]]) -> std::
     std::fs::rename(&tmp, path)
 }
 
+/// Check the magic and checksum of a checkpoint's bytes; its tag and a reader at the step.
+fn open(b: &[u8]) -> Result<(&str, R<'_>), String> {
+    if b.len() < 40 || &b[..8] != MAGIC {
+        return Err("not a shaker DEM checkpoint".into());
+    }
+    let (body, sum) = b.split_at(b.len() - 32);
+    if blake3::hash(body).as_bytes() != sum {
+        return Err("checksum mismatch (file truncated or corrupted)".into());
+    }
+    let mut r = R { b: body, at: 8 };
+    let tl = r.len(1)?;
+    let t = std::str::from_utf8(&body[r.at..r.at + tl]).map_err(|e| e.to_string())?;
+    r.at += tl;
+    Ok((t, r))
+}
+
+/// The tag and the step of the checkpoint at `path` (checked as [`load`] checks it), without
+/// restoring it.
+pub fn header(path: &Path) -> Result<(String, u64), String> {
+    let b = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (t, mut r) = open(&b).map_err(|m| format!("{}: {m}", path.display()))?;
+    let step = r.u().map_err(|m| format!("{}: {m}", path.display()))?;
+    Ok((t.to_string(), step))
+}
+
 /// Restore a checkpoint into `sim` (set up with the same parameters and grain count); returns
 /// the caller sections. Errors name the file and what is wrong.
 pub fn load(path: &Path, sim: &mut Simulation, tag: &str) -> Result<Vec<Vec<f64>>, String> {
     let b = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let err = |m: String| format!("{}: {m}", path.display());
-    if b.len() < 40 || &b[..8] != MAGIC {
-        return Err(err("not a shaker DEM checkpoint".into()));
-    }
-    let (body, sum) = b.split_at(b.len() - 32);
-    if blake3::hash(body).as_bytes() != sum {
-        return Err(err("checksum mismatch (file truncated or corrupted)".into()));
-    }
-    let mut r = R { b: body, at: 8 };
-    let tl = r.len(1).map_err(err)?;
-    let t = std::str::from_utf8(&body[r.at..r.at + tl]).map_err(|e| err(e.to_string()))?;
+    let (t, mut r) = open(&b).map_err(err)?;
     if t != tag {
         return Err(err(format!(
             "written for another run configuration (tag {t:?}, expected {tag:?}): \
              remove it to start this run over"
         )));
     }
-    r.at += tl;
     let mut go = || -> Result<Vec<Vec<f64>>, String> {
         let step = r.u()?;
         let t0 = r.f()?;

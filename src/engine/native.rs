@@ -55,6 +55,12 @@ pub struct Native {
     /// contacts R - C delta instead of the engine's R - delta/2 (C = 0: stock LAMMPS's R). Not
     /// part of any configuration; such a run's checkpoints carry their own tag.
     pub wall_lever_overlap: Option<f64>,
+    /// Continue the checkpoint of an earlier, shorter run of the same point that was this many
+    /// seconds long (`run.run_time`), extending it to the point's run time: `shaker report
+    /// --validate --resume` with a longer `--run-time`, decided by [`Native::resumable`]. The
+    /// dynamics does not depend on the run length, so the result is the longer run's, bit for
+    /// bit.
+    pub extends_run_time: Option<f64>,
 }
 
 /// `dem` parameters of a point.
@@ -351,7 +357,7 @@ fn dump_bounds(p: &Params, zw: f64) -> [[f64; 2]; 3] {
 }
 
 /// Settings of a run that are not part of its configuration: limits and diagnostics.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub struct RunLimits {
     /// Stop (as a crash would, leaving the checkpoint and the partial series file) right after
     /// writing this many checkpoints.
@@ -359,6 +365,10 @@ pub struct RunLimits {
     /// Wall torque lever R - C delta with this C instead of [`Params::wall_lever_overlap`]'s
     /// 0.5 ([`Native::wall_lever_overlap`]).
     pub wall_lever_overlap: Option<f64>,
+    /// The tag the checkpoint to resume from must carry when it is not this run's own: that of
+    /// a shorter run of the same point being extended ([`Native::extends_run_time`]). The
+    /// checkpoints this run writes carry its own tag.
+    pub resume_tag: Option<String>,
 }
 
 /// What [`run_point`] did.
@@ -418,7 +428,9 @@ pub fn run_point_limited(
     // the snapshot of the checkpoint's own step is already in the (cut back) dump file
     let mut skip_dump_at = None;
     let mut out = if opts.resume && ck_path.exists() {
-        let extra = dem::checkpoint::load(&ck_path, &mut sim, tag).map_err(anyhow::Error::msg)?;
+        let from_tag = limits.resume_tag.as_deref().unwrap_or(tag);
+        let extra =
+            dem::checkpoint::load(&ck_path, &mut sim, from_tag).map_err(anyhow::Error::msg)?;
         let [persisted, dl] = <[Vec<f64>; 2]>::try_from(extra).map_err(|_| {
             anyhow::anyhow!(
                 "{}: unexpected sections (a checkpoint of another shaker version?)",
@@ -594,6 +606,11 @@ pub fn checkpoint_tag(point: &Point) -> String {
     blake3::hash(json.as_bytes()).to_hex().to_string()
 }
 
+/// The engine's version as provenance records it.
+pub fn engine_version() -> String {
+    format!("shaker-dem {}", dem::VERSION)
+}
+
 /// Provenance of a native run of `point` of `workflow`.
 pub fn provenance(workflow: &LoadedWorkflow, point: &Point, version: &str) -> Provenance {
     Provenance::now()
@@ -602,12 +619,80 @@ pub fn provenance(workflow: &LoadedWorkflow, point: &Point, version: &str) -> Pr
         .with_hashes(&workflow.hash(), &point.config_hash())
 }
 
+impl Native {
+    /// Checkpoint tag of `point` run by this engine: [`checkpoint_tag`], marked with the
+    /// diagnostic wall lever when one is set.
+    pub fn tag(&self, point: &Point) -> String {
+        let mut tag = checkpoint_tag(point);
+        if let Some(c) = self.wall_lever_overlap {
+            tag.push_str(&format!("+wall_lever_overlap={c}"));
+        }
+        tag
+    }
+
+    /// Whether a run of `point` in `dir` may continue from the checkpoint there (bit for bit):
+    /// `Ok((step, None))` when the checkpoint was written for this run (its tag), `Ok((step,
+    /// Some(t)))` when it was written for the same point run `earlier = t` seconds, shorter than
+    /// this run (an extension: set [`Native::extends_run_time`] to `t`), in both cases only if
+    /// the series beside it was written by this engine version (its provenance); `Err(why
+    /// not)` otherwise, in words.
+    pub fn resumable(
+        &self,
+        point: &Point,
+        dir: &Path,
+        earlier: Option<f64>,
+    ) -> Result<(u64, Option<f64>), String> {
+        let ck = dir.join(CHECKPOINT_FILE);
+        if !ck.is_file() {
+            return Err(format!("{} has no checkpoint", dir.display()));
+        }
+        let (tag, step) = dem::checkpoint::header(&ck)?;
+        let shorter = earlier.filter(|&t| t < point.config.run.run_time);
+        let extends = if tag == self.tag(point) {
+            None
+        } else if shorter.is_some_and(|t| tag == self.tag(&with_run_time(point, t))) {
+            shorter
+        } else {
+            return Err(format!(
+                "{} was written for another run (configuration, or a run length other than {})",
+                ck.display(),
+                earlier.map_or("this one".to_string(), |t| format!("{t} s or this one"))
+            ));
+        };
+        let series = dir.join(SERIES_FILE);
+        let partial = crate::store::partial_path(&series);
+        let file = [partial, series]
+            .into_iter()
+            .find(|f| f.is_file())
+            .ok_or_else(|| format!("{} has no series beside its checkpoint", dir.display()))?;
+        let prov = hdf5::File::open(&file)
+            .and_then(|f| Provenance::read(&f))
+            .map_err(|e| format!("{}: {e}", file.display()))?;
+        let version = engine_version();
+        if prov.engine_version != version {
+            return Err(format!(
+                "{} was written by {}, this is {version}",
+                file.display(),
+                prov.engine_version
+            ));
+        }
+        Ok((step, extends))
+    }
+}
+
+/// `point` with another `run.run_time` [s].
+fn with_run_time(point: &Point, t: f64) -> Point {
+    let mut q = point.clone();
+    q.config.run.run_time = t;
+    q
+}
+
 impl Engine for Native {
     fn name(&self) -> &'static str {
         "native"
     }
     fn version(&self) -> anyhow::Result<String> {
-        Ok(format!("shaker-dem {}", dem::VERSION))
+        Ok(engine_version())
     }
     fn run(
         &self,
@@ -618,12 +703,12 @@ impl Engine for Native {
     ) -> anyhow::Result<RunOutput> {
         let version = self.version()?;
         let prov = provenance(workflow, point, &version);
-        let mut tag = checkpoint_tag(point);
-        if let Some(c) = self.wall_lever_overlap {
-            tag.push_str(&format!("+wall_lever_overlap={c}"));
-        }
+        let tag = self.tag(point);
         let limits = RunLimits {
             wall_lever_overlap: self.wall_lever_overlap,
+            resume_tag: self
+                .extends_run_time
+                .map(|t| self.tag(&with_run_time(point, t))),
             ..RunLimits::default()
         };
         let r = run_point_limited(point, dir, opts, &tag, &prov, limits)?;

@@ -16,23 +16,30 @@
 //! - the cost: simulated seconds per wall hour of the native engine (`native_timing.txt`:
 //!   steps and wall time of the last session of the run, so a loaded machine shows up here).
 
-use super::validate::{mean_se, per_block, variance, BLOCKS};
+use super::validate::{per_block, variance, BatchMean, BLOCKS};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
 
-/// A statistic with its batch-means standard error.
+/// A statistic with its batch-means standard error, tested as the validation tests it
+/// ([`BatchMean`]): `converged` false when the error grew over longer blocks, in which case
+/// `stderr` is the longer blocks' error and only a lower bound.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Estimate {
     pub value: f64,
     pub stderr: f64,
+    pub converged: bool,
 }
 
 impl Estimate {
     fn of_blocks(v: &[f64]) -> Self {
-        let (value, stderr) = mean_se(v);
-        Self { value, stderr }
+        let b = BatchMean::of(v);
+        Self {
+            value: b.mean,
+            stderr: b.se,
+            converged: b.converged(),
+        }
     }
 }
 
@@ -190,8 +197,13 @@ pub fn of_point(
     })
 }
 
+/// `x +- e`, or `x (s.e. >= e)` where the block error did not converge.
 fn pm(e: &Estimate) -> String {
-    format!("{:.4e} +- {:.1e}", e.value, e.stderr)
+    if e.converged {
+        format!("{:.4e} +- {:.1e}", e.value, e.stderr)
+    } else {
+        format!("{:.4e} (s.e. >= {:.1e})", e.value, e.stderr)
+    }
 }
 
 fn fit_cell(f: &Fluctuation, k: &str) -> String {
@@ -214,7 +226,7 @@ pub fn markdown(obs: &[PointObservables], missing: &[String], warmup: f64) -> St
     };
     let _ = writeln!(
         out,
-        "Statistics after {warmup} s of shaking, {BLOCKS} blocks (value +- batch-means standard error).\n"
+        "Statistics after {warmup} s of shaking, {BLOCKS} blocks (value +- batch-means standard error; `s.e. >=`: the error grew over blocks 4x longer, so it is theirs and a lower bound).\n"
     );
     let _ = writeln!(
         out,

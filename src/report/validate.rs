@@ -36,6 +36,17 @@
 //! PSD ratio this is `|P_a/P_b - 1|` within its confidence band). `Z` = 4 with `K` = 20 blocks
 //! keeps the false-alarm rate of the ~30 bulk checks of a run near 1 % (Student t, 19 degrees
 //! of freedom, two-sided 4-sigma tail 8e-4 per check).
+//!
+//! The batch-means error holds only when the blocks are independent, i.e. longer than every
+//! correlation time of the statistic. A bed with slow collective modes breaks this for the
+//! levels (its kinetic energy and height drift over seconds), so each error is tested
+//! ([`BatchMean`]): the error from `K / M` merged blocks (`M` = [`MERGE`] neighbours averaged)
+//! against the `K`-block one. For independent Gaussian blocks their squared ratio is
+//! (19/4) B with B = between-group / total sum of squares ~ Beta(2, 15/2), which exceeds
+//! [`GROWTH_LIMIT`]^2 = 2.25 with probability 0.037; a larger ratio means that the error grows
+//! with the block length, and the merged-block error is used instead (a lower bound still, if
+//! it has not stopped growing; `Z` = 4 with 4 degrees of freedom is a two-sided tail of
+//! 1.6 %). The detail of such a check says so.
 
 use crate::audit::Check;
 use crate::spectra::{periodogram, PeriodogramOpts};
@@ -63,11 +74,62 @@ pub const LEVEL_SERIES: [(&str, &str, &str); 2] = [
 ];
 
 /// Mean and standard error of per-block estimates.
-pub(crate) fn mean_se(v: &[f64]) -> (f64, f64) {
+fn mean_se(v: &[f64]) -> (f64, f64) {
     let k = v.len() as f64;
     let m = v.iter().sum::<f64>() / k;
     let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (k - 1.0);
     (m, (var / k).sqrt())
+}
+
+/// Neighbouring blocks merged into one for the test of a block error ([`BatchMean`]).
+pub const MERGE: usize = 4;
+/// Growth of the block error from [`BLOCKS`] to [`BLOCKS`] / [`MERGE`] blocks beyond which it
+/// counts as not converged (see the module doc).
+pub const GROWTH_LIMIT: f64 = 1.5;
+
+/// Batch mean of per-block estimates, with its error tested against that of merged blocks:
+/// `se` is the [`BLOCKS`]-block error, or the merged-block one when the latter is more than
+/// [`GROWTH_LIMIT`] times larger (`growth` = merged / plain).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatchMean {
+    pub mean: f64,
+    pub se: f64,
+    pub growth: f64,
+}
+
+impl BatchMean {
+    pub fn of(v: &[f64]) -> Self {
+        let (mean, se) = mean_se(v);
+        let merged: Vec<f64> = v.chunks_exact(MERGE).map(self::mean).collect();
+        let (_, se_long) = mean_se(&merged);
+        let growth = if se > 0.0 { se_long / se } else { 1.0 };
+        Self {
+            mean,
+            se: if growth > GROWTH_LIMIT { se_long } else { se },
+            growth,
+        }
+    }
+    pub fn converged(&self) -> bool {
+        self.growth <= GROWTH_LIMIT
+    }
+}
+
+/// What the details of a check say of errors that did not converge (empty when both did).
+fn growth_note(a: &BatchMean, b: &BatchMean) -> String {
+    let grew: Vec<String> = [("a", a), ("b", b)]
+        .iter()
+        .filter(|(_, m)| !m.converged())
+        .map(|(k, m)| format!("{k} x{:.2}", m.growth))
+        .collect();
+    if grew.is_empty() {
+        return String::new();
+    }
+    format!(
+        "; block error not converged ({} from {BLOCKS} blocks to {} blocks {MERGE}x longer: slow fluctuations), so the error of {} is that of the longer blocks, a lower bound if it is still growing",
+        grew.join(", "),
+        BLOCKS / MERGE,
+        if grew.len() == 2 { "both" } else { "that engine" }
+    )
 }
 
 /// Per-block estimates of one statistic over [`BLOCKS`] blocks of `n` samples.
@@ -144,16 +206,13 @@ fn bulk_meaning(c: Check) -> Check {
     c.meaning("the two engines do not produce the same bulk dynamics of the bed within the statistical error")
 }
 
-/// `|a - b| <= Z sqrt(se_a^2 + se_b^2)` of two (mean, se) pairs.
-fn diff_check(
-    label: String,
-    unit: &str,
-    ((ma, sa), (mb, sb)): ((f64, f64), (f64, f64)),
-    what: &str,
-) -> Check {
+/// `|a - b| <= Z sqrt(se_a^2 + se_b^2)` of two batch means.
+fn diff_check(label: String, unit: &str, (a, b): (BatchMean, BatchMean), what: &str) -> Check {
+    let (ma, sa, mb, sb) = (a.mean, a.se, b.mean, b.se);
     let tol = Z_TOL * (sa * sa + sb * sb).sqrt();
     bulk_meaning(Check::new(label, ma - mb, 0.0, tol, unit).detail(format!(
-        "a = {ma:.4e} ± {sa:.1e}, b = {mb:.4e} ± {sb:.1e} ({what})"
+        "a = {ma:.4e} ± {sa:.1e}, b = {mb:.4e} ± {sb:.1e} ({what}){}",
+        growth_note(&a, &b)
     )))
 }
 
@@ -168,8 +227,12 @@ pub fn bulk_checks(
 ) -> anyhow::Result<Vec<Check>> {
     let (a, b) = pair(name, a, b, bl)?;
     let (n, dt) = (bl.block, bl.dt);
-    let two =
-        |f: &dyn Fn(&[f64]) -> f64| (mean_se(&per_block(a, n, f)), mean_se(&per_block(b, n, f)));
+    let two = |f: &dyn Fn(&[f64]) -> f64| {
+        (
+            BatchMean::of(&per_block(a, n, f)),
+            BatchMean::of(&per_block(b, n, f)),
+        )
+    };
     let mut out = vec![diff_check(
         format!("{prefix}/{name}/variance"),
         "(rad/s)^2",
@@ -180,7 +243,8 @@ pub fn bulk_checks(
     let f0 = 1.0 / (n as f64 * dt);
     let split = (f0 * fnyq).sqrt();
     for (band, lo, hi) in [("low", f0, split), ("high", split, fnyq)] {
-        let ((pa, sa), (pb, sb)) = two(&|x| band_power(x, dt, lo, hi));
+        let (ba, bb) = two(&|x| band_power(x, dt, lo, hi));
+        let ((pa, sa), (pb, sb)) = ((ba.mean, ba.se), (bb.mean, bb.se));
         // the band of the ratio is that of the difference P_a - P_b in units of P_b: first-order
         // propagation of relative errors fails for the heavy-tailed band powers of Omega (one
         // grain passing near the axis), the difference of two block means does not
@@ -188,7 +252,7 @@ pub fn bulk_checks(
         let band_half = Z_TOL * (sa * sa + sb * sb).sqrt() / pb;
         out.push(
             Check::new(format!("{prefix}/{name}/psd-ratio-{band}"), ratio, 1.0, band_half, "1")
-                .detail(format!("band {lo:.1}..{hi:.1} Hz; P_a = {pa:.3e} ± {sa:.1e}, P_b = {pb:.3e} ± {sb:.1e}; confidence band of the ratio 1 ± {band_half:.2e}"))
+                .detail(format!("band {lo:.1}..{hi:.1} Hz; P_a = {pa:.3e} ± {sa:.1e}, P_b = {pb:.3e} ± {sb:.1e}; confidence band of the ratio 1 ± {band_half:.2e}{}", growth_note(&ba, &bb)))
                 .meaning("the engines' spectra of the collective rotation differ beyond their confidence band"),
         );
     }
@@ -218,8 +282,8 @@ pub fn level_check(
         format!("{prefix}/{name}/mean"),
         unit,
         (
-            mean_se(&per_block(a, n, mean)),
-            mean_se(&per_block(b, n, mean)),
+            BatchMean::of(&per_block(a, n, mean)),
+            BatchMean::of(&per_block(b, n, mean)),
         ),
         what,
     ))
@@ -312,8 +376,11 @@ pub struct ValidateOptions {
     pub warmup: Option<f64>,
     /// Continue LAMMPS from the newest restart of an earlier validation run in the same
     /// directory (a killed one, or a longer `run_time`), when that run's physics deck and initial
-    /// state are the ones this validation would run ([`resumable`]); the native run and LIGGGHTS
-    /// start over (the native checkpoints belong to one run length, LIGGGHTS does not resume).
+    /// state are the ones this validation would run ([`resumable`]); continue the native run
+    /// from its checkpoint when it was written for this run by this engine version
+    /// (`engine::native::Native::resumable`: a killed run, or one of the same length whose
+    /// statistics are recomputed), else start it over (its checkpoints belong to one run
+    /// length); LIGGGHTS starts over (it does not resume).
     pub resume: bool,
     /// Diagnostic: the native engine's wall torque lever R - C delta with this C instead of 0.5
     /// ([`crate::engine::native::Native::wall_lever_overlap`]; 0 = stock LAMMPS's R).
@@ -365,6 +432,16 @@ pub fn resumable(
         data.display()
     );
     Ok(Some(step))
+}
+
+/// The `run_time` of `engine`'s run in an earlier validation's JSON record at `path`, if any.
+fn earlier_run_time(path: &std::path::Path, engine: &str) -> Option<f64> {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
+    v["runs"]
+        .as_array()?
+        .iter()
+        .find(|r| r["engine"] == engine)?["run_time"]
+        .as_f64()
 }
 
 /// What one validation run was: engine, version, seed, lengths, files.
@@ -429,11 +506,18 @@ impl Validation {
 /// or the patched build, whose walls take the torque at R - delta/2 as the native engine's).
 fn not_comparable(engine: &str, p: &crate::config::Point, patched_binary: bool) -> Vec<String> {
     let common = format!("{engine}: trajectories (the engines start from the same state, but the dynamics is chaotic and round-off differs): only statistics are compared");
+    let c = &p.config.system.container;
+    let curvature = format!(
+        "lammps: its region walls are curved for the contact law (fix wall/gran/region: R* = r c/(r + c) with the region's curvature c): the side wall c = -2R, R* = {:.4} r; the cone floor, though convex seen from the grains, c = -2 rho (its local radius), R* = 2 rho r/(2 rho - r), {:.3} r at rho = 10 mm; the native walls are locally flat (R* = r). Equal restitution and tangential outcome (the Hertz-Mindlin-Tsuji contact only scales in time with R*), shorter and stiffer wall contacts in LAMMPS (tests/dem_lammps.rs)",
+        2.0 * c.radius / (2.0 * c.radius - p.config.system.grains.diameter / 2.0),
+        0.02 / (0.02 - p.config.system.grains.diameter / 2.0)
+    );
     match engine {
-        "lammps" if patched_binary => vec![common],
+        "lammps" if patched_binary => vec![common, curvature],
         "lammps" => vec![
             common,
             "lammps: wall torque lever arm R (native and LIGGGHTS R - delta/2; stock audit item wall/torque-lever-arm, reported not gated)".into(),
+            curvature,
         ],
         "liggghts" => vec![
             common,
@@ -508,11 +592,38 @@ pub fn validate(
     if opts.inject_wall_modulus {
         lmp.deck.patched_walls = true;
     }
-    let native = crate::engine::native::Native {
+    let mut native = crate::engine::native::Native {
         wall_lever_overlap: opts.native_wall_lever,
+        extends_run_time: None,
     };
+    // the native run: continued (its own checkpoint, or a shorter run's of the same point that
+    // the earlier validation.json records), else started over
+    let mut native_resume = None;
+    let native_dir = out.join("native");
+    if opts.resume && native_dir.exists() {
+        let mut q = p.clone();
+        q.config.run.engine = EngineKind::Native;
+        q.config.run.run_time = run_time;
+        let earlier = earlier_run_time(&out.join("validate.json"), "native");
+        native_resume = Some(match native.resumable(&q, &native_dir, earlier) {
+            Ok((step, extends)) => {
+                native.extends_run_time = extends;
+                Ok(match extends {
+                    None => format!(
+                        "resumed: continues the earlier validation run in {} from its checkpoint at step {step}",
+                        native_dir.display()
+                    ),
+                    Some(t) => format!(
+                        "resumed: extends the earlier {t} s validation run in {} from its checkpoint at step {step}",
+                        native_dir.display()
+                    ),
+                })
+            }
+            Err(why) => Err(format!("started over: {why}")),
+        });
+    }
     let mut engines: Vec<(EngineKind, Box<dyn Engine + Send + Sync>)> =
-        vec![(EngineKind::Native, Box::new(native))];
+        vec![(EngineKind::Native, Box::new(native.clone()))];
     if !opts.skip_lammps {
         engines.push((EngineKind::Lammps, Box::new(lmp.clone())));
     }
@@ -567,6 +678,16 @@ pub fn validate(
         }
         let dir = out.join(eng.name());
         let mut resume = false;
+        if *kind == EngineKind::Native {
+            match &native_resume {
+                Some(Ok(note)) => {
+                    resume = true;
+                    changes.push(note.clone());
+                }
+                Some(Err(note)) => changes.push(note.clone()),
+                None => {}
+            }
+        }
         if opts.resume && *kind == EngineKind::Lammps && dir.exists() {
             let deck = crate::deck::lammps::render(&q, &lmp.deck)?;
             let model = deck
@@ -807,12 +928,13 @@ fn markdown(v: &Validation) -> String {
     let b = &v.blocking;
     let _ = writeln!(
         s,
-        "\n## Rule\n\nBulk statistics (a = the external engine, b = native; measured = a - b, PSD ratio = P_a / P_b): the first {} samples ({:.3} s of shaking) dropped, then {BLOCKS} blocks of {} samples ({:.4} s, whole drive periods), {:.3} s in all; value = mean of the block estimates, se = block spread / sqrt({BLOCKS}); pass when |a - b| <= {Z_TOL} sqrt(se_a^2 + se_b^2) (PSD ratios: |P_a/P_b - 1| <= {Z_TOL} sqrt(se_a^2 + se_b^2) / P_b). Audit checks as in `shaker engine audit`; deck checks 1e-9 relative.\n",
+        "\n## Rule\n\nBulk statistics (a = the external engine, b = native; measured = a - b, PSD ratio = P_a / P_b): the first {} samples ({:.3} s of shaking) dropped, then {BLOCKS} blocks of {} samples ({:.4} s, whole drive periods), {:.3} s in all; value = mean of the block estimates, se = block spread / sqrt({BLOCKS}), or, where the spread of {} merged blocks ({MERGE} neighbours each) gives an error over {GROWTH_LIMIT} times larger (the blocks are not independent), that error, a lower bound (the check's detail says so); pass when |a - b| <= {Z_TOL} sqrt(se_a^2 + se_b^2) (PSD ratios: |P_a/P_b - 1| <= {Z_TOL} sqrt(se_a^2 + se_b^2) / P_b). Audit checks as in `shaker engine audit`; deck checks 1e-9 relative.\n",
         b.skip,
         b.skip as f64 * b.dt,
         b.block,
         b.block as f64 * b.dt,
-        b.span()
+        b.span(),
+        BLOCKS / MERGE
     );
     let _ = writeln!(
         s,
@@ -848,11 +970,12 @@ mod tests {
     #[test]
     fn same_process_passes_scaled_process_fails() {
         let dt = 1e-4;
-        let bl = Blocking::new(16_000, dt, 0.0, Some(5e-3)).unwrap();
-        // 800 samples per block: a whole number of 50-sample drive periods
-        assert_eq!((bl.skip, bl.block), (0, 800));
-        let a = ar1(16_000, 0.9, 1.0, 1);
-        let b = ar1(16_000, 0.9, 1.0, 2);
+        let n = 32_000;
+        let bl = Blocking::new(n, dt, 0.0, Some(5e-3)).unwrap();
+        // 1600 samples per block: a whole number of 50-sample drive periods
+        assert_eq!((bl.skip, bl.block), (0, 1600));
+        let a = ar1(n, 0.9, 1.0, 1);
+        let b = ar1(n, 0.9, 1.0, 2);
         let same = bulk_checks("bulk/x", "omega", &a, &b, &bl).unwrap();
         assert!(
             same.iter().all(|c| c.pass),
@@ -860,7 +983,9 @@ mod tests {
             crate::audit::table(&same)
         );
         // A stiffer wall: the bed rotates with 30 % more amplitude (variance x 1.69).
-        let c: Vec<f64> = ar1(16_000, 0.9, 1.3, 3);
+        // The series are long enough for the rule to catch it even when a block error of one
+        // of them counts as not converged by chance (3.7 %) and the wider error is used.
+        let c: Vec<f64> = ar1(n, 0.9, 1.3, 3);
         let diff = bulk_checks("bulk/x", "omega", &a, &c, &bl).unwrap();
         for name in ["variance", "psd-ratio-low", "psd-ratio-high"] {
             let ch = diff.iter().find(|c| c.name.contains(name)).unwrap();
@@ -888,6 +1013,76 @@ mod tests {
         let bad = level_check("bulk/x", "ke", "J", "", &a, &shifted, &bl).unwrap();
         assert!(!bad.pass, "{bad:?}");
         assert!((bad.measured + 5e-5).abs() < 1e-5, "{bad:?}");
+    }
+
+    /// Independent blocks keep their error: the merged-block error exceeds it by more than
+    /// GROWTH_LIMIT in 3.7 % of cases (the Beta(2, 15/2) tail of the module doc).
+    #[test]
+    fn independent_blocks_keep_the_plain_error_but_one_time_in_27() {
+        let trials = 2000;
+        let flagged = (0..trials)
+            .filter(|&seed| {
+                let v = ar1(BLOCKS, 0.0, 1.0, 100 + seed);
+                !BatchMean::of(&v).converged()
+            })
+            .count();
+        let rate = flagged as f64 / trials as f64;
+        // binomial s.e. of the rate: sqrt(0.037 * 0.963 / 2000) = 0.0042
+        assert!((0.025..0.05).contains(&rate), "flagged {rate}");
+    }
+
+    /// A level with a slow component (correlation time 2 s, blocks of 0.32 s): the plain block
+    /// error is too small, and two independent runs of one process "differ" far more often than
+    /// the pass rule's 1e-3 (19 of 60 here); the tested error fails them 4 times in 60, not
+    /// never: the merged blocks (1.28 s) are still shorter than the correlation time, so their
+    /// error is a lower bound too, as the check's detail says.
+    #[test]
+    fn a_level_with_slow_fluctuations_gets_the_longer_blocks_error() {
+        let (n, dt) = (64_000, 1e-4);
+        let bl = Blocking::new(n, dt, 0.0, None).unwrap();
+        let level = |seed: u64| -> Vec<f64> {
+            let slow = ar1(n, (-1.0f64 / 20_000.0).exp(), 1e-4, seed);
+            let fast = ar1(n, 0.5, 1e-4, seed + 7_000);
+            slow.iter().zip(&fast).map(|(s, f)| 1e-2 + s + f).collect()
+        };
+        let (mut plain_fail, mut tested_fail, mut grew) = (0, 0, 0);
+        let trials = 60u64;
+        for t in 0..trials {
+            let (a, b) = (level(2 * t), level(2 * t + 1));
+            let va = per_block(bl.cut(&a), bl.block, mean);
+            let vb = per_block(bl.cut(&b), bl.block, mean);
+            let (ma, sa) = mean_se(&va);
+            let (mb, sb) = mean_se(&vb);
+            if (ma - mb).abs() > Z_TOL * sa.hypot(sb) {
+                plain_fail += 1;
+            }
+            let c = level_check("bulk/x", "ke", "J", "", &a, &b, &bl).unwrap();
+            if !c.pass {
+                tested_fail += 1;
+            }
+            let (ba, bb) = (BatchMean::of(&va), BatchMean::of(&vb));
+            if !ba.converged() {
+                grew += 1;
+                assert!(ba.se > GROWTH_LIMIT * sa && c.detail.contains("not converged"));
+            }
+            if !bb.converged() {
+                grew += 1;
+            }
+        }
+        // the premise: the plain error fails the same process often
+        assert!(
+            plain_fail * 5 > trials,
+            "plain rule failed {plain_fail} of {trials}"
+        );
+        assert!(
+            grew * 4 > 2 * trials as usize * 3,
+            "only {grew} of {} errors grew",
+            2 * trials
+        );
+        assert!(
+            tested_fail * 4 < plain_fail,
+            "tested {tested_fail}, plain {plain_fail}"
+        );
     }
 
     #[test]
@@ -919,7 +1114,13 @@ mod tests {
         let lever = |v: Vec<String>| v.iter().any(|s| s.contains("lever"));
         assert!(lever(not_comparable("lammps", p, false)));
         assert!(!lever(not_comparable("lammps", p, true)));
-        assert_eq!(not_comparable("lammps", p, true).len(), 1);
+        assert_eq!(not_comparable("lammps", p, true).len(), 2);
+        // the walls' curvature is LAMMPS's in either build
+        for patched in [false, true] {
+            assert!(not_comparable("lammps", p, patched)
+                .iter()
+                .any(|s| s.contains("R* = 2 rho r/(2 rho - r)")));
+        }
     }
 
     #[test]
