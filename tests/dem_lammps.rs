@@ -188,18 +188,25 @@ fn stock_plane_wall(ew: f64, mu: f64, damping: Damping) -> ContactLaw {
     }
 }
 
-fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
-    let (e_in, mu, dt) = (0.7, 0.5, 1e-7);
-    let data = atoms_input(atoms, 7800.0);
-    let vars = [
-        ("data", "atoms.in".to_string()),
+/// The contact law's deck variables (grain and wall modulus, restitution, friction, time step,
+/// steps) and the snapshot interval; a deck ignores those it does not use.
+fn law_vars(e_in: f64, mu: f64, dt: f64, nrun: u64, every: u64) -> Vec<(&'static str, String)> {
+    vec![
         ("E", format!("{E:e}")),
+        ("Ew", format!("{E:e}")),
         ("e", format!("{e_in}")),
         ("mu", format!("{mu}")),
         ("dt", format!("{dt:e}")),
         ("nrun", format!("{nrun}")),
-        ("every", "50".to_string()),
-    ];
+        ("every", format!("{every}")),
+    ]
+}
+
+fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
+    let (e_in, mu, dt) = (0.7, 0.5, 1e-7);
+    let data = atoms_input(atoms, 7800.0);
+    let mut vars = law_vars(e_in, mu, dt, nrun, 50);
+    vars.push(("data", "atoms.in".to_string()));
     let snaps = run_lammps("pair.in", &vars, &[("atoms.in", &data)]);
     assert!(snaps.len() as u64 == nrun / 50 + 1);
     let mut p = params(
@@ -265,22 +272,15 @@ fn four_sphere_cluster_matches_lammps() {
 
 fn wall_case(vx: f64, vz: f64, wy: f64, mu: f64) -> f64 {
     let (e_in, dt, nrun) = (0.7, 1e-7, 4000u64);
-    // the wall modulus LAMMPS is given; its walls use E* = Ew/(2(1-nu))
-    let ew = E;
+    // the wall modulus LAMMPS is given (Ew = E); its walls use E* = Ew/(2(1-nu))
     let z0 = R + 1e-5;
-    let vars = [
+    let mut vars = law_vars(e_in, mu, dt, nrun, 50);
+    vars.extend([
         ("z0", format!("{z0:e}")),
         ("vx", format!("{vx:e}")),
         ("vz", format!("{vz:e}")),
         ("wy", format!("{wy:e}")),
-        ("E", format!("{E:e}")),
-        ("Ew", format!("{ew:e}")),
-        ("e", format!("{e_in}")),
-        ("mu", format!("{mu}")),
-        ("dt", format!("{dt:e}")),
-        ("nrun", format!("{nrun}")),
-        ("every", "50".to_string()),
-    ];
+    ]);
     let snaps = run_lammps("wall.in", &vars, &[]);
     let mut p = params(
         dt,
@@ -289,7 +289,7 @@ fn wall_case(vx: f64, vz: f64, wy: f64, mu: f64) -> f64 {
         Container::floor_only(),
         Drive::gravity(9.81),
     );
-    p.wall = stock_plane_wall(ew, mu, Damping::tsuji_from_input(e_in));
+    p.wall = stock_plane_wall(E, mu, Damping::tsuji_from_input(e_in));
     p.wall_lever_overlap = 0.0;
     let mut st = shaker::dem::State::default();
     st.push([0.0, 0.0, z0], [vx, 0.0, vz], [0.0, wy, 0.0], R, 7800.0);
@@ -354,16 +354,8 @@ fn settling_bed_of_600_grains_follows_lammps() {
     }
     let grains: Vec<_> = atoms.iter().map(|(x, v)| (*x, *v, [0.0; 3])).collect();
     let data = atoms_input(&grains, RHO);
-    let vars = [
-        ("data", "atoms.in".to_string()),
-        ("E", format!("{E:e}")),
-        ("Ew", format!("{E:e}")),
-        ("e", format!("{e_in}")),
-        ("mu", format!("{mu}")),
-        ("dt", format!("{dt:e}")),
-        ("nrun", format!("{nrun}")),
-        ("every", "250".to_string()),
-    ];
+    let mut vars = law_vars(e_in, mu, dt, nrun, 250);
+    vars.push(("data", "atoms.in".to_string()));
     let snaps = run_lammps("settle.in", &vars, &[("atoms.in", &data)]);
     assert_eq!(snaps.len() as u64, nrun / 250 + 1);
     let damping = Damping::tsuji_from_input(e_in);
