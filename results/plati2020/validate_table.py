@@ -1,0 +1,59 @@
+"""The validation table of README.md from the committed validate.json files.
+
+Usage: python3 results/plati2020/validate_table.py DIR [DIR ...] (each DIR holds validate.json)
+Per check: LAMMPS (a) against native (b) as the relative difference, its size in combined s.e.
+and the half width of the pass band relative to b (4 s.e.); PSD ratios as P_a/P_b and the
+band's half width. `*`: an error is the longer blocks' (not converged, a lower bound).
+"""
+import json
+import re
+import sys
+
+ROWS = [
+    ("KE", "ke/mean"),
+    ("bed height", "bed_height/mean"),
+    ("var(Omega_I)", "omega_i/variance"),
+    ("Omega_I PSD, low band", "omega_i/psd-ratio-low"),
+    ("Omega_I PSD, high band", "omega_i/psd-ratio-high"),
+    ("Omega_I MSD", "omega_i/msd@"),
+    ("var(Omega)", "omega/variance"),
+    ("Omega PSD, low band", "omega/psd-ratio-low"),
+    ("blade omega variance", "blade/variance"),
+    ("blade PSD, low band", "blade/psd-ratio-low"),
+    ("blade PSD, high band", "blade/psd-ratio-high"),
+]
+
+
+def pct(x, sign):
+    """Two decimals below 10 %, none above."""
+    return f"{x:{sign}.2f}" if abs(x) < 10 else f"{x:{sign}.0f}"
+
+
+def cell(c):
+    z = 4.0  # report::validate::Z_TOL
+    star = "*" if "not converged" in c["detail"] else ""
+    if "psd-ratio" in c["name"]:
+        text = f"{c['measured']:.2f}, +-{c['tolerance']:.2f}{star}"
+    else:
+        b = float(re.search(r"b = ([-0-9.e]+) ±", c["detail"]).group(1))
+        rel, nse = c["measured"] / b, z * c["measured"] / c["tolerance"]
+        band = 100 * c["tolerance"] / b
+        text = f"{pct(100 * rel, '+')} %, {nse:+.1f} s.e., +-{pct(band, '')} %{star}"
+    return text if c["pass"] else f"**{text} FAIL**"
+
+
+def main(dirs):
+    runs = [json.load(open(f"{d}/validate.json")) for d in dirs]
+    print("| observable | " + " | ".join(dirs) + " |")
+    print("|---" * (len(dirs) + 1) + "|")
+    for label, key in ROWS:
+        cells = []
+        for v in runs:
+            c = [c for c in v["checks"] if c["name"].startswith("bulk/lammps/" + key)]
+            cells.append(cell(c[0]) if c else "-")
+        if any(x != "-" for x in cells):
+            print(f"| {label} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
