@@ -146,9 +146,10 @@ fn open(b: &[u8]) -> Result<(&str, R<'_>), String> {
 /// The tag and the step of the checkpoint at `path` (checked as [`load`] checks it), without
 /// restoring it.
 pub fn header(path: &Path) -> Result<(String, u64), String> {
-    let b = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let (t, mut r) = open(&b).map_err(|m| format!("{}: {m}", path.display()))?;
-    let step = r.u().map_err(|m| format!("{}: {m}", path.display()))?;
+    let err = |m: String| format!("{}: {m}", path.display());
+    let b = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+    let (t, mut r) = open(&b).map_err(err)?;
+    let step = r.u().map_err(err)?;
     Ok((t.to_string(), step))
 }
 

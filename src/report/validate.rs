@@ -598,12 +598,17 @@ pub fn validate(
     };
     // the native run: continued (its own checkpoint, or a shorter run's of the same point that
     // the earlier validation.json records), else started over
+    // the point an engine runs: this one, on that engine, for the validation length
+    let engine_point = |kind: EngineKind| {
+        let mut q = p.clone();
+        q.config.run.engine = kind;
+        q.config.run.run_time = run_time;
+        q
+    };
     let mut native_resume = None;
     let native_dir = out.join("native");
     if opts.resume && native_dir.exists() {
-        let mut q = p.clone();
-        q.config.run.engine = EngineKind::Native;
-        q.config.run.run_time = run_time;
+        let q = engine_point(EngineKind::Native);
         let earlier = earlier_run_time(&out.join("validate.json"), "native");
         native_resume = Some(match native.resumable(&q, &native_dir, earlier) {
             Ok((step, extends)) => {
@@ -623,7 +628,7 @@ pub fn validate(
         });
     }
     let mut engines: Vec<(EngineKind, Box<dyn Engine + Send + Sync>)> =
-        vec![(EngineKind::Native, Box::new(native.clone()))];
+        vec![(EngineKind::Native, Box::new(native))];
     if !opts.skip_lammps {
         engines.push((EngineKind::Lammps, Box::new(lmp.clone())));
     }
@@ -644,9 +649,7 @@ pub fn validate(
     // the points each engine runs: the validation length, and an injected fault
     let mut jobs = Vec::new();
     for (kind, eng) in &engines {
-        let mut q = p.clone();
-        q.config.run.engine = *kind;
-        q.config.run.run_time = run_time;
+        let mut q = engine_point(*kind);
         let mut changes = vec![format!(
             "run.run_time = {run_time} s (validation length; the point has {} s)",
             p.config.run.run_time
