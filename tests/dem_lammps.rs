@@ -416,15 +416,16 @@ fn impact(
 /// The walls of the paper's container in LAMMPS (`fix wall/gran/region` on the generated decks'
 /// regions) carry a curvature in the contact law: R* = r c / (r + c) with the region's contact
 /// radius c, which is -2 R_c on the inside of the side cylinder and, on the outside of the cone
-/// floor, -2 rho (rho its local radius: the convex cone is treated as concave). The native
-/// walls are locally flat (R* = r). The Hertz-Tsuji contact is self-similar in R*: the
-/// restitution is the same and the contact time scales as R*^(-1/5). Measured on head-on
-/// impacts at 0.5 m/s: the restitutions agree and the LAMMPS/native contact time ratio is that
-/// law's with LAMMPS's c (side 0.99552, cone at rho = 10 mm 0.97915; a convex cone would give
-/// 1.0192).
+/// floor, -2 rho (rho the local radius at the contact point, r_cap on the ridge: the convex cone
+/// is treated as concave). The native walls are locally flat (R* = r). The Hertz-Tsuji contact
+/// is self-similar in R*: the restitution is the same and the contact time scales as
+/// R*^(-1/5). Measured on head-on impacts at 0.5 m/s: the restitutions agree and the
+/// LAMMPS/native contact time ratio is that law's with LAMMPS's c (side 0.99552, cone at
+/// rho = 10 mm 0.97915, ridge 0.92211; a convex cone would give 1.0192). With
+/// [`WallCurvature::Lammps`] the native engine follows LAMMPS's trajectory through each impact.
 #[test]
 fn lammps_region_walls_are_curved_for_the_contact_law_and_native_walls_flat() {
-    use shaker::dem::Floor;
+    use shaker::dem::{Floor, WallCurvature};
     let (e_in, dt, nrun, v0) = (0.862, 2e-8, 8000u64, 0.5);
     let (rc, h, cap): (f64, f64, f64) = (0.045, 0.006, 0.003);
     let s = h / rc;
@@ -432,15 +433,27 @@ fn lammps_region_walls_are_curved_for_the_contact_law_and_native_walls_flat() {
     let slope_z = |rho: f64| h - s * (rho - cap);
     let side_gap = |x: [f64; 3]| (rc - x[0].hypot(x[1])) - R;
     let cone_gap = |x: [f64; 3]| (x[2] - slope_z(x[0].hypot(x[1]))) * c - R;
+    let ridge_gap = |x: [f64; 3]| (x[0].hypot(x[1]) - cap).hypot(x[2] - h) - R;
     let rho_p = 0.010;
     let n_cone = [s * c, 0.0, c];
+    // the ridge: head-on along the bisector of the cap's and the slope's normals
+    let n_ridge = {
+        let b = [s * c, 0.0, 1.0 + c];
+        let l = b[0].hypot(b[2]);
+        [b[0] / l, 0.0, b[2] / l]
+    };
     let start = 2e-6;
-    let cases = [
+    let law = |c: f64| (c / (c - R)).powf(-0.2);
+    type Gap<'a> = &'a dyn Fn([f64; 3]) -> f64;
+    // name, start, normal, expected contact time ratio, gap to the face
+    type Case<'a> = (&'a str, [f64; 3], [f64; 3], f64, Gap<'a>);
+    let cases: [Case; 3] = [
         (
             "side",
             [rc - R - start, 0.0, 0.1],
             [-1.0, 0.0, 0.0],
-            (2.0 * rc / (2.0 * rc - R)).powf(-0.2),
+            law(2.0 * rc),
+            &side_gap,
         ),
         (
             "cone",
@@ -450,10 +463,22 @@ fn lammps_region_walls_are_curved_for_the_contact_law_and_native_walls_flat() {
                 slope_z(rho_p) + (R + start) * n_cone[2],
             ],
             n_cone,
-            (2.0 * rho_p / (2.0 * rho_p - R)).powf(-0.2),
+            law(2.0 * rho_p),
+            &cone_gap,
+        ),
+        (
+            "ridge",
+            [
+                cap + (R + start) * n_ridge[0],
+                0.0,
+                h + (R + start) * n_ridge[2],
+            ],
+            n_ridge,
+            law(2.0 * cap),
+            &ridge_gap,
         ),
     ];
-    for (name, x0, n, want) in cases {
+    for (name, x0, n, want, gap) in cases {
         let v = [-v0 * n[0], 0.0, -v0 * n[2]];
         let vars = [
             ("x0", format!("{:e}", x0[0])),
@@ -475,25 +500,29 @@ fn lammps_region_walls_are_curved_for_the_contact_law_and_native_walls_flat() {
                 )
             })
             .collect();
-        let damping = Damping::tsuji_from_input(e_in);
-        let container = Container {
-            radius: rc,
-            height: 0.2,
-            floor: Floor::Up { h, cap },
-            side_and_lid: true,
-            has_floor: true,
+        let native = |curvature: WallCurvature| {
+            let damping = Damping::tsuji_from_input(e_in);
+            let container = Container {
+                radius: rc,
+                height: 0.2,
+                floor: Floor::Up { h, cap },
+                side_and_lid: true,
+                has_floor: true,
+            };
+            let mut p = params(dt, 0.3, damping, container, Drive::gravity(0.0));
+            p.wall = ContactLaw::pair(E, NU, 0.3, damping);
+            p.wall_curvature = curvature;
+            let mut sim = dem_support::sim(p, &[(x0, v, [0.0; 3])]);
+            let mut rows = vec![(0.0, sim.state.x[0], sim.state.v[0])];
+            for k in 1..=nrun {
+                sim.run(1).expect("native run");
+                rows.push((k as f64 * dt, sim.state.x[0], sim.state.v[0]));
+            }
+            rows
         };
-        let mut p = params(dt, 0.3, damping, container, Drive::gravity(0.0));
-        p.wall = ContactLaw::pair(E, NU, 0.3, damping);
-        let mut sim = dem_support::sim(p, &[(x0, v, [0.0; 3])]);
-        let mut nat_rows = vec![(0.0, sim.state.x[0], sim.state.v[0])];
-        for k in 1..=nrun {
-            sim.run(1).expect("native run");
-            nat_rows.push((k as f64 * dt, sim.state.x[0], sim.state.v[0]));
-        }
-        let gap: &dyn Fn([f64; 3]) -> f64 = if name == "side" { &side_gap } else { &cone_gap };
         let (tl, el) = impact(&lmp_rows, gap, n);
-        let (tn, en) = impact(&nat_rows, gap, n);
+        let flat = native(WallCurvature::Flat);
+        let (tn, en) = impact(&flat, gap, n);
         eprintln!("{name}: contact time LAMMPS {tl:e} s, native {tn:e} s, ratio {:.5} (R*^(-1/5) law {want:.5}); restitution {el:.6} / {en:.6}", tl / tn);
         assert!((el - en).abs() < 1e-4, "{name}: restitution {el} vs {en}");
         assert!(
@@ -501,5 +530,18 @@ fn lammps_region_walls_are_curved_for_the_contact_law_and_native_walls_flat() {
             "{name}: ratio {} vs {want}",
             tl / tn
         );
+        // LAMMPS's curvature in the native walls: the same trajectory, to round-off
+        let curved = native(WallCurvature::Lammps);
+        assert_eq!(curved.len(), lmp_rows.len());
+        let (mut dx, mut dv) = (0.0f64, 0.0f64);
+        for ((_, xl, vl), (_, xn, vn)) in lmp_rows.iter().zip(&curved) {
+            for k in 0..3 {
+                dx = dx.max((xl[k] - xn[k]).abs() / R);
+                dv = dv.max((vl[k] - vn[k]).abs() / v0);
+            }
+        }
+        let (tc, ec) = impact(&curved, gap, n);
+        eprintln!("{name}, native with LAMMPS's curvature: contact time ratio {:.8}, restitution {ec:.8} / {el:.8}; largest difference of x {dx:.2e} R, of v {dv:.2e} v0", tl / tc);
+        assert!(dx < 1e-8 && dv < 1e-8, "{name}: x {dx:e} R, v {dv:e} v0");
     }
 }

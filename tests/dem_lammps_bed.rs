@@ -10,7 +10,9 @@
 
 mod dem_support;
 use shaker::dem::contact::damping::{tsuji_input_for, Damping};
-use shaker::dem::{ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation, State};
+use shaker::dem::{
+    ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation, State, WallCurvature,
+};
 
 const N: usize = 150;
 const DT: f64 = 2e-6;
@@ -63,6 +65,7 @@ fn vibrated_bed_statistics_match_lammps() {
         pair: ContactLaw::pair(e_young, nu, mu, damping),
         wall: ContactLaw::rigid_wall(e_young, nu, mu, damping),
         wall_lever_overlap: 0.0,
+        wall_curvature: WallCurvature::Flat,
         container,
         drive: Drive {
             gravity: 9.81,

@@ -16,7 +16,9 @@ use super::{
     angmom_change, Check, Material, Oblique, ANGMOM_TOL, MEANING_ANGMOM, MEANING_MOVING_WALL,
 };
 use crate::dem::contact::damping::Damping;
-use crate::dem::{ContactLaw, Container, Drive, Frame, Guards, Params, Simulation, State};
+use crate::dem::{
+    ContactLaw, Container, Drive, Frame, Guards, Params, Simulation, State, WallCurvature,
+};
 use anyhow::{Context, Result};
 
 fn params(m: &Material, dt: f64, e: f64, container: Container, drive: Drive) -> Params {
@@ -26,6 +28,7 @@ fn params(m: &Material, dt: f64, e: f64, container: Container, drive: Drive) -> 
         pair: law,
         wall: law,
         wall_lever_overlap: 0.5,
+        wall_curvature: WallCurvature::Flat,
         container,
         drive,
         blade: None,

@@ -48,6 +48,11 @@ pub struct Args {
     /// of R - delta/2 (C = 0: stock LAMMPS's lever R).
     #[arg(long, requires = "validate", value_name = "C")]
     pub native_wall_lever: Option<f64>,
+    /// With --validate, a diagnostic: the native walls with LAMMPS's curved R* for the contact
+    /// law (side wall 2 R_c r/(2 R_c - r), cone floor 2 rho r/(2 rho - r) at the contact's
+    /// distance rho from the axis) instead of the flat R* = r.
+    #[arg(long, requires = "validate")]
+    pub native_lammps_wall_curvature: bool,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -73,7 +78,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 run_time: a.run_time,
                 warmup: a.warmup,
                 resume: a.resume,
-                native_wall_lever: a.native_wall_lever,
+                native_walls: crate::engine::native::WallDiagnostics {
+                    lever_overlap: a.native_wall_lever,
+                    lammps_curvature: a.native_lammps_wall_curvature,
+                },
             },
         )?;
         print!("{}", crate::audit::table(&v.checks));

@@ -20,7 +20,7 @@ use super::blade::{self, BladeState};
 use super::contact::{self, Geometry};
 use super::drift;
 use super::integrate;
-use super::params::{BladeParams, ContactLaw, Escape};
+use super::params::{BladeParams, ContactLaw, Escape, WallCurvature};
 use super::vec3::{add, all_finite, cross, scale, sub, V3};
 use super::walls::{Face, MAX_FACES};
 
@@ -270,6 +270,8 @@ pub struct WallCtx<'a> {
     pub law: ContactLaw,
     /// Torque lever R - lever_c delta at walls.
     pub lever_c: f64,
+    /// R* of wall contacts ([`Face::r_eff`]).
+    pub curvature: WallCurvature,
     /// Wall displacement and velocity (lab frame; 0 in the container frame).
     pub zw: f64,
     pub vw: V3,
@@ -307,7 +309,7 @@ impl WallCtx<'_> {
                     let g = Geometry {
                         n,
                         delta,
-                        r_eff: ri,
+                        r_eff: face.r_eff(self.curvature, pc, n, delta, ri),
                         m_eff: mi,
                     };
                     let cf =

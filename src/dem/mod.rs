@@ -49,6 +49,8 @@ pub mod team;
 pub mod vec3;
 pub mod walls;
 
-pub use params::{BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params};
+pub use params::{
+    BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params, WallCurvature,
+};
 pub use sim::{DemError, Simulation};
 pub use state::State;

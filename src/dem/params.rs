@@ -248,6 +248,25 @@ impl Default for Guards {
     }
 }
 
+/// The effective radius R* of a wall contact.
+///
+/// `Flat`: every wall is locally flat, R* = R_i (the engine's model, physics.md section 5).
+/// `Lammps`: R* as LAMMPS's `fix wall/gran/region` computes it, R* = R_i c/(R_i + c) with
+/// the curvature c its regions report: c = -2 R_c on the side cylinder (R_c its radius),
+/// c = -2 rho on the cone's lateral face (rho: the distance of the contact point from the
+/// axis; the ridge circle rho = r_cap), c = 0 (flat) on planes and the cone's cap. So
+/// R* = 2 rho R_i/(2 rho - R_i) > R_i also on the raised cone floor, which is convex seen
+/// from the grains (LAMMPS region_cylinder.cpp, region_cone.cpp, fix_wall_gran.cpp). A
+/// diagnostic, to tell how much of a LAMMPS/native difference the walls' curvature makes
+/// (`shaker report --validate --native-lammps-wall-curvature`); a face with 2 rho <= R_i, where
+/// LAMMPS's R* would be negative, is taken flat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WallCurvature {
+    #[default]
+    Flat,
+    Lammps,
+}
+
 /// Everything a simulation needs besides the grains themselves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
@@ -261,6 +280,9 @@ pub struct Params {
     /// (contact point as for pairs), 0 = LAMMPS `fix wall/gran` (full radius). Pair contacts
     /// always use R_i - delta/2 (the contact point; conserves angular momentum exactly).
     pub wall_lever_overlap: f64,
+    /// Curvature of the walls for the contact law ([`WallCurvature`]; `Flat` in every
+    /// configuration, `Lammps` only as a diagnostic).
+    pub wall_curvature: WallCurvature,
     pub container: Container,
     pub drive: Drive,
     pub blade: Option<BladeParams>,

@@ -306,6 +306,7 @@ impl Simulation {
                 faces: &self.faces,
                 law: p.wall,
                 lever_c: p.wall_lever_overlap,
+                curvature: p.wall_curvature,
                 zw: p.drive.wall_z(time),
                 vw: [0.0, 0.0, p.drive.wall_vz(time)],
                 dt: p.dt,

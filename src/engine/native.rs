@@ -36,7 +36,7 @@ use crate::config::{
 use crate::dem::contact::damping::Damping;
 use crate::dem::{
     self, BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation,
-    State,
+    State, WallCurvature,
 };
 use crate::store::{Provenance, SeriesAppender, SeriesMeta, SeriesSpec};
 use anyhow::{bail, Context};
@@ -51,16 +51,66 @@ pub const DUMP_FILE: &str = "dump.native.txt";
 /// The native DEM engine.
 #[derive(Debug, Clone, Default)]
 pub struct Native {
-    /// Diagnostic (`shaker report --validate --native-wall-lever C`): the torque lever of wall
-    /// contacts R - C delta instead of the engine's R - delta/2 (C = 0: stock LAMMPS's R). Not
-    /// part of any configuration; such a run's checkpoints carry their own tag.
-    pub wall_lever_overlap: Option<f64>,
+    /// Diagnostics of the walls (`shaker report --validate --native-wall-lever C`,
+    /// `--native-lammps-wall-curvature`). Not part of any configuration; such a run's
+    /// checkpoints carry their own tag.
+    pub walls: WallDiagnostics,
     /// Continue the checkpoint of an earlier, shorter run of the same point that was this many
     /// seconds long (`run.run_time`), extending it to the point's run time: `shaker report
     /// --validate --resume` with a longer `--run-time`, decided by [`Native::resumable`]. The
     /// dynamics does not depend on the run length, so the result is the longer run's, bit for
     /// bit.
     pub extends_run_time: Option<f64>,
+}
+
+/// Diagnostic changes of the native walls, to take a modelled difference from another engine
+/// out of a comparison (`shaker report --validate`); the default changes nothing.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WallDiagnostics {
+    /// The torque lever of wall contacts R - C delta with this C instead of
+    /// [`Params::wall_lever_overlap`]'s 0.5 (C = 0: stock LAMMPS's R).
+    pub lever_overlap: Option<f64>,
+    /// LAMMPS's curved R* at the side wall and the cone floor instead of the flat R
+    /// ([`dem::WallCurvature::Lammps`]).
+    pub lammps_curvature: bool,
+}
+
+impl WallDiagnostics {
+    /// `params` with these changes.
+    pub fn apply(&self, params: &mut Params) {
+        if let Some(c) = self.lever_overlap {
+            params.wall_lever_overlap = c;
+        }
+        if self.lammps_curvature {
+            params.wall_curvature = WallCurvature::Lammps;
+        }
+    }
+
+    /// What the checkpoint tag of a run with them appends ("" for none).
+    pub fn tag_suffix(&self) -> String {
+        let mut tag = String::new();
+        if let Some(c) = self.lever_overlap {
+            tag.push_str(&format!("+wall_lever_overlap={c}"));
+        }
+        if self.lammps_curvature {
+            tag.push_str("+wall_curvature=lammps");
+        }
+        tag
+    }
+
+    /// The changes in words, one line each, for a run's list of changes.
+    pub fn describe(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if let Some(c) = self.lever_overlap {
+            v.push(format!(
+                "DIAGNOSTIC: wall torque lever R - {c} delta instead of R - delta/2"
+            ));
+        }
+        if self.lammps_curvature {
+            v.push("DIAGNOSTIC: LAMMPS's curved wall R* (side 2 R_c r/(2 R_c - r), cone 2 rho r/(2 rho - r)) instead of the flat R* = r".into());
+        }
+        v
+    }
 }
 
 /// `dem` parameters of a point.
@@ -114,6 +164,7 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
             damping,
         ),
         wall_lever_overlap: 0.5,
+        wall_curvature: WallCurvature::Flat,
         container: Container {
             radius: c.radius,
             height: c.height,
@@ -362,9 +413,8 @@ pub struct RunLimits {
     /// Stop (as a crash would, leaving the checkpoint and the partial series file) right after
     /// writing this many checkpoints.
     pub stop_after_checkpoints: Option<u64>,
-    /// Wall torque lever R - C delta with this C instead of [`Params::wall_lever_overlap`]'s
-    /// 0.5 ([`Native::wall_lever_overlap`]).
-    pub wall_lever_overlap: Option<f64>,
+    /// Diagnostic changes of the walls ([`Native::walls`]).
+    pub walls: WallDiagnostics,
     /// The tag the checkpoint to resume from must carry when it is not this run's own: that of
     /// a shorter run of the same point being extended ([`Native::extends_run_time`]). The
     /// checkpoints this run writes carry its own tag.
@@ -411,9 +461,7 @@ pub fn run_point_limited(
 ) -> anyhow::Result<RunReport> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut params = dem_params(point)?;
-    if let Some(c) = limits.wall_lever_overlap {
-        params.wall_lever_overlap = c;
-    }
+    limits.walls.apply(&mut params);
     let sched = Schedule::of(point, params.dt)?;
     let state = initial_state(point, &params)?;
     let floor_top = point.derived().floor_top;
@@ -621,12 +669,10 @@ pub fn provenance(workflow: &LoadedWorkflow, point: &Point, version: &str) -> Pr
 
 impl Native {
     /// Checkpoint tag of `point` run by this engine: [`checkpoint_tag`], marked with the
-    /// diagnostic wall lever when one is set.
+    /// diagnostic changes of the walls when there are any.
     pub fn tag(&self, point: &Point) -> String {
         let mut tag = checkpoint_tag(point);
-        if let Some(c) = self.wall_lever_overlap {
-            tag.push_str(&format!("+wall_lever_overlap={c}"));
-        }
+        tag.push_str(&self.walls.tag_suffix());
         tag
     }
 
@@ -705,7 +751,7 @@ impl Engine for Native {
         let prov = provenance(workflow, point, &version);
         let tag = self.tag(point);
         let limits = RunLimits {
-            wall_lever_overlap: self.wall_lever_overlap,
+            walls: self.walls,
             resume_tag: self
                 .extends_run_time
                 .map(|t| self.tag(&with_run_time(point, t))),

@@ -382,9 +382,9 @@ pub struct ValidateOptions {
     /// statistics are recomputed), else start it over (its checkpoints belong to one run
     /// length); LIGGGHTS starts over (it does not resume).
     pub resume: bool,
-    /// Diagnostic: the native engine's wall torque lever R - C delta with this C instead of 0.5
-    /// ([`crate::engine::native::Native::wall_lever_overlap`]; 0 = stock LAMMPS's R).
-    pub native_wall_lever: Option<f64>,
+    /// Diagnostics of the native walls ([`crate::engine::native::WallDiagnostics`]: the torque
+    /// lever R - C delta with another C, 0 = stock LAMMPS's R; LAMMPS's curved R*).
+    pub native_walls: crate::engine::native::WallDiagnostics,
 }
 
 /// Whether LAMMPS may continue the validation run in `dir` as a run of `total_steps`: the step
@@ -503,8 +503,14 @@ impl Validation {
 }
 
 /// What the validation cannot compare between the native DEM and `engine` (LAMMPS: the stock
-/// or the patched build, whose walls take the torque at R - delta/2 as the native engine's).
-fn not_comparable(engine: &str, p: &crate::config::Point, patched_binary: bool) -> Vec<String> {
+/// or the patched build, whose walls take the torque at R - delta/2 as the native engine's;
+/// `lammps_curvature`: the native walls were given LAMMPS's curved R*, a diagnostic).
+fn not_comparable(
+    engine: &str,
+    p: &crate::config::Point,
+    patched_binary: bool,
+    lammps_curvature: bool,
+) -> Vec<String> {
     let common = format!("{engine}: trajectories (the engines start from the same state, but the dynamics is chaotic and round-off differs): only statistics are compared");
     let c = &p.config.system.container;
     let curvature = format!(
@@ -512,7 +518,7 @@ fn not_comparable(engine: &str, p: &crate::config::Point, patched_binary: bool) 
         2.0 * c.radius / (2.0 * c.radius - p.config.system.grains.diameter / 2.0),
         0.02 / (0.02 - p.config.system.grains.diameter / 2.0)
     );
-    match engine {
+    let mut v = match engine {
         "lammps" if patched_binary => vec![common, curvature],
         "lammps" => vec![
             common,
@@ -530,7 +536,15 @@ fn not_comparable(engine: &str, p: &crate::config::Point, patched_binary: bool) 
             "liggghts: no restarts (every run starts afresh)".into(),
         ],
         _ => vec![common],
+    };
+    if lammps_curvature {
+        if engine == "lammps" {
+            v.retain(|l| !l.starts_with("lammps: its region walls are curved"));
+        } else {
+            v.push(format!("{engine}: the native walls have LAMMPS's curved R* (diagnostic), this engine's are flat"));
+        }
     }
+    v
 }
 
 /// Run the first (lowest-Gamma) of `points` with the native DEM, LAMMPS (the workflow's
@@ -557,7 +571,7 @@ pub fn validate(
         run_time > warmup && warmup >= 0.0,
         "validate: run time {run_time} s must exceed the warm-up {warmup} s"
     );
-    if let Some(c) = opts.native_wall_lever {
+    if let Some(c) = opts.native_walls.lever_overlap {
         anyhow::ensure!(
             c.is_finite() && (0.0..=1.0).contains(&c),
             "--native-wall-lever {c}: expected C in [0, 1] (the lever R - C delta)"
@@ -593,7 +607,7 @@ pub fn validate(
         lmp.deck.patched_walls = true;
     }
     let mut native = crate::engine::native::Native {
-        wall_lever_overlap: opts.native_wall_lever,
+        walls: opts.native_walls,
         extends_run_time: None,
     };
     // the native run: continued (its own checkpoint, or a shorter run's of the same point that
@@ -673,11 +687,7 @@ pub fn validate(
             g.restitution = raw;
         }
         if *kind == EngineKind::Native {
-            if let Some(c) = opts.native_wall_lever {
-                changes.push(format!(
-                    "DIAGNOSTIC: wall torque lever R - {c} delta instead of R - delta/2"
-                ));
-            }
+            changes.extend(opts.native_walls.describe());
         }
         let dir = out.join(eng.name());
         let mut resume = false;
@@ -862,7 +872,14 @@ pub fn validate(
     }
     let not_comparable: Vec<String> = runs[1..]
         .iter()
-        .flat_map(|r| not_comparable(&r.engine, p, patched_binary))
+        .flat_map(|r| {
+            not_comparable(
+                &r.engine,
+                p,
+                patched_binary,
+                opts.native_walls.lammps_curvature,
+            )
+        })
         .collect();
     let md_path = out.join("validate.md");
     let json_path = out.join("validate.json");
@@ -1115,15 +1132,18 @@ mod tests {
         let w = crate::config::parse(std::path::Path::new("ci.toml"), text).unwrap();
         let p = &w.points().unwrap()[0];
         let lever = |v: Vec<String>| v.iter().any(|s| s.contains("lever"));
-        assert!(lever(not_comparable("lammps", p, false)));
-        assert!(!lever(not_comparable("lammps", p, true)));
-        assert_eq!(not_comparable("lammps", p, true).len(), 2);
-        // the walls' curvature is LAMMPS's in either build
+        assert!(lever(not_comparable("lammps", p, false, false)));
+        assert!(!lever(not_comparable("lammps", p, true, false)));
+        assert_eq!(not_comparable("lammps", p, true, false).len(), 2);
+        // the walls' curvature is LAMMPS's in either build, unless the native walls are given it
+        let curved = |v: Vec<String>| v.iter().any(|s| s.contains("R* = 2 rho r/(2 rho - r)"));
         for patched in [false, true] {
-            assert!(not_comparable("lammps", p, patched)
-                .iter()
-                .any(|s| s.contains("R* = 2 rho r/(2 rho - r)")));
+            assert!(curved(not_comparable("lammps", p, patched, false)));
+            assert!(!curved(not_comparable("lammps", p, patched, true)));
         }
+        assert!(not_comparable("liggghts", p, false, true)
+            .iter()
+            .any(|s| s.contains("LAMMPS's curved R*")));
     }
 
     #[test]

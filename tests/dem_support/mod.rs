@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use shaker::dem::contact::damping::Damping;
-use shaker::dem::{ContactLaw, Container, Drive, Guards, Params, Simulation, State};
+use shaker::dem::{ContactLaw, Container, Drive, Guards, Params, Simulation, State, WallCurvature};
 
 pub const R: f64 = 0.002;
 pub const RHO: f64 = 7850.0;
@@ -15,6 +15,7 @@ pub fn params(dt: f64, mu: f64, damping: Damping, container: Container, drive: D
         pair: ContactLaw::pair(E, NU, mu, damping),
         wall: ContactLaw::rigid_wall(E, NU, mu, damping),
         wall_lever_overlap: 0.5,
+        wall_curvature: WallCurvature::Flat,
         container,
         drive,
         blade: None,

@@ -2,13 +2,14 @@
 //! [`cylinder`] (side wall), [`cone`] (conical floor with its cap and ridge). The container is
 //! a fixed list of faces; each face is one contact slot per grain with its own tangential
 //! history. Positions are given in the container frame (lab z minus the wall displacement).
-//! All walls are rigid, of infinite mass and locally flat: R* = R_i, m* = m_i.
+//! All walls are rigid, of infinite mass and locally flat: R* = R_i, m* = m_i ([`Face::r_eff`]
+//! gives LAMMPS's curved R* as a diagnostic).
 
 pub mod cone;
 pub mod cylinder;
 pub mod plane;
 
-use super::params::{Container, Floor};
+use super::params::{Container, Floor, WallCurvature};
 use super::vec3::V3;
 
 /// One face of the container.
@@ -28,6 +29,32 @@ impl Face {
             Face::Cylinder(w) => w.hit(p, r),
             Face::Cone(w, part) => w.hit(*part, p, r),
         }
+    }
+}
+
+impl Face {
+    /// R* of a contact of a grain of radius `r` at `p` with this face (normal `n`, overlap
+    /// `delta`) under `curvature` ([`WallCurvature`]): `r` when flat; LAMMPS's
+    /// R* = r c/(r + c) with c = -2 R_c (cylinder), -2 rho (the cone's slope, rho the distance
+    /// of the contact point p - (r - delta) n from the axis; its ridge, rho = r_cap), 0 (planes,
+    /// the cone's cap: R* = r).
+    #[inline(always)]
+    pub fn r_eff(&self, curvature: WallCurvature, p: V3, n: V3, delta: f64, r: f64) -> f64 {
+        let axis_radius = match (curvature, self) {
+            (WallCurvature::Flat, _) => return r,
+            (_, Face::Plane(_)) | (_, Face::Cone(_, cone::Part::Cap)) => return r,
+            (_, Face::Cylinder(c)) => c.radius,
+            (_, Face::Cone(c, cone::Part::Ridge)) => c.cap,
+            (_, Face::Cone(_, cone::Part::Slope)) => {
+                let d = r - delta;
+                (p[0] - d * n[0]).hypot(p[1] - d * n[1])
+            }
+        };
+        if 2.0 * axis_radius <= r {
+            return r;
+        }
+        let c = -2.0 * axis_radius;
+        r * c / (r + c)
     }
 }
 
