@@ -771,7 +771,50 @@ impl Engine for Native {
 
 #[cfg(test)]
 mod tests {
-    use super::Schedule;
+    use super::{Schedule, WallDiagnostics};
+    use crate::dem::WallCurvature;
+
+    /// Each wall diagnostic changes its parameter, and only it, and marks the checkpoint tag
+    /// (so a run with it never continues a checkpoint without it, nor the reverse).
+    #[test]
+    fn wall_diagnostics_change_their_parameter_and_the_tag() {
+        let w = crate::config::parse(
+            std::path::Path::new("ci.toml"),
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/workflows/ci.toml"))
+                .unwrap(),
+        )
+        .unwrap();
+        let base = super::dem_params(&w.points().unwrap()[0]).unwrap();
+        assert_eq!(base.wall_curvature, WallCurvature::Flat);
+        let none = WallDiagnostics::default();
+        let mut p = base.clone();
+        none.apply(&mut p);
+        assert_eq!(p, base);
+        assert!(none.tag_suffix().is_empty() && none.describe().is_empty());
+        let curved = WallDiagnostics {
+            lammps_curvature: true,
+            ..none
+        };
+        let lever = WallDiagnostics {
+            lever_overlap: Some(0.0),
+            ..none
+        };
+        let (mut pc, mut pl) = (base.clone(), base.clone());
+        curved.apply(&mut pc);
+        lever.apply(&mut pl);
+        assert_eq!(pc.wall_curvature, WallCurvature::Lammps);
+        assert_eq!(pc.wall_lever_overlap, base.wall_lever_overlap);
+        assert_eq!(pl.wall_lever_overlap, 0.0);
+        assert_eq!(pl.wall_curvature, WallCurvature::Flat);
+        let both = WallDiagnostics {
+            lever_overlap: Some(0.0),
+            lammps_curvature: true,
+        };
+        let tags = [&curved, &lever, &both].map(|d| d.tag_suffix());
+        assert!(tags.iter().all(|t| !t.is_empty()));
+        assert!(tags[0] != tags[1] && tags[1] != tags[2] && tags[0] != tags[2]);
+        assert_eq!(both.describe().len(), 2);
+    }
 
     /// Jumping from event to event visits exactly the steps at which the run loop acts
     /// (brute force over every step), for schedules with and without dumps, checkpoints and
