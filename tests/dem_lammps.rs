@@ -331,28 +331,7 @@ fn jitter(i: usize) -> f64 {
 #[test]
 fn settling_bed_of_600_grains_follows_lammps() {
     let (e_in, mu, dt, nrun) = (0.862, 0.3, 2e-6, 2500u64);
-    // lattice spacing: gaps of 5 um, closed within 0.1 ms
-    const A: f64 = 4.005e-3;
-    let mut atoms = Vec::new();
-    for k in 0..6 {
-        for j in 0..10 {
-            for i in 0..10 {
-                let n = atoms.len();
-                let x = [
-                    (i as f64 - 4.5) * A,
-                    (j as f64 - 4.5) * A,
-                    R + 1e-7 + k as f64 * A,
-                ];
-                let v = [
-                    0.05 * jitter(3 * n),
-                    0.05 * jitter(3 * n + 1),
-                    0.05 * jitter(3 * n + 2),
-                ];
-                atoms.push((x, v));
-            }
-        }
-    }
-    let grains: Vec<_> = atoms.iter().map(|(x, v)| (*x, *v, [0.0; 3])).collect();
+    let grains = lattice_600();
     let data = atoms_input(&grains, RHO);
     let mut vars = law_vars(e_in, mu, dt, nrun, 250);
     vars.push(("data", "atoms.in".to_string()));
@@ -388,6 +367,105 @@ fn settling_bed_of_600_grains_follows_lammps() {
         "{} pairs touched, {on_floor} grains on the floor",
         touched.len()
     );
+}
+
+/// The lattice of [`settling_bed_of_600_grains_follows_lammps`] (600 grains, gaps of 5 um above
+/// the floor and between layers, small random velocities) as (x, v, w).
+fn lattice_600() -> Vec<([f64; 3], [f64; 3], [f64; 3])> {
+    const A: f64 = 4.005e-3;
+    let mut atoms = Vec::new();
+    for k in 0..6 {
+        for j in 0..10 {
+            for i in 0..10 {
+                let n = atoms.len();
+                let x = [
+                    (i as f64 - 4.5) * A,
+                    (j as f64 - 4.5) * A,
+                    R + 1e-7 + k as f64 * A,
+                ];
+                let v = [
+                    0.05 * jitter(3 * n),
+                    0.05 * jitter(3 * n + 1),
+                    0.05 * jitter(3 * n + 2),
+                ];
+                atoms.push((x, v, [0.0; 3]));
+            }
+        }
+    }
+    atoms
+}
+
+/// The drive as the generated decks apply it in the container frame: the lattice bed settles
+/// 1 ms on the plane floor, gets the kick -A w at t_s and is shaken 4 ms at Gamma = 40, f =
+/// 200 Hz with g_eff(t) = -g + A w^2 sin(w (t - t_s)) (`fix gravity v_geff`, the shaking run
+/// continuing with `pre no`); the native engine with `Drive` in the container frame and
+/// `engine::native::container_kick` follows LAMMPS's trajectory to 1e-8 at every snapshot.
+/// This checks the time at which each engine evaluates g_eff (a step off would show at
+/// ~1e-3), the kick and its timing, with hard impacts on the floor (the kick sends the bed
+/// down at 0.31 m/s).
+#[test]
+fn driven_bed_of_600_grains_follows_lammps() {
+    let (e_in, mu, dt) = (0.862, 0.3, 2e-6);
+    let (nsettle, nrun, every) = (500u64, 2500u64, 250u64);
+    let (gamma, f) = (40.0, 200.0);
+    let w = 2.0 * std::f64::consts::PI * f;
+    let amp = gamma * 9.81 / (w * w);
+    let ts = nsettle as f64 * dt;
+    let grains = lattice_600();
+    let data = atoms_input(&grains, RHO);
+    let mut vars = law_vars(e_in, mu, dt, nrun, every);
+    let drive = Drive {
+        gravity: 9.81,
+        amplitude: amp,
+        omega: w,
+        start: ts,
+        frame: shaker::dem::Frame::Container,
+    };
+    vars.extend([
+        ("data", "atoms.in".to_string()),
+        ("nsettle", format!("{nsettle}")),
+        ("ts", format!("{ts:e}")),
+        (
+            "aw2",
+            format!("{:e}", drive.amplitude * drive.omega * drive.omega),
+        ),
+        ("w", format!("{w:e}")),
+        ("kick", format!("{:e}", -drive.amplitude * drive.omega)),
+    ]);
+    let snaps = run_lammps("drive.in", &vars, &[("atoms.in", &data)]);
+    assert_eq!(snaps.len() as u64, nrun / every + 1);
+    let damping = Damping::tsuji_from_input(e_in);
+    let mut p = params(dt, mu, damping, Container::floor_only(), drive);
+    p.wall = stock_plane_wall(E, mu, damping);
+    p.wall_lever_overlap = 0.0;
+    let mut st = shaker::dem::State::default();
+    for (x, v, w) in &grains {
+        st.push(*x, *v, *w, R, RHO);
+    }
+    let mut s = Simulation::new(p, st, 0.0).expect("setup");
+    let split = snaps
+        .iter()
+        .position(|(k, _)| *k > nsettle)
+        .expect("shaken snapshots");
+    assert_eq!(snaps[split - 1].0, nsettle);
+    let mut dev = deviations(&mut s, &snaps[..split], 1e-8);
+    shaker::engine::native::container_kick(&mut s);
+    // LAMMPS's dump at t_s was written before the kick
+    dev.extend(deviations(&mut s, &snaps[split..], 1e-8));
+    eprintln!(
+        "worst relative deviation from LAMMPS per snapshot: {:?}",
+        dev.iter().map(|d| format!("{d:.1e}")).collect::<Vec<_>>()
+    );
+    // the shaking mattered: the floor threw the bed up (mean v_z) and grains pressed into it
+    let stats: Vec<(usize, f64)> = snaps[split..]
+        .iter()
+        .map(|(_, rows)| {
+            let vz = rows.iter().map(|r| r[5]).sum::<f64>() / rows.len() as f64;
+            (rows.iter().filter(|r| r[2] < R).count(), vz)
+        })
+        .collect();
+    eprintln!("shaken snapshots (grains on the floor, mean v_z): {stats:?}");
+    assert!(stats.iter().any(|s| s.0 > 40) && stats.iter().any(|s| s.1 > 0.1));
 }
 
 /// Contact time [s] (gap below zero, crossings interpolated) and normal restitution of a
