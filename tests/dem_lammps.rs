@@ -337,22 +337,7 @@ fn settling_bed_of_600_grains_follows_lammps() {
     vars.push(("data", "atoms.in".to_string()));
     let snaps = run_lammps("settle.in", &vars, &[("atoms.in", &data)]);
     assert_eq!(snaps.len() as u64, nrun / 250 + 1);
-    let damping = Damping::tsuji_from_input(e_in);
-    let mut p = params(
-        dt,
-        mu,
-        damping,
-        Container::floor_only(),
-        Drive::gravity(9.81),
-    );
-    // LAMMPS's stock zplane wall, its torque lever R
-    p.wall = stock_plane_wall(E, mu, damping);
-    p.wall_lever_overlap = 0.0;
-    let mut st = shaker::dem::State::default();
-    for (x, v, w) in &grains {
-        st.push(*x, *v, *w, R, RHO);
-    }
-    let mut s = Simulation::new(p, st, 0.0).expect("setup");
+    let mut s = floor_bed(&grains, e_in, mu, dt, Drive::gravity(9.81));
     let dev = deviations(&mut s, &snaps, 1e-8);
     eprintln!(
         "worst relative deviation from LAMMPS per snapshot: {:?}",
@@ -367,6 +352,26 @@ fn settling_bed_of_600_grains_follows_lammps() {
         "{} pairs touched, {on_floor} grains on the floor",
         touched.len()
     );
+}
+
+/// The native engine on `grains` over LAMMPS's stock zplane floor (its E* and torque lever R)
+/// with the decks' contact law and `drive`.
+fn floor_bed(
+    grains: &[([f64; 3], [f64; 3], [f64; 3])],
+    e_in: f64,
+    mu: f64,
+    dt: f64,
+    drive: Drive,
+) -> Simulation {
+    let damping = Damping::tsuji_from_input(e_in);
+    let mut p = params(dt, mu, damping, Container::floor_only(), drive);
+    p.wall = stock_plane_wall(E, mu, damping);
+    p.wall_lever_overlap = 0.0;
+    let mut st = shaker::dem::State::default();
+    for (x, v, w) in grains {
+        st.push(*x, *v, *w, R, RHO);
+    }
+    Simulation::new(p, st, 0.0).expect("setup")
 }
 
 /// The lattice of [`settling_bed_of_600_grains_follows_lammps`] (600 grains, gaps of 5 um above
@@ -434,15 +439,7 @@ fn driven_bed_of_600_grains_follows_lammps() {
     ]);
     let snaps = run_lammps("drive.in", &vars, &[("atoms.in", &data)]);
     assert_eq!(snaps.len() as u64, nrun / every + 1);
-    let damping = Damping::tsuji_from_input(e_in);
-    let mut p = params(dt, mu, damping, Container::floor_only(), drive);
-    p.wall = stock_plane_wall(E, mu, damping);
-    p.wall_lever_overlap = 0.0;
-    let mut st = shaker::dem::State::default();
-    for (x, v, w) in &grains {
-        st.push(*x, *v, *w, R, RHO);
-    }
-    let mut s = Simulation::new(p, st, 0.0).expect("setup");
+    let mut s = floor_bed(&grains, e_in, mu, dt, drive);
     let split = snaps
         .iter()
         .position(|(k, _)| *k > nsettle)
