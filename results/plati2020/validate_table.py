@@ -1,9 +1,12 @@
 """The validation table of README.md from the committed validate.json files.
 
 Usage: python3 results/plati2020/validate_table.py DIR [DIR ...] (each DIR holds validate.json)
+       python3 results/plati2020/validate_table.py --native DIR0 DIR [DIR ...]
 Per check: LAMMPS (a) against native (b) as the relative difference, its size in combined s.e.
 and the half width of the pass band relative to b (4 s.e.); PSD ratios as P_a/P_b and the
 band's half width. `*`: an error is the longer blocks' (not converged, a lower bound).
+With --native: the native records' levels (b) of each DIR against DIR0's, for runs of the
+native engine with and without a diagnostic: relative difference and its size in combined s.e.
 """
 import json
 import re
@@ -42,6 +45,28 @@ def cell(c):
     return text if c["pass"] else f"**{text} FAIL**"
 
 
+def levels(v, key):
+    """(a, se_a, b, se_b, converged) of the check bulk/lammps/KEY of a validate.json."""
+    c = [c for c in v["checks"] if c["name"].startswith("bulk/lammps/" + key)][0]
+    m = re.search(r"a = ([-0-9.e]+) ± ([-0-9.e]+), b = ([-0-9.e]+) ± ([-0-9.e]+)", c["detail"])
+    return [float(x) for x in m.groups()] + ["not converged" not in c["detail"]]
+
+
+def native(dirs):
+    runs = [json.load(open(f"{d}/validate.json")) for d in dirs]
+    print("| native level | " + " | ".join(f"{d} vs {dirs[0]}" for d in dirs[1:]) + " |")
+    print("|---" * len(dirs) + "|")
+    for label, key in ROWS[:2]:
+        _, _, b0, s0, c0 = levels(runs[0], key)
+        cells = []
+        for v in runs[1:]:
+            _, _, b, s, c = levels(v, key)
+            star = "" if c and c0 else "*"
+            d = b - b0
+            cells.append(f"{pct(100 * d / b0, '+')} %, {d / (s * s + s0 * s0) ** 0.5:+.1f} s.e.{star}")
+        print(f"| {label} | " + " | ".join(cells) + " |")
+
+
 def main(dirs):
     runs = [json.load(open(f"{d}/validate.json")) for d in dirs]
     print("| observable | " + " | ".join(dirs) + " |")
@@ -56,4 +81,7 @@ def main(dirs):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    if sys.argv[1:2] == ["--native"]:
+        native(sys.argv[2:])
+    else:
+        main(sys.argv[1:])
