@@ -30,9 +30,7 @@ impl Face {
             Face::Cone(w, part) => w.hit(*part, p, r),
         }
     }
-}
 
-impl Face {
     /// R* of a contact of a grain of radius `r` at `p` with this face (normal `n`, overlap
     /// `delta`) under `curvature` ([`WallCurvature`]): `r` when flat; LAMMPS's
     /// R* = r c/(r + c) with c = -2 R_c (cylinder), -2 rho (the cone's slope, rho the distance
