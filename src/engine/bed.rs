@@ -8,7 +8,7 @@
 //!    and validated like any workflow.
 //! 2. [`prepare`]: a dense start, a jittered fcc packing (nearest-neighbour distance 1.03 d,
 //!    jitter +-0.008 d per component, so no two grains and no grain and wall overlap) filling the
-//!    container from the floor up, relaxed under gravity and shaken for a few drive periods by
+//!    container from the floor up, relaxed under gravity and shaken for 40 drive periods by
 //!    the native engine; cached as a LAMMPS data file keyed by a hash of the physics
 //!    ([`bed_key`]), so later invocations read it.
 //! 3. `deck::data::{write_lammps_data, read_lammps_data}`: `atom_style sphere` data files
@@ -31,6 +31,7 @@ use crate::dem::{Params, Simulation, State};
 use anyhow::{bail, Context};
 use rand::{Rng, SeedableRng};
 use std::fmt::Write as _;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// Grain count of the paper's bed, whose depth the scaled containers keep.
@@ -110,11 +111,22 @@ pub struct Prep {
     pub shake_periods: f64,
 }
 
+/// The bench's beds: 0.1 s settling (at the built-in dt = 1e-6 s) and 40 drive periods
+/// (0.2 s at 200 Hz) of shaking, so the timed steps run a bed in its vibrated state, as a study
+/// point's after its warm-up. A shorter preparation (5000 steps, 3 periods) left a barely
+/// settled lattice: 0.3 % of the listed pairs touching and 14 list builds per 5000 steps at
+/// N = 2600, where the validation point's state (LAMMPS's, at t = 27 s) has 2.0 % and 32, and
+/// the native engine ran it 1.8x faster than that state (35.7 k against 19.6 k steps/s at
+/// dt = 2e-6 s on one core) while LAMMPS ran both alike (4.4 k, 4.1 k): the native/LAMMPS ratio
+/// was 8.0 on that bed and is 4.8 on the study's. On the built-in configuration (dt = 1e-6 s,
+/// one invocation on one machine) this preparation gives 2.3 % touching and 21 list builds per
+/// 5000 steps at N = 2600, and ratios 5.2 (one core) and 3.9 (two cores) where the short one gave
+/// 8.8 and 7.5.
 impl Default for Prep {
     fn default() -> Self {
         Self {
-            relax_steps: 5000,
-            shake_periods: 3.0,
+            relax_steps: 100_000,
+            shake_periods: 40.0,
         }
     }
 }
@@ -227,16 +239,40 @@ pub fn prepare(
         let start = dense_start(point, &params)?;
         let mut relax = params.clone();
         relax.drive.start = f64::INFINITY;
-        let mut sim = Simulation::new(relax, start, 0.0).map_err(anyhow::Error::msg)?;
-        sim.run(prep.relax_steps)
-            .map_err(|e| anyhow::anyhow!("relaxing the N = {n} bed: {e}"))?;
-        let mut sim =
-            Simulation::new(params.clone(), sim.state, 0.0).map_err(anyhow::Error::msg)?;
         let period_steps = (prep.shake_periods * 2.0 * std::f64::consts::PI
             / (params.drive.omega * params.dt))
             .round() as u64;
-        sim.run(period_steps)
-            .map_err(|e| anyhow::anyhow!("shaking the N = {n} bed: {e}"))?;
+        // a bar on a terminal (the N = 50 000 bed takes minutes), nothing in logs
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(prep.relax_steps + period_steps);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} steps")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b.set_prefix(format!("bench bed N = {n}"));
+            b
+        });
+        let run = |sim: &mut Simulation, steps: u64, what: &str| -> anyhow::Result<()> {
+            let mut done = 0;
+            while done < steps {
+                let k = (steps - done).min(10_000);
+                sim.run(k)
+                    .map_err(|e| anyhow::anyhow!("{what} the N = {n} bed: {e}"))?;
+                done += k;
+                if let Some(b) = &bar {
+                    b.inc(k);
+                }
+            }
+            Ok(())
+        };
+        let mut sim = Simulation::new(relax, start, 0.0).map_err(anyhow::Error::msg)?;
+        run(&mut sim, prep.relax_steps, "relaxing")?;
+        let mut sim =
+            Simulation::new(params.clone(), sim.state, 0.0).map_err(anyhow::Error::msg)?;
+        run(&mut sim, period_steps, "shaking")?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
         std::fs::create_dir_all(cache).with_context(|| format!("creating {}", cache.display()))?;
         write_lammps_data(
             &path,
