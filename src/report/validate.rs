@@ -513,18 +513,22 @@ fn not_comparable(
 ) -> Vec<String> {
     let common = format!("{engine}: trajectories (the engines start from the same state, but the dynamics is chaotic and round-off differs): only statistics are compared");
     let c = &p.config.system.container;
-    let curvature = format!(
-        "lammps: its region walls are curved for the contact law (fix wall/gran/region: R* = r c/(r + c) with the region's curvature c): the side wall c = -2R, R* = {:.4} r; the cone floor, though convex seen from the grains, c = -2 rho (its local radius), R* = 2 rho r/(2 rho - r), {:.3} r at rho = 10 mm; the native walls are locally flat (R* = r). Equal restitution and tangential outcome (the Hertz-Mindlin-Tsuji contact only scales in time with R*), shorter and stiffer wall contacts in LAMMPS (tests/dem_lammps.rs)",
-        2.0 * c.radius / (2.0 * c.radius - p.config.system.grains.diameter / 2.0),
-        0.02 / (0.02 - p.config.system.grains.diameter / 2.0)
-    );
     let mut v = match engine {
-        "lammps" if patched_binary => vec![common, curvature],
-        "lammps" => vec![
-            common,
-            "lammps: wall torque lever arm R (native and LIGGGHTS R - delta/2; stock audit item wall/torque-lever-arm, reported not gated)".into(),
-            curvature,
-        ],
+        "lammps" => {
+            let mut v = vec![common];
+            if !patched_binary {
+                v.push("lammps: wall torque lever arm R (native and LIGGGHTS R - delta/2; stock audit item wall/torque-lever-arm, reported not gated)".into());
+            }
+            // the native walls given LAMMPS's curvature (the diagnostic) are comparable
+            if !lammps_curvature {
+                v.push(format!(
+                    "lammps: its region walls are curved for the contact law (fix wall/gran/region: R* = r c/(r + c) with the region's curvature c): the side wall c = -2R, R* = {:.4} r; the cone floor, though convex seen from the grains, c = -2 rho (its local radius), R* = 2 rho r/(2 rho - r), {:.3} r at rho = 10 mm; the native walls are locally flat (R* = r). Equal restitution and tangential outcome (the Hertz-Mindlin-Tsuji contact only scales in time with R*), shorter and stiffer wall contacts in LAMMPS (tests/dem_lammps.rs)",
+                    2.0 * c.radius / (2.0 * c.radius - p.config.system.grains.diameter / 2.0),
+                    0.02 / (0.02 - p.config.system.grains.diameter / 2.0)
+                ));
+            }
+            return v;
+        }
         "liggghts" => vec![
             common,
             format!(
@@ -538,11 +542,7 @@ fn not_comparable(
         _ => vec![common],
     };
     if lammps_curvature {
-        if engine == "lammps" {
-            v.retain(|l| !l.starts_with("lammps: its region walls are curved"));
-        } else {
-            v.push(format!("{engine}: the native walls have LAMMPS's curved R* (diagnostic), this engine's are flat"));
-        }
+        v.push(format!("{engine}: the native walls have LAMMPS's curved R* (diagnostic), this engine's are flat"));
     }
     v
 }
