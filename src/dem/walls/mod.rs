@@ -38,12 +38,14 @@ impl Face {
     /// the cone's cap: R* = r).
     #[inline(always)]
     pub fn r_eff(&self, curvature: WallCurvature, p: V3, n: V3, delta: f64, r: f64) -> f64 {
-        let axis_radius = match (curvature, self) {
-            (WallCurvature::Flat, _) => return r,
-            (_, Face::Plane(_)) | (_, Face::Cone(_, cone::Part::Cap)) => return r,
-            (_, Face::Cylinder(c)) => c.radius,
-            (_, Face::Cone(c, cone::Part::Ridge)) => c.cap,
-            (_, Face::Cone(_, cone::Part::Slope)) => {
+        if curvature == WallCurvature::Flat {
+            return r;
+        }
+        let axis_radius = match self {
+            Face::Plane(_) | Face::Cone(_, cone::Part::Cap) => return r,
+            Face::Cylinder(c) => c.radius,
+            Face::Cone(c, cone::Part::Ridge) => c.cap,
+            Face::Cone(_, cone::Part::Slope) => {
                 let d = r - delta;
                 (p[0] - d * n[0]).hypot(p[1] - d * n[1])
             }
