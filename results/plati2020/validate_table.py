@@ -12,13 +12,23 @@ import json
 import re
 import sys
 
+# a key ending in LAST picks the last check of that prefix (the MSD at the quarter-block lag,
+# after the fixed lags; records before shaker 0.4.7 have only that one)
+LAST = "<last>"
 ROWS = [
     ("KE", "ke/mean"),
     ("bed height", "bed_height/mean"),
     ("var(Omega_I)", "omega_i/variance"),
     ("Omega_I PSD, low band", "omega_i/psd-ratio-low"),
     ("Omega_I PSD, high band", "omega_i/psd-ratio-high"),
-    ("Omega_I MSD", "omega_i/msd@"),
+    ("Omega_I MSD, 10 ms", "omega_i/msd@1.000e-2s"),
+    ("Omega_I MSD, 0.1 s", "omega_i/msd@1.000e-1s"),
+    ("Omega_I MSD, quarter block", "omega_i/msd@" + LAST),
+    ("var(Omega_ring)", "omega_ring/variance"),
+    ("Omega_ring PSD, low band", "omega_ring/psd-ratio-low"),
+    ("Omega_ring PSD, high band", "omega_ring/psd-ratio-high"),
+    ("Omega_ring MSD, 10 ms", "omega_ring/msd@1.000e-2s"),
+    ("Omega_ring MSD, 0.1 s", "omega_ring/msd@1.000e-1s"),
     ("var(Omega)", "omega/variance"),
     ("Omega PSD, low band", "omega/psd-ratio-low"),
     ("blade omega variance", "blade/variance"),
@@ -74,8 +84,9 @@ def main(dirs):
     for label, key in ROWS:
         cells = []
         for v in runs:
-            c = [c for c in v["checks"] if c["name"].startswith("bulk/lammps/" + key)]
-            cells.append(cell(c[0]) if c else "-")
+            c = [c for c in v["checks"] if c["name"].startswith("bulk/lammps/" + key.removesuffix(LAST))]
+            pick = c[-1:] if key.endswith(LAST) else c[:1]
+            cells.append(cell(pick[0]) if pick else "-")
         if any(x != "-" for x in cells):
             print(f"| {label} | " + " | ".join(cells) + " |")
 

@@ -25,7 +25,13 @@
 //! - PSD ratio in a low and a high band: the band power `P = sum S(f) df` of the block
 //!   periodograms (paper convention Eq. 3), ratio `P_a / P_b` with the confidence band
 //!   `1 +- Z sqrt(se_a^2 + se_b^2) / P_b` (the difference test below in units of `P_b`);
-//! - MSD of Theta = int x dt at the lag `T_block / 4`.
+//! - MSD of Theta = int x dt at the lag `T_block / 4`, and at the fixed lags [`MSD_LAGS`]
+//!   shorter than that. A block holds about four independent increments of its quarter, so
+//!   the band of the quarter-block MSD stays the same width however long the run (it grows
+//!   with the blocks); a fixed lag L gets T_block / L increments per block, and its band
+//!   narrows as 1/sqrt(T) once the blocks are independent. Both include the square of the
+//!   block's mean rotation (MSD(L) ~ (var + mean^2) L^2 at lags below the correlation time),
+//!   so a slow collective rotation shows in them, and in their block errors, at every lag.
 //!
 //! Statistics of a level series: the mean of the kinetic energy (translational + rotational,
 //! container frame, J) and of the bed height (mean grain z above the floor top, container
@@ -53,6 +59,8 @@ use crate::spectra::{periodogram, PeriodogramOpts};
 
 /// Number of blocks for the statistical errors.
 pub const BLOCKS: usize = 20;
+/// Fixed lags of the MSD checks [s], each used where it is shorter than a quarter block.
+pub const MSD_LAGS: [f64; 2] = [1e-2, 1e-1];
 /// Width of the pass band in standard errors.
 pub const Z_TOL: f64 = 4.0;
 /// Default shaken duration of a validation run [s] (at least the workflow's `run.run_time`).
@@ -256,13 +264,19 @@ pub fn bulk_checks(
                 .meaning("the engines' spectra of the collective rotation differ beyond their confidence band"),
         );
     }
-    let lag = (n / 4).max(1);
-    out.push(diff_check(
-        format!("{prefix}/{name}/msd@{:.3e}s", lag as f64 * dt),
-        "rad^2",
-        two(&|x| msd_at(x, dt, lag)),
-        "MSD of Theta per block",
-    ));
+    let quarter = (n / 4).max(1);
+    let fixed = MSD_LAGS
+        .iter()
+        .map(|&l| (l / dt).round() as usize)
+        .filter(|&l| l >= 1 && l < quarter);
+    for lag in fixed.chain([quarter]) {
+        out.push(diff_check(
+            format!("{prefix}/{name}/msd@{:.3e}s", lag as f64 * dt),
+            "rad^2",
+            two(&|x| msd_at(x, dt, lag)),
+            "MSD of Theta per block",
+        ));
+    }
     Ok(out)
 }
 
@@ -1005,6 +1019,13 @@ mod tests {
         // A stiffer wall: the bed rotates with 30 % more amplitude (variance x 1.69).
         // The series are long enough for the rule to catch it even when a block error of one
         // of them counts as not converged by chance (3.7 %) and the wider error is used.
+        // the MSD at the fixed lag 10 ms (100 samples) below the quarter block (40 ms); 0.1 s
+        // is longer than the quarter and left out
+        let lags: Vec<&str> = same
+            .iter()
+            .filter_map(|c| c.name.strip_prefix("bulk/x/omega/msd@"))
+            .collect();
+        assert_eq!(lags, ["1.000e-2s", "4.000e-2s"]);
         let c: Vec<f64> = ar1(n, 0.9, 1.3, 3);
         let diff = bulk_checks("bulk/x", "omega", &a, &c, &bl).unwrap();
         for name in ["variance", "psd-ratio-low", "psd-ratio-high"] {
@@ -1015,6 +1036,36 @@ mod tests {
                 crate::audit::table(&diff)
             );
         }
+    }
+
+    /// The fixed-lag MSD band narrows as 1/sqrt(T) and the quarter-block one does not; at
+    /// 4x the length the fixed lag catches the 30 % larger amplitude (MSD x 1.69).
+    #[test]
+    fn the_fixed_lag_msd_band_narrows_with_the_run() {
+        let dt = 1e-4;
+        // the band relative to b's MSD at that lag
+        let band = |n: usize, lag: usize| -> f64 {
+            let bl = Blocking::new(n, dt, 0.0, None).unwrap();
+            let (a, b) = (ar1(n, 0.9, 1.0, 5), ar1(n, 0.9, 1.0, 6));
+            let ch = bulk_checks("bulk/x", "omega", &a, &b, &bl).unwrap();
+            let name = format!("msd@{:.3e}s", lag as f64 * dt);
+            let c = ch.iter().find(|c| c.name.ends_with(&name)).unwrap();
+            c.tolerance / mean(&per_block(&b, bl.block, |x| msd_at(x, dt, lag)))
+        };
+        // 3.2 s and 12.8 s: quarter blocks of 40 and 160 ms
+        let fixed = band(128_000, 100) / band(32_000, 100);
+        assert!((0.35..0.7).contains(&fixed), "10 ms band ratio {fixed}");
+        let quarter = band(128_000, 1600) / band(32_000, 400);
+        assert!(quarter > 0.7, "quarter-block band ratio {quarter}");
+        let n = 128_000;
+        let bl = Blocking::new(n, dt, 0.0, None).unwrap();
+        let (a, c) = (ar1(n, 0.9, 1.0, 7), ar1(n, 0.9, 1.3, 8));
+        let diff = bulk_checks("bulk/x", "omega", &a, &c, &bl).unwrap();
+        let ch = diff
+            .iter()
+            .find(|c| c.name.ends_with("msd@1.000e-2s"))
+            .unwrap();
+        assert!(!ch.pass, "not caught:\n{}", crate::audit::table(&diff));
     }
 
     #[test]
