@@ -19,6 +19,11 @@ pub struct Counters {
     pub contacts: u64,
     /// Grains tested against walls (those near one), summed over the force passes.
     pub near_walls: u64,
+    /// Per team member: its time inside the pair and per-grain stages of the step loop
+    /// (waits inside a stage included). Against the stage's wall time, the largest shows the
+    /// fork-join cost and their spread the imbalance.
+    pub pairs_busy: Vec<Duration>,
+    pub grains_busy: Vec<Duration>,
 }
 
 impl Counters {
@@ -49,18 +54,26 @@ impl Counters {
                 self.near_walls / self.steps.max(1)
             );
         }
-        for (name, d) in [
-            ("integrate", self.integrate),
-            ("neighbor", self.neighbor),
-            ("pairs", self.pairs),
-            ("grains", self.grains),
-            ("guards", self.guards),
+        for (name, d, busy) in [
+            ("integrate", self.integrate, &[][..]),
+            ("neighbor", self.neighbor, &[][..]),
+            ("pairs", self.pairs, &self.pairs_busy[..]),
+            ("grains", self.grains, &self.grains_busy[..]),
+            ("guards", self.guards, &[][..]),
         ] {
             s += &format!(
-                "  {name:<13} {:>9.3} s {:>6.1} %\n",
+                "  {name:<13} {:>9.3} s {:>6.1} %",
                 d.as_secs_f64(),
                 100.0 * d.as_secs_f64() / tot
             );
+            if busy.len() > 1 {
+                let list: Vec<String> = busy
+                    .iter()
+                    .map(|b| format!("{:.3}", b.as_secs_f64()))
+                    .collect();
+                s += &format!("   (members busy {} s)", list.join(", "));
+            }
+            s += "\n";
         }
         s
     }

@@ -37,6 +37,15 @@ pub enum DemError {
 /// do not depend on the number of threads.
 pub const GRAINS_PER_THREAD: usize = 1000;
 
+/// `v` with one slot per member of `team` (kept once sized).
+fn member_slots<'a>(
+    v: &'a mut Vec<std::time::Duration>,
+    team: &Team,
+) -> &'a mut [std::time::Duration] {
+    v.resize(team.threads(), std::time::Duration::ZERO);
+    v
+}
+
 /// A running native DEM simulation.
 pub struct Simulation {
     pub params: Params,
@@ -186,6 +195,8 @@ impl Simulation {
             Counters::lap(&mut self.counters.neighbor, &mut t);
             self.pair_forces(true);
             Counters::lap(&mut self.counters.pairs, &mut t);
+            self.team
+                .add_last_busy(member_slots(&mut self.counters.pairs_busy, &self.team));
             let last = k == n;
             let flags = if last {
                 self.grain_pass::<true, false>(true, true)
@@ -193,6 +204,8 @@ impl Simulation {
                 self.grain_pass::<true, true>(true, true)
             };
             Counters::lap(&mut self.counters.grains, &mut t);
+            self.team
+                .add_last_busy(member_slots(&mut self.counters.grains_busy, &self.team));
             self.blade_half_kick();
             self.counters.steps += 1;
             // a failed skin test may also be a non-finite grain (the pass left x_n, v_(n-1/2))

@@ -30,6 +30,9 @@ struct Shared {
     job: UnsafeCell<Option<Job>>,
     /// Per worker: parked (or about to park) waiting for a job.
     parked: Vec<AtomicBool>,
+    /// Per member: nanoseconds it spent in the last job (from its start to its end on that
+    /// member, waits inside the job included).
+    busy: Vec<AtomicU64>,
     panicked: AtomicBool,
     stop: AtomicBool,
 }
@@ -61,6 +64,7 @@ impl Team {
             done: AtomicUsize::new(0),
             job: UnsafeCell::new(None),
             parked: (1..threads).map(|_| AtomicBool::new(false)).collect(),
+            busy: (0..threads).map(|_| AtomicU64::new(0)).collect(),
             panicked: AtomicBool::new(false),
             stop: AtomicBool::new(false),
         });
@@ -100,6 +104,15 @@ impl Team {
             .expect("a team has at least one member")
     }
 
+    /// Per member, the time it spent in the last job (`out[m]`, added to), for the stage
+    /// profile: the largest against the stage's wall time is the fork-join cost, the spread
+    /// among members the imbalance.
+    pub fn add_last_busy(&self, out: &mut [Duration]) {
+        for (o, b) in out.iter_mut().zip(&self.shared.busy) {
+            *o += Duration::from_nanos(b.load(Ordering::Acquire));
+        }
+    }
+
     /// Number of members (the caller included).
     pub fn threads(&self) -> usize {
         self.workers.len() + 1
@@ -109,7 +122,7 @@ impl Team {
     /// done. A panic in a worker is re-raised here.
     pub fn run(&self, job: &(dyn Fn(usize) + Sync)) {
         if self.workers.is_empty() {
-            job(0);
+            timed(&self.shared.busy[0], || job(0));
             return;
         }
         let sh = &*self.shared;
@@ -127,7 +140,7 @@ impl Team {
                 self.workers[k].thread().unpark();
             }
         }
-        job(0);
+        timed(&sh.busy[0], || job(0));
         let mut spins = 0u32;
         while sh.done.load(Ordering::Acquire) < self.workers.len() {
             spins = spins.wrapping_add(1);
@@ -156,6 +169,14 @@ impl Drop for Team {
             let _ = w.join();
         }
     }
+}
+
+/// Run `f`, storing its duration in nanoseconds in `slot`.
+fn timed<R>(slot: &AtomicU64, f: impl FnOnce() -> R) -> R {
+    let t = Instant::now();
+    let r = f();
+    slot.store(t.elapsed().as_nanos() as u64, Ordering::Release);
+    r
 }
 
 fn worker(sh: &Shared, member: usize) {
@@ -191,8 +212,9 @@ fn worker(sh: &Shared, member: usize) {
         // SAFETY: the caller wrote `job` before bumping `epoch` (acquired above) and keeps the
         // closure alive until `done` counts this worker.
         let job = unsafe { (*sh.job.get()).expect("a job is set before the epoch moves") };
-        let r =
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe { (*job)(member) }));
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            timed(&sh.busy[member], || unsafe { (*job)(member) })
+        }));
         if r.is_err() {
             sh.panicked.store(true, Ordering::Release);
         }

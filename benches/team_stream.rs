@@ -1,0 +1,154 @@
+//! Does a second member of the DEM's team pay on a pure streaming stage? The per-grain drift
+//! loop of the step (`dem::drift::run`: gravity, the two half kicks, the drift into the next
+//! arrays, the skin tests) on N grains of synthetic data, timed three ways in one process:
+//!
+//! 1. one thread over all N grains;
+//! 2. a [`Team`] of two, each member streaming its half of the same arrays, one fork-join per
+//!    pass (as the step does);
+//! 3. two threads with their own N/2 grains each and no synchronisation (the bound for 2).
+//!
+//! ```text
+//! cargo bench --bench team_stream              # N = 2600
+//! cargo bench --bench team_stream -- 500 50000 # other sizes
+//! ```
+//!
+//! Prints ns per grain and the speed-ups of 2 and 3 over 1. When 2 is close to 3 the team's
+//! hand-over and the split of the arrays cost nothing, and a step whose two threads gain less
+//! (`shaker bench dem`, its members' busy times) loses it elsewhere: in serial stages, in the
+//! imbalance of its members, or in the work itself.
+
+use shaker::dem::drift;
+use shaker::dem::team::{Disjoint, Team};
+use shaker::dem::vec3::V3;
+use std::time::Instant;
+
+/// The arrays the loop reads, for `n` grains.
+struct Grains {
+    x: Vec<V3>,
+    v: Vec<V3>,
+    w: Vec<V3>,
+    f: Vec<V3>,
+    t: Vec<V3>,
+    coef: Vec<[f64; 2]>,
+    mass: Vec<f64>,
+    x_ref: Vec<V3>,
+}
+
+impl Grains {
+    fn new(n: usize) -> Self {
+        let a = |k: usize| {
+            (0..n)
+                .map(|i| [1e-3 * (i + k) as f64; 3])
+                .collect::<Vec<V3>>()
+        };
+        Self {
+            x: a(0),
+            v: a(1),
+            w: a(2),
+            f: a(3),
+            t: a(4),
+            coef: vec![[1e-3, 1e-2]; n],
+            mass: vec![2.6e-4; n],
+            x_ref: a(0),
+        }
+    }
+
+    /// One pass of the drift loop over grains `lo..hi`, into `next` (x, v, w, F, T of those
+    /// grains).
+    fn pass(&self, lo: usize, hi: usize, next: [&mut [V3]; 5]) {
+        let c = drift::Consts {
+            g_eff: -9.81,
+            kick: true,
+            dt: 2e-6,
+            skin_limit: 1e9,
+            inner_limit: 1e9,
+        };
+        let [ox, ov, ow, of, ot] = next;
+        let a = drift::Arrays {
+            x: &self.x[lo..hi],
+            v: &self.v[lo..hi],
+            w: &self.w[lo..hi],
+            f: &self.f[lo..hi],
+            t: &self.t[lo..hi],
+            coef: &self.coef[lo..hi],
+            mass: &self.mass[lo..hi],
+            x_ref: &self.x_ref[lo..hi],
+            x_in: &self.x_ref[lo..hi],
+            ox,
+            ov,
+            ow,
+            of,
+            ot,
+        };
+        std::hint::black_box(drift::run::<true>(c, a));
+    }
+}
+
+/// Five output arrays of `n` grains.
+fn outputs(n: usize) -> [Vec<V3>; 5] {
+    std::array::from_fn(|_| vec![[0.0; 3]; n])
+}
+
+/// The whole of each array.
+fn whole(o: &mut [Vec<V3>; 5]) -> [&mut [V3]; 5] {
+    o.each_mut().map(|v| &mut v[..])
+}
+
+/// ns per grain of `passes` calls of `f` over `grains` grains each (after 1000 warm calls).
+fn timed(passes: usize, grains: usize, mut f: impl FnMut()) -> f64 {
+    for _ in 0..1000 {
+        f();
+    }
+    let t = Instant::now();
+    for _ in 0..passes {
+        f();
+    }
+    t.elapsed().as_nanos() as f64 / (passes * grains) as f64
+}
+
+fn main() {
+    let sizes: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let sizes = if sizes.is_empty() { vec![2600] } else { sizes };
+    println!("drift stream, ns per grain (lower is better); speed-up over one thread");
+    println!(
+        "{:>7} {:>10} {:>16} {:>18}",
+        "N", "1 thread", "team of 2", "2 own halves"
+    );
+    for n in sizes {
+        let passes = (5e8 / n as f64) as usize;
+        let h = n / 2;
+        let g = Grains::new(n);
+        let mut out = outputs(n);
+        let one = timed(passes, n, || g.pass(0, n, whole(&mut out)));
+        let team = Team::new(2).expect("team");
+        let parts = out.each_mut().map(|v| Disjoint::new(v));
+        let job = |m: usize| {
+            let (lo, hi) = if m == 0 { (0, h) } else { (h, n) };
+            // SAFETY: the members take the disjoint ranges 0..h and h..n of each array.
+            g.pass(lo, hi, parts.each_ref().map(|p| unsafe { p.range(lo, hi) }));
+        };
+        let two = timed(passes, n, || team.run(&job));
+        drop(team);
+        let own: Vec<f64> = std::thread::scope(|s| {
+            let runs: Vec<_> = (0..2)
+                .map(|_| {
+                    s.spawn(move || {
+                        let (g, mut out) = (Grains::new(h), outputs(h));
+                        timed(passes, h, || g.pass(0, h, whole(&mut out)))
+                    })
+                })
+                .collect();
+            runs.into_iter().map(|r| r.join().expect("run")).collect()
+        });
+        // two threads on N/2 each: the wall time per grain of N is half the slower one's
+        let bound = 0.5 * own[0].max(own[1]);
+        println!(
+            "{n:>7} {one:>10.3} {two:>9.3} ({:.2}x) {bound:>11.3} ({:.2}x)",
+            one / two,
+            one / bound
+        );
+    }
+}
