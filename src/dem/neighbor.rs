@@ -329,7 +329,12 @@ impl Neighbor {
 /// Skin of the inner list as a fraction of the outer skin. In a vibrofluidized bed most
 /// listed pairs never touch before the next list build; the inner list holds the few near
 /// contact and is rebuilt (one pass over the outer list) when a grain has moved half of it.
-pub const INNER_SKIN: f64 = 0.25;
+/// A thinner inner list is tested at every step but rebuilt more often: on the vibrated bench
+/// beds (`shaker bench dem`) the step's instruction count (callgrind) is lowest from 0.03 to
+/// 0.1 of the skin, 11 % (N = 500, 2600, 10 000: 10.6, 11.2, 11.7 %) below that of 0.25, where
+/// the inner list is rebuilt every 14 steps at N = 2600 instead of every 53; one thread ran
+/// 15-19 % more steps per second in four paired runs. The forces do not depend on it.
+pub const INNER_SKIN: f64 = 0.06;
 
 /// Smallest block of the pair-force cut for n grains: a fixed fraction of n (never the
 /// thread count), so that there are blocks enough to share among a few threads.
