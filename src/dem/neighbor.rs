@@ -65,10 +65,14 @@ pub struct Neighbor {
     /// Block boundaries (grain indices, `blocks[0] = 0`, last = N): the pairs of block b
     /// (i in `blocks[b]..blocks[b + 1]`) have j < `blocks[b + 2]`.
     pub blocks: Vec<u32>,
-    /// Buffers reused by the re-sort of grains and pairs.
-    sort_keys: Vec<(u64, u32)>,
-    sort_pairs: Vec<([u32; 2], V3)>,
+    /// Buffers reused by the re-sort of grains.
+    sort_count: Vec<u32>,
+    sort_key: Vec<u32>,
     sort_x: Vec<V3>,
+    /// After [`Neighbor::renumber`]: the grains' old indices (new -> old); the stored pairs,
+    /// histories and segments keep the old numbering until the next rebuild, which looks the
+    /// histories up there.
+    renumbered: Vec<u32>,
     /// Number of builds so far.
     pub builds: u64,
 }
@@ -95,18 +99,41 @@ impl Neighbor {
         if n > 1 {
             self.bin_and_search(x);
         }
-        // carry history over: both lists sorted by (i, j)
-        let mut k = 0usize;
-        for p in &self.new_pairs {
-            while k < self.pairs.len() && self.pairs[k] < *p {
-                k += 1;
+        if self.renumbered.is_empty() {
+            // carry history over: both lists sorted by (i, j)
+            let mut k = 0usize;
+            for p in &self.new_pairs {
+                while k < self.pairs.len() && self.pairs[k] < *p {
+                    k += 1;
+                }
+                let h = if k < self.pairs.len() && self.pairs[k] == *p {
+                    self.hist[k]
+                } else {
+                    [0.0; 3]
+                };
+                self.new_hist.push(h);
             }
-            let h = if k < self.pairs.len() && self.pairs[k] == *p {
-                self.hist[k]
-            } else {
-                [0.0; 3]
-            };
-            self.new_hist.push(h);
+        } else {
+            // the stored list is in the old numbering: find each new pair's old one among the
+            // old pairs of its lower old index; a pair whose orientation flipped (old i > old j)
+            // gets its history negated, which is exact (the contact law is odd under exchanging
+            // the two grains)
+            let old = &self.renumbered;
+            for p in &self.new_pairs {
+                let (a, b) = (old[p[0] as usize], old[p[1] as usize]);
+                let (lo, hi, flip) = if a < b { (a, b, false) } else { (b, a, true) };
+                let seg = match self.seg_start.get(lo as usize..lo as usize + 2) {
+                    Some(&[s0, s1]) => s0 as usize..s1 as usize,
+                    _ => 0..0,
+                };
+                let h = match self.pairs[seg.clone()].iter().position(|q| q[1] == hi) {
+                    Some(k) => self.hist[seg.start + k],
+                    None => [0.0; 3],
+                };
+                self.new_hist
+                    .push(if flip { [-h[0], -h[1], -h[2]] } else { h });
+            }
+            self.renumbered.clear();
         }
         std::mem::swap(&mut self.pairs, &mut self.new_pairs);
         std::mem::swap(&mut self.hist, &mut self.new_hist);
@@ -221,38 +248,55 @@ impl Neighbor {
         let mut axes = [0usize, 1, 2];
         axes.sort_by(|&a, &b| (hi[b] - lo[b]).total_cmp(&(hi[a] - lo[a])).then(a.cmp(&b)));
         let e = self.cutoff;
-        let key = |p: &V3| -> u64 {
-            let c = |a: usize| (((p[a] - lo[a]) / e) as u64).min(0x1f_ffff);
-            (c(axes[0]) << 42) | (c(axes[1]) << 21) | c(axes[2])
-        };
-        self.sort_keys.clear();
-        self.sort_keys
-            .extend(x.iter().enumerate().map(|(i, p)| (key(p), i as u32)));
-        self.sort_keys.sort_unstable();
-        perm.extend(self.sort_keys.iter().map(|&(_, i)| i));
+        let c = |p: &V3, a: usize| (((p[a] - lo[a]) / e) as u64).min(0x1f_ffff);
+        // cells per ranked axis; the dense key (c0 d1 + c1) d2 + c2 orders the cells as the
+        // triple (c0, c1, c2) does
+        let d = axes.map(|a| c(&hi, a) + 1);
+        let ncell = d[0].saturating_mul(d[1]).saturating_mul(d[2]);
+        let n = x.len();
+        if ncell > 4 * n as u64 + 1024 {
+            // a few far grains: the comparison sort of (key, index)
+            let mut keys: Vec<(u64, u32)> = x
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let k = (c(p, axes[0]) << 42) | (c(p, axes[1]) << 21) | c(p, axes[2]);
+                    (k, i as u32)
+                })
+                .collect();
+            keys.sort_unstable();
+            perm.extend(keys.iter().map(|&(_, i)| i));
+            return;
+        }
+        // counting sort by cell, stable in the old index: the same order
+        self.sort_key.clear();
+        self.sort_key.extend(
+            x.iter()
+                .map(|p| ((c(p, axes[0]) * d[1] + c(p, axes[1])) * d[2] + c(p, axes[2])) as u32),
+        );
+        self.sort_count.clear();
+        self.sort_count.resize(ncell as usize + 1, 0);
+        for &k in &self.sort_key {
+            self.sort_count[k as usize + 1] += 1;
+        }
+        for k in 0..ncell as usize {
+            self.sort_count[k + 1] += self.sort_count[k];
+        }
+        perm.resize(n, 0);
+        for (i, &k) in self.sort_key.iter().enumerate() {
+            let slot = &mut self.sort_count[k as usize];
+            perm[*slot as usize] = i as u32;
+            *slot += 1;
+        }
     }
 
-    /// Renumber the stored pair list and reference positions after grains were reordered
-    /// (`inv[old] = new`): pairs are re-oriented to i < j (history negated when flipped) and
-    /// re-sorted, so that the next rebuild carries histories over as usual.
-    pub fn renumber(&mut self, inv: &[u32]) {
-        self.sort_pairs.clear();
-        self.sort_pairs
-            .extend(self.pairs.iter().zip(self.hist.iter()).map(|(p, h)| {
-                let (a, b) = (inv[p[0] as usize], inv[p[1] as usize]);
-                if a < b {
-                    ([a, b], *h)
-                } else {
-                    ([b, a], [-h[0], -h[1], -h[2]])
-                }
-            }));
-        self.sort_pairs.sort_unstable_by_key(|e| e.0);
-        self.pairs.clear();
-        self.hist.clear();
-        for (p, h) in &self.sort_pairs {
-            self.pairs.push(*p);
-            self.hist.push(*h);
-        }
+    /// Renumber after the grains were reordered (`perm[new] = old`, `inv[old] = new`): the
+    /// reference positions move to their new slots; the pair list and its histories stay in
+    /// the old numbering for the next [`Neighbor::rebuild`] (which must come before any other
+    /// use of the list), which finds each new pair's history there.
+    pub fn renumber(&mut self, perm: &[u32], inv: &[u32]) {
+        self.renumbered.clear();
+        self.renumbered.extend_from_slice(perm);
         self.sort_x.clear();
         self.sort_x.resize(self.x_ref.len(), [0.0; 3]);
         for (old, &new) in inv.iter().enumerate() {
