@@ -61,8 +61,8 @@ pub struct Simulation {
     pub step: u64,
     pub t0: f64,
     pub counters: Counters,
-    /// Per grain: the faces it may touch until the next list rebuild (bit k: face k), from
-    /// [`walls::near_mask`] at the list's reference positions.
+    /// Per grain: the faces it may touch until the next inner-list build (bit k: face k),
+    /// from [`walls::near_mask`] at the inner list's positions (see `update_wall_mask`).
     wall_mask: Vec<u8>,
     /// The grains with a non-zero wall mask, in index order.
     wall_near: Vec<u32>,
@@ -135,7 +135,7 @@ impl Simulation {
             state,
         };
         sim.nbr.rebuild(&sim.state.x);
-        sim.update_wall_mask();
+        sim.update_wall_mask(false);
         integrate::coefficients(&sim.state, sim.params.dt, &mut sim.kick);
         sim.compute_forces(false);
         Ok(sim)
@@ -146,7 +146,7 @@ impl Simulation {
     /// bit for bit; this is for checking that.
     pub fn set_every_face(&mut self, on: bool) {
         self.every_face = on;
-        self.update_wall_mask();
+        self.update_wall_mask(false);
     }
 
     /// Test every listed pair at every step (`true`) instead of the inner list of pairs near
@@ -189,8 +189,8 @@ impl Simulation {
                     self.reorder();
                     integrate::coefficients(&self.state, dt, &mut self.kick);
                 }
+                // the pair pass that follows builds the inner list, and the wall mask with it
                 self.nbr.rebuild(&self.state.x);
-                self.update_wall_mask();
             }
             Counters::lap(&mut self.counters.neighbor, &mut t);
             self.pair_forces(true);
@@ -285,6 +285,7 @@ impl Simulation {
 
     /// Add the grain-grain forces and torques (see [`pairs`]).
     fn pair_forces(&mut self, update: bool) {
+        let inner_builds = self.nbr.inner_builds;
         let (g, f, t) = pairs::Grains::with_forces(&mut self.state);
         let st = pairs::pass(
             &self.team,
@@ -297,6 +298,9 @@ impl Simulation {
             update,
         );
         self.pair_max_overlap = st.max_overlap;
+        if self.nbr.inner_builds != inner_builds {
+            self.update_wall_mask(true);
+        }
         self.counters.contacts += st.contacts;
         self.counters.listed_pairs += self.nbr.pairs.len() as u64;
         self.counters.near_walls += self.near_walls;
@@ -407,25 +411,34 @@ impl Simulation {
         flags
     }
 
-    /// Recompute which faces each grain may touch until the next rebuild, from the list's
-    /// reference positions with the walls at rest; a grain moves at most skin/2 from them and
-    /// the walls at most the drive amplitude (lab frame) from rest. The histories of faces a
-    /// grain cannot touch are zeroed (they are not touching now, so the contact law would
-    /// zero them too).
-    fn update_wall_mask(&mut self) {
+    /// Recompute which faces each grain may touch until the next list build: `from_inner`
+    /// (right after an inner build), from the inner list's positions `x_in`, from which a grain
+    /// moves at most skin_in/2 before the next inner build; otherwise (setups, restores) from
+    /// the outer list's `x_ref` with skin/2; the walls at rest; the walls move at most the drive
+    /// amplitude (lab frame) from rest. The histories of faces a grain cannot touch are zeroed
+    /// (they are not touching now, so the contact law would zero them too).
+    fn update_wall_mask(&mut self, from_inner: bool) {
         let p = &self.params;
         let amp = match p.drive.frame {
             crate::dem::params::Frame::Lab => p.drive.amplitude.abs(),
             crate::dem::params::Frame::Container => 0.0,
         };
-        let margin = (0.5 * p.skin + amp) * 1.001;
         let s = &self.state;
         let n = s.len();
+        let (reference, skin) = if from_inner && self.nbr.x_in.len() == n {
+            (&self.nbr.x_in, self.nbr.skin_in)
+        } else {
+            (&self.nbr.x_ref, p.skin)
+        };
+        let margin = (0.5 * skin + amp) * 1.001;
+        let inside = walls::Interior::of(&self.faces);
         self.wall_mask.clear();
         for i in 0..n {
-            let xr = self.nbr.x_ref.get(i).copied().unwrap_or(s.x[i]);
+            let xr = reference.get(i).copied().unwrap_or(s.x[i]);
             let m = if self.every_face {
                 u8::MAX
+            } else if inside.contains(xr, s.radius[i] + margin) {
+                0
             } else {
                 walls::near_mask(&self.faces, xr, s.radius[i], margin)
             };
@@ -543,7 +556,7 @@ impl Simulation {
         for (new, &old) in perm.iter().enumerate() {
             self.inv[old as usize] = new as u32;
         }
-        self.nbr.renumber(&self.inv);
+        self.nbr.renumber(&perm, &self.inv);
         self.perm = perm;
     }
 
@@ -576,7 +589,7 @@ impl Simulation {
             a.resize(n, [0.0; 3]);
         }
         self.blade_partials.resize(n.div_ceil(grains::CHUNK), 0.0);
-        self.update_wall_mask();
+        self.update_wall_mask(false);
         integrate::coefficients(&self.state, self.params.dt, &mut self.kick);
     }
 }

@@ -108,6 +108,11 @@ impl Cone {
     /// (distances in the meridian half-plane (rho, z), which is 1-Lipschitz in space):
     /// cap: rho <= cap + margin and z - z_c < reach; slope: distance to its whole line;
     /// ridge: distance to the ridge circle.
+    /// Highest floor point inside the cylinder [m].
+    pub fn top(&self) -> f64 {
+        self.top
+    }
+
     pub fn near(&self, part: Part, p: V3, r: f64, reach: f64) -> bool {
         if p[2] >= self.top + reach {
             return false;

@@ -88,6 +88,46 @@ pub fn faces(c: &Container) -> Vec<Face> {
     f
 }
 
+/// The region no face reaches into: z_lo < z < z_hi and rho < rho_max (container frame), from
+/// the floor's highest point (flat floor z0, the cone's top), the lid and the side wall.
+/// A centre at least `reach` inside it is farther than `reach` from every face, so its
+/// [`near_mask`] is 0: the mask update's fast path for the grains of the bed's interior.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interior {
+    z_lo: f64,
+    z_hi: f64,
+    rho_max: f64,
+}
+
+impl Interior {
+    pub fn of(faces: &[Face]) -> Self {
+        let mut b = Self {
+            z_lo: f64::NEG_INFINITY,
+            z_hi: f64::INFINITY,
+            rho_max: f64::INFINITY,
+        };
+        for f in faces {
+            match f {
+                Face::Plane(p) if p.up => b.z_lo = b.z_lo.max(p.z0),
+                Face::Plane(p) => b.z_hi = b.z_hi.min(p.z0),
+                Face::Cylinder(c) => b.rho_max = b.rho_max.min(c.radius),
+                Face::Cone(c, _) => b.z_lo = b.z_lo.max(c.top()),
+            }
+        }
+        b
+    }
+
+    /// Whether a centre at p is more than `reach` inside (then no face is within `reach`).
+    #[inline]
+    pub fn contains(&self, p: V3, reach: f64) -> bool {
+        let rho_in = self.rho_max - reach;
+        p[2] > self.z_lo + reach
+            && p[2] < self.z_hi - reach
+            && rho_in > 0.0
+            && p[0] * p[0] + p[1] * p[1] < rho_in * rho_in
+    }
+}
+
 /// Faces that a grain of radius `r` centred at `p` (container frame) can touch after it and
 /// the walls have moved relative to each other by at most `margin`: bit k is set when face k
 /// may be within r + margin of the centre. Planes and the cylinder use their exact distance
@@ -138,7 +178,8 @@ mod tests {
                 has_floor: true,
             };
             let f = faces(&c);
-            let (mut hits, mut culled) = (0, 0);
+            let inside = Interior::of(&f);
+            let (mut hits, mut culled, mut interior) = (0, 0, 0);
             for s in 0..400_000 {
                 // half the samples near the axis (cap, ridge), half anywhere up to the side
                 let rho_max = if s % 2 == 0 { 0.008 } else { 0.045 };
@@ -152,6 +193,10 @@ mod tests {
                     rng.random_range(-0.002..0.012),
                 ];
                 let m = near_mask(&f, p, r, margin);
+                if inside.contains(p, r + margin) {
+                    assert_eq!(m, 0, "{p:?} is inside but near a face");
+                    interior += 1;
+                }
                 let dir: V3 = [
                     rng.random_range(-1.0..1.0),
                     rng.random_range(-1.0..1.0),
@@ -170,8 +215,57 @@ mod tests {
                 }
             }
             assert!(
-                hits > 1000 && culled > 100_000,
-                "{hits} hits, {culled} culled"
+                hits > 1000 && culled > 100_000 && interior > 10_000,
+                "{hits} hits, {culled} culled, {interior} inside"
+            );
+        }
+    }
+
+    /// The interior's fast path never hides a face: over the whole container (a flat floor
+    /// and a cone, up to the lid and the side wall), every centre it calls inside has a zero
+    /// mask; and it is a fast path: most centres of the container are inside.
+    #[test]
+    fn the_interior_holds_no_face_within_reach() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4);
+        let (r, margin) = (0.002, 0.0004);
+        for floor in [
+            Floor::Flat,
+            Floor::Up {
+                h: 0.006,
+                cap: 0.003,
+            },
+        ] {
+            let c = Container {
+                radius: 0.045,
+                height: 0.05,
+                floor,
+                side_and_lid: true,
+                has_floor: true,
+            };
+            let f = faces(&c);
+            let inside = Interior::of(&f);
+            let (mut n_in, mut n_out) = (0, 0);
+            for _ in 0..200_000 {
+                let (rho, phi): (f64, f64) = (
+                    rng.random_range(0.0..0.045),
+                    rng.random_range(0.0..std::f64::consts::TAU),
+                );
+                let p = [
+                    rho * phi.cos(),
+                    rho * phi.sin(),
+                    rng.random_range(0.0..0.05),
+                ];
+                let m = near_mask(&f, p, r, margin);
+                if inside.contains(p, r + margin) {
+                    assert_eq!(m, 0, "{floor:?}: {p:?} is inside but near a face");
+                    n_in += 1;
+                } else if m != 0 {
+                    n_out += 1;
+                }
+            }
+            assert!(
+                n_in > 100_000 && n_out > 10_000,
+                "{n_in} inside, {n_out} near"
             );
         }
     }
