@@ -2,11 +2,17 @@
 
 Usage: python3 results/plati2020/validate_table.py DIR [DIR ...] (each DIR holds validate.json)
        python3 results/plati2020/validate_table.py --native DIR0 DIR [DIR ...]
+       python3 results/plati2020/validate_table.py --length BAND DIR [DIR ...]
 Per check: LAMMPS (a) against native (b) as the relative difference, its size in combined s.e.
 and the half width of the pass band relative to b (4 s.e.); PSD ratios as P_a/P_b and the
 band's half width. `*`: an error is the longer blocks' (not converged, a lower bound).
 With --native: the native records' levels (b) of each DIR against DIR0's, for runs of the
 native engine with and without a diagnostic: relative difference and its size in combined s.e.
+With --length BAND (e.g. 0.3): per check, the span of statistics [s] at which its pass band
+would be +-BAND (relative), T (band / BAND)^2 from the record's span T, the errors scaling as
+1/sqrt(T): `>=` where an error is the longer blocks' (a lower bound, so is the length), `~`
+for the PSD bands (their lower edge, 1/T_block, moves with T), `never` for the quarter-block
+MSD (its lag grows with T and its band does not narrow).
 """
 import json
 import re
@@ -77,6 +83,40 @@ def native(dirs):
         print(f"| {label} | " + " | ".join(cells) + " |")
 
 
+def band_of(c):
+    """The half width of the pass band relative to b (PSD ratios: the band itself)."""
+    if "psd-ratio" in c["name"]:
+        return c["tolerance"]
+    b = float(re.search(r"b = ([-0-9.e]+) ±", c["detail"]).group(1))
+    return c["tolerance"] / abs(b)
+
+
+def length(target, dirs):
+    runs = [json.load(open(f"{d}/validate.json")) for d in dirs]
+    print(f"| observable | " + " | ".join(f"{d}: band, span for +-{100 * target:.0f} %" for d in dirs) + " |")
+    print("|---" * (len(dirs) + 1) + "|")
+    for label, key in ROWS[2:]:  # the fluctuating series (the levels' bands are ~1 %)
+        cells = []
+        for v in runs:
+            bl = v["blocking"]
+            span = 20 * bl["block"] * bl["dt"]  # report::validate::BLOCKS
+            c = [c for c in v["checks"] if c["name"].startswith("bulk/lammps/" + key.removesuffix(LAST))]
+            pick = c[-1:] if key.endswith(LAST) else c[:1]
+            if not pick:
+                cells.append("-")
+                continue
+            c = pick[0]
+            band = band_of(c)
+            if key.endswith(LAST):
+                need = "never"
+            else:
+                mark = ">=" if "not converged" in c["detail"] else ("~" if "psd-ratio" in key else "")
+                need = f"{mark}{span * (band / target) ** 2:.0f} s"
+            cells.append(f"+-{pct(100 * band, '')} %, {need}")
+        if any(x != "-" for x in cells):
+            print(f"| {label} | " + " | ".join(cells) + " |")
+
+
 def main(dirs):
     runs = [json.load(open(f"{d}/validate.json")) for d in dirs]
     print("| observable | " + " | ".join(dirs) + " |")
@@ -94,5 +134,7 @@ def main(dirs):
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--native"]:
         native(sys.argv[2:])
+    elif sys.argv[1:2] == ["--length"]:
+        length(float(sys.argv[2]), sys.argv[3:])
     else:
         main(sys.argv[1:])
