@@ -46,6 +46,19 @@ fn member_slots<'a>(
     v
 }
 
+/// The grains `lo..hi` of member `m` of a team of `members` in the per-grain stages: those of
+/// its pair blocks (`starts`, [`pairs::member_starts`]; in its core's cache from the pair
+/// pass), cut at multiples of [`grains::CHUNK`], or before the first list build equal shares.
+fn member_grains(starts: Option<&[usize]>, n: usize, members: usize, m: usize) -> (usize, usize) {
+    match starts {
+        Some(st) => {
+            let cut = |k: usize| (st[k].div_ceil(grains::CHUNK) * grains::CHUNK).min(n);
+            (cut(m), cut(m + 1))
+        }
+        None => team::share(n, grains::CHUNK, members, m),
+    }
+}
+
 /// A running native DEM simulation.
 pub struct Simulation {
     pub params: Params,
@@ -358,17 +371,9 @@ impl Simulation {
         );
         let (coef, mask, near) = (&self.kick[..], &self.wall_mask[..], &self.wall_near[..]);
         let members = self.team.threads();
-        // each member takes the grains of its pair blocks (in its core's cache from the pair
-        // pass), cut at multiples of CHUNK
         let starts = pairs::member_starts(&self.nbr, members);
         let job = |m: usize| -> Flags {
-            let (lo, hi) = match &starts {
-                Some(st) => {
-                    let cut = |k: usize| (st[k].div_ceil(grains::CHUNK) * grains::CHUNK).min(n);
-                    (cut(m), cut(m + 1))
-                }
-                None => team::share(n, grains::CHUNK, members, m),
-            };
+            let (lo, hi) = member_grains(starts.as_deref(), n, members, m);
             let (c0, c1) = (lo.div_ceil(grains::CHUNK), hi.div_ceil(grains::CHUNK));
             // SAFETY: the members' ranges lo..hi (and their chunk ranges) are disjoint, and
             // each array is taken once per member.
@@ -416,7 +421,9 @@ impl Simulation {
     /// moves at most skin_in/2 before the next inner build; otherwise (setups, restores) from
     /// the outer list's `x_ref` with skin/2; the walls at rest; the walls move at most the drive
     /// amplitude (lab frame) from rest. The histories of faces a grain cannot touch are zeroed
-    /// (they are not touching now, so the contact law would zero them too).
+    /// (they are not touching now, so the contact law would zero them too). Each member of the
+    /// team does the grains it takes in the per-grain pass ([`member_grains`]), so that the
+    /// masks and histories stay in its core's cache.
     fn update_wall_mask(&mut self, from_inner: bool) {
         let p = &self.params;
         let amp = match p.drive.frame {
@@ -432,26 +439,41 @@ impl Simulation {
         };
         let margin = (0.5 * skin + amp) * 1.001;
         let inside = walls::Interior::of(&self.faces);
-        self.wall_mask.clear();
-        for i in 0..n {
-            let xr = reference.get(i).copied().unwrap_or(s.x[i]);
-            let m = if self.every_face {
-                u8::MAX
-            } else if inside.contains(xr, s.radius[i] + margin) {
-                0
-            } else {
-                walls::near_mask(&self.faces, xr, s.radius[i], margin)
+        let (faces, every_face) = (&self.faces[..], self.every_face);
+        self.wall_mask.resize(n, 0);
+        let (mask, hist) = (
+            Disjoint::new(&mut self.wall_mask),
+            Disjoint::new(&mut self.wall_hist),
+        );
+        let members = self.team.threads();
+        let starts = pairs::member_starts(&self.nbr, members);
+        self.team.run(&|m| {
+            let (lo, hi) = member_grains(starts.as_deref(), n, members, m);
+            // SAFETY: the members' ranges lo..hi are disjoint.
+            let (mask, hist) = unsafe {
+                (
+                    mask.range(lo, hi),
+                    hist.range(lo * MAX_FACES, hi * MAX_FACES),
+                )
             };
-            for (k, h) in self.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES]
-                .iter_mut()
-                .enumerate()
-            {
-                if m & (1 << k) == 0 {
-                    *h = [0.0; 3];
+            for i in lo..hi {
+                let xr = reference.get(i).copied().unwrap_or(s.x[i]);
+                let m = if every_face {
+                    u8::MAX
+                } else if inside.contains(xr, s.radius[i] + margin) {
+                    0
+                } else {
+                    walls::near_mask(faces, xr, s.radius[i], margin)
+                };
+                let h = &mut hist[(i - lo) * MAX_FACES..(i - lo + 1) * MAX_FACES];
+                for (k, h) in h.iter_mut().enumerate() {
+                    if m & (1 << k) == 0 {
+                        *h = [0.0; 3];
+                    }
                 }
+                mask[i - lo] = m;
             }
-            self.wall_mask.push(m);
-        }
+        });
         self.wall_near.clear();
         self.wall_near
             .extend((0..n as u32).filter(|&i| self.wall_mask[i as usize] != 0));
