@@ -16,6 +16,7 @@
 //!
 //! All buffers are kept between builds (no allocation once they have grown).
 
+use super::team::{self, Disjoint, Team};
 use super::vec3::{sub, V3};
 
 #[derive(Debug, Clone, Default)]
@@ -73,6 +74,8 @@ pub struct Neighbor {
     /// histories and segments keep the old numbering until the next rebuild, which looks the
     /// histories up there.
     renumbered: Vec<u32>,
+    /// Per team member: the pairs it found in the last build's search.
+    parts: Vec<Vec<[u32; 2]>>,
     /// Number of builds so far.
     pub builds: u64,
 }
@@ -88,8 +91,11 @@ impl Neighbor {
         }
     }
 
-    /// Rebuild the pair list for positions `x`, carrying the history over.
-    pub fn rebuild(&mut self, x: &[V3]) {
+    /// Rebuild the pair list for positions `x`, carrying the history over. The members of
+    /// `team` search the partners of equal shares of the grains and carry the histories of
+    /// equal shares of the new pairs over; the list and its histories are the same for any
+    /// team.
+    pub fn rebuild(&mut self, team: &Team, x: &[V3]) {
         let n = x.len();
         self.builds += 1;
         self.x_ref.clear();
@@ -97,50 +103,59 @@ impl Neighbor {
         self.new_pairs.clear();
         self.new_hist.clear();
         if n > 1 {
-            self.bin_and_search(x);
+            self.bin_and_search(team, x);
         }
-        if self.renumbered.is_empty() {
-            // carry history over: both lists sorted by (i, j)
-            let mut k = 0usize;
-            for p in &self.new_pairs {
-                while k < self.pairs.len() && self.pairs[k] < *p {
-                    k += 1;
+        self.new_hist.resize(self.new_pairs.len(), [0.0; 3]);
+        let (new_pairs, pairs, hist, seg) = (
+            &self.new_pairs[..],
+            &self.pairs[..],
+            &self.hist[..],
+            &self.seg_start[..],
+        );
+        let (old, out) = (&self.renumbered[..], Disjoint::new(&mut self.new_hist));
+        let members = team.threads();
+        team.run(&|m| {
+            let (p0, p1) = team::share(new_pairs.len(), 1, members, m);
+            // SAFETY: the members' pair ranges p0..p1 are disjoint.
+            let out = unsafe { out.range(p0, p1) };
+            let new = &new_pairs[p0..p1];
+            if old.is_empty() {
+                // both lists sorted by (i, j): merge from the first old pair not below p0's
+                let mut k = new.first().map_or(0, |p| pairs.partition_point(|q| q < p));
+                for (p, h) in new.iter().zip(out) {
+                    while k < pairs.len() && pairs[k] < *p {
+                        k += 1;
+                    }
+                    if k < pairs.len() && pairs[k] == *p {
+                        *h = hist[k];
+                    }
                 }
-                let h = if k < self.pairs.len() && self.pairs[k] == *p {
-                    self.hist[k]
-                } else {
-                    [0.0; 3]
-                };
-                self.new_hist.push(h);
+            } else {
+                // the stored list is in the old numbering: find each new pair's old one among
+                // the old pairs of its lower old index; a pair whose orientation flipped (old
+                // i > old j) gets its history negated, which is exact (the contact law is odd
+                // under exchanging the two grains)
+                for (p, h) in new.iter().zip(out) {
+                    let (a, b) = (old[p[0] as usize], old[p[1] as usize]);
+                    let (lo, hi, flip) = if a < b { (a, b, false) } else { (b, a, true) };
+                    let seg = match seg.get(lo as usize..lo as usize + 2) {
+                        Some(&[s0, s1]) => s0 as usize..s1 as usize,
+                        _ => 0..0,
+                    };
+                    if let Some(k) = pairs[seg.clone()].iter().position(|q| q[1] == hi) {
+                        let g = hist[seg.start + k];
+                        *h = if flip { [-g[0], -g[1], -g[2]] } else { g };
+                    }
+                }
             }
-        } else {
-            // the stored list is in the old numbering: find each new pair's old one among the
-            // old pairs of its lower old index; a pair whose orientation flipped (old i > old j)
-            // gets its history negated, which is exact (the contact law is odd under exchanging
-            // the two grains)
-            let old = &self.renumbered;
-            for p in &self.new_pairs {
-                let (a, b) = (old[p[0] as usize], old[p[1] as usize]);
-                let (lo, hi, flip) = if a < b { (a, b, false) } else { (b, a, true) };
-                let seg = match self.seg_start.get(lo as usize..lo as usize + 2) {
-                    Some(&[s0, s1]) => s0 as usize..s1 as usize,
-                    _ => 0..0,
-                };
-                let h = match self.pairs[seg.clone()].iter().position(|q| q[1] == hi) {
-                    Some(k) => self.hist[seg.start + k],
-                    None => [0.0; 3],
-                };
-                self.new_hist
-                    .push(if flip { [-h[0], -h[1], -h[2]] } else { h });
-            }
-            self.renumbered.clear();
-        }
+        });
+        self.renumbered.clear();
         std::mem::swap(&mut self.pairs, &mut self.new_pairs);
         std::mem::swap(&mut self.hist, &mut self.new_hist);
         self.build_csr(n);
     }
 
-    fn bin_and_search(&mut self, x: &[V3]) {
+    fn bin_and_search(&mut self, team: &Team, x: &[V3]) {
         let n = x.len();
         let mut lo = x[0];
         let mut hi = x[0];
@@ -201,30 +216,46 @@ impl Neighbor {
         }
         self.cell_start[0] = 0;
         let cut2 = self.cutoff * self.cutoff;
-        for i in 0..n {
-            let c = self.cell_of[i] as usize;
-            let (cx, cy, cz) = (c % dim[0], (c / dim[0]) % dim[1], c / (dim[0] * dim[1]));
-            let start = self.new_pairs.len();
-            for zz in cz.saturating_sub(1)..=(cz + 1).min(dim[2] - 1) {
-                for yy in cy.saturating_sub(1)..=(cy + 1).min(dim[1] - 1) {
-                    for xx in cx.saturating_sub(1)..=(cx + 1).min(dim[0] - 1) {
-                        let cc = (zz * dim[1] + yy) * dim[0] + xx;
-                        for &j in &self.cell_items
-                            [self.cell_start[cc] as usize..self.cell_start[cc + 1] as usize]
-                        {
-                            if (j as usize) <= i {
-                                continue;
-                            }
-                            let d = sub(x[i], x[j as usize]);
-                            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
-                                self.new_pairs.push([i as u32, j]);
+        let members = team.threads();
+        let mut parts = std::mem::take(&mut self.parts);
+        parts.resize_with(members, Vec::new);
+        let (cell_of, cell_start, cell_items) = (&self.cell_of, &self.cell_start, &self.cell_items);
+        let out = Disjoint::new(&mut parts);
+        team.run(&|m| {
+            // SAFETY: member m takes part m only.
+            let part = unsafe { &mut out.range(m, m + 1)[0] };
+            part.clear();
+            let (i0, i1) = team::share(n, 1, members, m);
+            for i in i0..i1 {
+                let c = cell_of[i] as usize;
+                let (cx, cy, cz) = (c % dim[0], (c / dim[0]) % dim[1], c / (dim[0] * dim[1]));
+                let start = part.len();
+                for zz in cz.saturating_sub(1)..=(cz + 1).min(dim[2] - 1) {
+                    for yy in cy.saturating_sub(1)..=(cy + 1).min(dim[1] - 1) {
+                        for xx in cx.saturating_sub(1)..=(cx + 1).min(dim[0] - 1) {
+                            let cc = (zz * dim[1] + yy) * dim[0] + xx;
+                            for &j in
+                                &cell_items[cell_start[cc] as usize..cell_start[cc + 1] as usize]
+                            {
+                                if (j as usize) <= i {
+                                    continue;
+                                }
+                                let d = sub(x[i], x[j as usize]);
+                                if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
+                                    part.push([i as u32, j]);
+                                }
                             }
                         }
                     }
                 }
+                part[start..].sort_unstable();
             }
-            self.new_pairs[start..].sort_unstable();
+        });
+        // the members' parts in order: the pairs sorted by (i, j)
+        for part in &parts {
+            self.new_pairs.extend_from_slice(part);
         }
+        self.parts = parts;
     }
 
     /// The permutation (new index -> old index, into `perm`) that sorts grains by their cell
@@ -407,7 +438,7 @@ mod tests {
                 ]
             })
             .collect();
-        for sorted in [false, true] {
+        for (sorted, threads) in [(false, 1), (true, 1), (false, 2), (true, 3)] {
             let mut nb = Neighbor::new(0.0004, 0.002);
             let mut x = x.clone();
             if sorted {
@@ -415,7 +446,7 @@ mod tests {
                 nb.cell_order(&x, &mut perm);
                 x = perm.iter().map(|&o| x[o as usize]).collect();
             }
-            nb.rebuild(&x);
+            nb.rebuild(&Team::new(threads).expect("team"), &x);
             let cut2 = nb.cutoff * nb.cutoff;
             let mut brute = Vec::new();
             for i in 0..n {
@@ -445,6 +476,57 @@ mod tests {
                 // spatial order keeps blocks small: many blocks to share among threads
                 assert!(b.len() > 8, "{} blocks", b.len() - 1);
             }
+        }
+    }
+
+    /// The histories carried over by a rebuild, after moves and after a re-sort (the lookup in
+    /// the old numbering, flipped pairs negated), are the same bits for teams of 1, 2 and 3.
+    #[test]
+    fn any_team_carries_the_same_histories() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let n = 2000;
+        let x0: Vec<V3> = (0..n)
+            .map(|_| {
+                [
+                    rng.random_range(-0.03..0.03),
+                    rng.random_range(-0.03..0.03),
+                    rng.random_range(0.0..0.02),
+                ]
+            })
+            .collect();
+        let moved: Vec<V3> = x0
+            .iter()
+            .map(|p| std::array::from_fn(|a| p[a] + rng.random_range(-2e-4..2e-4)))
+            .collect();
+        let mut results = Vec::new();
+        for threads in [1, 2, 3] {
+            let team = Team::new(threads).expect("team");
+            let mut nb = Neighbor::new(0.0004, 0.002);
+            nb.rebuild(&team, &x0);
+            // a history per pair, from its grains' indices
+            nb.hist = nb
+                .pairs
+                .iter()
+                .map(|p| [p[0] as f64, -(p[1] as f64), 1e-3 * (p[0] + p[1]) as f64])
+                .collect();
+            nb.rebuild(&team, &moved);
+            let carried = nb.hist.clone();
+            let mut perm = Vec::new();
+            nb.cell_order(&moved, &mut perm);
+            let mut inv = vec![0u32; n];
+            for (new, &old) in perm.iter().enumerate() {
+                inv[old as usize] = new as u32;
+            }
+            nb.renumber(&perm, &inv);
+            let sorted: Vec<V3> = perm.iter().map(|&o| moved[o as usize]).collect();
+            nb.rebuild(&team, &sorted);
+            let bits = |h: &[V3]| h.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
+            results.push((nb.pairs.clone(), bits(&carried), bits(&nb.hist)));
+        }
+        let nonzero = results[0].2.iter().filter(|&&b| b != 0).count();
+        assert!(nonzero > 1000, "{nonzero} history components carried");
+        for r in &results[1..] {
+            assert!(*r == results[0]);
         }
     }
 }

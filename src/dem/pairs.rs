@@ -478,7 +478,7 @@ mod tests {
         let mut perm = Vec::new();
         nbr0.cell_order(&x, &mut perm);
         let x: Vec<V3> = perm.iter().map(|&o| x[o as usize]).collect();
-        nbr0.rebuild(&x);
+        nbr0.rebuild(&Team::new(1).expect("team"), &x);
         assert!(nbr0.blocks.len() > 12, "{} blocks", nbr0.blocks.len() - 1);
         let g = Grains {
             x: &x,

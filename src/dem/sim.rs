@@ -147,7 +147,7 @@ impl Simulation {
             params,
             state,
         };
-        sim.nbr.rebuild(&sim.state.x);
+        sim.nbr.rebuild(&sim.team, &sim.state.x);
         sim.update_wall_mask(false);
         integrate::coefficients(&sim.state, sim.params.dt, &mut sim.kick);
         sim.compute_forces(false);
@@ -203,7 +203,7 @@ impl Simulation {
                     integrate::coefficients(&self.state, dt, &mut self.kick);
                 }
                 // the pair pass that follows builds the inner list, and the wall mask with it
-                self.nbr.rebuild(&self.state.x);
+                self.nbr.rebuild(&self.team, &self.state.x);
             }
             Counters::lap(&mut self.counters.neighbor, &mut t);
             self.pair_forces(true);
