@@ -19,9 +19,11 @@ pub struct Counters {
     pub contacts: u64,
     /// Grains tested against walls (those near one), summed over the force passes.
     pub near_walls: u64,
-    /// Per team member: its time inside the pair and per-grain stages of the step loop
-    /// (waits inside a stage included). Against the stage's wall time, the largest shows the
-    /// fork-join cost and their spread the imbalance.
+    /// Per team member: its time inside the jobs of the neighbor (list builds), pair (with
+    /// the wall masks) and per-grain stages of the step loop (waits inside a job included).
+    /// Against the stage's wall time, the largest shows the fork-join and serial cost and
+    /// their spread the imbalance.
+    pub neighbor_busy: Vec<Duration>,
     pub pairs_busy: Vec<Duration>,
     pub grains_busy: Vec<Duration>,
 }
@@ -56,7 +58,7 @@ impl Counters {
         }
         for (name, d, busy) in [
             ("integrate", self.integrate, &[][..]),
-            ("neighbor", self.neighbor, &[][..]),
+            ("neighbor", self.neighbor, &self.neighbor_busy[..]),
             ("pairs", self.pairs, &self.pairs_busy[..]),
             ("grains", self.grains, &self.grains_busy[..]),
             ("guards", self.guards, &[][..]),

@@ -196,6 +196,9 @@ impl Simulation {
         }
         self.start_next_step();
         Counters::lap(&mut self.counters.integrate, &mut t);
+        // the stages' busy times count from here
+        self.team
+            .take_busy(&mut [std::time::Duration::ZERO; team::MAX_THREADS]);
         for k in 1..=n {
             if moved {
                 if self.params.reorder {
@@ -206,10 +209,12 @@ impl Simulation {
                 self.nbr.rebuild(&self.team, &self.state.x);
             }
             Counters::lap(&mut self.counters.neighbor, &mut t);
+            self.team
+                .take_busy(member_slots(&mut self.counters.neighbor_busy, &self.team));
             self.pair_forces(true);
             Counters::lap(&mut self.counters.pairs, &mut t);
             self.team
-                .add_last_busy(member_slots(&mut self.counters.pairs_busy, &self.team));
+                .take_busy(member_slots(&mut self.counters.pairs_busy, &self.team));
             let last = k == n;
             let flags = if last {
                 self.grain_pass::<true, false>(true, true)
@@ -218,7 +223,7 @@ impl Simulation {
             };
             Counters::lap(&mut self.counters.grains, &mut t);
             self.team
-                .add_last_busy(member_slots(&mut self.counters.grains_busy, &self.team));
+                .take_busy(member_slots(&mut self.counters.grains_busy, &self.team));
             self.blade_half_kick();
             self.counters.steps += 1;
             // a failed skin test may also be a non-finite grain (the pass left x_n, v_(n-1/2))

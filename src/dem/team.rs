@@ -2,8 +2,9 @@
 //! are spawned once and wait for jobs by spinning (then parking when idle for a while).
 //!
 //! A DEM step has two short parallel stages (the pair forces and the per-grain pass, each
-//! about 10 us at N = 2600); a general work-stealing pool puts its idle
-//! threads to sleep between them, and waking them costs as much as the stage. Here a job is
+//! a few microseconds at N = 2600; every few steps the wall masks, every few hundred the list
+//! build); a general work-stealing pool puts its idle threads to sleep between them, and
+//! waking them costs as much as the stage. Here a job is
 //! handed over by bumping a counter that the workers spin on, and the caller waits for the
 //! workers' completion count the same way, so one fork-join costs about a cache-line transfer.
 //! Every member runs the same closure with its own index; which data a member touches is
@@ -30,8 +31,8 @@ struct Shared {
     job: UnsafeCell<Option<Job>>,
     /// Per worker: parked (or about to park) waiting for a job.
     parked: Vec<AtomicBool>,
-    /// Per member: nanoseconds it spent in the last job (from its start to its end on that
-    /// member, waits inside the job included).
+    /// Per member: nanoseconds it spent in jobs since the last [`Team::take_busy`] (each job
+    /// from its start to its end on that member, waits inside the job included).
     busy: Vec<AtomicU64>,
     panicked: AtomicBool,
     stop: AtomicBool,
@@ -104,12 +105,12 @@ impl Team {
             .expect("a team has at least one member")
     }
 
-    /// Per member, the time it spent in the last job (`out[m]`, added to), for the stage
-    /// profile: the largest against the stage's wall time is the fork-join cost, the spread
-    /// among members the imbalance.
-    pub fn add_last_busy(&self, out: &mut [Duration]) {
+    /// Per member, the time it spent in the jobs since the last call (`out[m]`, added to; the
+    /// counts restart from zero), for the stage profile: the largest against the stage's wall
+    /// time is the fork-join cost, the spread among members the imbalance.
+    pub fn take_busy(&self, out: &mut [Duration]) {
         for (o, b) in out.iter_mut().zip(&self.shared.busy) {
-            *o += Duration::from_nanos(b.load(Ordering::Acquire));
+            *o += Duration::from_nanos(b.swap(0, Ordering::AcqRel));
         }
     }
 
@@ -171,11 +172,11 @@ impl Drop for Team {
     }
 }
 
-/// Run `f`, storing its duration in nanoseconds in `slot`.
+/// Run `f`, adding its duration in nanoseconds to `slot`.
 fn timed<R>(slot: &AtomicU64, f: impl FnOnce() -> R) -> R {
     let t = Instant::now();
     let r = f();
-    slot.store(t.elapsed().as_nanos() as u64, Ordering::Release);
+    slot.fetch_add(t.elapsed().as_nanos() as u64, Ordering::AcqRel);
     r
 }
 
@@ -273,6 +274,25 @@ pub fn share(n: usize, align: usize, parts: usize, k: usize) -> (usize, usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The busy time of each member sums every job since the last take: jobs of 3 and 5 ms
+    /// times (m + 1) on member m give at least 8 (m + 1) ms, and the next take starts from zero.
+    #[test]
+    fn busy_time_sums_the_jobs_since_the_last_take() {
+        let team = Team::new(2).unwrap();
+        let mut out = [Duration::ZERO; 2];
+        team.take_busy(&mut out);
+        out = [Duration::ZERO; 2];
+        for ms in [3, 5] {
+            team.run(&|m| std::thread::sleep(Duration::from_millis(ms * (m as u64 + 1))));
+        }
+        team.take_busy(&mut out);
+        assert!(out[0] >= Duration::from_millis(8), "{out:?}");
+        assert!(out[1] >= Duration::from_millis(16), "{out:?}");
+        let mut again = [Duration::ZERO; 2];
+        team.take_busy(&mut again);
+        assert!(again.iter().all(|d| d.is_zero()), "{again:?}");
+    }
 
     /// Every member runs every job exactly once, jobs do not overlap, and the team survives
     /// parking (a pause longer than the spin time) and a panicking job.
