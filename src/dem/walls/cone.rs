@@ -113,6 +113,22 @@ impl Cone {
         self.top
     }
 
+    /// A raised cone: whether a centre at p is farther than `reach` from all its parts, as
+    /// [`Cone::near`] tests them, by its slope alone: the signed distance d from the slope
+    /// line, extended over the cap, exceeds `reach` (by 1e-12 m, for round-off: the cap lies
+    /// under the extended line and the ridge on it, so their distances exceed d), and a centre
+    /// over the cap or within `reach` of its edge (rho <= r_cap + reach) is `reach` above it.
+    #[inline]
+    pub fn above(&self, p: V3, reach: f64) -> bool {
+        if !self.up {
+            return false;
+        }
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let (s, c) = (self.s, self.c);
+        let d = (rho - self.cap) * (s * c) + (p[2] - self.h) * c;
+        d > reach + 1e-12 && (rho > self.cap + reach || p[2] - self.h >= reach)
+    }
+
     pub fn near(&self, part: Part, p: V3, r: f64, reach: f64) -> bool {
         if p[2] >= self.top + reach {
             return false;

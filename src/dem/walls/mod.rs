@@ -89,14 +89,20 @@ pub fn faces(c: &Container) -> Vec<Face> {
 }
 
 /// The region no face reaches into: z_lo < z < z_hi and rho < rho_max (container frame), from
-/// the floor's highest point (flat floor z0, the cone's top), the lid and the side wall.
-/// A centre at least `reach` inside it is farther than `reach` from every face, so its
-/// [`near_mask`] is 0: the mask update's fast path for the grains of the bed's interior.
+/// a flat floor z0, the lid and the side wall, and above a cone floor: over its top, or, for
+/// a raised centre, above its slope line. A centre at least `reach` inside it is farther than
+/// `reach` from every face, so its [`near_mask`] is 0: the mask update's fast path for the
+/// grains of the bed's interior.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interior {
     z_lo: f64,
     z_hi: f64,
     rho_max: f64,
+    /// The cone floor's highest point (-inf without a cone).
+    cone_top: f64,
+    /// A raised cone, the same for all its faces: below its top a centre may also be inside
+    /// above its slope ([`Cone::above`]).
+    cone: Option<cone::Cone>,
 }
 
 impl Interior {
@@ -105,13 +111,24 @@ impl Interior {
             z_lo: f64::NEG_INFINITY,
             z_hi: f64::INFINITY,
             rho_max: f64::INFINITY,
+            cone_top: f64::NEG_INFINITY,
+            cone: None,
         };
+        let mut cones = faces.iter().filter_map(|f| match f {
+            Face::Cone(c, _) => Some(*c),
+            _ => None,
+        });
+        if let Some(first) = cones.next() {
+            if first.up && cones.all(|c| c == first) {
+                b.cone = Some(first);
+            }
+        }
         for f in faces {
             match f {
                 Face::Plane(p) if p.up => b.z_lo = b.z_lo.max(p.z0),
                 Face::Plane(p) => b.z_hi = b.z_hi.min(p.z0),
                 Face::Cylinder(c) => b.rho_max = b.rho_max.min(c.radius),
-                Face::Cone(c, _) => b.z_lo = b.z_lo.max(c.top()),
+                Face::Cone(c, _) => b.cone_top = b.cone_top.max(c.top()),
             }
         }
         b
@@ -125,6 +142,7 @@ impl Interior {
             && p[2] < self.z_hi - reach
             && rho_in > 0.0
             && p[0] * p[0] + p[1] * p[1] < rho_in * rho_in
+            && (p[2] > self.cone_top + reach || self.cone.is_some_and(|c| c.above(p, reach)))
     }
 }
 
@@ -223,7 +241,8 @@ mod tests {
 
     /// The interior's fast path never hides a face: over the whole container (a flat floor
     /// and a cone, up to the lid and the side wall), every centre it calls inside has a zero
-    /// mask; and it is a fast path: most centres of the container are inside.
+    /// mask; and it is a fast path: most centres of the container are inside, over a raised
+    /// cone also many below its top (above its slope).
     #[test]
     fn the_interior_holds_no_face_within_reach() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4);
@@ -244,21 +263,25 @@ mod tests {
             };
             let f = faces(&c);
             let inside = Interior::of(&f);
-            let (mut n_in, mut n_out) = (0, 0);
-            for _ in 0..200_000 {
+            let (mut n_in, mut n_out, mut n_low) = (0, 0, 0);
+            for k in 0..300_000 {
+                // a third of the samples over the cap and its edge, just above the floor
+                let (rho_max, z) = if k % 3 == 0 {
+                    (0.008, rng.random_range(0.004..0.012))
+                } else {
+                    (0.045, rng.random_range(0.0..0.05))
+                };
                 let (rho, phi): (f64, f64) = (
-                    rng.random_range(0.0..0.045),
+                    rng.random_range(0.0..rho_max),
                     rng.random_range(0.0..std::f64::consts::TAU),
                 );
-                let p = [
-                    rho * phi.cos(),
-                    rho * phi.sin(),
-                    rng.random_range(0.0..0.05),
-                ];
+                let p = [rho * phi.cos(), rho * phi.sin(), z];
                 let m = near_mask(&f, p, r, margin);
                 if inside.contains(p, r + margin) {
                     assert_eq!(m, 0, "{floor:?}: {p:?} is inside but near a face");
                     n_in += 1;
+                    // below the reach of the cone's top: inside by the slope
+                    n_low += usize::from(p[2] < 0.006 + r + margin);
                 } else if m != 0 {
                     n_out += 1;
                 }
@@ -267,6 +290,9 @@ mod tests {
                 n_in > 100_000 && n_out > 10_000,
                 "{n_in} inside, {n_out} near"
             );
+            if matches!(floor, Floor::Up { .. }) {
+                assert!(n_low > 5_000, "{n_low} inside below the cone's top");
+            }
         }
     }
 }
