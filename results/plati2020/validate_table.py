@@ -40,6 +40,8 @@ ROWS = [
     ("blade omega variance", "blade/variance"),
     ("blade PSD, low band", "blade/psd-ratio-low"),
     ("blade PSD, high band", "blade/psd-ratio-high"),
+    ("blade MSD, 10 ms", "blade/msd@1.000e-2s"),
+    ("blade MSD, 0.1 s", "blade/msd@1.000e-1s"),
 ]
 
 
