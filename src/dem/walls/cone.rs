@@ -62,7 +62,7 @@ impl Cone {
         } else {
             (1.0, 0.0)
         };
-        let (s, c) = (self.s, self.c);
+        let c = self.c;
         let zc = if self.up { self.h } else { 0.0 };
         let meridian =
             |nr: f64, nz: f64, d: f64| (d < r).then_some(([nr * ex, nr * ey, nz], r - d));
@@ -74,9 +74,7 @@ impl Cone {
                 meridian(0.0, 1.0, p[2] - zc)
             }
             Part::Slope => {
-                // slope normal in the meridian plane (n_rho, n_z), pointing into the container
-                let nr = if self.up { s * c } else { -s * c };
-                let d = (rho - self.cap) * nr + (p[2] - zc) * c;
+                let (nr, d) = self.slope(rho, p[2]);
                 let foot = rho - d * nr;
                 if foot < self.cap {
                     return None;
@@ -87,8 +85,7 @@ impl Cone {
                 if !self.up || rho <= self.cap {
                     return None;
                 }
-                let nr = s * c;
-                let d_slope = (rho - self.cap) * nr + (p[2] - zc) * c;
+                let (nr, d_slope) = self.slope(rho, p[2]);
                 if rho - d_slope * nr >= self.cap {
                     return None;
                 }
@@ -108,6 +105,19 @@ impl Cone {
     /// (distances in the meridian half-plane (rho, z), which is 1-Lipschitz in space):
     /// cap: rho <= cap + margin and z - z_c < reach; slope: distance to its whole line;
     /// ridge: distance to the ridge circle.
+    pub fn near(&self, part: Part, p: V3, r: f64, reach: f64) -> bool {
+        if p[2] >= self.top + reach {
+            return false;
+        }
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let zc = if self.up { self.h } else { 0.0 };
+        match part {
+            Part::Cap => rho <= self.cap + (reach - r) && p[2] - zc < reach,
+            Part::Slope => self.slope(rho, p[2]).1 < reach,
+            Part::Ridge => self.up && (rho - self.cap).hypot(p[2] - zc) < reach,
+        }
+    }
+
     /// Highest floor point inside the cylinder [m].
     pub fn top(&self) -> f64 {
         self.top
@@ -115,34 +125,29 @@ impl Cone {
 
     /// A raised cone: whether a centre at p is farther than `reach` from all its parts, as
     /// [`Cone::near`] tests them, by its slope alone: the signed distance d from the slope
-    /// line, extended over the cap, exceeds `reach` (by 1e-12 m, for round-off: the cap lies
-    /// under the extended line and the ridge on it, so their distances exceed d), and a centre
-    /// over the cap or within `reach` of its edge (rho <= r_cap + reach) is `reach` above it.
+    /// line (`Cone::slope`, as in `near`), extended over the cap, exceeds `reach` (by 1e-12 m,
+    /// for round-off: the cap lies under the extended line and the ridge on it, so their
+    /// distances exceed d), and a centre over the cap or within `reach` of its edge
+    /// (rho <= r_cap + reach) is `reach` above it.
     #[inline]
     pub fn above(&self, p: V3, reach: f64) -> bool {
         if !self.up {
             return false;
         }
         let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
-        let (s, c) = (self.s, self.c);
-        let d = (rho - self.cap) * (s * c) + (p[2] - self.h) * c;
+        let d = self.slope(rho, p[2]).1;
         d > reach + 1e-12 && (rho > self.cap + reach || p[2] - self.h >= reach)
     }
 
-    pub fn near(&self, part: Part, p: V3, r: f64, reach: f64) -> bool {
-        if p[2] >= self.top + reach {
-            return false;
-        }
-        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+    /// The slope's normal in the meridian half-plane, its rho component n_rho (n_z = c),
+    /// pointing into the container, and the signed distance of (rho, z) from the slope line,
+    /// d = (rho - r_cap) n_rho + (z - z_c) c; one expression for `hit`, `near` and `above`,
+    /// so that their tests agree to the bit.
+    #[inline(always)]
+    fn slope(&self, rho: f64, z: f64) -> (f64, f64) {
         let (s, c) = (self.s, self.c);
+        let nr = if self.up { s * c } else { -s * c };
         let zc = if self.up { self.h } else { 0.0 };
-        match part {
-            Part::Cap => rho <= self.cap + (reach - r) && p[2] - zc < reach,
-            Part::Slope => {
-                let nr = if self.up { s * c } else { -s * c };
-                (rho - self.cap) * nr + (p[2] - zc) * c < reach
-            }
-            Part::Ridge => self.up && (rho - self.cap).hypot(p[2] - zc) < reach,
-        }
+        (nr, (rho - self.cap) * nr + (z - zc) * c)
     }
 }
