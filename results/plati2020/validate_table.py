@@ -63,9 +63,16 @@ def cell(c):
     return text if c["pass"] else f"**{text} FAIL**"
 
 
+def find(run, key):
+    """The check of ROWS key `key` in a run (the last of its prefix for a LAST key), or None."""
+    c = [c for c in run["checks"] if c["name"].startswith("bulk/lammps/" + key.removesuffix(LAST))]
+    pick = c[-1:] if key.endswith(LAST) else c[:1]
+    return pick[0] if pick else None
+
+
 def levels(v, key):
     """(a, se_a, b, se_b, converged) of the check bulk/lammps/KEY of a validate.json."""
-    c = [c for c in v["checks"] if c["name"].startswith("bulk/lammps/" + key)][0]
+    c = find(v, key)
     m = re.search(r"a = ([-0-9.e]+) ± ([-0-9.e]+), b = ([-0-9.e]+) ± ([-0-9.e]+)", c["detail"])
     return [float(x) for x in m.groups()] + ["not converged" not in c["detail"]]
 
@@ -102,12 +109,10 @@ def length(target, dirs):
         for v in runs:
             bl = v["blocking"]
             span = 20 * bl["block"] * bl["dt"]  # report::validate::BLOCKS
-            c = [c for c in v["checks"] if c["name"].startswith("bulk/lammps/" + key.removesuffix(LAST))]
-            pick = c[-1:] if key.endswith(LAST) else c[:1]
-            if not pick:
+            c = find(v, key)
+            if c is None:
                 cells.append("-")
                 continue
-            c = pick[0]
             band = band_of(c)
             if key.endswith(LAST):
                 need = "never"
@@ -126,9 +131,8 @@ def main(dirs):
     for label, key in ROWS:
         cells = []
         for v in runs:
-            c = [c for c in v["checks"] if c["name"].startswith("bulk/lammps/" + key.removesuffix(LAST))]
-            pick = c[-1:] if key.endswith(LAST) else c[:1]
-            cells.append(cell(pick[0]) if pick else "-")
+            c = find(v, key)
+            cells.append(cell(c) if c else "-")
         if any(x != "-" for x in cells):
             print(f"| {label} | " + " | ".join(cells) + " |")
 
