@@ -278,8 +278,10 @@ struct BlockCtx<'a> {
 /// The pairs of one block. `BUILD`: test every listed pair and write the inner list (pairs
 /// closer than R_i + R_j + skin_in, or live); otherwise test the inner list only. One flat
 /// loop only tests distances and collects the candidates (touching, or a history to clear);
-/// the contact law is out of line ([`touch`]): few listed pairs touch. Either way the
-/// candidates come in pair order, so both give the same forces.
+/// a second loop over the candidates runs the contact law ([`touch`], inlined there: a call
+/// cost ~60 instructions per contact in argument passing, 4 % of a step's at N = 2600; few
+/// listed pairs touch, so the first loop stays free of it). Either way the candidates come in
+/// pair order, so both give the same forces.
 fn block<const BUILD: bool>(
     l: Lists<'_>,
     c: &BlockCtx<'_>,
@@ -387,7 +389,7 @@ fn block<const BUILD: bool>(
 /// One touching pair (i, j) with d = x_i - x_j, |d|^2 = rsq: evaluates the contact law,
 /// adds the force and torques to both grains and returns the overlap.
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
+#[inline(always)]
 fn touch(
     i: usize,
     j: usize,
