@@ -213,6 +213,19 @@ fn every_paper_figure_and_table_one() {
         );
         assert!(md.contains(&format!("figures/{s}.png")), "{s} in report.md");
     }
+    // the run's own Table I names each row by Gamma and group: blade off and on at one Gamma
+    // are two rows that must not read alike
+    let cases: Vec<&str> = md
+        .lines()
+        .filter(|l| l.contains("(this run") && l.starts_with("| Gamma="))
+        .map(|l| l.split(" | ").next().unwrap())
+        .collect();
+    for g in [19.5, 39.8] {
+        for blade in [false, true] {
+            let case = format!("| Gamma={g} omega (this run, blade.enabled={blade})");
+            assert_eq!(cases.iter().filter(|&&c| c == case).count(), 1, "{case}");
+        }
+    }
     let summary = json(&rep.join("summary.json"));
     assert_eq!(
         summary["paper_figures"].as_array().unwrap().len(),

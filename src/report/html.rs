@@ -1,7 +1,7 @@
 //! HTML (self-contained: PNGs as base64 data URIs) and Markdown (figures linked) of a
 //! [`Report`], from one list of blocks so the two never drift apart.
 
-use super::{Report, PAPER_COLLECTIVE};
+use super::{PointReport, Report, PAPER_COLLECTIVE};
 use anyhow::{Context, Result};
 use std::path::Path;
 
@@ -151,6 +151,18 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
     series.sort();
     series.dedup();
     let t1 = ["tau1", "q1", "tau2", "q2"];
+    // points that differ in more than Gamma (blade on and off at one Gamma) need their group
+    // in the row's name, or two rows read alike
+    let mut groups: Vec<&str> = r.points.iter().map(|p| p.group.as_str()).collect();
+    groups.sort_unstable();
+    groups.dedup();
+    let case = |p: &PointReport, s: &str| {
+        if groups.len() > 1 {
+            format!("Gamma={} {s} (this run, {})", p.fits.gamma, p.group)
+        } else {
+            format!("Gamma={} {s} (this run)", p.fits.gamma)
+        }
+    };
     for s in &series {
         let rows: Vec<Vec<String>> = r
             .points
@@ -161,7 +173,7 @@ fn blocks(name: &str, r: &Report) -> Vec<Block> {
                     .fits
                     .iter()
                     .find(|f| &f.series == s && f.model == "two-ou")?;
-                let mut row = vec![format!("Gamma={} {s} (this run)", p.fits.gamma)];
+                let mut row = vec![case(p, s)];
                 row.extend(t1.iter().map(|n| with_err(f, n)));
                 Some(row)
             })

@@ -313,10 +313,8 @@ fn point_figures(
         let keep = lag.iter().take_while(|&&t| t <= t_max).count();
         let (lag, msd) = (lag[..keep].to_vec(), msd[..keep].to_vec());
         let mut msdfig = Figure {
-            title: format!(
-                "{}: MSD of Theta from {name} (Gamma = {}), lags <= T/10",
-                fits.point, fits.gamma
-            ),
+            // the point's name carries Gamma: a longer title is clipped at this width
+            title: format!("{}: MSD of Theta from {name}, lags <= T/10", fits.point),
             xlabel: "t [s]".into(),
             ylabel: "<dTheta^2> [rad^2]".into(),
             logx: true,
