@@ -1,11 +1,13 @@
 #!/bin/sh
 # Two tables of two-OU fits, each fitted as the study's fit stage does
 # (`shaker fit --model two-ou --fmin 1e-3 --exclude 190:210`: debiased Hann Whittle):
-#  - results/plati2020/run_length.md: the first T = 2.5, 5, 10 and 20 s of Omega and Omega_I of
-#    each finished point of workflows/plati2020.toml (runs/plati2020/points/ID/run/series.h5);
+#  - results/plati2020/run_length.md: the first T = 2.5, 5, 10 and 20 s of Omega, Omega_I and
+#    Omega_ring (2 mm <= r <= R) of each finished point of workflows/plati2020.toml
+#    (runs/plati2020/points/ID/run/series.h5);
 #  - results/plati2020/rings.md: Omega over the grains beyond r_min = 0, 2, 5, 10 and 20 mm of
 #    each convergence run (runs/plati2020-convergence/points/ID/run/ring_XXmm.h5, made by
-#    results/plati2020/convergence.sh from the 1 ms text dumps; 5 s each).
+#    results/plati2020/convergence.sh from the 1 ms text dumps; 5 s each), left as it is when
+#    that workspace is absent.
 # Needs python3-h5py and a built shaker. Run from the repository root:
 #   sh results/plati2020/fit_tables.sh
 set -eu
@@ -84,14 +86,16 @@ out=results/plati2020/run_length.md
   echo "# Run length and the collective fits"
   echo
   header
-  echo "The first T seconds after settling of each finished point of workflows/plati2020.toml."
+  echo "The first T seconds after settling of each finished point of workflows/plati2020.toml:"
+  echo "Omega, Omega_I and Omega_ring (the paper's Omega over the grains at 2 mm <= r <= R,"
+  echo "\`[analysis] omega_ring\`; absent from points run without it)."
   echo
   echo "| point, series, T [s] | var [s^-2] | kurtosis | tau1 [s] | q1 [s^-2] | tau2 [s] | q2 [s^-2] |"
   echo "|---|---|---|---|---|---|---|"
   for dir in runs/plati2020/points/*/; do
     id=$(basename "$dir")
     [ -f "$dir/.stamps/run.json" ] && [ -f "$dir/run/series.h5" ] || continue
-    for series in omega omega_i; do
+    for series in omega omega_i omega_ring; do
       for T in 2.5 5 10 20; do
         h5="$TMP/$id-$series-$T.h5"
         cut "$dir/run/series.h5" "$series" "$T" "$h5" || continue
@@ -104,6 +108,12 @@ mv "$TMP/run_length.md" "$out.tmp" && mv "$out.tmp" "$out"
 echo "written: $out"
 
 out=results/plati2020/rings.md
+# rings.md needs the convergence runs' ring files; without them (a workspace of the study
+# alone) the committed table is left as it is
+if ! ls runs/plati2020-convergence/points/*/run/ring_*mm.h5 >/dev/null 2>&1; then
+  echo "kept: $out (no runs/plati2020-convergence/points/*/run/ring_*mm.h5)"
+  exit 0
+fi
 {
   echo "# Omega beyond a minimum radius: the two-OU fits"
   echo
