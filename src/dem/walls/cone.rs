@@ -63,7 +63,7 @@ impl Cone {
             (1.0, 0.0)
         };
         let c = self.c;
-        let zc = if self.up { self.h } else { 0.0 };
+        let zc = self.z_cap();
         let meridian =
             |nr: f64, nz: f64, d: f64| (d < r).then_some(([nr * ex, nr * ey, nz], r - d));
         match part {
@@ -110,7 +110,7 @@ impl Cone {
             return false;
         }
         let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
-        let zc = if self.up { self.h } else { 0.0 };
+        let zc = self.z_cap();
         match part {
             Part::Cap => rho <= self.cap + (reach - r) && p[2] - zc < reach,
             Part::Slope => self.slope(rho, p[2]).1 < reach,
@@ -136,7 +136,18 @@ impl Cone {
         }
         let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
         let d = self.slope(rho, p[2]).1;
-        d > reach + 1e-12 && (rho > self.cap + reach || p[2] - self.h >= reach)
+        d > reach + 1e-12 && (rho > self.cap + reach || p[2] - self.z_cap() >= reach)
+    }
+
+    /// Height z_c of the cap's plane, where the slope line meets it: h for a raised cone, 0
+    /// for a sunk one.
+    #[inline(always)]
+    fn z_cap(&self) -> f64 {
+        if self.up {
+            self.h
+        } else {
+            0.0
+        }
     }
 
     /// The slope's normal in the meridian half-plane, its rho component n_rho (n_z = c),
@@ -147,7 +158,7 @@ impl Cone {
     fn slope(&self, rho: f64, z: f64) -> (f64, f64) {
         let (s, c) = (self.s, self.c);
         let nr = if self.up { s * c } else { -s * c };
-        let zc = if self.up { self.h } else { 0.0 };
+        let zc = self.z_cap();
         (nr, (rho - self.cap) * nr + (z - zc) * c)
     }
 }
