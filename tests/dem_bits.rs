@@ -7,7 +7,7 @@
 mod dem_support;
 use dem_support::*;
 use shaker::dem::contact::damping::Damping;
-use shaker::dem::{BladeParams, Container, Floor, Frame, Simulation, State};
+use shaker::dem::{BladeBody, BladeParams, Container, Floor, Frame, Simulation, State};
 
 /// (DEM version, blake3 of the final state's bits) of the reference run.
 const REFERENCE: (&str, &str) = (
@@ -40,6 +40,7 @@ fn reference_run() -> Simulation {
         height: 0.006,
         bottom: 0.002 + 0.0045,
         inertia: 2e-8,
+        body: BladeBody::Box,
     });
     p.reorder = true;
     let s = State::lattice_in_container(&container, p.blade.as_ref(), 150, R, RHO, 0.3, 5)

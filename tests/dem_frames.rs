@@ -5,7 +5,7 @@
 mod dem_support;
 use dem_support::*;
 use shaker::dem::contact::damping::Damping;
-use shaker::dem::{BladeParams, Container, Drive, Floor, Frame, Simulation, State};
+use shaker::dem::{BladeBody, BladeParams, Container, Drive, Floor, Frame, Simulation, State};
 
 fn shaken(frame: Frame, dt: f64) -> Simulation {
     let (g, f, gamma) = (9.81, 100.0, 3.0);
@@ -117,14 +117,24 @@ fn lab_frame_equals_container_frame() {
     assert!(d > 1e-5, "{d}");
 }
 
+/// Both blade bodies: the box (wall contact law at the closest point) and the decks' fused
+/// spheres (pair contact law per sphere, several at once in the valleys between them).
 #[test]
 fn grain_hitting_the_blade_conserves_angular_momentum_about_z() {
+    let row = shaker::dem::blade::SphereRow::fused(0.03, 0.004, 0.01, 2e-7);
+    for body in [BladeBody::Box, BladeBody::Spheres(row)] {
+        blade_lz_case(body);
+    }
+}
+
+fn blade_lz_case(body: BladeBody) {
     let blade = BladeParams {
         length: 0.03,
         thickness: 0.004,
         height: 0.01,
         bottom: 0.0,
         inertia: 2e-7,
+        body,
     };
     let mut p = params(
         1e-7,
@@ -157,14 +167,14 @@ fn grain_hitting_the_blade_conserves_angular_momentum_about_z() {
     let b = sim.blade.expect("blade");
     assert!(
         b.omega < -1.0,
-        "the blade was not pushed clockwise: {}",
+        "{body:?}: the blade was not pushed clockwise: {}",
         b.omega
     );
     assert!(sim.state.v[0][1] > 0.0, "the grain did not rebound");
     // the blade is only a torque about z: L_z of grain + blade is conserved (spins, orbital)
     assert!(
         (l1 - l0).abs() < 1e-9 * l0.abs().max(blade.inertia * b.omega.abs()),
-        "L_z {l0} -> {l1}"
+        "{body:?}: L_z {l0} -> {l1}"
     );
     assert!(b.theta < 0.0);
 }

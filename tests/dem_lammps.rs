@@ -22,6 +22,17 @@ fn lmp() -> String {
 
 /// Run a deck from tests/lammps with `vars`, return its dump snapshots.
 fn run_lammps(deck: &str, vars: &[(&str, String)], extra_files: &[(&str, &str)]) -> Vec<Snap> {
+    run_lammps_dumps(deck, vars, extra_files, &["dump.txt"]).remove(0)
+}
+
+/// [`run_lammps`] returning the snapshots of each of the deck's dump files `dumps` (the first
+/// is the one it is given as `dump`).
+fn run_lammps_dumps(
+    deck: &str,
+    vars: &[(&str, String)],
+    extra_files: &[(&str, &str)],
+    dumps: &[&str],
+) -> Vec<Vec<Snap>> {
     let dir = tempfile::tempdir().expect("tempdir");
     for (name, text) in extra_files {
         std::fs::write(dir.path().join(name), text).expect("write");
@@ -51,8 +62,10 @@ fn run_lammps(deck: &str, vars: &[(&str, String)], extra_files: &[(&str, &str)])
         String::from_utf8_lossy(&out.stderr),
         log
     );
-    let text = std::fs::read_to_string(dir.path().join("dump.txt")).expect("dump");
-    parse_dump(&text)
+    dumps
+        .iter()
+        .map(|d| parse_dump(&std::fs::read_to_string(dir.path().join(d)).expect("dump")))
+        .collect()
 }
 
 fn parse_dump(text: &str) -> Vec<Snap> {
@@ -619,4 +632,127 @@ fn lammps_region_walls_are_curved_for_the_contact_law_and_native_walls_flat() {
         eprintln!("{name}, native with LAMMPS's curvature: contact time ratio {:.8}, restitution {ec:.8} / {el:.8}; largest difference of x {dx:.2e} R, of v {dv:.2e} v0", tl / tc);
         assert!(dx < 1e-8 && dv < 1e-8, "{name}: x {dx:e} R, v {dv:e} v0");
     }
+}
+
+/// One grain against the decks' blade, a plate of fused spheres that turns about z only
+/// (tests/lammps/blade.in: `fix rigid single ... torque * off off on`), and the native blade
+/// given the same body (`BladeBody::Spheres`, the pair contact law with m* = m_i M/(m_i + M)):
+/// the grain's state, the blade's angular velocity and the position of its first sphere agree
+/// to 1e-8 relative at every snapshot. Returns the largest |omega| the blade reached.
+fn blade_case(x0: [f64; 3], v0: [f64; 3], w0: [f64; 3], mu: f64) -> f64 {
+    use shaker::dem::blade::SphereRow;
+    use shaker::dem::{BladeBody, BladeParams};
+    let (e_in, dt, nrun, every) = (0.7, 1e-7, 6000u64, 50u64);
+    let inertia = 2e-7;
+    let row = SphereRow::fused(0.03, 0.004, 0.01, inertia);
+    let a = row.radius;
+    let centres = row.centres();
+    let lever: f64 = centres.iter().map(|(x, _)| x * x + 0.4 * a * a).sum();
+    let density = inertia / (4.0 / 3.0 * std::f64::consts::PI * a.powi(3) * lever);
+    let mut data = atoms_input(&[(x0, v0, w0)], 7800.0);
+    for (x, z) in &centres {
+        data += &format!("create_atoms 2 single {x:e} 0 {:e} units box\n", 0.005 + z);
+    }
+    data += &format!(
+        "set type 2 diameter {:e}\nset type 2 density {density:e}\n",
+        2.0 * a
+    );
+    // atoms_input sets every atom's diameter and density: the grain's, before the spheres exist
+    let vars = {
+        let mut v = law_vars(e_in, mu, dt, nrun, every);
+        v.push(("data", "atoms.in".to_string()));
+        v
+    };
+    let mut dumps = run_lammps_dumps(
+        "blade.in",
+        &vars,
+        &[("atoms.in", &data)],
+        &["dump.txt", "blade.txt"],
+    );
+    let (blade, grain) = (dumps.pop().expect("blade"), dumps.pop().expect("grain"));
+    assert_eq!(grain.len() as u64, nrun / every + 1);
+    let mut p = params(
+        dt,
+        mu,
+        Damping::tsuji_from_input(e_in),
+        Container::none(),
+        Drive::gravity(0.0),
+    );
+    p.pair = ContactLaw::pair(E, NU, mu, Damping::tsuji_from_input(e_in));
+    p.blade = Some(BladeParams {
+        length: 0.03,
+        thickness: 0.004,
+        height: 0.01,
+        bottom: 0.0,
+        inertia,
+        body: BladeBody::Spheres(row),
+    });
+    let mut st = shaker::dem::State::default();
+    st.push(x0, v0, w0, R, 7800.0);
+    let mut sim = Simulation::new(p, st, 0.0).expect("setup");
+    let w_max = blade
+        .iter()
+        .map(|(_, rows)| rows[0][8].abs())
+        .fold(0.0, f64::max);
+    let grain_scale = |k: usize| {
+        grain
+            .iter()
+            .map(|(_, rows)| rows[0][k..k + 3].iter().map(|a| a * a).sum::<f64>().sqrt())
+            .fold(0.0, f64::max)
+    };
+    let scales = [grain_scale(0), grain_scale(3), grain_scale(6)];
+    let x_first = centres[0].0;
+    for ((step, g), (_, b)) in grain.iter().zip(&blade) {
+        sim.run(step - sim.step).expect("native run");
+        let s = &sim.state;
+        let native = [s.x[0], s.v[0], s.omega[0]].concat();
+        for k in 0..9 {
+            let d = (native[k] - g[0][k]).abs() / scales[k / 3];
+            assert!(
+                d < 1e-8,
+                "step {step}, grain component {k}: native {} vs lammps {} ({d:e})",
+                native[k],
+                g[0][k]
+            );
+        }
+        let bl = sim.blade.expect("blade");
+        let dw = (bl.omega - b[0][8]).abs() / w_max;
+        assert!(
+            dw < 1e-8,
+            "step {step}: blade omega native {} vs lammps {} ({dw:e})",
+            bl.omega,
+            b[0][8]
+        );
+        let (sn, cs) = bl.theta.sin_cos();
+        let q = [cs * x_first, sn * x_first];
+        let dq = ((q[0] - b[0][0]).powi(2) + (q[1] - b[0][1]).powi(2)).sqrt() / x_first.abs();
+        assert!(
+            dq < 1e-8,
+            "step {step}: first sphere at {q:?} vs lammps {:?} ({dq:e})",
+            &b[0][..2]
+        );
+    }
+    w_max
+}
+
+#[test]
+fn grain_against_the_fused_sphere_blade_matches_lammps() {
+    // a spinning grain flying in -y at the plate's face between two spheres (x = 10 mm lies
+    // between the centres at 9 and 11 mm), at a row's height: it touches two spheres at once
+    let w = blade_case(
+        [0.010, 0.002 + R + 1e-5, 0.004],
+        [0.1, -0.8, 0.05],
+        [0.0, 0.0, 80.0],
+        0.5,
+    );
+    assert!(w > 0.5, "the blade hardly turned: {w}");
+    // at the plate's end between two rows (the end spheres at x = 13 mm, z = 6 and 8 mm),
+    // moving out along the plate and down across the rows
+    let w = blade_case(
+        [0.0145, 0.0037, 0.0068],
+        [0.6, -0.5, -0.4],
+        [30.0, -20.0, 10.0],
+        0.3,
+    );
+    assert!(w > 0.1, "the blade hardly turned: {w}");
 }

@@ -28,7 +28,8 @@ pub struct Args {
     /// With --validate: no LIGGGHTS run.
     #[arg(long, requires = "validate")]
     pub skip_liggghts: bool,
-    /// With --validate: no LAMMPS run.
+    /// With --validate: no LAMMPS run (with --skip-liggghts as well: the native run and its
+    /// audit only, a record that a later --resume compares with an external engine's).
     #[arg(long, requires = "validate")]
     pub skip_lammps: bool,
     /// With --validate: shaken duration of the validation runs [s] (default: the larger of the
@@ -53,6 +54,11 @@ pub struct Args {
     /// distance rho from the axis) instead of the flat R* = r.
     #[arg(long, requires = "validate")]
     pub native_lammps_wall_curvature: bool,
+    /// With --validate, a diagnostic: the native blade as the decks build it, a plate of fused
+    /// spheres (radius thickness/2, a radius apart) touched with the grain-grain contact law,
+    /// instead of the flat box.
+    #[arg(long, requires = "validate")]
+    pub native_lammps_blade: bool,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -78,9 +84,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 run_time: a.run_time,
                 warmup: a.warmup,
                 resume: a.resume,
-                native_walls: crate::engine::native::WallDiagnostics {
+                native_diagnostics: crate::engine::native::Diagnostics {
                     lever_overlap: a.native_wall_lever,
                     lammps_curvature: a.native_lammps_wall_curvature,
+                    lammps_blade: a.native_lammps_blade,
                 },
             },
         )?;

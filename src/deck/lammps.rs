@@ -267,32 +267,18 @@ fn blade_geom(point: &Point) -> Result<BladeGeom> {
     let b = &point.config.system.blade;
     let d = point.derived();
     let a = 0.5 * b.thickness;
-    let spacing = a; // overlapping spheres: a fused plate of thickness 2a
-    let row = |span: f64| -> Vec<f64> {
-        let inner = (span - b.thickness).max(0.0);
-        let n = (inner / spacing).ceil() as usize + 1;
-        if n == 1 {
-            vec![0.0]
-        } else {
-            (0..n)
-                .map(|i| -0.5 * inner + inner * i as f64 / (n - 1) as f64)
-                .collect()
-        }
-    };
     let z_bottom = d.floor_top + b.clearance;
     let zc = z_bottom + 0.5 * b.height;
-    let mut centres = vec![];
-    for &z in &row(b.height) {
-        for &x in &row(b.length) {
-            centres.push((x, zc + z));
-        }
-    }
     let inertia = match d.blade_inertia {
         Some(i) if i > 0.0 => i,
         _ => bail!(
             "system.blade: the blade needs a positive moment of inertia (give inertia or density)"
         ),
     };
+    // overlapping spheres a radius apart: a fused plate of thickness 2a (the native engine's
+    // blade of spheres is the same body)
+    let plate = crate::dem::blade::SphereRow::fused(b.length, b.thickness, b.height, inertia);
+    let centres: Vec<(f64, f64)> = plate.centres().iter().map(|&(x, z)| (x, zc + z)).collect();
     let vs = 4.0 / 3.0 * std::f64::consts::PI * a.powi(3);
     let lever: f64 = centres.iter().map(|(x, _)| x * x + 0.4 * a * a).sum();
     Ok(BladeGeom {

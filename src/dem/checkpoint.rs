@@ -112,6 +112,10 @@ pub fn save(path: &Path, sim: &Simulation, tag: &str, extra: &[&[f64]]) -> std::
         None => w.u(0),
     }
     w.v3(&sim.blade_hist);
+    if !sim.blade_ids.is_empty() {
+        // a blade of spheres only: other checkpoints keep their layout
+        w.us(&sim.blade_ids.iter().map(|&i| i as u64).collect::<Vec<_>>());
+    }
     w.u(extra.len() as u64);
     for e in extra {
         w.fs(e);
@@ -200,6 +204,13 @@ pub fn load(path: &Path, sim: &mut Simulation, tag: &str) -> Result<Vec<Vec<f64>
             _ => None,
         };
         sim.blade_hist = r.v3()?;
+        if !sim.blade_ids.is_empty() {
+            sim.blade_ids = r
+                .us()?
+                .iter()
+                .map(|&i| u16::try_from(i).map_err(|_| format!("blade sphere id {i}")))
+                .collect::<Result<_, _>>()?;
+        }
         let ne = r.u()? as usize;
         let extra = (0..ne).map(|_| r.fs()).collect::<Result<Vec<_>, _>>()?;
         sim.step = step;
@@ -209,6 +220,8 @@ pub fn load(path: &Path, sim: &mut Simulation, tag: &str) -> Result<Vec<Vec<f64>
     let extra = go().map_err(err)?;
     if sim.nbr.hist.len() != sim.nbr.pairs.len()
         || sim.wall_hist.len() != sim.state.len() * super::walls::MAX_FACES
+        || sim.blade_hist.len() != sim.state.len() * super::sim::blade_slots(&sim.params)
+        || sim.blade_ids.len() != sim.state.len() * super::sim::sphere_slots(&sim.params)
     {
         return Err(err("inconsistent array lengths".into()));
     }

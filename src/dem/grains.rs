@@ -16,11 +16,11 @@
 //! half-advanced one. The first pass of a run does only step 4 (from the stored forces), the
 //! last only steps 1-3, in place.
 
-use super::blade::{self, BladeState};
+use super::blade::{self, BladeState, SphereRow, SPHERE_SLOTS};
 use super::contact::{self, Geometry};
 use super::drift;
 use super::integrate;
-use super::params::{BladeParams, ContactLaw, Escape, WallCurvature};
+use super::params::{BladeBody, BladeParams, ContactLaw, Escape, WallCurvature};
 use super::vec3::{add, all_finite, cross, scale, sub, V3};
 use super::walls::{Face, MAX_FACES};
 
@@ -71,7 +71,11 @@ pub struct Range<'a> {
     pub x_in: &'a [V3],
     /// `MAX_FACES` wall histories per grain.
     pub wall_hist: &'a mut [V3],
+    /// Blade histories, [`BladeParams::slots`] per grain (one without a blade).
     pub blade_hist: &'a mut [V3],
+    /// With a blade of spheres: the sphere (1 + index, 0 for none) of each history slot;
+    /// empty otherwise.
+    pub blade_ids: &'a mut [u16],
     /// Blade torque partials, one per [`CHUNK`] grains (zeroed by the pass).
     pub blade_torque: &'a mut [f64],
 }
@@ -131,7 +135,12 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
             && r.x_ref.len() == n
             && r.x_in.len() == n
             && r.wall_hist.len() == n * MAX_FACES
-            && r.blade_hist.len() == n
+            && r.blade_hist.len() == n * c.blade.map_or(1, |b| b.1.slots())
+            && r.blade_ids.len()
+                == match c.blade.map(|b| b.1.body) {
+                    Some(BladeBody::Spheres(_)) => n * SPHERE_SLOTS,
+                    _ => 0,
+                }
             && r.blade_torque.len() == n.div_ceil(CHUNK)
     );
     let mut flags = Flags::default();
@@ -220,8 +229,18 @@ fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
             max = max.max(d);
         }
         if let Some(bl) = &c.blade {
-            let bh = &mut r.blade_hist[i];
-            let (tz, d) = c.walls.blade(bl, xi, vi, wr, ri, mi, bh, &mut fi, &mut ti);
+            let (tz, d) = match bl.1.body {
+                BladeBody::Box => {
+                    let bh = &mut r.blade_hist[i];
+                    c.walls.blade(bl, xi, vi, wr, ri, mi, bh, &mut fi, &mut ti)
+                }
+                BladeBody::Spheres(row) => {
+                    let slots = i * SPHERE_SLOTS..(i + 1) * SPHERE_SLOTS;
+                    let hist = (&mut r.blade_hist[slots.clone()], &mut r.blade_ids[slots]);
+                    c.walls
+                        .blade_spheres(bl, &row, xi, vi, wr, ri, mi, hist, &mut fi, &mut ti)
+                }
+            };
             r.blade_torque[i / CHUNK] += tz;
             max = max.max(d);
         }
@@ -268,6 +287,8 @@ pub fn restore_step(
 pub struct WallCtx<'a> {
     pub faces: &'a [Face],
     pub law: ContactLaw,
+    /// Contact law of the blade's spheres ([`BladeBody::Spheres`]): the pair law.
+    pub sphere_law: ContactLaw,
     /// Torque lever R - lever_c delta at walls.
     pub lever_c: f64,
     /// R* of wall contacts ([`Face::r_eff`]).
@@ -364,5 +385,75 @@ impl WallCtx<'_> {
                 (0.0, 0.0)
             }
         }
+    }
+
+    /// Contacts of a grain at x with the spheres of the blade `row` ([`SphereRow`]), added to
+    /// `fi`/`ti`; `hist` holds the tangential histories of the spheres it touched at the last
+    /// pass and the spheres' ids (0: empty slot), and keeps those it touches now, in the
+    /// order [`SphereRow::touching`] finds them. Returns the z torque on the blade and the
+    /// largest overlap (2 R_i when it touches more than [`SPHERE_SLOTS`], for the guards).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    pub fn blade_spheres(
+        &self,
+        (b, bp): &(BladeState, BladeParams),
+        row: &SphereRow,
+        x: V3,
+        v: V3,
+        wr: V3,
+        ri: f64,
+        mi: f64,
+        (hist, ids): (&mut [V3], &mut [u16]),
+        fi: &mut V3,
+        ti: &mut V3,
+    ) -> (f64, f64) {
+        let old_ids: [u16; SPHERE_SLOTS] = ids.try_into().expect("sphere slots");
+        let old_hist: [V3; SPHERE_SLOTS] = hist.try_into().expect("sphere slots");
+        ids.fill(0);
+        hist.fill([0.0; 3]);
+        let a = row.radius;
+        let r_eff = ri * a / (ri + a);
+        let m_eff = mi * row.mass / (mi + row.mass);
+        let w = b.omega;
+        let wr = add(wr, [0.0, 0.0, a * w]);
+        let (mut tz, mut max, mut m) = (0.0, 0.0f64, 0);
+        row.touching(b.theta, bp.mid_height(self.zw), x, ri, |id, q, n, delta| {
+            if m == SPHERE_SLOTS {
+                max = max.max(2.0 * ri);
+                return;
+            }
+            let mut h = old_ids
+                .iter()
+                .position(|&o| o == id)
+                .map_or([0.0; 3], |k| old_hist[k]);
+            // the sphere's centre moves with the blade: v_w + w z x q
+            let vq = add(self.vw, [-w * q[1], w * q[0], 0.0]);
+            let g = Geometry {
+                n,
+                delta,
+                r_eff,
+                m_eff,
+            };
+            let cf = contact::evaluate(
+                &self.sphere_law,
+                &g,
+                sub(v, vq),
+                wr,
+                &mut h,
+                self.dt,
+                self.update,
+            );
+            *fi = add(*fi, cf.force);
+            let lever = ri - 0.5 * delta;
+            *ti = add(*ti, contact::torque(n, cf.tangential, lever));
+            // the reaction -F at the contact point c = x - (R_i - delta/2) n
+            let cp = sub(x, scale(n, lever));
+            tz -= cp[0] * cf.force[1] - cp[1] * cf.force[0];
+            ids[m] = id;
+            hist[m] = h;
+            m += 1;
+            max = max.max(delta);
+        });
+        (tz, max)
     }
 }

@@ -227,6 +227,36 @@ pub struct BladeParams {
     pub bottom: f64,
     /// Moment of inertia about z [kg m^2].
     pub inertia: f64,
+    /// What grains touch: the box above or the decks' fused spheres.
+    pub body: BladeBody,
+}
+
+impl BladeParams {
+    /// Height of the blade's middle with the walls displaced by `z_off` [m].
+    #[inline(always)]
+    pub fn mid_height(&self, z_off: f64) -> f64 {
+        self.bottom + z_off + 0.5 * self.height
+    }
+
+    /// Contact history slots per grain: one for the box, [`super::blade::SPHERE_SLOTS`] for spheres.
+    pub fn slots(&self) -> usize {
+        match self.body {
+            BladeBody::Box => 1,
+            BladeBody::Spheres(_) => super::blade::SPHERE_SLOTS,
+        }
+    }
+}
+
+/// The body grains touch when they touch the blade.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum BladeBody {
+    /// A rigid rectangular box ([`super::blade::hit`]), with the wall contact law (R* = R_i,
+    /// m* = m_i): the engine's model of the paper's vane.
+    #[default]
+    Box,
+    /// The LAMMPS deck's row of fused spheres ([`super::blade::SphereRow`]), with the pair
+    /// contact law: a diagnostic (`shaker report --validate --native-lammps-blade`).
+    Spheres(super::blade::SphereRow),
 }
 
 /// Limits that stop a run (guard rails).

@@ -4,13 +4,13 @@
 //! -> guards). Within a run the final kick of one step and the initial kick and drift of the
 //! next are one sweep over the grains ([`grains`]); parallel stages run on a [`Team`].
 
-use super::blade::{self, BladeState};
+use super::blade::{self, BladeState, SPHERE_SLOTS};
 use super::counters::Counters;
 use super::grains::{self, Flags, WallCtx};
 use super::integrate;
 use super::neighbor::Neighbor;
 use super::pairs;
-use super::params::Params;
+use super::params::{BladeBody, Params};
 use super::state::State;
 use super::team::{self, Disjoint, Team};
 use super::vec3::{add, all_finite, cross, scale, V3};
@@ -59,6 +59,19 @@ fn member_grains(starts: Option<&[usize]>, n: usize, members: usize, m: usize) -
     }
 }
 
+/// Blade history slots per grain ([`super::params::BladeParams::slots`]; one without a blade).
+pub fn blade_slots(p: &Params) -> usize {
+    p.blade.map_or(1, |b| b.slots())
+}
+
+/// Sphere id slots per grain: [`SPHERE_SLOTS`] with a blade of spheres, else none.
+pub fn sphere_slots(p: &Params) -> usize {
+    match p.blade.map(|b| b.body) {
+        Some(BladeBody::Spheres(_)) => SPHERE_SLOTS,
+        _ => 0,
+    }
+}
+
 /// A running native DEM simulation.
 pub struct Simulation {
     pub params: Params,
@@ -68,8 +81,11 @@ pub struct Simulation {
     /// Wall contact history, `MAX_FACES` slots per grain.
     pub wall_hist: Vec<V3>,
     pub blade: Option<BladeState>,
-    /// Blade contact history, one slot per grain.
+    /// Blade contact history, [`Simulation::blade_slots`] per grain.
     pub blade_hist: Vec<V3>,
+    /// With a blade of spheres: the sphere of each slot of `blade_hist` (1 + its index, 0 for
+    /// none); empty otherwise.
+    pub blade_ids: Vec<u16>,
     /// Steps done; the time is t0 + step dt.
     pub step: u64,
     pub t0: f64,
@@ -125,7 +141,8 @@ impl Simulation {
             faces,
             wall_hist: vec![[0.0; 3]; n * MAX_FACES],
             blade,
-            blade_hist: vec![[0.0; 3]; n],
+            blade_hist: vec![[0.0; 3]; n * blade_slots(&params)],
+            blade_ids: vec![0; n * sphere_slots(&params)],
             step: 0,
             t0,
             counters: Counters::default(),
@@ -340,6 +357,7 @@ impl Simulation {
             walls: WallCtx {
                 faces: &self.faces,
                 law: p.wall,
+                sphere_law: p.pair,
                 lever_c: p.wall_lever_overlap,
                 curvature: p.wall_curvature,
                 zw: p.drive.wall_z(time),
@@ -369,11 +387,13 @@ impl Simulation {
             Disjoint::new(&mut s.torque),
         );
         let [nx, nv, nw, nf, nt] = self.spare.each_mut().map(|a| Disjoint::new(a));
-        let (wh, bh, bt) = (
+        let (wh, bh, bi, bt) = (
             Disjoint::new(&mut self.wall_hist),
             Disjoint::new(&mut self.blade_hist),
+            Disjoint::new(&mut self.blade_ids),
             Disjoint::new(&mut self.blade_partials),
         );
+        let (bs, ss) = (blade_slots(p), sphere_slots(p));
         let (coef, mask, near) = (&self.kick[..], &self.wall_mask[..], &self.wall_near[..]);
         let members = self.team.threads();
         let starts = pairs::member_starts(&self.nbr, members);
@@ -406,7 +426,8 @@ impl Simulation {
                     x_ref: &x_ref[lo..hi],
                     x_in: &x_in[lo..hi],
                     wall_hist: wh.range(lo * MAX_FACES, hi * MAX_FACES),
-                    blade_hist: bh.range(lo, hi),
+                    blade_hist: bh.range(lo * bs, hi * bs),
+                    blade_ids: bi.range(lo * ss, hi * ss),
                     blade_torque: bt.range(c0, c1),
                 }
             };
@@ -505,7 +526,7 @@ impl Simulation {
                 .filter_map(|f| f.hit(pc, r))
                 .fold(0.0f64, |m, h| m.max(h.1));
             let blade = match (self.blade, p.blade) {
-                (Some(b), Some(bp)) => blade::hit(&bp, b.theta, zw, x, r).map_or(0.0, |h| h.2),
+                (Some(b), Some(bp)) => blade::overlap(&bp, b.theta, zw, x, r),
                 _ => 0.0,
             };
             walls.max(blade)
@@ -564,17 +585,15 @@ impl Simulation {
         }
         let s = &mut self.state;
         let b3 = &mut self.buf3;
-        for a in [
-            &mut s.x,
-            &mut s.v,
-            &mut s.omega,
-            &mut s.f,
-            &mut s.torque,
-            &mut self.blade_hist,
-        ] {
+        for a in [&mut s.x, &mut s.v, &mut s.omega, &mut s.f, &mut s.torque] {
             apply(a, &perm, 1, b3);
         }
         apply(&mut self.wall_hist, &perm, MAX_FACES, b3);
+        apply(&mut self.blade_hist, &perm, blade_slots(&self.params), b3);
+        if !self.blade_ids.is_empty() {
+            let mut buf = Vec::new();
+            apply(&mut self.blade_ids, &perm, SPHERE_SLOTS, &mut buf);
+        }
         apply(&mut s.radius, &perm, 1, &mut self.buf1);
         apply(&mut s.mass, &perm, 1, &mut self.buf1);
         apply(&mut s.id, &perm, 1, &mut self.buf_id);

@@ -35,8 +35,8 @@ use crate::config::{
 };
 use crate::dem::contact::damping::Damping;
 use crate::dem::{
-    self, BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation,
-    State, WallCurvature,
+    self, BladeBody, BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params,
+    Simulation, State, WallCurvature,
 };
 use crate::store::{Provenance, SeriesAppender, SeriesMeta, SeriesSpec};
 use anyhow::{bail, Context};
@@ -51,10 +51,10 @@ pub const DUMP_FILE: &str = "dump.native.txt";
 /// The native DEM engine.
 #[derive(Debug, Clone, Default)]
 pub struct Native {
-    /// Diagnostics of the walls (`shaker report --validate --native-wall-lever C`,
-    /// `--native-lammps-wall-curvature`). Not part of any configuration; such a run's
-    /// checkpoints carry their own tag.
-    pub walls: WallDiagnostics,
+    /// Diagnostics of the walls and the blade (`shaker report --validate --native-wall-lever
+    /// C`, `--native-lammps-wall-curvature`, `--native-lammps-blade`). Not part of any
+    /// configuration; such a run's checkpoints carry their own tag.
+    pub diagnostics: Diagnostics,
     /// Continue the checkpoint of an earlier, shorter run of the same point that was this many
     /// seconds long (`run.run_time`), extending it to the point's run time: `shaker report
     /// --validate --resume` with a longer `--run-time`, decided by [`Native::resumable`]. The
@@ -63,19 +63,22 @@ pub struct Native {
     pub extends_run_time: Option<f64>,
 }
 
-/// Diagnostic changes of the native walls, to take a modelled difference from another engine
-/// out of a comparison (`shaker report --validate`); the default changes nothing.
+/// Diagnostic changes of the native walls and blade, to take a modelled difference from another
+/// engine out of a comparison (`shaker report --validate`); the default changes nothing.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct WallDiagnostics {
+pub struct Diagnostics {
     /// The torque lever of wall contacts R - C delta with this C instead of
     /// [`Params::wall_lever_overlap`]'s 0.5 (C = 0: stock LAMMPS's R).
     pub lever_overlap: Option<f64>,
     /// LAMMPS's curved R* at the side wall and the cone floor instead of the flat R
     /// ([`dem::WallCurvature::Lammps`]).
     pub lammps_curvature: bool,
+    /// The blade as the decks build it, a plate of fused spheres with the pair contact law
+    /// ([`dem::BladeBody::Spheres`]), instead of the flat box.
+    pub lammps_blade: bool,
 }
 
-impl WallDiagnostics {
+impl Diagnostics {
     /// `params` with these changes.
     pub fn apply(&self, params: &mut Params) {
         if let Some(c) = self.lever_overlap {
@@ -83,6 +86,14 @@ impl WallDiagnostics {
         }
         if self.lammps_curvature {
             params.wall_curvature = WallCurvature::Lammps;
+        }
+        if let (true, Some(b)) = (self.lammps_blade, params.blade.as_mut()) {
+            b.body = BladeBody::Spheres(dem::blade::SphereRow::fused(
+                b.length,
+                b.thickness,
+                b.height,
+                b.inertia,
+            ));
         }
     }
 
@@ -94,6 +105,9 @@ impl WallDiagnostics {
         }
         if self.lammps_curvature {
             tag.push_str("+wall_curvature=lammps");
+        }
+        if self.lammps_blade {
+            tag.push_str("+blade=spheres");
         }
         tag
     }
@@ -108,6 +122,9 @@ impl WallDiagnostics {
         }
         if self.lammps_curvature {
             v.push("DIAGNOSTIC: LAMMPS's curved wall R* (side 2 R_c r/(2 R_c - r), cone 2 rho r/(2 rho - r)) instead of the flat R* = r".into());
+        }
+        if self.lammps_blade {
+            v.push("DIAGNOSTIC: the blade as the decks' plate of fused spheres (radius thickness/2, a radius apart; pair contact law, R* = R_i a/(R_i + a), m* = m_i M/(m_i + M)) instead of the flat box".into());
         }
         v
     }
@@ -147,6 +164,7 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
             height: b.height,
             bottom: d.floor_top + b.clearance,
             inertia: d.blade_inertia.context("blade enabled without inertia")?,
+            body: BladeBody::Box,
         })
     } else {
         None
@@ -414,7 +432,7 @@ pub struct RunLimits {
     /// writing this many checkpoints.
     pub stop_after_checkpoints: Option<u64>,
     /// Diagnostic changes of the walls ([`Native::walls`]).
-    pub walls: WallDiagnostics,
+    pub diagnostics: Diagnostics,
     /// The tag the checkpoint to resume from must carry when it is not this run's own: that of
     /// a shorter run of the same point being extended ([`Native::extends_run_time`]). The
     /// checkpoints this run writes carry its own tag.
@@ -461,7 +479,7 @@ pub fn run_point_limited(
 ) -> anyhow::Result<RunReport> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let mut params = dem_params(point)?;
-    limits.walls.apply(&mut params);
+    limits.diagnostics.apply(&mut params);
     let sched = Schedule::of(point, params.dt)?;
     let state = initial_state(point, &params)?;
     let floor_top = point.derived().floor_top;
@@ -672,7 +690,7 @@ impl Native {
     /// diagnostic changes of the walls when there are any.
     pub fn tag(&self, point: &Point) -> String {
         let mut tag = checkpoint_tag(point);
-        tag.push_str(&self.walls.tag_suffix());
+        tag.push_str(&self.diagnostics.tag_suffix());
         tag
     }
 
@@ -751,7 +769,7 @@ impl Engine for Native {
         let prov = provenance(workflow, point, &version);
         let tag = self.tag(point);
         let limits = RunLimits {
-            walls: self.walls,
+            diagnostics: self.diagnostics,
             resume_tag: self
                 .extends_run_time
                 .map(|t| self.tag(&with_run_time(point, t))),
@@ -771,7 +789,7 @@ impl Engine for Native {
 
 #[cfg(test)]
 mod tests {
-    use super::{Schedule, WallDiagnostics};
+    use super::{Diagnostics, Schedule};
     use crate::dem::WallCurvature;
 
     /// Each wall diagnostic changes its parameter, and only it, and marks the checkpoint tag
@@ -786,16 +804,16 @@ mod tests {
         .unwrap();
         let base = super::dem_params(&w.points().unwrap()[0]).unwrap();
         assert_eq!(base.wall_curvature, WallCurvature::Flat);
-        let none = WallDiagnostics::default();
+        let none = Diagnostics::default();
         let mut p = base.clone();
         none.apply(&mut p);
         assert_eq!(p, base);
         assert!(none.tag_suffix().is_empty() && none.describe().is_empty());
-        let curved = WallDiagnostics {
+        let curved = Diagnostics {
             lammps_curvature: true,
             ..none
         };
-        let lever = WallDiagnostics {
+        let lever = Diagnostics {
             lever_overlap: Some(0.0),
             ..none
         };
@@ -806,14 +824,40 @@ mod tests {
         assert_eq!(pc.wall_lever_overlap, base.wall_lever_overlap);
         assert_eq!(pl.wall_lever_overlap, 0.0);
         assert_eq!(pl.wall_curvature, WallCurvature::Flat);
-        let both = WallDiagnostics {
+        let both = Diagnostics {
             lever_overlap: Some(0.0),
             lammps_curvature: true,
+            ..none
         };
-        let tags = [&curved, &lever, &both].map(|d| d.tag_suffix());
+        // the blade diagnostic changes only the blade's body (ci.toml has no blade: give it one)
+        let spheres = Diagnostics {
+            lammps_blade: true,
+            ..none
+        };
+        let mut with_blade = base.clone();
+        with_blade.blade = Some(crate::dem::BladeParams {
+            length: 0.06,
+            thickness: 0.008,
+            height: 0.015,
+            bottom: 0.01,
+            inertia: 3.7e-7,
+            body: crate::dem::BladeBody::Box,
+        });
+        let mut ps = with_blade.clone();
+        spheres.apply(&mut ps);
+        let body = ps.blade.unwrap().body;
+        assert!(matches!(body, crate::dem::BladeBody::Spheres(r) if r.nx == 14 && r.nz == 3));
+        ps.blade.as_mut().unwrap().body = crate::dem::BladeBody::Box;
+        assert_eq!(ps, with_blade);
+        let tags = [&curved, &lever, &both, &spheres].map(|d| d.tag_suffix());
         assert!(tags.iter().all(|t| !t.is_empty()));
-        assert!(tags[0] != tags[1] && tags[1] != tags[2] && tags[0] != tags[2]);
+        for i in 0..4 {
+            for j in 0..i {
+                assert_ne!(tags[i], tags[j]);
+            }
+        }
         assert_eq!(both.describe().len(), 2);
+        assert_eq!(spheres.describe().len(), 1);
     }
 
     /// Jumping from event to event visits exactly the steps at which the run loop acts

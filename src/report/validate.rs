@@ -396,9 +396,9 @@ pub struct ValidateOptions {
     /// statistics are recomputed), else start it over (its checkpoints belong to one run
     /// length); LIGGGHTS starts over (it does not resume).
     pub resume: bool,
-    /// Diagnostics of the native walls ([`crate::engine::native::WallDiagnostics`]: the torque
+    /// Diagnostics of the native walls ([`crate::engine::native::Diagnostics`]: the torque
     /// lever R - C delta with another C, 0 = stock LAMMPS's R; LAMMPS's curved R*).
-    pub native_walls: crate::engine::native::WallDiagnostics,
+    pub native_diagnostics: crate::engine::native::Diagnostics,
 }
 
 /// Whether LAMMPS may continue the validation run in `dir` as a run of `total_steps`: the step
@@ -518,13 +518,17 @@ impl Validation {
 
 /// What the validation cannot compare between the native DEM and `engine` (LAMMPS: the stock
 /// or the patched build, whose walls take the torque at R - delta/2 as the native engine's;
-/// `lammps_curvature`: the native walls were given LAMMPS's curved R*, a diagnostic).
+/// `diagnostics`: the native walls given LAMMPS's curved R*, the native blade the decks' body).
 fn not_comparable(
     engine: &str,
     p: &crate::config::Point,
     patched_binary: bool,
-    lammps_curvature: bool,
+    diagnostics: &crate::engine::native::Diagnostics,
 ) -> Vec<String> {
+    let lammps_curvature = diagnostics.lammps_curvature;
+    let blade = (p.config.system.blade.enabled && !diagnostics.lammps_blade).then(|| {
+        format!("{engine}: its blade is a plate of fused spheres (radius thickness/2, a radius apart, pair contact law), the native blade a flat box (wall contact law): `--native-lammps-blade` gives the native engine the decks' body")
+    });
     let common = format!("{engine}: trajectories (the engines start from the same state, but the dynamics is chaotic and round-off differs): only statistics are compared");
     let c = &p.config.system.container;
     let mut v = match engine {
@@ -534,6 +538,7 @@ fn not_comparable(
                 v.push("lammps: wall torque lever arm R (native and LIGGGHTS R - delta/2; stock audit item wall/torque-lever-arm, reported not gated)".into());
             }
             // the native walls given LAMMPS's curvature (the diagnostic) are comparable
+            v.extend(blade);
             if !lammps_curvature {
                 v.push(format!(
                     "lammps: its region walls are curved for the contact law (fix wall/gran/region: R* = r c/(r + c) with the region's curvature c): the side wall c = -2R, R* = {:.4} r; the cone floor, though convex seen from the grains, c = -2 rho (its local radius), R* = 2 rho r/(2 rho - r), {:.3} r at rho = 10 mm; the native walls are locally flat (R* = r). Equal restitution and tangential outcome (the Hertz-Mindlin-Tsuji contact only scales in time with R*), shorter and stiffer wall contacts in LAMMPS (tests/dem_lammps.rs)",
@@ -555,6 +560,9 @@ fn not_comparable(
         ],
         _ => vec![common],
     };
+    if engine == "liggghts" {
+        v.extend(blade);
+    }
     if lammps_curvature {
         v.push(format!("{engine}: the native walls have LAMMPS's curved R* (diagnostic), this engine's are flat"));
     }
@@ -585,7 +593,7 @@ pub fn validate(
         run_time > warmup && warmup >= 0.0,
         "validate: run time {run_time} s must exceed the warm-up {warmup} s"
     );
-    if let Some(c) = opts.native_walls.lever_overlap {
+    if let Some(c) = opts.native_diagnostics.lever_overlap {
         anyhow::ensure!(
             c.is_finite() && (0.0..=1.0).contains(&c),
             "--native-wall-lever {c}: expected C in [0, 1] (the lever R - C delta)"
@@ -621,7 +629,7 @@ pub fn validate(
         lmp.deck.patched_walls = true;
     }
     let mut native = crate::engine::native::Native {
-        walls: opts.native_walls,
+        diagnostics: opts.native_diagnostics,
         extends_run_time: None,
     };
     // the native run: continued (its own checkpoint, or a shorter run's of the same point that
@@ -670,10 +678,8 @@ pub fn validate(
             }),
         ));
     }
-    anyhow::ensure!(
-        engines.len() > 1,
-        "validate: no engine to compare with the native one (--skip-lammps and --skip-liggghts)"
-    );
+    // with neither external engine, the native run (and its audit) only: a record that a later
+    // `--resume` compares with an external one (e.g. one run elsewhere, copied into the workspace)
     // the points each engine runs: the validation length, and an injected fault
     let mut jobs = Vec::new();
     for (kind, eng) in &engines {
@@ -701,7 +707,7 @@ pub fn validate(
             g.restitution = raw;
         }
         if *kind == EngineKind::Native {
-            changes.extend(opts.native_walls.describe());
+            changes.extend(opts.native_diagnostics.describe());
         }
         let dir = out.join(eng.name());
         let mut resume = false;
@@ -886,14 +892,7 @@ pub fn validate(
     }
     let not_comparable: Vec<String> = runs[1..]
         .iter()
-        .flat_map(|r| {
-            not_comparable(
-                &r.engine,
-                p,
-                patched_binary,
-                opts.native_walls.lammps_curvature,
-            )
-        })
+        .flat_map(|r| not_comparable(&r.engine, p, patched_binary, &opts.native_diagnostics))
         .collect();
     let md_path = out.join("validate.md");
     let json_path = out.join("validate.json");
@@ -1174,27 +1173,47 @@ mod tests {
     }
 
     /// The stock build's wall lever is listed as not comparable; the patched build's walls
-    /// take the torque where the native engine's do, so it is not.
+    /// take the torque where the native engine's do, so it is not. The walls' curvature and
+    /// the blade's body are listed unless the native engine is given LAMMPS's.
     #[test]
     fn the_wall_lever_is_not_comparable_only_for_the_stock_build() {
+        use crate::engine::native::Diagnostics;
         let text =
             std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/workflows/ci.toml"))
                 .unwrap();
         let w = crate::config::parse(std::path::Path::new("ci.toml"), text).unwrap();
         let p = &w.points().unwrap()[0];
+        let none = Diagnostics::default();
+        let curved_walls = Diagnostics {
+            lammps_curvature: true,
+            ..none
+        };
         let lever = |v: Vec<String>| v.iter().any(|s| s.contains("lever"));
-        assert!(lever(not_comparable("lammps", p, false, false)));
-        assert!(!lever(not_comparable("lammps", p, true, false)));
-        assert_eq!(not_comparable("lammps", p, true, false).len(), 2);
+        assert!(lever(not_comparable("lammps", p, false, &none)));
+        assert!(!lever(not_comparable("lammps", p, true, &none)));
+        assert_eq!(not_comparable("lammps", p, true, &none).len(), 2);
         // the walls' curvature is LAMMPS's in either build, unless the native walls are given it
         let curved = |v: Vec<String>| v.iter().any(|s| s.contains("R* = 2 rho r/(2 rho - r)"));
         for patched in [false, true] {
-            assert!(curved(not_comparable("lammps", p, patched, false)));
-            assert!(!curved(not_comparable("lammps", p, patched, true)));
+            assert!(curved(not_comparable("lammps", p, patched, &none)));
+            assert!(!curved(not_comparable("lammps", p, patched, &curved_walls)));
         }
-        assert!(not_comparable("liggghts", p, false, true)
+        assert!(not_comparable("liggghts", p, false, &curved_walls)
             .iter()
             .any(|s| s.contains("LAMMPS's curved R*")));
+        // the blade: ci.toml has none; with one, its body is listed for both external engines
+        let blade = |v: Vec<String>| v.iter().any(|s| s.contains("fused spheres"));
+        assert!(!blade(not_comparable("lammps", p, false, &none)));
+        let mut q = p.clone();
+        q.config.system.blade.enabled = true;
+        let spheres = Diagnostics {
+            lammps_blade: true,
+            ..none
+        };
+        for engine in ["lammps", "liggghts"] {
+            assert!(blade(not_comparable(engine, &q, false, &none)));
+            assert!(!blade(not_comparable(engine, &q, false, &spheres)));
+        }
     }
 
     #[test]
