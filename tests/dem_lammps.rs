@@ -756,3 +756,100 @@ fn grain_against_the_fused_sphere_blade_matches_lammps() {
     );
     assert!(w > 0.1, "the blade hardly turned: {w}");
 }
+
+/// One grain in an enduring contact with LAMMPS's raised cone floor (`fix wall/gran/region`
+/// on the decks' cone region, under gravity), against the native floor given LAMMPS's curved
+/// R* and its wall lever R, with the cone's contact history `history`. Returns the largest
+/// deviations of x (in R) and v (in the largest speed) over the run.
+fn cone_roll_case(
+    x0: [f64; 3],
+    v0: [f64; 3],
+    w0: [f64; 3],
+    nrun: u64,
+    history: shaker::dem::ConeHistory,
+) -> (f64, f64) {
+    use shaker::dem::{Floor, WallCurvature};
+    let (e_in, mu, dt, every) = (0.862, 0.3, 1e-6, 100u64);
+    let (rc, h, cap) = (0.045, 0.006, 0.003);
+    let f = |v: f64| format!("{v:e}");
+    let vars = [
+        ("x0", f(x0[0])),
+        ("y0", f(x0[1])),
+        ("z0", f(x0[2])),
+        ("vx", f(v0[0])),
+        ("vy", f(v0[1])),
+        ("vz", f(v0[2])),
+        ("wx", f(w0[0])),
+        ("wy", f(w0[1])),
+        ("wz", f(w0[2])),
+        ("e", format!("{e_in}")),
+        ("mu", format!("{mu}")),
+        ("dt", f(dt)),
+        ("nrun", format!("{nrun}")),
+        ("every", format!("{every}")),
+    ];
+    let snaps = run_lammps("cone_roll.in", &vars, &[]);
+    let damping = Damping::tsuji_from_input(e_in);
+    let container = Container {
+        radius: rc,
+        height: 0.2,
+        floor: Floor::Up { h, cap },
+        side_and_lid: false,
+        has_floor: true,
+    };
+    let mut p = params(dt, mu, damping, container, Drive::gravity(9.81));
+    p.wall = ContactLaw::pair(E, NU, mu, damping);
+    p.wall_curvature = WallCurvature::Lammps;
+    p.wall_lever_overlap = 0.0;
+    p.cone_history = history;
+    let mut sim = dem_support::sim(p, &[(x0, v0, w0)]);
+    let vmax = snaps
+        .iter()
+        .map(|(_, r)| r[0][3..6].iter().map(|a| a * a).sum::<f64>().sqrt())
+        .fold(0.0, f64::max);
+    let (mut dx, mut dv) = (0.0f64, 0.0f64);
+    for (step, rows) in &snaps {
+        sim.run(step - sim.step).expect("native run");
+        let (x, v) = (sim.state.x[0], sim.state.v[0]);
+        for k in 0..3 {
+            dx = dx.max((x[k] - rows[0][k]).abs() / R);
+            dv = dv.max((v[k] - rows[0][3 + k]).abs() / vmax);
+        }
+    }
+    (dx, dv)
+}
+
+/// LAMMPS's cone region is one contact (region_cone.cpp `surface_exterior`: the nearest of its
+/// lateral face and caps, `iwall` 0), so a grain rolling from the cap over the ridge onto the
+/// slope keeps its Mindlin history; the native floor's parts are separate faces, each starting
+/// a fresh history. Measured: circling on the slope (no seam) the two agree to round-off
+/// either way; over the ridge the native floor follows LAMMPS to round-off only with
+/// `ConeHistory::Continuous`, and departs by ~1e-4 of the speed with its own `PerPart`.
+#[test]
+fn enduring_contacts_on_lammps_cone_floor_keep_one_history_over_the_ridge() {
+    use shaker::dem::ConeHistory::{Continuous, PerPart};
+    let s: f64 = 0.006 / 0.045;
+    let c = 1.0 / (1.0 + s * s).sqrt();
+    // resting on the cap off the axis, rolling outward over the ridge and down the slope
+    let on_cap = [0.0015, 0.0, 0.006 + R - 1e-7];
+    let (v, w) = ([0.05, 0.02, 0.0], [0.0, 25.0, 0.0]);
+    let (dx, dv) = cone_roll_case(on_cap, v, w, 40_000, Continuous);
+    let (px, pv) = cone_roll_case(on_cap, v, w, 40_000, PerPart);
+    eprintln!(
+        "over the ridge: continuous x {dx:.1e} R, v {dv:.1e}; per part x {px:.1e} R, v {pv:.1e}"
+    );
+    assert!(dx < 1e-10 && dv < 1e-10, "continuous: x {dx:e} R, v {dv:e}");
+    assert!(pv > 1e-5, "per part should depart at the ridge: v {pv:e}");
+    // on the slope at 10 mm, circling the axis: one face, no seam
+    let rho = 0.010;
+    let zs = 0.006 - s * (rho - 0.003);
+    let on_slope = [rho + R * s * c, 0.0, zs + R * c - 1e-7];
+    for history in [Continuous, PerPart] {
+        let (dx, dv) = cone_roll_case(on_slope, [0.0, 0.2, 0.0], [0.0; 3], 40_000, history);
+        eprintln!("around the slope ({history:?}): x {dx:.1e} R, v {dv:.1e}");
+        assert!(
+            dx < 1e-10 && dv < 1e-10,
+            "{history:?}: x {dx:e} R, v {dv:e}"
+        );
+    }
+}

@@ -11,7 +11,8 @@
 mod dem_support;
 use shaker::dem::contact::damping::{tsuji_input_for, Damping};
 use shaker::dem::{
-    ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation, State, WallCurvature,
+    ConeHistory, ContactLaw, Container, Drive, Floor, Frame, Guards, Params, Simulation, State,
+    WallCurvature,
 };
 
 const N: usize = 150;
@@ -66,6 +67,7 @@ fn vibrated_bed_statistics_match_lammps() {
         wall: ContactLaw::rigid_wall(e_young, nu, mu, damping),
         wall_lever_overlap: 0.0,
         wall_curvature: WallCurvature::Flat,
+        cone_history: ConeHistory::PerPart,
         container,
         drive: Drive {
             gravity: 9.81,

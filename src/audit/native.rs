@@ -17,7 +17,8 @@ use super::{
 };
 use crate::dem::contact::damping::Damping;
 use crate::dem::{
-    ContactLaw, Container, Drive, Frame, Guards, Params, Simulation, State, WallCurvature,
+    ConeHistory, ContactLaw, Container, Drive, Frame, Guards, Params, Simulation, State,
+    WallCurvature,
 };
 use anyhow::{Context, Result};
 
@@ -29,6 +30,7 @@ fn params(m: &Material, dt: f64, e: f64, container: Container, drive: Drive) -> 
         wall: law,
         wall_lever_overlap: 0.5,
         wall_curvature: WallCurvature::Flat,
+        cone_history: ConeHistory::PerPart,
         container,
         drive,
         blade: None,

@@ -59,6 +59,11 @@ pub struct Args {
     /// instead of the flat box.
     #[arg(long, requires = "validate")]
     pub native_lammps_blade: bool,
+    /// With --validate, a diagnostic: the native cone floor's cap, ridge and slope share one
+    /// contact history, carried over their seams, as LAMMPS's cone region (one contact per
+    /// region), instead of a fresh history on each part.
+    #[arg(long, requires = "validate")]
+    pub native_lammps_cone_history: bool,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -88,6 +93,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                     lever_overlap: a.native_wall_lever,
                     lammps_curvature: a.native_lammps_wall_curvature,
                     lammps_blade: a.native_lammps_blade,
+                    lammps_cone_history: a.native_lammps_cone_history,
                 },
             },
         )?;

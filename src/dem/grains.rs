@@ -283,6 +283,11 @@ pub fn restore_step(
     }
 }
 
+/// Whether face `j` is a part of the cone floor.
+fn cone_bit(faces: &[Face], j: usize) -> bool {
+    matches!(faces[j], Face::Cone(..))
+}
+
 /// Constants of the wall and blade contacts of one force pass.
 pub struct WallCtx<'a> {
     pub faces: &'a [Face],
@@ -293,6 +298,8 @@ pub struct WallCtx<'a> {
     pub lever_c: f64,
     /// R* of wall contacts ([`Face::r_eff`]).
     pub curvature: WallCurvature,
+    /// One history for the parts of the cone floor ([`super::params::ConeHistory::Continuous`]).
+    pub cone_continuous: bool,
     /// Wall displacement and velocity (lab frame; 0 in the container frame).
     pub zw: f64,
     pub vw: V3,
@@ -321,12 +328,31 @@ impl WallCtx<'_> {
     ) -> f64 {
         let vr = sub(v, self.vw);
         let mut wall_max: f64 = 0.0;
+        // with a continuous cone history: the cone parts touched now (the others are zeroed
+        // after the loop, once a touched part has taken over their history)
+        let (mut cone_parts, mut cone_hit) = (0u8, 0u8);
         for (k, face) in self.faces.iter().enumerate() {
             if mask & (1 << k) == 0 {
                 continue;
             }
+            let cone_part = self.cone_continuous && matches!(face, Face::Cone(..));
+            if cone_part {
+                cone_parts |= 1 << k;
+            }
             match face.hit(pc, ri) {
                 Some((n, delta)) => {
+                    if cone_part {
+                        cone_hit |= 1 << k;
+                        if wh[k] == [0.0; 3] {
+                            // the contact crossed a seam of the floor: its history comes along
+                            if let Some(j) = (0..self.faces.len())
+                                .find(|&j| j != k && cone_bit(self.faces, j) && wh[j] != [0.0; 3])
+                            {
+                                wh[k] = wh[j];
+                                wh[j] = [0.0; 3];
+                            }
+                        }
+                    }
                     let g = Geometry {
                         n,
                         delta,
@@ -342,7 +368,16 @@ impl WallCtx<'_> {
                     );
                     wall_max = wall_max.max(delta);
                 }
+                None if cone_part => {}
                 None => wh[k] = [0.0; 3],
+            }
+        }
+        let stale = cone_parts & !cone_hit;
+        if stale != 0 {
+            for (k, h) in wh.iter_mut().enumerate().take(self.faces.len()) {
+                if stale & (1 << k) != 0 {
+                    *h = [0.0; 3];
+                }
             }
         }
         wall_max

@@ -50,8 +50,8 @@ pub mod vec3;
 pub mod walls;
 
 pub use params::{
-    BladeBody, BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params,
-    WallCurvature,
+    BladeBody, BladeParams, ConeHistory, ContactLaw, Container, Drive, Floor, Frame, Guards,
+    Params, WallCurvature,
 };
 pub use sim::{DemError, Simulation};
 pub use state::State;

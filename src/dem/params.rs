@@ -297,6 +297,22 @@ pub enum WallCurvature {
     Lammps,
 }
 
+/// The tangential history of contacts with the raised cone floor.
+///
+/// `PerPart`: the cap, the ridge circle and the slope are separate faces, each with its own
+/// contact history, so a grain rolling or sliding over a seam starts a fresh Mindlin spring
+/// (the engine's model). `Continuous`: one contact with the whole floor, whose history is
+/// carried over a seam (and projected onto the new tangent plane by the Mindlin law), as
+/// LAMMPS's cone region gives one contact (`iwall` 0) for its lateral face and caps
+/// (region_cone.cpp `surface_exterior`). A diagnostic
+/// (`shaker report --validate --native-lammps-cone-history`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ConeHistory {
+    #[default]
+    PerPart,
+    Continuous,
+}
+
 /// Everything a simulation needs besides the grains themselves.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
@@ -313,6 +329,9 @@ pub struct Params {
     /// Curvature of the walls for the contact law ([`WallCurvature`]; `Flat` in every
     /// configuration, `Lammps` only as a diagnostic).
     pub wall_curvature: WallCurvature,
+    /// History of cone floor contacts over the seams of its parts ([`ConeHistory`];
+    /// `PerPart` in every configuration, `Continuous` only as a diagnostic).
+    pub cone_history: ConeHistory,
     pub container: Container,
     pub drive: Drive,
     pub blade: Option<BladeParams>,

@@ -10,7 +10,7 @@ use super::grains::{self, Flags, WallCtx};
 use super::integrate;
 use super::neighbor::Neighbor;
 use super::pairs;
-use super::params::{BladeBody, Params};
+use super::params::{BladeBody, ConeHistory, Params};
 use super::state::State;
 use super::team::{self, Disjoint, Team};
 use super::vec3::{add, all_finite, cross, scale, V3};
@@ -360,6 +360,7 @@ impl Simulation {
                 sphere_law: p.pair,
                 lever_c: p.wall_lever_overlap,
                 curvature: p.wall_curvature,
+                cone_continuous: p.cone_history == ConeHistory::Continuous,
                 zw: p.drive.wall_z(time),
                 vw: [0.0, 0.0, p.drive.wall_vz(time)],
                 dt: p.dt,

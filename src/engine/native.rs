@@ -35,8 +35,8 @@ use crate::config::{
 };
 use crate::dem::contact::damping::Damping;
 use crate::dem::{
-    self, BladeBody, BladeParams, ContactLaw, Container, Drive, Floor, Frame, Guards, Params,
-    Simulation, State, WallCurvature,
+    self, BladeBody, BladeParams, ConeHistory, ContactLaw, Container, Drive, Floor, Frame, Guards,
+    Params, Simulation, State, WallCurvature,
 };
 use crate::store::{Provenance, SeriesAppender, SeriesMeta, SeriesSpec};
 use anyhow::{bail, Context};
@@ -76,6 +76,9 @@ pub struct Diagnostics {
     /// The blade as the decks build it, a plate of fused spheres with the pair contact law
     /// ([`dem::BladeBody::Spheres`]), instead of the flat box.
     pub lammps_blade: bool,
+    /// One contact history over the cone floor's cap, ridge and slope, as LAMMPS's cone
+    /// region ([`dem::ConeHistory::Continuous`]), instead of one per part.
+    pub lammps_cone_history: bool,
 }
 
 impl Diagnostics {
@@ -86,6 +89,9 @@ impl Diagnostics {
         }
         if self.lammps_curvature {
             params.wall_curvature = WallCurvature::Lammps;
+        }
+        if self.lammps_cone_history {
+            params.cone_history = ConeHistory::Continuous;
         }
         if let (true, Some(b)) = (self.lammps_blade, params.blade.as_mut()) {
             b.body = BladeBody::Spheres(dem::blade::SphereRow::fused(
@@ -109,6 +115,9 @@ impl Diagnostics {
         if self.lammps_blade {
             tag.push_str("+blade=spheres");
         }
+        if self.lammps_cone_history {
+            tag.push_str("+cone_history=continuous");
+        }
         tag
     }
 
@@ -122,6 +131,9 @@ impl Diagnostics {
         }
         if self.lammps_curvature {
             v.push("DIAGNOSTIC: LAMMPS's curved wall R* (side 2 R_c r/(2 R_c - r), cone 2 rho r/(2 rho - r)) instead of the flat R* = r".into());
+        }
+        if self.lammps_cone_history {
+            v.push("DIAGNOSTIC: one contact history over the cone floor's cap, ridge and slope (LAMMPS's cone region) instead of one per part".into());
         }
         if self.lammps_blade {
             v.push("DIAGNOSTIC: the blade as the decks' plate of fused spheres (radius thickness/2, a radius apart; pair contact law, R* = R_i a/(R_i + a), m* = m_i M/(m_i + M)) instead of the flat box".into());
@@ -183,6 +195,7 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
         ),
         wall_lever_overlap: 0.5,
         wall_curvature: WallCurvature::Flat,
+        cone_history: ConeHistory::PerPart,
         container: Container {
             radius: c.radius,
             height: c.height,
@@ -849,9 +862,18 @@ mod tests {
         assert!(matches!(body, crate::dem::BladeBody::Spheres(r) if r.nx == 14 && r.nz == 3));
         ps.blade.as_mut().unwrap().body = crate::dem::BladeBody::Box;
         assert_eq!(ps, with_blade);
-        let tags = [&curved, &lever, &both, &spheres].map(|d| d.tag_suffix());
+        let history = Diagnostics {
+            lammps_cone_history: true,
+            ..none
+        };
+        let mut ph = base.clone();
+        history.apply(&mut ph);
+        assert_eq!(ph.cone_history, crate::dem::ConeHistory::Continuous);
+        ph.cone_history = crate::dem::ConeHistory::PerPart;
+        assert_eq!(ph, base);
+        let tags = [&curved, &lever, &both, &spheres, &history].map(|d| d.tag_suffix());
         assert!(tags.iter().all(|t| !t.is_empty()));
-        for i in 0..4 {
+        for i in 0..5 {
             for j in 0..i {
                 assert_ne!(tags[i], tags[j]);
             }

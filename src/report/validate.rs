@@ -539,6 +539,9 @@ fn not_comparable(
             }
             // the native walls given LAMMPS's curvature (the diagnostic) are comparable
             v.extend(blade);
+            if matches!(c.orientation, crate::config::Orientation::Up) && !diagnostics.lammps_cone_history {
+                v.push("lammps: its cone floor is one region contact whose tangential history crosses the cap, ridge and slope; the native floor's parts each start a fresh history (`--native-lammps-cone-history` gives the native floor LAMMPS's; tests/dem_lammps.rs)".into());
+            }
             if !lammps_curvature {
                 v.push(format!(
                     "lammps: its region walls are curved for the contact law (fix wall/gran/region: R* = r c/(r + c) with the region's curvature c): the side wall c = -2R, R* = {:.4} r; the cone floor, though convex seen from the grains, c = -2 rho (its local radius), R* = 2 rho r/(2 rho - r), {:.3} r at rho = 10 mm; the native walls are locally flat (R* = r). Equal restitution and tangential outcome (the Hertz-Mindlin-Tsuji contact only scales in time with R*), shorter and stiffer wall contacts in LAMMPS (tests/dem_lammps.rs)",
@@ -1191,7 +1194,15 @@ mod tests {
         let lever = |v: Vec<String>| v.iter().any(|s| s.contains("lever"));
         assert!(lever(not_comparable("lammps", p, false, &none)));
         assert!(!lever(not_comparable("lammps", p, true, &none)));
-        assert_eq!(not_comparable("lammps", p, true, &none).len(), 2);
+        // the common line, the walls' curvature and the cone's history (ci.toml's floor is raised)
+        assert_eq!(not_comparable("lammps", p, true, &none).len(), 3);
+        let history = |v: Vec<String>| v.iter().any(|s| s.contains("one region contact"));
+        assert!(history(not_comparable("lammps", p, true, &none)));
+        let one_history = Diagnostics {
+            lammps_cone_history: true,
+            ..none
+        };
+        assert!(!history(not_comparable("lammps", p, true, &one_history)));
         // the walls' curvature is LAMMPS's in either build, unless the native walls are given it
         let curved = |v: Vec<String>| v.iter().any(|s| s.contains("R* = 2 rho r/(2 rho - r)"));
         for patched in [false, true] {

@@ -2,7 +2,9 @@
 #![allow(dead_code)]
 
 use shaker::dem::contact::damping::Damping;
-use shaker::dem::{ContactLaw, Container, Drive, Guards, Params, Simulation, State, WallCurvature};
+use shaker::dem::{
+    ConeHistory, ContactLaw, Container, Drive, Guards, Params, Simulation, State, WallCurvature,
+};
 
 pub const R: f64 = 0.002;
 pub const RHO: f64 = 7850.0;
@@ -16,6 +18,7 @@ pub fn params(dt: f64, mu: f64, damping: Damping, container: Container, drive: D
         wall: ContactLaw::rigid_wall(E, NU, mu, damping),
         wall_lever_overlap: 0.5,
         wall_curvature: WallCurvature::Flat,
+        cone_history: ConeHistory::PerPart,
         container,
         drive,
         blade: None,
