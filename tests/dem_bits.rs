@@ -6,8 +6,7 @@
 
 mod dem_support;
 use dem_support::*;
-use shaker::dem::contact::damping::Damping;
-use shaker::dem::{BladeBody, BladeParams, Container, Floor, Frame, Simulation, State};
+use shaker::dem::{BladeBody, BladeParams, Simulation, State};
 
 /// (DEM version, blake3 of the final state's bits) of the reference run.
 const REFERENCE: (&str, &str) = (
@@ -16,24 +15,7 @@ const REFERENCE: (&str, &str) = (
 );
 
 fn reference_run() -> Simulation {
-    let drive = shaking(30.0, 0.002, Frame::Container);
-    let container = Container {
-        radius: 0.015,
-        height: 0.06,
-        floor: Floor::Up {
-            h: 0.002,
-            cap: 0.003,
-        },
-        side_and_lid: true,
-        has_floor: true,
-    };
-    let mut p = params(
-        1e-6,
-        0.3,
-        Damping::tsuji_for_restitution(0.9),
-        container,
-        drive,
-    );
+    let (mut p, container) = small_shaken_cone();
     p.blade = Some(BladeParams {
         length: 0.02,
         thickness: 0.003,

@@ -8,28 +8,11 @@ mod dem_support;
 use dem_support::*;
 use shaker::dem::blade::{SphereRow, SPHERE_SLOTS};
 use shaker::dem::contact::damping::Damping;
-use shaker::dem::{checkpoint, BladeBody, BladeParams, Container, Floor, Frame, Simulation, State};
+use shaker::dem::{checkpoint, BladeBody, BladeParams, Container, Simulation, State};
 
 /// A shaken bed of grains around a blade of fused spheres in a raised-cone container.
 fn bed(reorder: bool) -> Simulation {
-    let drive = shaking(30.0, 0.002, Frame::Container);
-    let container = Container {
-        radius: 0.015,
-        height: 0.06,
-        floor: Floor::Up {
-            h: 0.002,
-            cap: 0.003,
-        },
-        side_and_lid: true,
-        has_floor: true,
-    };
-    let mut p = params(
-        1e-6,
-        0.3,
-        Damping::tsuji_for_restitution(0.9),
-        container,
-        drive,
-    );
+    let (mut p, _) = small_shaken_cone();
     let (length, thickness, height, inertia) = (0.02, 0.003, 0.006, 2e-8);
     p.blade = Some(BladeParams {
         length,

@@ -215,6 +215,15 @@ fn law_vars(e_in: f64, mu: f64, dt: f64, nrun: u64, every: u64) -> Vec<(&'static
     ]
 }
 
+/// No walls, no gravity, and LAMMPS's pair law with its `tsuji` input `e_in` (the pair and
+/// blade decks' contact).
+fn free_pair_params(dt: f64, mu: f64, e_in: f64) -> shaker::dem::Params {
+    let damping = Damping::tsuji_from_input(e_in);
+    let mut p = params(dt, mu, damping, Container::none(), Drive::gravity(0.0));
+    p.pair = ContactLaw::pair(E, NU, mu, damping);
+    p
+}
+
 fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
     let (e_in, mu, dt) = (0.7, 0.5, 1e-7);
     let data = atoms_input(atoms, 7800.0);
@@ -222,14 +231,7 @@ fn pair_case(atoms: &[([f64; 3], [f64; 3], [f64; 3])], nrun: u64) {
     vars.push(("data", "atoms.in".to_string()));
     let snaps = run_lammps("pair.in", &vars, &[("atoms.in", &data)]);
     assert!(snaps.len() as u64 == nrun / 50 + 1);
-    let mut p = params(
-        dt,
-        mu,
-        Damping::tsuji_from_input(e_in),
-        Container::none(),
-        Drive::gravity(0.0),
-    );
-    p.pair = ContactLaw::pair(E, NU, mu, Damping::tsuji_from_input(e_in));
+    let p = free_pair_params(dt, mu, e_in);
     let mut s = dem_support::sim(p, &[]);
     let mut st = shaker::dem::State::default();
     for (x, v, w) in atoms {
@@ -671,14 +673,7 @@ fn blade_case(x0: [f64; 3], v0: [f64; 3], w0: [f64; 3], mu: f64) -> f64 {
     );
     let (blade, grain) = (dumps.pop().expect("blade"), dumps.pop().expect("grain"));
     assert_eq!(grain.len() as u64, nrun / every + 1);
-    let mut p = params(
-        dt,
-        mu,
-        Damping::tsuji_from_input(e_in),
-        Container::none(),
-        Drive::gravity(0.0),
-    );
-    p.pair = ContactLaw::pair(E, NU, mu, Damping::tsuji_from_input(e_in));
+    let mut p = free_pair_params(dt, mu, e_in);
     p.blade = Some(BladeParams {
         length: 0.03,
         thickness: 0.004,

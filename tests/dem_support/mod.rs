@@ -97,3 +97,28 @@ pub fn bounce(s: &mut Simulation, max_steps: u64) -> f64 {
     }
     panic!("no complete bounce in {max_steps} steps");
 }
+
+/// The small shaken container of the DEM reference runs (tests/dem_bits.rs, dem_blade.rs):
+/// R = 15 mm, 60 mm high, a raised cone (h = 2 mm, cap 3 mm), Gamma = 30 from t = 2 ms in the
+/// container frame, dt = 1e-6 s, mu = 0.3, e = 0.9; no blade.
+pub fn small_shaken_cone() -> (Params, Container) {
+    let drive = shaking(30.0, 0.002, shaker::dem::Frame::Container);
+    let container = Container {
+        radius: 0.015,
+        height: 0.06,
+        floor: shaker::dem::Floor::Up {
+            h: 0.002,
+            cap: 0.003,
+        },
+        side_and_lid: true,
+        has_floor: true,
+    };
+    let p = params(
+        1e-6,
+        0.3,
+        Damping::tsuji_for_restitution(0.9),
+        container,
+        drive,
+    );
+    (p, container)
+}
