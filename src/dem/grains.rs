@@ -283,11 +283,6 @@ pub fn restore_step(
     }
 }
 
-/// Whether face `j` is a part of the cone floor.
-fn cone_bit(faces: &[Face], j: usize) -> bool {
-    matches!(faces[j], Face::Cone(..))
-}
-
 /// Constants of the wall and blade contacts of one force pass.
 pub struct WallCtx<'a> {
     pub faces: &'a [Face],
@@ -328,31 +323,15 @@ impl WallCtx<'_> {
     ) -> f64 {
         let vr = sub(v, self.vw);
         let mut wall_max: f64 = 0.0;
-        // with a continuous cone history: the cone parts touched now (the others are zeroed
-        // after the loop, once a touched part has taken over their history)
-        let (mut cone_parts, mut cone_hit) = (0u8, 0u8);
+        if self.cone_continuous {
+            self.carry_cone_history(mask, pc, ri, wh);
+        }
         for (k, face) in self.faces.iter().enumerate() {
             if mask & (1 << k) == 0 {
                 continue;
             }
-            let cone_part = self.cone_continuous && matches!(face, Face::Cone(..));
-            if cone_part {
-                cone_parts |= 1 << k;
-            }
             match face.hit(pc, ri) {
                 Some((n, delta)) => {
-                    if cone_part {
-                        cone_hit |= 1 << k;
-                        if wh[k] == [0.0; 3] {
-                            // the contact crossed a seam of the floor: its history comes along
-                            if let Some(j) = (0..self.faces.len())
-                                .find(|&j| j != k && cone_bit(self.faces, j) && wh[j] != [0.0; 3])
-                            {
-                                wh[k] = wh[j];
-                                wh[j] = [0.0; 3];
-                            }
-                        }
-                    }
                     let g = Geometry {
                         n,
                         delta,
@@ -368,19 +347,29 @@ impl WallCtx<'_> {
                     );
                     wall_max = wall_max.max(delta);
                 }
-                None if cone_part => {}
                 None => wh[k] = [0.0; 3],
             }
         }
-        let stale = cone_parts & !cone_hit;
-        if stale != 0 {
-            for (k, h) in wh.iter_mut().enumerate().take(self.faces.len()) {
-                if stale & (1 << k) != 0 {
-                    *h = [0.0; 3];
+        wall_max
+    }
+
+    /// [`super::params::ConeHistory::Continuous`]: a part of the cone floor that the grain
+    /// touches now without a history takes over that of another part (the contact crossed a
+    /// seam), before the contact loop zeroes the histories of the parts it does not touch. The
+    /// parts of a raised cone are touched one at a time.
+    #[inline(never)]
+    fn carry_cone_history(&self, mask: u8, pc: V3, ri: f64, wh: &mut [V3]) {
+        let cone = |j: usize| matches!(self.faces[j], Face::Cone(..));
+        for k in (0..self.faces.len()).filter(|&k| mask & (1 << k) != 0 && cone(k)) {
+            if wh[k] == [0.0; 3] && self.faces[k].hit(pc, ri).is_some() {
+                let from = (0..self.faces.len()).find(|&j| j != k && cone(j) && wh[j] != [0.0; 3]);
+                if let Some(j) = from {
+                    wh[k] = wh[j];
+                    wh[j] = [0.0; 3];
                 }
+                return;
             }
         }
-        wall_max
     }
 
     /// Contact of a grain at x with the blade, added to `fi`/`ti`; returns the z torque on
