@@ -136,11 +136,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
             && r.x_in.len() == n
             && r.wall_hist.len() == n * MAX_FACES
             && r.blade_hist.len() == n * c.blade.map_or(1, |b| b.1.slots())
-            && r.blade_ids.len()
-                == match c.blade.map(|b| b.1.body) {
-                    Some(BladeBody::Spheres(_)) => n * SPHERE_SLOTS,
-                    _ => 0,
-                }
+            && r.blade_ids.len() == n * c.blade.map_or(0, |b| b.1.sphere_slots())
             && r.blade_torque.len() == n.div_ceil(CHUNK)
     );
     let mut flags = Flags::default();
@@ -431,10 +427,15 @@ impl WallCtx<'_> {
         fi: &mut V3,
         ti: &mut V3,
     ) -> (f64, f64) {
-        let old_ids: [u16; SPHERE_SLOTS] = ids.try_into().expect("sphere slots");
-        let old_hist: [V3; SPHERE_SLOTS] = hist.try_into().expect("sphere slots");
-        ids.fill(0);
-        hist.fill([0.0; 3]);
+        // the slots are filled from the first, the rest zero: an empty first slot means no
+        // contact at the last pass, and nothing to copy or clear (most grains, most steps)
+        let (mut old_ids, mut old_hist) = ([0u16; SPHERE_SLOTS], [[0.0; 3]; SPHERE_SLOTS]);
+        if ids[0] != 0 {
+            old_ids.copy_from_slice(ids);
+            old_hist.copy_from_slice(hist);
+            ids.fill(0);
+            hist.fill([0.0; 3]);
+        }
         let a = row.radius;
         let r_eff = ri * a / (ri + a);
         let m_eff = mi * row.mass / (mi + row.mass);

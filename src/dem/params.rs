@@ -245,6 +245,15 @@ impl BladeParams {
             BladeBody::Spheres(_) => super::blade::SPHERE_SLOTS,
         }
     }
+
+    /// Sphere id slots per grain (the sphere each history slot belongs to): none for the box,
+    /// [`super::blade::SPHERE_SLOTS`] for spheres.
+    pub fn sphere_slots(&self) -> usize {
+        match self.body {
+            BladeBody::Box => 0,
+            BladeBody::Spheres(_) => super::blade::SPHERE_SLOTS,
+        }
+    }
 }
 
 /// The body grains touch when they touch the blade.

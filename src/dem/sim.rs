@@ -10,7 +10,7 @@ use super::grains::{self, Flags, WallCtx};
 use super::integrate;
 use super::neighbor::Neighbor;
 use super::pairs;
-use super::params::{BladeBody, ConeHistory, Params};
+use super::params::{ConeHistory, Params};
 use super::state::State;
 use super::team::{self, Disjoint, Team};
 use super::vec3::{add, all_finite, cross, scale, V3};
@@ -64,12 +64,10 @@ pub fn blade_slots(p: &Params) -> usize {
     p.blade.map_or(1, |b| b.slots())
 }
 
-/// Sphere id slots per grain: [`SPHERE_SLOTS`] with a blade of spheres, else none.
+/// Sphere id slots per grain ([`super::params::BladeParams::sphere_slots`]; none without a
+/// blade).
 pub fn sphere_slots(p: &Params) -> usize {
-    match p.blade.map(|b| b.body) {
-        Some(BladeBody::Spheres(_)) => SPHERE_SLOTS,
-        _ => 0,
-    }
+    p.blade.map_or(0, |b| b.sphere_slots())
 }
 
 /// A running native DEM simulation.

@@ -444,7 +444,7 @@ pub struct RunLimits {
     /// Stop (as a crash would, leaving the checkpoint and the partial series file) right after
     /// writing this many checkpoints.
     pub stop_after_checkpoints: Option<u64>,
-    /// Diagnostic changes of the walls ([`Native::walls`]).
+    /// Diagnostic changes of the walls and the blade ([`Native::diagnostics`]).
     pub diagnostics: Diagnostics,
     /// The tag the checkpoint to resume from must carry when it is not this run's own: that of
     /// a shorter run of the same point being extended ([`Native::extends_run_time`]). The
@@ -700,7 +700,7 @@ pub fn provenance(workflow: &LoadedWorkflow, point: &Point, version: &str) -> Pr
 
 impl Native {
     /// Checkpoint tag of `point` run by this engine: [`checkpoint_tag`], marked with the
-    /// diagnostic changes of the walls when there are any.
+    /// diagnostic changes of the walls and the blade when there are any.
     pub fn tag(&self, point: &Point) -> String {
         let mut tag = checkpoint_tag(point);
         tag.push_str(&self.diagnostics.tag_suffix());

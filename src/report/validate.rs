@@ -396,8 +396,9 @@ pub struct ValidateOptions {
     /// statistics are recomputed), else start it over (its checkpoints belong to one run
     /// length); LIGGGHTS starts over (it does not resume).
     pub resume: bool,
-    /// Diagnostics of the native walls ([`crate::engine::native::Diagnostics`]: the torque
-    /// lever R - C delta with another C, 0 = stock LAMMPS's R; LAMMPS's curved R*).
+    /// Diagnostics of the native walls and blade ([`crate::engine::native::Diagnostics`]: the
+    /// torque lever R - C delta with another C, 0 = stock LAMMPS's R; LAMMPS's curved R*, cone
+    /// history and blade body).
     pub native_diagnostics: crate::engine::native::Diagnostics,
 }
 
@@ -537,11 +538,11 @@ fn not_comparable(
             if !patched_binary {
                 v.push("lammps: wall torque lever arm R (native and LIGGGHTS R - delta/2; stock audit item wall/torque-lever-arm, reported not gated)".into());
             }
-            // the native walls given LAMMPS's curvature (the diagnostic) are comparable
             v.extend(blade);
             if matches!(c.orientation, crate::config::Orientation::Up) && !diagnostics.lammps_cone_history {
                 v.push("lammps: its cone floor is one region contact whose tangential history crosses the cap, ridge and slope; the native floor's parts each start a fresh history (`--native-lammps-cone-history` gives the native floor LAMMPS's; tests/dem_lammps.rs)".into());
             }
+            // the native walls given LAMMPS's curvature (the diagnostic) are comparable
             if !lammps_curvature {
                 v.push(format!(
                     "lammps: its region walls are curved for the contact law (fix wall/gran/region: R* = r c/(r + c) with the region's curvature c): the side wall c = -2R, R* = {:.4} r; the cone floor, though convex seen from the grains, c = -2 rho (its local radius), R* = 2 rho r/(2 rho - r), {:.3} r at rho = 10 mm; the native walls are locally flat (R* = r). Equal restitution and tangential outcome (the Hertz-Mindlin-Tsuji contact only scales in time with R*), shorter and stiffer wall contacts in LAMMPS (tests/dem_lammps.rs)",
