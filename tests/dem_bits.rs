@@ -1,28 +1,31 @@
-//! The native DEM's bits belong to its version: a reference run (a shaken 150-grain bed with a
-//! blade, container frame, a raised cone with a cap, 12 000 steps) ends in a state whose hash
+//! The native DEM's bits belong to its version: a reference run (a shaken 150-grain bed with the
+//! engine's blade of fused spheres, container frame, a raised cone with a cap and its one
+//! contact history, 12 000 steps) ends in a state whose hash
 //! is recorded here beside `shaker::dem::VERSION`. A change of the numerics that alters any bit
 //! fails this test until the version is bumped and the hash renewed, so the run stage's hash
 //! (which carries the DEM's version, not the tool's) never keeps a stale result.
 
 mod dem_support;
 use dem_support::*;
-use shaker::dem::{BladeBody, BladeParams, Simulation, State};
+use shaker::dem::{blade::SphereRow, BladeBody, BladeParams, ConeHistory, Simulation, State};
 
 /// (DEM version, blake3 of the final state's bits) of the reference run.
 const REFERENCE: (&str, &str) = (
-    "0.2.1",
-    "63074866b23d69aa3f894616640ac32c63ba8ceb0ffa5542bd0c953659406e8c",
+    "0.2.2",
+    "7b7ced9298b5a4dfd8e48d82970ee58dfd1f237bfcec77e0c97dd24ccb63bb96",
 );
 
 fn reference_run() -> Simulation {
     let (mut p, container) = small_shaken_cone();
+    // the engine's defaults (engine::native::dem_params)
+    assert_eq!(p.cone_history, ConeHistory::Continuous);
     p.blade = Some(BladeParams {
         length: 0.02,
         thickness: 0.003,
         height: 0.006,
         bottom: 0.002 + 0.0045,
         inertia: 2e-8,
-        body: BladeBody::Box,
+        body: BladeBody::Spheres(SphereRow::fused(0.02, 0.003, 0.006, 2e-8)),
     });
     p.reorder = true;
     let s = State::lattice_in_container(&container, p.blade.as_ref(), 150, R, RHO, 0.3, 5)

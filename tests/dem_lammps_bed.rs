@@ -67,7 +67,7 @@ fn vibrated_bed_statistics_match_lammps() {
         wall: ContactLaw::rigid_wall(e_young, nu, mu, damping),
         wall_lever_overlap: 0.0,
         wall_curvature: WallCurvature::Flat,
-        cone_history: ConeHistory::PerPart,
+        cone_history: ConeHistory::Continuous,
         container,
         drive: Drive {
             gravity: 9.81,

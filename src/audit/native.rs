@@ -30,7 +30,7 @@ fn params(m: &Material, dt: f64, e: f64, container: Container, drive: Drive) -> 
         wall: law,
         wall_lever_overlap: 0.5,
         wall_curvature: WallCurvature::Flat,
-        cone_history: ConeHistory::PerPart,
+        cone_history: ConeHistory::Continuous,
         container,
         drive,
         blade: None,

@@ -54,16 +54,15 @@ pub struct Args {
     /// distance rho from the axis) instead of the flat R* = r.
     #[arg(long, requires = "validate")]
     pub native_lammps_wall_curvature: bool,
-    /// With --validate, a diagnostic: the native blade as the decks build it, a plate of fused
-    /// spheres (radius thickness/2, a radius apart) touched with the grain-grain contact law,
-    /// instead of the flat box.
+    /// With --validate, a diagnostic (the model up to DEM 0.2.1): the native blade a flat box
+    /// touched with the wall contact law, instead of the decks' plate of fused spheres.
     #[arg(long, requires = "validate")]
-    pub native_lammps_blade: bool,
-    /// With --validate, a diagnostic: the native cone floor's cap, ridge and slope share one
-    /// contact history, carried over their seams, as LAMMPS's cone region (one contact per
-    /// region), instead of a fresh history on each part.
+    pub native_box_blade: bool,
+    /// With --validate, a diagnostic (the model up to DEM 0.2.1): the native cone floor's cap,
+    /// ridge and slope each start a fresh contact history, instead of one history carried over
+    /// their seams as LAMMPS's cone region.
     #[arg(long, requires = "validate")]
-    pub native_lammps_cone_history: bool,
+    pub native_per_part_cone_history: bool,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -92,8 +91,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 native_diagnostics: crate::engine::native::Diagnostics {
                     lever_overlap: a.native_wall_lever,
                     lammps_curvature: a.native_lammps_wall_curvature,
-                    lammps_blade: a.native_lammps_blade,
-                    lammps_cone_history: a.native_lammps_cone_history,
+                    box_blade: a.native_box_blade,
+                    per_part_cone_history: a.native_per_part_cone_history,
                 },
             },
         )?;

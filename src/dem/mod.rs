@@ -30,7 +30,7 @@
 /// native engine's identity in the run stage's hash, so that a change elsewhere in the tool does
 /// not rerun days of simulation). `tests/dem_bits.rs` holds the final-state hash of a reference
 /// run beside this version and fails when the bits change without a bump.
-pub const VERSION: &str = "0.2.1";
+pub const VERSION: &str = "0.2.2";
 
 pub mod blade;
 pub mod checkpoint;

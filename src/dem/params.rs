@@ -260,11 +260,13 @@ impl BladeParams {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum BladeBody {
     /// A rigid rectangular box ([`super::blade::hit`]), with the wall contact law (R* = R_i,
-    /// m* = m_i): the engine's model of the paper's vane.
+    /// m* = m_i): the flat vane, a diagnostic since DEM 0.2.2 (`shaker report --validate
+    /// --native-box-blade`; the engine's model up to 0.2.1).
     #[default]
     Box,
-    /// The LAMMPS deck's row of fused spheres ([`super::blade::SphereRow`]), with the pair
-    /// contact law: a diagnostic (`shaker report --validate --native-lammps-blade`).
+    /// The decks' row of fused spheres ([`super::blade::SphereRow`]), with the pair contact
+    /// law: the engine's blade (`engine::native::dem_params`), the body LAMMPS and LIGGGHTS
+    /// simulate, so that the engines compare (results/plati2020/validate_blade_spheres_64s).
     Spheres(super::blade::SphereRow),
 }
 
@@ -308,17 +310,18 @@ pub enum WallCurvature {
 
 /// The tangential history of contacts with the raised cone floor.
 ///
-/// `PerPart`: the cap, the ridge circle and the slope are separate faces, each with its own
-/// contact history, so a grain rolling or sliding over a seam starts a fresh Mindlin spring
-/// (the engine's model). `Continuous`: one contact with the whole floor, whose history is
-/// carried over a seam (and projected onto the new tangent plane by the Mindlin law), as
-/// LAMMPS's cone region gives one contact (`iwall` 0) for its lateral face and caps
-/// (region_cone.cpp `surface_exterior`). A diagnostic
-/// (`shaker report --validate --native-lammps-cone-history`).
+/// `Continuous` (the engine's model since DEM 0.2.2): one contact with the whole floor, a
+/// single surface whose ridge is a convex edge, so the history of a grain rolling or sliding
+/// over a seam is carried over it (and projected onto the new tangent plane by the Mindlin
+/// law), as LAMMPS's cone region gives one contact (`iwall` 0) for its lateral face and caps
+/// (region_cone.cpp `surface_exterior`). `PerPart` (the model up to 0.2.1, now a diagnostic,
+/// `shaker report --validate --native-per-part-cone-history`): the cap, the ridge circle and
+/// the slope are separate faces, each with its own history, so a grain crossing a seam starts
+/// a fresh Mindlin spring.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ConeHistory {
-    #[default]
     PerPart,
+    #[default]
     Continuous,
 }
 
@@ -339,7 +342,7 @@ pub struct Params {
     /// configuration, `Lammps` only as a diagnostic).
     pub wall_curvature: WallCurvature,
     /// History of cone floor contacts over the seams of its parts ([`ConeHistory`];
-    /// `PerPart` in every configuration, `Continuous` only as a diagnostic).
+    /// `Continuous` in every configuration, `PerPart` only as a diagnostic).
     pub cone_history: ConeHistory,
     pub container: Container,
     pub drive: Drive,

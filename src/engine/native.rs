@@ -52,8 +52,9 @@ pub const DUMP_FILE: &str = "dump.native.txt";
 #[derive(Debug, Clone, Default)]
 pub struct Native {
     /// Diagnostics of the walls and the blade (`shaker report --validate --native-wall-lever
-    /// C`, `--native-lammps-wall-curvature`, `--native-lammps-blade`). Not part of any
-    /// configuration; such a run's checkpoints carry their own tag.
+    /// C`, `--native-lammps-wall-curvature`, `--native-box-blade`,
+    /// `--native-per-part-cone-history`). Not part of any configuration; such a run's
+    /// checkpoints carry their own tag.
     pub diagnostics: Diagnostics,
     /// Continue the checkpoint of an earlier, shorter run of the same point that was this many
     /// seconds long (`run.run_time`), extending it to the point's run time: `shaker report
@@ -64,7 +65,8 @@ pub struct Native {
 }
 
 /// Diagnostic changes of the native walls and blade, to take a modelled difference from another
-/// engine out of a comparison (`shaker report --validate`); the default changes nothing.
+/// engine out of a comparison, or to run the model of an earlier DEM version beside the
+/// current one (`shaker report --validate`); the default changes nothing.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Diagnostics {
     /// The torque lever of wall contacts R - C delta with this C instead of
@@ -73,12 +75,12 @@ pub struct Diagnostics {
     /// LAMMPS's curved R* at the side wall and the cone floor instead of the flat R
     /// ([`dem::WallCurvature::Lammps`]).
     pub lammps_curvature: bool,
-    /// The blade as the decks build it, a plate of fused spheres with the pair contact law
-    /// ([`dem::BladeBody::Spheres`]), instead of the flat box.
-    pub lammps_blade: bool,
-    /// One contact history over the cone floor's cap, ridge and slope, as LAMMPS's cone
-    /// region ([`dem::ConeHistory::Continuous`]), instead of one per part.
-    pub lammps_cone_history: bool,
+    /// The blade as a flat box with the wall contact law ([`dem::BladeBody::Box`], the model
+    /// up to DEM 0.2.1) instead of the decks' plate of fused spheres.
+    pub box_blade: bool,
+    /// A fresh contact history on each of the cone floor's parts, cap, ridge and slope
+    /// ([`dem::ConeHistory::PerPart`], the model up to DEM 0.2.1) instead of one over the floor.
+    pub per_part_cone_history: bool,
 }
 
 impl Diagnostics {
@@ -90,16 +92,11 @@ impl Diagnostics {
         if self.lammps_curvature {
             params.wall_curvature = WallCurvature::Lammps;
         }
-        if self.lammps_cone_history {
-            params.cone_history = ConeHistory::Continuous;
+        if self.per_part_cone_history {
+            params.cone_history = ConeHistory::PerPart;
         }
-        if let (true, Some(b)) = (self.lammps_blade, params.blade.as_mut()) {
-            b.body = BladeBody::Spheres(dem::blade::SphereRow::fused(
-                b.length,
-                b.thickness,
-                b.height,
-                b.inertia,
-            ));
+        if let (true, Some(b)) = (self.box_blade, params.blade.as_mut()) {
+            b.body = BladeBody::Box;
         }
     }
 
@@ -112,11 +109,11 @@ impl Diagnostics {
         if self.lammps_curvature {
             tag.push_str("+wall_curvature=lammps");
         }
-        if self.lammps_blade {
-            tag.push_str("+blade=spheres");
+        if self.box_blade {
+            tag.push_str("+blade=box");
         }
-        if self.lammps_cone_history {
-            tag.push_str("+cone_history=continuous");
+        if self.per_part_cone_history {
+            tag.push_str("+cone_history=per_part");
         }
         tag
     }
@@ -132,11 +129,11 @@ impl Diagnostics {
         if self.lammps_curvature {
             v.push("DIAGNOSTIC: LAMMPS's curved wall R* (side 2 R_c r/(2 R_c - r), cone 2 rho r/(2 rho - r)) instead of the flat R* = r".into());
         }
-        if self.lammps_cone_history {
-            v.push("DIAGNOSTIC: one contact history over the cone floor's cap, ridge and slope (LAMMPS's cone region) instead of one per part".into());
+        if self.per_part_cone_history {
+            v.push("DIAGNOSTIC: a fresh contact history on each of the cone floor's parts, cap, ridge and slope (the model up to DEM 0.2.1), instead of one over the floor as LAMMPS's cone region".into());
         }
-        if self.lammps_blade {
-            v.push("DIAGNOSTIC: the blade as the decks' plate of fused spheres (radius thickness/2, a radius apart; pair contact law, R* = R_i a/(R_i + a), m* = m_i M/(m_i + M)) instead of the flat box".into());
+        if self.box_blade {
+            v.push("DIAGNOSTIC: the blade as a flat box with the wall contact law (the model up to DEM 0.2.1) instead of the decks' plate of fused spheres".into());
         }
         v
     }
@@ -170,13 +167,21 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
     };
     let blade = if cfg.system.blade.enabled {
         let b = &cfg.system.blade;
+        let inertia = d.blade_inertia.context("blade enabled without inertia")?;
         Some(BladeParams {
             length: b.length,
             thickness: b.thickness,
             height: b.height,
             bottom: d.floor_top + b.clearance,
-            inertia: d.blade_inertia.context("blade enabled without inertia")?,
-            body: BladeBody::Box,
+            inertia,
+            // the decks' body (`deck::lammps::blade_geom` places the same spheres), so that the
+            // engines simulate one blade (results/plati2020/validate_blade_spheres_64s)
+            body: BladeBody::Spheres(dem::blade::SphereRow::fused(
+                b.length,
+                b.thickness,
+                b.height,
+                inertia,
+            )),
         })
     } else {
         None
@@ -195,7 +200,8 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
         ),
         wall_lever_overlap: 0.5,
         wall_curvature: WallCurvature::Flat,
-        cone_history: ConeHistory::PerPart,
+        // one history over the floor, as LAMMPS's cone region (tests/dem_lammps.rs)
+        cone_history: ConeHistory::Continuous,
         container: Container {
             radius: c.radius,
             height: c.height,
@@ -669,12 +675,14 @@ pub fn container_kick(sim: &mut Simulation) {
     }
 }
 
-/// Checkpoint tag of a point: a hash of what the run depends on (system, drive, run settings,
-/// seed, and the sampled ring of `[analysis] omega_ring`), so a checkpoint of another run is
-/// refused while a change of the analysis or the fit (which the run does not read) keeps it.
+/// Checkpoint tag of a point: a hash of what the run depends on (the DEM's numerics version,
+/// system, drive, run settings, seed, and the sampled ring of `[analysis] omega_ring`), so a
+/// checkpoint of another run, or of another version of the numerics, is refused (a resumed run
+/// never mixes two models), while a change of the analysis or the fit keeps it.
 pub fn checkpoint_tag(point: &Point) -> String {
     let c = &point.config;
     let run_inputs = (
+        dem::VERSION,
         &c.system,
         &c.drive,
         &c.run,
@@ -843,10 +851,12 @@ mod tests {
             ..none
         };
         // the blade diagnostic changes only the blade's body (ci.toml has no blade: give it one)
-        let spheres = Diagnostics {
-            lammps_blade: true,
+        let boxed = Diagnostics {
+            box_blade: true,
             ..none
         };
+        let row = crate::dem::blade::SphereRow::fused(0.06, 0.008, 0.015, 3.7e-7);
+        assert!(row.nx == 14 && row.nz == 3, "{row:?}");
         let mut with_blade = base.clone();
         with_blade.blade = Some(crate::dem::BladeParams {
             length: 0.06,
@@ -854,24 +864,24 @@ mod tests {
             height: 0.015,
             bottom: 0.01,
             inertia: 3.7e-7,
-            body: crate::dem::BladeBody::Box,
+            body: crate::dem::BladeBody::Spheres(row),
         });
-        let mut ps = with_blade.clone();
-        spheres.apply(&mut ps);
-        let body = ps.blade.unwrap().body;
-        assert!(matches!(body, crate::dem::BladeBody::Spheres(r) if r.nx == 14 && r.nz == 3));
-        ps.blade.as_mut().unwrap().body = crate::dem::BladeBody::Box;
-        assert_eq!(ps, with_blade);
+        let mut pb = with_blade.clone();
+        boxed.apply(&mut pb);
+        assert_eq!(pb.blade.unwrap().body, crate::dem::BladeBody::Box);
+        pb.blade.as_mut().unwrap().body = crate::dem::BladeBody::Spheres(row);
+        assert_eq!(pb, with_blade);
+        assert_eq!(base.cone_history, crate::dem::ConeHistory::Continuous);
         let history = Diagnostics {
-            lammps_cone_history: true,
+            per_part_cone_history: true,
             ..none
         };
         let mut ph = base.clone();
         history.apply(&mut ph);
-        assert_eq!(ph.cone_history, crate::dem::ConeHistory::Continuous);
-        ph.cone_history = crate::dem::ConeHistory::PerPart;
+        assert_eq!(ph.cone_history, crate::dem::ConeHistory::PerPart);
+        ph.cone_history = crate::dem::ConeHistory::Continuous;
         assert_eq!(ph, base);
-        let tags = [&curved, &lever, &both, &spheres, &history].map(|d| d.tag_suffix());
+        let tags = [&curved, &lever, &both, &boxed, &history].map(|d| d.tag_suffix());
         assert!(tags.iter().all(|t| !t.is_empty()));
         for i in 0..5 {
             for j in 0..i {
@@ -879,7 +889,7 @@ mod tests {
             }
         }
         assert_eq!(both.describe().len(), 2);
-        assert_eq!(spheres.describe().len(), 1);
+        assert_eq!(boxed.describe().len(), 1);
     }
 
     /// Jumping from event to event visits exactly the steps at which the run loop acts

@@ -527,8 +527,8 @@ fn not_comparable(
     diagnostics: &crate::engine::native::Diagnostics,
 ) -> Vec<String> {
     let lammps_curvature = diagnostics.lammps_curvature;
-    let blade = (p.config.system.blade.enabled && !diagnostics.lammps_blade).then(|| {
-        format!("{engine}: its blade is a plate of fused spheres (radius thickness/2, a radius apart, pair contact law), the native blade a flat box (wall contact law): `--native-lammps-blade` gives the native engine the decks' body")
+    let blade = (p.config.system.blade.enabled && diagnostics.box_blade).then(|| {
+        format!("{engine}: its blade is a plate of fused spheres (radius thickness/2, a radius apart, pair contact law), the native blade of this run a flat box (wall contact law, `--native-box-blade`)")
     });
     let common = format!("{engine}: trajectories (the engines start from the same state, but the dynamics is chaotic and round-off differs): only statistics are compared");
     let c = &p.config.system.container;
@@ -539,8 +539,8 @@ fn not_comparable(
                 v.push("lammps: wall torque lever arm R (native and LIGGGHTS R - delta/2; stock audit item wall/torque-lever-arm, reported not gated)".into());
             }
             v.extend(blade);
-            if matches!(c.orientation, crate::config::Orientation::Up) && !diagnostics.lammps_cone_history {
-                v.push("lammps: its cone floor is one region contact whose tangential history crosses the cap, ridge and slope; the native floor's parts each start a fresh history (`--native-lammps-cone-history` gives the native floor LAMMPS's; tests/dem_lammps.rs)".into());
+            if matches!(c.orientation, crate::config::Orientation::Up) && diagnostics.per_part_cone_history {
+                v.push("lammps: its cone floor is one region contact whose tangential history crosses the cap, ridge and slope; the native floor's parts of this run each start a fresh history (`--native-per-part-cone-history`; tests/dem_lammps.rs)".into());
             }
             // the native walls given LAMMPS's curvature (the diagnostic) are comparable
             if !lammps_curvature {
@@ -1195,15 +1195,16 @@ mod tests {
         let lever = |v: Vec<String>| v.iter().any(|s| s.contains("lever"));
         assert!(lever(not_comparable("lammps", p, false, &none)));
         assert!(!lever(not_comparable("lammps", p, true, &none)));
-        // the common line, the walls' curvature and the cone's history (ci.toml's floor is raised)
-        assert_eq!(not_comparable("lammps", p, true, &none).len(), 3);
+        // the common line and the walls' curvature; the cone's history only when the native floor
+        // is given one per part (ci.toml's floor is raised)
+        assert_eq!(not_comparable("lammps", p, true, &none).len(), 2);
         let history = |v: Vec<String>| v.iter().any(|s| s.contains("one region contact"));
-        assert!(history(not_comparable("lammps", p, true, &none)));
-        let one_history = Diagnostics {
-            lammps_cone_history: true,
+        assert!(!history(not_comparable("lammps", p, true, &none)));
+        let per_part = Diagnostics {
+            per_part_cone_history: true,
             ..none
         };
-        assert!(!history(not_comparable("lammps", p, true, &one_history)));
+        assert!(history(not_comparable("lammps", p, true, &per_part)));
         // the walls' curvature is LAMMPS's in either build, unless the native walls are given it
         let curved = |v: Vec<String>| v.iter().any(|s| s.contains("R* = 2 rho r/(2 rho - r)"));
         for patched in [false, true] {
@@ -1214,17 +1215,18 @@ mod tests {
             .iter()
             .any(|s| s.contains("LAMMPS's curved R*")));
         // the blade: ci.toml has none; with one, its body is listed for both external engines
+        // when the native blade is the box
         let blade = |v: Vec<String>| v.iter().any(|s| s.contains("fused spheres"));
-        assert!(!blade(not_comparable("lammps", p, false, &none)));
-        let mut q = p.clone();
-        q.config.system.blade.enabled = true;
-        let spheres = Diagnostics {
-            lammps_blade: true,
+        let boxed = Diagnostics {
+            box_blade: true,
             ..none
         };
+        assert!(!blade(not_comparable("lammps", p, false, &boxed)));
+        let mut q = p.clone();
+        q.config.system.blade.enabled = true;
         for engine in ["lammps", "liggghts"] {
-            assert!(blade(not_comparable(engine, &q, false, &none)));
-            assert!(!blade(not_comparable(engine, &q, false, &spheres)));
+            assert!(!blade(not_comparable(engine, &q, false, &none)));
+            assert!(blade(not_comparable(engine, &q, false, &boxed)));
         }
     }
 

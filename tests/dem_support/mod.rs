@@ -18,7 +18,7 @@ pub fn params(dt: f64, mu: f64, damping: Damping, container: Container, drive: D
         wall: ContactLaw::rigid_wall(E, NU, mu, damping),
         wall_lever_overlap: 0.5,
         wall_curvature: WallCurvature::Flat,
-        cone_history: ConeHistory::PerPart,
+        cone_history: ConeHistory::Continuous,
         container,
         drive,
         blade: None,
