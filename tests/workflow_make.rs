@@ -40,6 +40,15 @@ fn ok(out: Output) -> String {
     s
 }
 
+/// `wf` with `run.run_time = t` instead of [`workflow`]'s 0.012 s.
+fn with_run_time(wf: PathBuf, t: &str) -> PathBuf {
+    let text = std::fs::read_to_string(&wf).unwrap();
+    let (a, rest) = text.split_once("run_time = ").unwrap();
+    let (_, b) = rest.split_once('\n').unwrap();
+    std::fs::write(&wf, format!("{a}run_time = {t}\n{b}")).unwrap();
+    wf
+}
+
 fn omega(ws: &Path, id: &str) -> Vec<f64> {
     store::read_series(&ws.join("points").join(id).join("run/series.h5"), "omega")
         .unwrap()
@@ -92,13 +101,7 @@ fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
     std::fs::create_dir_all(&reference).unwrap();
     std::fs::create_dir_all(&killed).unwrap();
     // long enough (100k steps) to be killed mid-run, after the first checkpoints
-    let lengthen = |wf: PathBuf| {
-        let t = std::fs::read_to_string(&wf)
-            .unwrap()
-            .replace("run_time = 0.012", "run_time = 0.1");
-        std::fs::write(&wf, t).unwrap();
-        wf
-    };
+    let lengthen = |wf: PathBuf| with_run_time(wf, "0.1");
     let wf_ref = lengthen(workflow(&reference, "30.0", extra, ""));
     ok(shaker(&["make", "run"], &wf_ref));
     let wf = lengthen(workflow(&killed, "30.0", extra, ""));
@@ -161,6 +164,64 @@ fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
     .unwrap()
     .values;
     assert_eq!(a, b);
+}
+
+/// A longer `run.run_time` extends each finished native run from its last checkpoint (bit for
+/// bit the run made at that length from the start, its first samples those of the shorter
+/// run); a shorter one is refused, naming the checkpoint, and nothing is lost.
+#[test]
+fn a_longer_run_time_extends_the_finished_runs_bit_for_bit() {
+    let extra = "restart_interval = 0.002";
+    let dir = tempfile::tempdir().unwrap();
+    let (grown, fresh) = (dir.path().join("grown"), dir.path().join("fresh"));
+    std::fs::create_dir_all(&grown).unwrap();
+    std::fs::create_dir_all(&fresh).unwrap();
+    let wf = workflow(&grown, "20.0, 30.0", extra, "");
+    ok(shaker(&["make", "run"], &wf));
+    let ws = grown.join("ws");
+    let short = omega(&ws, "gamma-20");
+    assert_eq!(short.len(), 120);
+    let wf = with_run_time(wf, "0.025");
+    let dry = ok(shaker(&["make", "-n", "run"], &wf));
+    assert!(dry.contains("would run gamma-20 run"), "{dry}");
+    let out = ok(shaker(&["make", "run"], &wf));
+    for id in ["gamma-20", "gamma-30"] {
+        assert!(
+            out.contains(&format!("{id} run extends its earlier 0.012 s run")),
+            "{out}"
+        );
+    }
+    let long = omega(&ws, "gamma-20");
+    assert_eq!(long.len(), 250);
+    assert_eq!(
+        long[..120],
+        short[..],
+        "the first 12 ms are the shorter run's"
+    );
+    ok(shaker(
+        &["make", "run"],
+        &with_run_time(workflow(&fresh, "20.0, 30.0", extra, ""), "0.025"),
+    ));
+    for (id, series) in [("gamma-20", "omega"), ("gamma-30", "omega_i")] {
+        let read = |ws: &Path| {
+            store::read_series(&ws.join("points").join(id).join("run/series.h5"), series)
+                .unwrap()
+                .values
+        };
+        assert_eq!(read(&ws), read(&fresh.join("ws")), "{id} {series}");
+    }
+    let again = ok(shaker(&["make", "run"], &wf));
+    assert!(again.contains("nothing to do"), "{again}");
+    // shorter: refused (a run is never cut back silently), the longer run's series kept
+    let wf = with_run_time(wf, "0.008");
+    let out = shaker(&["make", "run"], &wf);
+    let text = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!out.status.success(), "{text}");
+    assert!(
+        text.contains("checkpoint.dem") && text.contains("remove it to start this run over"),
+        "{text}"
+    );
+    assert_eq!(omega(&ws, "gamma-20"), long);
 }
 
 #[test]

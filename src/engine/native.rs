@@ -765,6 +765,31 @@ impl Native {
     }
 }
 
+impl Native {
+    /// The run length [s] of an earlier, shorter run of `point` finished in `dir`, when `point`
+    /// differs from it only by a longer `run.run_time`: `shaker make` then extends that run from
+    /// its checkpoint ([`Native::extends_run_time`]), bit for bit the run the longer `run_time`
+    /// makes from the start, instead of refusing the checkpoint. The candidate length is the
+    /// finished series' sample count times the sampling interval (to 12 significant digits, as
+    /// a run length is written); the checkpoint's tag, which hashes the run length with all
+    /// else the run depends on, must confirm it. `None` for the checkpoint of this very run
+    /// (an interrupted run resumes), of another run, or without a finished series.
+    pub fn earlier_run(&self, point: &Point, dir: &Path) -> Option<f64> {
+        let (tag, _) = dem::checkpoint::header(&dir.join(CHECKPOINT_FILE)).ok()?;
+        if tag == self.tag(point) {
+            return None;
+        }
+        let file = hdf5::File::open(dir.join(SERIES_FILE)).ok()?;
+        let series = file.group("series").ok()?;
+        let first = series.member_names().ok()?.into_iter().next()?;
+        let n = series.dataset(&first).ok()?.size();
+        let sched = point.schedule().ok()?;
+        let t = n as f64 * sched.sample_every as f64 * sched.dt;
+        let t: f64 = format!("{t:.11e}").parse().ok()?;
+        (t < point.config.run.run_time && tag == self.tag(&with_run_time(point, t))).then_some(t)
+    }
+}
+
 /// `point` with another `run.run_time` [s].
 fn with_run_time(point: &Point, t: f64) -> Point {
     let mut q = point.clone();

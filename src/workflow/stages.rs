@@ -74,7 +74,7 @@ fn run_engine(
     if let Some(d) = ws.data.get(&p.id) {
         return import_data(d, &dir.join("run"));
     }
-    let eng = engine::for_kind(p.config.run.engine, &ws.workflow.workflow.engines)?;
+    let mut eng = engine::for_kind(p.config.run.engine, &ws.workflow.workflow.engines)?;
     if let Some(b) = bar {
         b.set_message(format!("run ({})", eng.name()));
     }
@@ -83,11 +83,26 @@ fn run_engine(
         resume: true,
         bar: bar.cloned(),
     };
-    let ck = dir.join("run").join(engine::native::CHECKPOINT_FILE);
+    let run_dir = dir.join("run");
+    let ck = run_dir.join(engine::native::CHECKPOINT_FILE);
     if p.config.run.engine == crate::config::EngineKind::Native && ck.exists() {
-        eprintln!("shaker: {} run resumes from {}", p.id, ck.display());
+        let native = engine::native::Native::default();
+        match native.earlier_run(p, &run_dir) {
+            Some(t) => {
+                eprintln!(
+                    "shaker: {} run extends its earlier {t} s run from {}",
+                    p.id,
+                    ck.display()
+                );
+                eng = Box::new(engine::native::Native {
+                    extends_run_time: Some(t),
+                    ..native
+                });
+            }
+            None => eprintln!("shaker: {} run resumes from {}", p.id, ck.display()),
+        }
     }
-    eng.run(&ws.workflow, p, &dir.join("run"), &opts)?;
+    eng.run(&ws.workflow, p, &run_dir, &opts)?;
     Ok(())
 }
 
