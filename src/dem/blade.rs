@@ -1,11 +1,13 @@
-//! The blade: a rigid rectangular plate centred on the z axis that only rotates about z
-//! (angle theta, angular velocity w, moment of inertia I). Grains touch it as a box: the
-//! contact point is the point of the box closest to the grain centre, the normal points from
-//! it to the centre, and the contact law is the wall's (rigid, m* = m_i, R* = R_i). The blade
-//! velocity at the contact point q is w z x q (plus the wall velocity in the lab frame); the
-//! reaction on the blade gives the torque tau_z = sum (q x (-F))_z, and the grain's torque lever
-//! is |x - q| = R - delta, so grains and blade exchange L_z exactly; integrated with the same
-//! velocity-Verlet half kicks as the grains.
+//! The blade: a rigid plate centred on the z axis that only rotates about z (angle theta,
+//! angular velocity w, moment of inertia I), integrated with the same velocity-Verlet half
+//! kicks as the grains. Its body is the decks' row of fused spheres ([`SphereRow`], the
+//! engine's blade since DEM 0.2.2), touched with the pair contact law, or a box
+//! ([`hit`], the model up to 0.2.1, a diagnostic): the contact point is the point of the box
+//! closest to the grain centre, the normal points from it to the centre, and the contact law
+//! is the wall's (rigid, m* = m_i, R* = R_i). Either way the blade velocity at the contact
+//! point q is w z x q (plus the wall velocity in the lab frame) and the reaction on the blade
+//! gives the torque tau_z = sum (q x (-F))_z at the contact point, so grains and blade
+//! exchange L_z exactly.
 
 use super::params::{BladeBody, BladeParams};
 use super::vec3::V3;
@@ -18,16 +20,30 @@ pub struct BladeState {
     pub torque: f64,
 }
 
-/// Closest point of the blade (at angle `theta`, lower edge at `bottom + z_off`) to p, unit
-/// normal from it towards p and the overlap r - |p - q|, when positive. A centre inside the
-/// plate returns an overlap above r (caught by the guards).
+/// Whether a grain of radius r at p may touch the box ([`hit`]'s first test: within r of its
+/// height).
 #[inline(always)]
-pub fn hit(b: &BladeParams, theta: f64, z_off: f64, p: V3, r: f64) -> Option<(V3, V3, f64)> {
-    let zc = b.mid_height(z_off);
-    if (p[2] - zc).abs() > 0.5 * b.height + r {
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the negation: a NaN position may touch
+pub fn may_touch_box(b: &BladeParams, z_off: f64, p: V3, r: f64) -> bool {
+    !((p[2] - b.mid_height(z_off)).abs() > 0.5 * b.height + r)
+}
+
+/// Closest point of the blade (at angle theta, `(s, c)` = (sin theta, cos theta), computed once
+/// per pass; lower edge at `bottom + z_off`) to p, unit normal from it towards p and the
+/// overlap r - |p - q|, when positive. A centre inside the plate returns an overlap above r
+/// (caught by the guards).
+#[inline(always)]
+pub fn hit(
+    b: &BladeParams,
+    (s, c): (f64, f64),
+    z_off: f64,
+    p: V3,
+    r: f64,
+) -> Option<(V3, V3, f64)> {
+    if !may_touch_box(b, z_off, p, r) {
         return None;
     }
-    let (s, c) = theta.sin_cos();
+    let zc = b.mid_height(z_off);
     // body frame: rotate by -theta
     let bx = c * p[0] + s * p[1];
     let by = -s * p[0] + c * p[1];
@@ -152,30 +168,40 @@ impl SphereRow {
         clamp(lo)..clamp(hi) + 1
     }
 
-    /// Every sphere that a grain of radius r at p touches, blade at angle `theta`, mid-height
-    /// `z_mid`: `f(id, centre, n, delta)` with id = 1 + its index (z-major), its centre in the
-    /// lab, the unit normal from it towards p and the overlap a + r - |p - centre| > 0 (a
-    /// centre on a sphere's centre gives n = z and overlap 2r, caught by the guards).
+    /// Whether a grain of radius r at p may touch a sphere ([`SphereRow::touching`]'s bounding
+    /// box test: within a + r of the plate's middle plane, of its length and of its height).
+    #[inline(always)]
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // exactly the negation: a NaN position may touch
+    pub fn may_touch(&self, (s, c): (f64, f64), z_mid: f64, p: V3, r: f64) -> bool {
+        let reach = self.radius + r;
+        if (p[2] - z_mid).abs() > 0.5 * self.span_z + reach {
+            return false;
+        }
+        let bx = c * p[0] + s * p[1];
+        let by = -s * p[0] + c * p[1];
+        !(by.abs() >= reach || bx.abs() > 0.5 * self.span_x + reach)
+    }
+
+    /// Every sphere that a grain of radius r at p touches, blade at angle theta (`(s, c)` =
+    /// (sin theta, cos theta), computed once per pass), mid-height `z_mid`: `f(id, centre, n,
+    /// delta)` with id = 1 + its index (z-major), its centre in the lab, the unit normal from
+    /// it towards p and the overlap a + r - |p - centre| > 0 (a centre on a sphere's centre
+    /// gives n = z and overlap 2r, caught by the guards).
     #[inline(always)]
     pub fn touching(
         &self,
-        theta: f64,
+        (s, c): (f64, f64),
         z_mid: f64,
         p: V3,
         r: f64,
         mut f: impl FnMut(u16, V3, V3, f64),
     ) {
+        if !self.may_touch((s, c), z_mid, p, r) {
+            return;
+        }
         let reach = self.radius + r;
         let bz = p[2] - z_mid;
-        if bz.abs() > 0.5 * self.span_z + reach {
-            return;
-        }
-        let (s, c) = theta.sin_cos();
         let bx = c * p[0] + s * p[1];
-        let by = -s * p[0] + c * p[1];
-        if by.abs() >= reach || bx.abs() > 0.5 * self.span_x + reach {
-            return;
-        }
         for l in Self::near(self.nz, self.span_z, bz, reach) {
             let zl = z_mid + Self::at(self.nz, self.span_z, l);
             for k in Self::near(self.nx, self.span_x, bx, reach) {
@@ -207,10 +233,10 @@ impl SphereRow {
 /// the guards' re-examination.
 pub fn overlap(b: &BladeParams, theta: f64, z_off: f64, p: V3, r: f64) -> f64 {
     match b.body {
-        BladeBody::Box => hit(b, theta, z_off, p, r).map_or(0.0, |h| h.2),
+        BladeBody::Box => hit(b, theta.sin_cos(), z_off, p, r).map_or(0.0, |h| h.2),
         BladeBody::Spheres(row) => {
             let mut max: f64 = 0.0;
-            row.touching(theta, b.mid_height(z_off), p, r, |_, _, _, d| {
+            row.touching(theta.sin_cos(), b.mid_height(z_off), p, r, |_, _, _, d| {
                 max = max.max(d)
             });
             max
@@ -263,7 +289,9 @@ mod tests {
                 z_mid + 0.03 * u() - 0.015,
             ];
             let mut fast = vec![];
-            row.touching(theta, z_mid, p, r, |id, _, _, d| fast.push((id, d)));
+            row.touching(theta.sin_cos(), z_mid, p, r, |id, _, _, d| {
+                fast.push((id, d))
+            });
             let (s, c) = theta.sin_cos();
             let mut slow = vec![];
             for (j, (x, z)) in row.centres().iter().enumerate() {

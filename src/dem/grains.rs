@@ -210,13 +210,32 @@ fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
     let mut max: f64 = 0.0;
     let mut escaped = false;
     r.blade_torque.fill(0.0);
+    // the blade's angle, the same for every grain of the pass
+    let blade_sc = c
+        .blade
+        .as_ref()
+        .map_or((0.0, 1.0), |bl| bl.0.theta.sin_cos());
     let mut one = |i: usize, r: &mut Range<'_>| {
-        let (xi, vi, ri, mi) = (r.x[i], r.v[i], r.radius[i], r.mass[i]);
-        let wr = scale(r.w[i], ri);
-        let (mut fi, mut ti) = (r.f[i], r.t[i]);
-        let mask = r.mask[i];
+        let (xi, ri, mask) = (r.x[i], r.radius[i], r.mask[i]);
         let pc = [xi[0], xi[1], xi[2] - c.walls.zw];
         escaped |= c.escape.escaped(pc);
+        // the blade's contacts of a grain that may touch it now or touched it at the last pass
+        // (whose history the contact clears); the others, most of the bed, add exactly nothing
+        let blade = c.blade.as_ref().filter(|(_, bp)| match bp.body {
+            BladeBody::Box => {
+                r.blade_hist[i] != [0.0; 3] || blade::may_touch_box(bp, c.walls.zw, xi, ri)
+            }
+            BladeBody::Spheres(row) => {
+                r.blade_ids[i * SPHERE_SLOTS] != 0
+                    || row.may_touch(blade_sc, bp.mid_height(c.walls.zw), xi, ri)
+            }
+        });
+        if mask == 0 && blade.is_none() {
+            return;
+        }
+        let (vi, mi) = (r.v[i], r.mass[i]);
+        let wr = scale(r.w[i], ri);
+        let (mut fi, mut ti) = (r.f[i], r.t[i]);
         if mask != 0 {
             let wh = &mut r.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES];
             let d = c
@@ -224,17 +243,19 @@ fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
                 .walls(mask, pc, vi, wr, ri, mi, wh, &mut fi, &mut ti);
             max = max.max(d);
         }
-        if let Some(bl) = &c.blade {
+        if let Some(bl) = blade {
             let (tz, d) = match bl.1.body {
                 BladeBody::Box => {
                     let bh = &mut r.blade_hist[i];
-                    c.walls.blade(bl, xi, vi, wr, ri, mi, bh, &mut fi, &mut ti)
+                    c.walls
+                        .blade(bl, blade_sc, xi, vi, wr, ri, mi, bh, &mut fi, &mut ti)
                 }
                 BladeBody::Spheres(row) => {
                     let slots = i * SPHERE_SLOTS..(i + 1) * SPHERE_SLOTS;
                     let hist = (&mut r.blade_hist[slots.clone()], &mut r.blade_ids[slots]);
-                    c.walls
-                        .blade_spheres(bl, &row, xi, vi, wr, ri, mi, hist, &mut fi, &mut ti)
+                    c.walls.blade_spheres(
+                        bl, blade_sc, &row, xi, vi, wr, ri, mi, hist, &mut fi, &mut ti,
+                    )
                 }
             };
             r.blade_torque[i / CHUNK] += tz;
@@ -368,13 +389,15 @@ impl WallCtx<'_> {
         }
     }
 
-    /// Contact of a grain at x with the blade, added to `fi`/`ti`; returns the z torque on
-    /// the blade and the overlap (0, 0 without contact, history zeroed).
+    /// Contact of a grain at x with the blade (the box; `sc`: sin and cos of its angle), added
+    /// to `fi`/`ti`; returns the z torque on the blade and the overlap (0, 0 without contact,
+    /// history zeroed).
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     pub fn blade(
         &self,
         (b, bp): &(BladeState, BladeParams),
+        sc: (f64, f64),
         x: V3,
         v: V3,
         wr: V3,
@@ -384,7 +407,7 @@ impl WallCtx<'_> {
         fi: &mut V3,
         ti: &mut V3,
     ) -> (f64, f64) {
-        match blade::hit(bp, b.theta, self.zw, x, ri) {
+        match blade::hit(bp, sc, self.zw, x, ri) {
             Some((q, n, delta)) => {
                 let vb = add(self.vw, cross([0.0, 0.0, b.omega], [q[0], q[1], 0.0]));
                 let g = Geometry {
@@ -407,8 +430,8 @@ impl WallCtx<'_> {
         }
     }
 
-    /// Contacts of a grain at x with the spheres of the blade `row` ([`SphereRow`]), added to
-    /// `fi`/`ti`; `hist` holds the tangential histories of the spheres it touched at the last
+    /// Contacts of a grain at x with the spheres of the blade `row` ([`SphereRow`]; `sc`: sin
+    /// and cos of its angle), added to `fi`/`ti`; `hist` holds the tangential histories of the spheres it touched at the last
     /// pass and the spheres' ids (0: empty slot), and keeps those it touches now, in the
     /// order [`SphereRow::touching`] finds them. Returns the z torque on the blade and the
     /// largest overlap (2 R_i when it touches more than [`SPHERE_SLOTS`], for the guards).
@@ -417,6 +440,7 @@ impl WallCtx<'_> {
     pub fn blade_spheres(
         &self,
         (b, bp): &(BladeState, BladeParams),
+        sc: (f64, f64),
         row: &SphereRow,
         x: V3,
         v: V3,
@@ -442,7 +466,7 @@ impl WallCtx<'_> {
         let w = b.omega;
         let wr = add(wr, [0.0, 0.0, a * w]);
         let (mut tz, mut max, mut m) = (0.0, 0.0f64, 0);
-        row.touching(b.theta, bp.mid_height(self.zw), x, ri, |id, q, n, delta| {
+        row.touching(sc, bp.mid_height(self.zw), x, ri, |id, q, n, delta| {
             if m == SPHERE_SLOTS {
                 max = max.max(2.0 * ri);
                 return;
