@@ -1,7 +1,7 @@
 #!/bin/sh
 # Two tables of two-OU fits, each fitted as the study's fit stage does
 # (`shaker fit --model two-ou --fmin 1e-3 --exclude 190:210`: debiased Hann Whittle):
-#  - results/plati2020/run_length.md: the first T = 2.5, 5, 10 and 20 s of Omega, Omega_I and
+#  - results/plati2020/run_length.md: the first T = 2.5, 5, 10, 20 and 40 s of Omega, Omega_I and
 #    Omega_ring (2 mm <= r <= R) of each finished point of workflows/plati2020.toml
 #    (runs/plati2020/points/ID/run/series.h5);
 #  - results/plati2020/rings.md: Omega over the grains beyond r_min = 0, 2, 5, 10 and 20 mm of
@@ -96,7 +96,7 @@ out=results/plati2020/run_length.md
     id=$(basename "$dir")
     [ -f "$dir/.stamps/run.json" ] && [ -f "$dir/run/series.h5" ] || continue
     for series in omega omega_i omega_ring; do
-      for T in 2.5 5 10 20; do
+      for T in 2.5 5 10 20 40; do
         h5="$TMP/$id-$series-$T.h5"
         cut "$dir/run/series.h5" "$series" "$T" "$h5" || continue
         fit_row "$id, $series, $T" "$h5" "$series"
