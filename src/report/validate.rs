@@ -484,6 +484,8 @@ pub struct RunInfo {
 /// Outcome of [`validate`]: every check, and the report files written.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Validation {
+    /// The tool that made it, `shaker X.Y.Z`.
+    pub tool: String,
     pub workflow: String,
     pub workflow_hash: String,
     pub point: String,
@@ -901,6 +903,7 @@ pub fn validate(
     let md_path = out.join("validate.md");
     let json_path = out.join("validate.json");
     let v = Validation {
+        tool: format!("shaker {}", env!("CARGO_PKG_VERSION")),
         workflow: workflow.path.display().to_string(),
         workflow_hash: workflow.hash(),
         point: p.id.clone(),
@@ -929,12 +932,13 @@ fn markdown(v: &Validation) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# Validation: {}\n\nworkflow `{}` (hash {}), point {} (Gamma = {}).\n\nResult: **{}**{}\n",
+        "# Validation: {}\n\nworkflow `{}` (hash {}), point {} (Gamma = {}), by {}.\n\nResult: **{}**{}\n",
         v.engines.join(" / "),
         v.workflow,
         v.workflow_hash,
         v.point,
         v.gamma,
+        v.tool,
         if v.pass() { "pass" } else { "FAIL" },
         if v.pass() {
             String::new()
