@@ -431,10 +431,11 @@ impl WallCtx<'_> {
     }
 
     /// Contacts of a grain at x with the spheres of the blade `row` ([`SphereRow`]; `sc`: sin
-    /// and cos of its angle), added to `fi`/`ti`; `hist` holds the tangential histories of the spheres it touched at the last
-    /// pass and the spheres' ids (0: empty slot), and keeps those it touches now, in the
-    /// order [`SphereRow::touching`] finds them. Returns the z torque on the blade and the
-    /// largest overlap (2 R_i when it touches more than [`SPHERE_SLOTS`], for the guards).
+    /// and cos of its angle), added to `fi`/`ti`; `hist` holds the tangential histories of
+    /// the spheres it touched at the last pass and the spheres' ids (0: empty slot), and keeps
+    /// those it touches now, in the order [`SphereRow::touching`] finds them. Returns the z
+    /// torque on the blade and the largest overlap (2 R_i when it touches more than
+    /// [`SPHERE_SLOTS`], for the guards).
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     pub fn blade_spheres(
