@@ -67,7 +67,10 @@ pub struct Case {
     pub n_grains: usize,
     pub cores: usize,
     pub steps: u64,
+    /// The median over the repeats, and beside it the slowest and the fastest repeat (a
+    /// machine whose second core comes and goes shows it as a wide range).
     pub native_steps_per_s: f64,
+    pub native_steps_per_s_range: [f64; 2],
     pub native_particle_steps_per_s: f64,
     pub native_sim_seconds_per_wall_hour: f64,
     pub native_peak_rss_mb: f64,
@@ -337,6 +340,10 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
                 Some(median(pair_cpu)),
             )
         };
+        let range = [
+            nat.iter().copied().fold(f64::INFINITY, f64::min),
+            nat.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ];
         let ns = median(nat);
         let nc = median(nat_cpu);
         let dt = point.derived().timestep;
@@ -346,6 +353,7 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
             cores,
             steps,
             native_steps_per_s: ns,
+            native_steps_per_s_range: range,
             native_particle_steps_per_s: ns * n as f64,
             native_sim_seconds_per_wall_hour: ns * dt * 3600.0,
             native_peak_rss_mb: peak_rss_mb(),
@@ -420,6 +428,10 @@ fn print_table(cases: &[Case]) {
             opt(c.lammps_peak_mb_per_rank, 1),
             opt(c.ratio, 2)
         );
+        let [lo, hi] = c.native_steps_per_s_range;
+        if hi > lo {
+            println!("        native repeats: {lo:.0} to {hi:.0} steps/s");
+        }
         println!(
             "        per CPU-second: native {:.0}, lammps {}, ratio {}",
             c.native_steps_per_cpu_s,
