@@ -715,6 +715,28 @@ impl Native {
         tag
     }
 
+    /// The run length [s] of an earlier, shorter run of `point` finished in `dir`, when `point`
+    /// differs from it only by a longer `run.run_time`: `shaker make` then extends that run from
+    /// its checkpoint ([`Native::extends_run_time`]), bit for bit the run the longer `run_time`
+    /// makes from the start, instead of refusing the checkpoint. The candidate length is the
+    /// finished series' sample count times the sampling interval (to 12 significant digits, as
+    /// a run length is written), which [`Native::resumable`] must confirm (the checkpoint's
+    /// tag hashes the run length with all else the run depends on; the series' engine version
+    /// must be this one). `None` for the checkpoint of this very run (an interrupted run
+    /// resumes), of another run, or without a finished series.
+    pub fn earlier_run(&self, point: &Point, dir: &Path) -> Option<f64> {
+        let samples = {
+            let file = hdf5::File::open(dir.join(SERIES_FILE)).ok()?;
+            let series = file.group("series").ok()?;
+            let first = series.member_names().ok()?.into_iter().next()?;
+            series.dataset(&first).ok()?.size()
+        };
+        let sched = point.schedule().ok()?;
+        let t = samples as f64 * sched.sample_every as f64 * sched.dt;
+        let t: f64 = format!("{t:.11e}").parse().ok()?;
+        self.resumable(point, dir, Some(t)).ok()?.1
+    }
+
     /// Whether a run of `point` in `dir` may continue from the checkpoint there (bit for bit):
     /// `Ok((step, None))` when the checkpoint was written for this run (its tag), `Ok((step,
     /// Some(t)))` when it was written for the same point run `earlier = t` seconds, shorter than
@@ -762,31 +784,6 @@ impl Native {
             ));
         }
         Ok((step, extends))
-    }
-}
-
-impl Native {
-    /// The run length [s] of an earlier, shorter run of `point` finished in `dir`, when `point`
-    /// differs from it only by a longer `run.run_time`: `shaker make` then extends that run from
-    /// its checkpoint ([`Native::extends_run_time`]), bit for bit the run the longer `run_time`
-    /// makes from the start, instead of refusing the checkpoint. The candidate length is the
-    /// finished series' sample count times the sampling interval (to 12 significant digits, as
-    /// a run length is written); the checkpoint's tag, which hashes the run length with all
-    /// else the run depends on, must confirm it. `None` for the checkpoint of this very run
-    /// (an interrupted run resumes), of another run, or without a finished series.
-    pub fn earlier_run(&self, point: &Point, dir: &Path) -> Option<f64> {
-        let (tag, _) = dem::checkpoint::header(&dir.join(CHECKPOINT_FILE)).ok()?;
-        if tag == self.tag(point) {
-            return None;
-        }
-        let file = hdf5::File::open(dir.join(SERIES_FILE)).ok()?;
-        let series = file.group("series").ok()?;
-        let first = series.member_names().ok()?.into_iter().next()?;
-        let n = series.dataset(&first).ok()?.size();
-        let sched = point.schedule().ok()?;
-        let t = n as f64 * sched.sample_every as f64 * sched.dt;
-        let t: f64 = format!("{t:.11e}").parse().ok()?;
-        (t < point.config.run.run_time && tag == self.tag(&with_run_time(point, t))).then_some(t)
     }
 }
 
