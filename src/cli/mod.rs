@@ -1,6 +1,7 @@
 //! Subcommands of the `shaker` binary: one file each, holding its clap arguments and its
 //! `run` function, which calls into the library.
 
+mod bed;
 mod bench;
 mod config;
 mod deck;
@@ -46,6 +47,8 @@ pub enum Command {
     Spectra(spectra::Args),
     /// Write the LAMMPS deck of one sweep point.
     Deck(deck::Args),
+    /// Settle one point's grains into a bed that runs start from (`[run] initial_bed`).
+    Bed(bed::Args),
     /// Omega(t) and Omega_I(t) from LAMMPS/LIGGGHTS dumps into an HDF5 series file.
     Series(series::Args),
     /// Build the patched LAMMPS, or audit an engine's contact physics.
@@ -96,6 +99,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => run::run(a),
         Command::Spectra(a) => spectra::run(a),
         Command::Deck(a) => deck::run(a),
+        Command::Bed(a) => bed::run(a),
         Command::Series(a) => series::run(a),
         Command::Engine(c) => engine::run(c),
         Command::Simulate(a) => simulate::run(a),

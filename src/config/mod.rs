@@ -19,7 +19,7 @@ pub use derived::{
 pub use error::{line_col, ConfigError, ErrorKind};
 pub use schedule::{default_timestep, seconds, Schedule, ScheduleError, MAX_STEPS};
 pub use schema::*;
-pub use sweep::Point;
+pub use sweep::{value_label, Point};
 
 use std::path::{Path, PathBuf};
 

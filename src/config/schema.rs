@@ -304,6 +304,26 @@ pub struct Run {
     pub seed: u64,
     /// MPI ranks per point (LAMMPS, LIGGGHTS) or threads (native).
     pub mpi_ranks: u32,
+    /// Start every point from this bed instead of inserting its own grains; absent = each
+    /// point inserts from its own seed. Settling (`settle_time`) and shaking follow as usual.
+    /// Left out of the serialised configuration when absent, so the hashes of workflows
+    /// without it are those they had before it existed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_bed: Option<InitialBed>,
+}
+
+/// `[run] initial_bed = { path = "...", blake3 = "..." }`: a settled bed that every point
+/// starts from (`shaker bed` writes one and prints this line), so that runs differing by a
+/// setting (time step, modulus, Gamma) do not also differ by their beds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialBed {
+    /// LAMMPS `atom_style sphere` data file (the type-1 atoms are the grains; LAMMPS's
+    /// `write_data` or `shaker bed`), relative to the workflow file.
+    pub path: String,
+    /// blake3 (hex) of the file's bytes: the workflow names the bed's content, so the seed and
+    /// the workflow file still determine every result, and an edited bed is refused.
+    pub blake3: String,
 }
 
 impl Default for Run {
@@ -319,6 +339,7 @@ impl Default for Run {
             restart_interval: None,
             seed: 1,
             mpi_ranks: 1,
+            initial_bed: None,
         }
     }
 }

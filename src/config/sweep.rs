@@ -20,6 +20,9 @@ pub struct Point {
     pub config: Workflow,
     /// Seed of this point: blake3 of (workflow seed, point id), first 8 bytes.
     pub seed: u64,
+    /// Where `run.initial_bed` is: its path resolved against the workflow file's directory
+    /// (the configuration keeps the path as written, so moving a workspace keeps its hashes).
+    pub initial_bed: Option<std::path::PathBuf>,
 }
 
 impl Point {
@@ -56,8 +59,20 @@ pub fn point_seed(workflow_seed: u64, id: &str) -> u64 {
     u64::from_le_bytes(bytes.as_bytes()[..8].try_into().expect("8 bytes"))
 }
 
-fn value_label(v: &toml::Value) -> String {
+/// A swept value in a point id; a table that names a file (`run.initial_bed`) by that file's
+/// stem.
+pub fn value_label(v: &toml::Value) -> String {
+    let file_stem = |t: &toml::Table| {
+        let path = t.get("path")?.as_str()?;
+        Some(
+            std::path::Path::new(path)
+                .file_stem()?
+                .to_string_lossy()
+                .into_owned(),
+        )
+    };
     match v {
+        toml::Value::Table(t) if file_stem(t).is_some() => file_stem(t).unwrap_or_default(),
         toml::Value::String(s) => s.clone(),
         toml::Value::Float(f) => format!("{f}"),
         toml::Value::Integer(i) => format!("{i}"),
@@ -108,6 +123,7 @@ fn optional_leaf(path: &str) -> bool {
             | "system.blade.density"
             | "system.grains.viscoelastic_eta"
             | "system.grains.wall_friction"
+            | "run.initial_bed"
     )
 }
 
@@ -230,12 +246,18 @@ pub fn resolve(w: &LoadedWorkflow) -> Result<Vec<Point>, ConfigError> {
         let seed = point_seed(config.run.seed, &id);
         let mut config = config;
         config.drive.gamma = OneOrMany::One(gamma);
+        let initial_bed = config
+            .run
+            .initial_bed
+            .as_ref()
+            .map(|b| w.base_dir().join(&b.path));
         points.push(Point {
             id,
             gamma,
             params,
             config,
             seed,
+            initial_bed,
         });
     }
     let mut seen = std::collections::HashSet::new();

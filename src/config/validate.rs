@@ -551,6 +551,12 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
             ));
         }
     }
+    if let (Some(bed), Some(path)) = (&cfg.run.initial_bed, &p.initial_bed) {
+        // a swept bed is located at its axis
+        let swept = p.params.contains_key("run.initial_bed");
+        initial_bed(bed, path)
+            .map_err(|(field, m)| err(if swept { "run.initial_bed" } else { field }, m))?;
+    }
     let b = &cfg.system.blade;
     if b.enabled {
         let diameter = cfg.system.grains.diameter;
@@ -567,6 +573,31 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// `run.initial_bed`: the file is there and its blake3 is the one the workflow names. Its
+/// grains (count, diameter, density, inside this container, clear of walls, blade and each
+/// other) are checked where the walls are known, `engine::native::bed_state`, which `config
+/// check` and every engine call. Errors: (field, message).
+fn initial_bed(bed: &super::schema::InitialBed, path: &Path) -> Result<(), (&'static str, String)> {
+    let bytes = std::fs::read(path).map_err(|e| {
+        (
+            "run.initial_bed.path",
+            format!("cannot read the bed {}: {e}", path.display()),
+        )
+    })?;
+    let hash = blake3::hash(&bytes).to_hex().to_string();
+    if hash != bed.blake3.trim().to_ascii_lowercase() {
+        return Err((
+            "run.initial_bed.blake3",
+            format!(
+                "the bed {} has blake3 {hash}, the workflow names {}: the file changed since the workflow named it (or the workflow names another one)",
+                path.display(),
+                bed.blake3
+            ),
+        ));
     }
     Ok(())
 }

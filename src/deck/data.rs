@@ -18,12 +18,33 @@ pub fn write_lammps_data(
     lo: [f64; 3],
     hi: [f64; 3],
 ) -> anyhow::Result<()> {
+    let t = lammps_data(s, density, lo, hi);
+    let tmp = path.with_extension("data.tmp");
+    std::fs::write(&tmp, t).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    Ok(())
+}
+
+/// The text of [`write_lammps_data`]'s file.
+pub fn lammps_data(s: &State, density: f64, lo: [f64; 3], hi: [f64; 3]) -> String {
+    lammps_data_titled(s, density, lo, hi, "bench bed")
+}
+
+/// [`lammps_data`] with `title` in its first line (a comment to LAMMPS; the validation's
+/// initial states keep the bench's title, which `--resume` compares byte for byte).
+pub fn lammps_data_titled(
+    s: &State,
+    density: f64,
+    lo: [f64; 3],
+    hi: [f64; 3],
+    title: &str,
+) -> String {
     let mut order: Vec<usize> = (0..s.len()).collect();
     order.sort_unstable_by_key(|&i| s.id[i]);
     let mut t = String::with_capacity(s.len() * 200);
     let _ = writeln!(
         t,
-        "LAMMPS data file written by shaker {} (bench bed)\n\n{} atoms\n2 atom types\n",
+        "LAMMPS data file written by shaker {} ({title})\n\n{} atoms\n2 atom types\n",
         env!("CARGO_PKG_VERSION"),
         s.len()
     );
@@ -53,10 +74,7 @@ pub fn write_lammps_data(
             s.id[i], v[0], v[1], v[2], w[0], w[1], w[2]
         );
     }
-    let tmp = path.with_extension("data.tmp");
-    std::fs::write(&tmp, t).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
-    Ok(())
+    t
 }
 
 /// Read the Atoms (id type diameter density x y z) and Velocities (id vx vy vz wx wy wz)

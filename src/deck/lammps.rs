@@ -318,24 +318,11 @@ fn settings(seg: u32) -> Result<String> {
 pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     let p = plan(point)?;
     let t = template::get("lammps/in.shaker");
-    let initial = opts
-        .initial_state
-        .as_ref()
-        .map(|path| {
-            std::fs::read_to_string(path).map_err(|e| {
-                anyhow::anyhow!("{}: cannot read the initial state: {e}", path.display())
-            })
-        })
-        .transpose()?;
+    let initial = initial_data(point, &p, opts)?;
     let mut s = super::header(point, "LAMMPS fresh start (segment 0)")?;
     s += &settings(0)?;
-    match &opts.initial_state {
-        Some(path) => {
-            s += &t.fill(
-                "initial_state",
-                &[("path", Label(path.display().to_string()))],
-            )?
-        }
+    match &initial {
+        Some((label, _)) => s += &t.fill("initial_state", &[("path", Label(label.clone()))])?,
         None => {
             let (lo, hi) = (p.box_lo, p.box_hi);
             s += &t.fill(
@@ -360,10 +347,33 @@ pub fn render(point: &Point, opts: &Options) -> Result<Deck> {
     s += &t.text("include")?;
     s += &runs(&p, 0)?;
     let mut files = vec![(MAIN.into(), s), (MODEL.into(), model(point, &p, opts)?)];
-    if let Some(text) = initial {
+    if let Some((_, text)) = initial {
         files.push((INITIAL_DATA.into(), text));
     }
     Ok(Deck { files })
+}
+
+/// The deck's initial state, (its label in the deck, the data file's text): the tool's own
+/// file of [`Options::initial_state`] verbatim, or the point's `run.initial_bed` parsed and
+/// written anew ([`crate::deck::data::lammps_data`], in the box of the plan), so no text of a
+/// user's file reaches the deck; `None`: the deck inserts its grains.
+fn initial_data(point: &Point, p: &Plan, opts: &Options) -> Result<Option<(String, String)>> {
+    if let Some(path) = &opts.initial_state {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            anyhow::anyhow!("{}: cannot read the initial state: {e}", path.display())
+        })?;
+        return Ok(Some((path.display().to_string(), text)));
+    }
+    let Some(path) = &point.initial_bed else {
+        return Ok(None);
+    };
+    let st = crate::deck::data::read_lammps_data(path)?;
+    let g = &point.config.system.grains;
+    let text = crate::deck::data::lammps_data(&st, g.density, p.box_lo, p.box_hi);
+    Ok(Some((
+        "run.initial_bed, its numbers written anew".into(),
+        text,
+    )))
 }
 
 /// The blade's spheres (lammps_inputs/lammps/blade.lmp sections atoms, sphere, material).

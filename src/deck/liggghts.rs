@@ -194,7 +194,7 @@ pub fn grains(point: &Point, p: &Plan) -> Vec<([f64; 3], [f64; 3])> {
 /// Grains (position, velocity, angular velocity) of the data file: the given initial state,
 /// or the deck's own insertion ([`grains`], at rest).
 fn data_grains(point: &Point, p: &Plan, opts: &Options) -> Result<Vec<[[f64; 3]; 3]>> {
-    let Some(path) = &opts.initial_state else {
+    let Some(path) = opts.initial_state.as_ref().or(point.initial_bed.as_ref()) else {
         return Ok(grains(point, p)
             .into_iter()
             .map(|(x, v)| [x, v, [0.0; 3]])

@@ -72,6 +72,7 @@ pub fn scaled_point(base: &Point, n: u64, steps: u64) -> anyhow::Result<Point> {
     c.run.dump_interval = None;
     c.run.restart_interval = None;
     c.run.mpi_ranks = 1;
+    c.run.initial_bed = None; // the bench makes its own bed, below
     c.drive.gamma = config::OneOrMany::One(base.gamma);
     c.sweep = Default::default();
     let name = format!("bench-N{n}.toml");

@@ -466,6 +466,7 @@ impl Engine for Lammps {
         opts: &RunOptions,
     ) -> Result<RunOutput> {
         let version = self.version()?;
+        super::check_bed(point)?;
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let plan = deck::plan(point)?;
         let ranks = point.config.run.mpi_ranks.max(1);

@@ -159,6 +159,7 @@ impl Engine for Liggghts {
         opts: &RunOptions,
     ) -> Result<RunOutput> {
         let version = self.version()?;
+        super::check_bed(point)?;
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let p = plan(point)?;
         clear_outputs(dir)?;

@@ -100,7 +100,17 @@ fn preflight_schedule(point: &Point) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A point's `run.initial_bed` fits its container ([`native::bed_state`]; every engine starts
+/// from the same grains, so the native geometry judges them all). Nothing without one.
+pub fn check_bed(point: &Point) -> anyhow::Result<()> {
+    if let Some(path) = &point.initial_bed {
+        native::bed_state(point, &native::dem_params(point)?, path)?;
+    }
+    Ok(())
+}
+
 fn preflight_capacity(point: &Point) -> anyhow::Result<()> {
+    check_bed(point)?;
     match point.config.run.engine {
         EngineKind::Native => {
             let params = native::dem_params(point)?;

@@ -233,10 +233,24 @@ pub fn dem_params(point: &Point) -> anyhow::Result<Params> {
 /// Largest initial velocity component of inserted grains [m/s] (as the reference decks).
 pub const INSERT_SPEED: f64 = 0.05;
 
-/// The inserted (unsettled) grains of a point: a seeded random subset of lattice sites with
-/// small random velocities, net momentum and angular momentum removed (as the LAMMPS decks'
+/// Largest overlap, as a fraction of the grain radius, that a grain of a given bed may have
+/// with a wall, the blade or another grain: a settled bed's contacts overlap by ~1e-3 R at
+/// the default modulus; more is a bed of another container or not a bed.
+pub const BED_MAX_OVERLAP: f64 = 0.05;
+
+/// The grains a point starts from: its `run.initial_bed` ([`bed_state`]) when it names one,
+/// else its insertion: a seeded random subset of lattice sites with small random velocities,
+/// net momentum and angular momentum removed (as the LAMMPS decks'
 /// `velocity ... mom yes rot yes`).
 pub fn initial_state(point: &Point, params: &Params) -> anyhow::Result<State> {
+    if let Some(path) = &point.initial_bed {
+        return bed_state(point, params, path);
+    }
+    inserted_state(point, params)
+}
+
+/// The point's own insertion (what [`initial_state`] gives without `run.initial_bed`).
+pub fn inserted_state(point: &Point, params: &Params) -> anyhow::Result<State> {
     let g = &point.config.system.grains;
     let mut state = State::lattice_in_container(
         &params.container,
@@ -250,6 +264,174 @@ pub fn initial_state(point: &Point, params: &Params) -> anyhow::Result<State> {
     .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
     state.zero_momentum();
     Ok(state)
+}
+
+/// Relative tolerance of a bed's grain diameter and density against `[system.grains]`.
+const BED_TOLERANCE: f64 = 1e-9;
+
+/// The bed of `run.initial_bed` as read from `path` (positions, velocities, angular
+/// velocities; the type-1 atoms sorted by id), refused unless its grains are this
+/// configuration's (`run.n_grains` of them, diameter and density those of `[system.grains]`
+/// to 1e-9, finite numbers) and fit this container: every centre inside the cylinder, no
+/// overlap with a wall face, the blade (at rest, theta = 0) or another grain above
+/// [`BED_MAX_OVERLAP`] of the smaller radius. (Its blake3 is checked with the workflow,
+/// `config::validate`.)
+pub fn bed_state(point: &Point, params: &Params, path: &Path) -> anyhow::Result<State> {
+    let st = crate::deck::data::read_lammps_data(path)?;
+    let n = point.config.run.n_grains;
+    if st.len() as u64 != n {
+        bail!(
+            "point {}: run.initial_bed {}: {} grains (type-1 atoms), run.n_grains is {n}",
+            point.id,
+            path.display(),
+            st.len()
+        );
+    }
+    let refuse = |i: usize, what: String| {
+        let x = st.x[i];
+        anyhow::anyhow!(
+            "point {}: run.initial_bed {}: grain (atom id) {} at ({:.4e}, {:.4e}, {:.4e}) m {what}: not a bed of this container (`shaker bed` settles one)",
+            point.id,
+            path.display(),
+            st.id[i],
+            x[0],
+            x[1],
+            x[2]
+        )
+    };
+    let faces = dem::walls::faces(&params.container);
+    let c = &params.container;
+    let g = &point.config.system.grains;
+    let off = |a: f64, b: f64| {
+        let d = (a - b).abs();
+        d.is_nan() || d > BED_TOLERANCE * b.abs()
+    };
+    for i in 0..st.len() {
+        let (x, r) = (st.x[i], st.radius[i]);
+        let density = st.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+        if off(2.0 * r, g.diameter) {
+            let d = 2.0 * r;
+            return Err(refuse(
+                i,
+                format!(
+                    "has diameter {d:e} m, system.grains.diameter is {:e} m",
+                    g.diameter
+                ),
+            ));
+        }
+        if off(density, g.density) {
+            return Err(refuse(
+                i,
+                format!(
+                    "has density {density:e} kg/m^3, system.grains.density is {:e}",
+                    g.density
+                ),
+            ));
+        }
+        if !x
+            .iter()
+            .chain(&st.v[i])
+            .chain(&st.omega[i])
+            .all(|c| c.is_finite())
+        {
+            return Err(refuse(
+                i,
+                "has a position or velocity that is not a finite number".into(),
+            ));
+        }
+        let limit = BED_MAX_OVERLAP * r;
+        if x[0].hypot(x[1]) >= c.radius || x[2] >= c.height {
+            return Err(refuse(
+                i,
+                format!(
+                    "lies outside the container (radius {} m, lid {} m)",
+                    c.radius, c.height
+                ),
+            ));
+        }
+        for f in &faces {
+            if let Some((_, d)) = f.hit(x, r) {
+                if d > limit {
+                    return Err(refuse(i, format!("overlaps a wall by {d:.3e} m")));
+                }
+            }
+        }
+        if let Some(b) = &params.blade {
+            let d = dem::blade::overlap(b, 0.0, 0.0, x, r);
+            if d > limit {
+                return Err(refuse(i, format!("overlaps the blade by {d:.3e} m")));
+            }
+        }
+    }
+    // pairs: a cell list of side 2 R_max, each grain against the cells around it
+    let side = 2.0 * st.max_radius();
+    let cell = |x: [f64; 3]| x.map(|c| (c / side).floor() as i64);
+    let mut cells: std::collections::HashMap<[i64; 3], Vec<usize>> = Default::default();
+    for i in 0..st.len() {
+        cells.entry(cell(st.x[i])).or_default().push(i);
+    }
+    for i in 0..st.len() {
+        let k = cell(st.x[i]);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = cells.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else {
+                        continue;
+                    };
+                    for &j in list.iter().filter(|&&j| j > i) {
+                        let d = (0..3)
+                            .map(|a| (st.x[i][a] - st.x[j][a]).powi(2))
+                            .sum::<f64>()
+                            .sqrt();
+                        let overlap = st.radius[i] + st.radius[j] - d;
+                        if overlap > BED_MAX_OVERLAP * st.radius[i].min(st.radius[j]) {
+                            return Err(refuse(
+                                i,
+                                format!("overlaps grain {} by {overlap:.3e} m", st.id[j]),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(st)
+}
+
+/// The settled bed of a point (`shaker bed`): its own insertion ([`inserted_state`], whatever
+/// `run.initial_bed` says), `run.settle_time` under plain gravity with its contact law and
+/// time step, the container at rest (shaking starts at t_s). Contact histories are not kept:
+/// a data file has none, and a run from the bed starts its contacts afresh, as LAMMPS's
+/// `read_data` does.
+pub fn settled_bed(point: &Point, progress: bool) -> anyhow::Result<State> {
+    let params = dem_params(point)?;
+    let sched = Schedule::of(point, params.dt)?;
+    let state = inserted_state(point, &params)?;
+    let mut sim = Simulation::new(params, state, 0.0)
+        .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
+    let bar = (progress && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(sched.settle_steps);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "settling {prefix} [{bar:30}] {pos}/{len} steps",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b.set_prefix(point.id.clone());
+        b
+    });
+    while sim.step < sched.settle_steps {
+        let n = (sched.settle_steps - sim.step).min(PROGRESS_EVERY);
+        sim.run(n)
+            .map_err(|e| anyhow::anyhow!("point {}: {e}", point.id))?;
+        if let Some(b) = &bar {
+            b.set_position(sim.step);
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    Ok(sim.state)
 }
 
 /// Step counts of a run.

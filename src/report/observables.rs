@@ -186,7 +186,7 @@ pub fn of_point(
             .params
             .iter()
             .filter(|(k, _)| k.as_str() != "drive.gamma")
-            .map(|(k, v)| (k.clone(), v.to_string()))
+            .map(|(k, v)| (k.clone(), crate::config::value_label(v)))
             .collect(),
         timestep,
         span,

@@ -620,11 +620,22 @@ pub fn validate(
             plan.box_lo,
             plan.box_hi,
         )?;
+        let from = match &p.initial_bed {
+            Some(bed) => format!(
+                "the bed of run.initial_bed of point {} ({}: {} grains)",
+                p.id,
+                bed.display(),
+                st.len()
+            ),
+            None => format!(
+                "the native engine's insertion of point {} (engine::native::initial_state, seed {}: {} grains, net momentum and angular momentum zero)",
+                p.id,
+                p.seed,
+                st.len()
+            ),
+        };
         format!(
-            "every engine started from the native engine's insertion of point {} (engine::native::initial_state, seed {}: {} grains, net momentum and angular momentum zero), written as {} and read by LAMMPS (read_data) and LIGGGHTS (its grains.data); then settle {} s, the container-frame kick -A w at t_s, shake",
-            p.id,
-            p.seed,
-            st.len(),
+            "every engine started from {from}, written as {} and read by LAMMPS (read_data) and LIGGGHTS (its grains.data); then settle {} s, the container-frame kick -A w at t_s, shake",
             initial_path.display(),
             p.config.run.settle_time
         )

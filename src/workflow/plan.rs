@@ -121,12 +121,14 @@ fn data_point(base: &Point, d: &DataSet) -> Point {
     config.analysis.series = vec![d.series.clone()];
     config.system.blade.enabled = d.series == "blade";
     config.data.clear();
+    config.run.initial_bed = None;
     Point {
         id: d.name.clone(),
         gamma: d.gamma,
         params: BTreeMap::new(),
         config,
         seed: 0,
+        initial_bed: None,
     }
 }
 
