@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The table of results/plati2020/convergence.md: Omega over rings r in [r_min, R] of every
+# The tables of results/plati2020/convergence.md: Omega over rings r in [r_min, R] of every
 # finished convergence run, from its text dump (1 ms snapshots; run/ring_<r_min in mm>mm.h5 per
-# point), then `shaker observables` with them, written to results/plati2020/observables.md.
+# point), then `shaker observables` with them, written to results/plati2020/observables.md
+# (every run) and, pooled over the three beds of each setting by convergence_pool.py, to
+# results/plati2020/convergence_pool.md.
 # Usage: results/plati2020/convergence.sh [SHAKER]   (from the repository root, after
 # `make convergence`)
 set -euo pipefail
@@ -24,3 +26,6 @@ for dir in "$ws"/points/*/; do
 done
 "$shaker" observables "$wf" --also "$(IFS=,; echo "${also[*]}")" > results/plati2020/observables.md.tmp
 mv results/plati2020/observables.md.tmp results/plati2020/observables.md
+"$shaker" observables "$wf" --also "$(IFS=,; echo "${also[*]}")" --json > "$ws/observables.json"
+python3 results/plati2020/convergence_pool.py "$ws/observables.json" > results/plati2020/convergence_pool.md.tmp
+mv results/plati2020/convergence_pool.md.tmp results/plati2020/convergence_pool.md
