@@ -373,4 +373,29 @@ fn a_sweep_over_beds_names_its_points_by_the_beds_and_locates_a_wrong_one_at_its
             && e.contains("blake3"),
         "{e}"
     );
+    // the second bed with a grain outside the container (its hash right): config check judges
+    // every bed of the sweep, not only the first
+    let text_b = std::fs::read_to_string(&other).unwrap();
+    let moved: Vec<String> = text_b
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split_whitespace().collect();
+            if f.len() == 7 && f[0] == "4" && f[1] == "1" {
+                format!("4 1 {} {} 0.0125 {} {}", f[2], f[3], f[5], f[6])
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    let moved = moved.join("\n") + "\n";
+    std::fs::write(dir.join("outside.data"), &moved).unwrap();
+    let hash = blake3::hash(moved.as_bytes()).to_hex().to_string();
+    let wf = sweep(&format!(
+        "{{ path = \"outside.data\", blake3 = \"{hash}\" }}"
+    ));
+    let e = text(&shaker(&["config", "check", wf.to_str().unwrap()]));
+    assert!(
+        e.contains("outside.data") && e.contains("outside the container"),
+        "{e}"
+    );
 }

@@ -79,13 +79,13 @@ pub fn preflight(point: &Point) -> anyhow::Result<()> {
 }
 
 /// [`preflight`] of every point, the capacity computed once per distinct container, grains,
-/// blade, N and engine (a Gamma sweep shares one).
+/// blade, N, engine and initial bed (a Gamma sweep shares one).
 pub fn preflight_all(points: &[Point]) -> anyhow::Result<()> {
     let mut seen = std::collections::HashSet::new();
     for p in points {
         preflight_schedule(p)?;
         let r = &p.config.run;
-        let key = serde_json::to_string(&(&p.config.system, r.n_grains, r.engine))?;
+        let key = serde_json::to_string(&(&p.config.system, r.n_grains, r.engine, &r.initial_bed))?;
         if seen.insert(key) {
             preflight_capacity(p)?;
         }
@@ -110,13 +110,14 @@ pub fn check_bed(point: &Point) -> anyhow::Result<()> {
 }
 
 fn preflight_capacity(point: &Point) -> anyhow::Result<()> {
-    check_bed(point)?;
     match point.config.run.engine {
         EngineKind::Native => {
+            // the insertion, or the bed checked by native::bed_state
             let params = native::dem_params(point)?;
             native::initial_state(point, &params)?;
         }
         EngineKind::Lammps | EngineKind::Liggghts => {
+            check_bed(point)?;
             crate::deck::lammps::plan(point)?;
         }
     }
