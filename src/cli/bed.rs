@@ -25,7 +25,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let w = config::load(&a.workflow)?;
-    let point = if a.point.is_empty() {
+    let mut point = if a.point.is_empty() {
         w.points()?
             .into_iter()
             .next()
@@ -33,7 +33,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     } else {
         super::deck::select_point(&w, &a.point)?
     };
-    let mut point = point;
     if let Some(seed) = a.seed {
         point.seed = seed;
     }

@@ -62,17 +62,14 @@ pub fn point_seed(workflow_seed: u64, id: &str) -> u64 {
 /// A swept value in a point id; a table that names a file (`run.initial_bed`) by that file's
 /// stem.
 pub fn value_label(v: &toml::Value) -> String {
-    let file_stem = |t: &toml::Table| {
-        let path = t.get("path")?.as_str()?;
-        Some(
-            std::path::Path::new(path)
-                .file_stem()?
-                .to_string_lossy()
-                .into_owned(),
-        )
-    };
+    let file_stem = v
+        .get("path")
+        .and_then(toml::Value::as_str)
+        .and_then(|p| std::path::Path::new(p).file_stem());
+    if let Some(stem) = file_stem {
+        return stem.to_string_lossy().into_owned();
+    }
     match v {
-        toml::Value::Table(t) if file_stem(t).is_some() => file_stem(t).unwrap_or_default(),
         toml::Value::String(s) => s.clone(),
         toml::Value::Float(f) => format!("{f}"),
         toml::Value::Integer(i) => format!("{i}"),
