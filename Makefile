@@ -8,7 +8,7 @@ TEST_PKGS += slurm-wlm munge
 APT_PKGS += fonts-dejavu-core
 PY_PKGS := numpy scipy h5py
 
-.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence
+.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence modulus
 
 all: build
 
@@ -36,21 +36,32 @@ demo: build
 	@echo "report: runs/demo/report/summary.md"
 
 # The paper's study at the paper's scale on the native engine (results/plati2020/): first the
-# convergence runs that chose its time step, then the eight points of workflows/plati2020.toml.
+# convergence runs that chose its modulus and time step, then the eight points of
+# workflows/plati2020.toml (workspace $(STUDY_WS)).
 # Hours of CPU on a 2-core machine (see the README); resumable: an interrupted run continues
 # from its last checkpoint when this is run again.
 convergence: build
 	./target/release/shaker make workflows/plati2020_convergence.toml -j 2 -k
 	results/plati2020/convergence.sh
 
+STUDY_WS = runs/plati2020-e2e10
+
 reproduce: build convergence
 	./target/release/shaker make workflows/plati2020.toml -j 2 -k
 	./target/release/shaker status workflows/plati2020.toml
 	./target/release/shaker observables workflows/plati2020.toml > results/plati2020/observables_study.md.tmp && mv results/plati2020/observables_study.md.tmp results/plati2020/observables_study.md
-	sh results/plati2020/fit_tables.sh
+	STUDY=$(STUDY_WS) sh results/plati2020/fit_tables.sh
 	rm -rf results/plati2020/report && mkdir -p results/plati2020/report/figures
-	cp runs/plati2020/report/report.md runs/plati2020/report/summary.md runs/plati2020/report/summary.json results/plati2020/report/
-	cp runs/plati2020/report/figures/*.png results/plati2020/report/figures/
+	cp $(STUDY_WS)/report/report.md $(STUDY_WS)/report/summary.md $(STUDY_WS)/report/summary.json results/plati2020/report/
+	cp $(STUDY_WS)/report/figures/*.png results/plati2020/report/figures/
+
+# The study at the earlier setting (workflows/plati2020_e2e9.toml: E = 2e9 Pa, dt = 2e-6 s)
+# against the study (results/plati2020/modulus.md): another 1.6 core-hours for the first.
+modulus: reproduce
+	./target/release/shaker make workflows/plati2020_e2e9.toml -j 2 -k
+	./target/release/shaker observables workflows/plati2020_e2e9.toml --json > runs/plati2020/observables.json.tmp && mv runs/plati2020/observables.json.tmp runs/plati2020/observables.json
+	./target/release/shaker observables workflows/plati2020.toml --json > $(STUDY_WS)/observables.json.tmp && mv $(STUDY_WS)/observables.json.tmp $(STUDY_WS)/observables.json
+	python3 results/plati2020/modulus.py runs/plati2020 $(STUDY_WS) > results/plati2020/modulus.md.tmp && mv results/plati2020/modulus.md.tmp results/plati2020/modulus.md
 
 lint: deps
 	$(CARGO) fmt --check

@@ -3,7 +3,8 @@
 # (`shaker fit --model two-ou --fmin 1e-3 --exclude 190:210`: debiased Hann Whittle):
 #  - results/plati2020/run_length.md: the first T = 2.5, 5, 10, 20 and 40 s of Omega, Omega_I and
 #    Omega_ring (2 mm <= r <= R) of each finished point of workflows/plati2020.toml
-#    (runs/plati2020/points/ID/run/series.h5);
+#    (STUDY/points/ID/run/series.h5, STUDY = the workspace of workflows/plati2020.toml,
+#    runs/plati2020-e2e10 unless set);
 #  - results/plati2020/rings.md: Omega over the grains beyond r_min = 0, 2, 5, 10 and 20 mm of
 #    each convergence run (runs/plati2020-convergence/points/ID/run/ring_XXmm.h5, made by
 #    results/plati2020/convergence.sh from the 1 ms text dumps; 5 s each), left as it is when
@@ -12,6 +13,7 @@
 #   sh results/plati2020/fit_tables.sh
 set -eu
 SHAKER=${SHAKER:-./target/release/shaker}
+STUDY=${STUDY:-runs/plati2020-e2e10}
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
@@ -92,7 +94,7 @@ out=results/plati2020/run_length.md
   echo
   echo "| point, series, T [s] | var [s^-2] | kurtosis | tau1 [s] | q1 [s^-2] | tau2 [s] | q2 [s^-2] |"
   echo "|---|---|---|---|---|---|---|"
-  for dir in runs/plati2020/points/*/; do
+  for dir in "$STUDY"/points/*/; do
     id=$(basename "$dir")
     [ -f "$dir/.stamps/run.json" ] && [ -f "$dir/run/series.h5" ] || continue
     for series in omega omega_i omega_ring; do

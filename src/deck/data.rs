@@ -10,7 +10,7 @@ use std::path::Path;
 
 /// Write an `atom_style sphere` data file (type 1 grains, 2 atom types as the decks declare,
 /// box `lo`..`hi`), atoms sorted by id, numbers in shortest round-trip form; to a temporary
-/// name, then renamed. All grains must have the density `density`.
+/// name, then renamed (`store::write_atomic`). All grains must have the density `density`.
 pub fn write_lammps_data(
     path: &Path,
     s: &State,
@@ -19,10 +19,8 @@ pub fn write_lammps_data(
     hi: [f64; 3],
 ) -> anyhow::Result<()> {
     let t = lammps_data(s, density, lo, hi);
-    let tmp = path.with_extension("data.tmp");
-    std::fs::write(&tmp, t).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
-    Ok(())
+    crate::store::write_atomic(path, t.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// The text of [`write_lammps_data`]'s file.
