@@ -147,12 +147,25 @@ fn unreadable_file_names_it() {
     );
 }
 
+/// Every workflow shipped in workflows/ loads and expands into points (the studies' beds and
+/// sweeps included), and the three the README names are among them.
 #[test]
 fn shipped_workflows_are_valid() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("workflows");
+    let mut names = Vec::new();
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "toml") {
+            let w = config::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            let points = w.points().unwrap_or_else(|e| panic!("{e}"));
+            assert!(!points.is_empty(), "{}", path.display());
+            names.push(path.file_stem().unwrap().to_string_lossy().into_owned());
+        }
+    }
     for name in ["demo", "ci", "plati2020"] {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("workflows/{name}.toml"));
-        let w = config::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let points = w.points().unwrap_or_else(|e| panic!("{e}"));
-        assert!(!points.is_empty());
+        assert!(
+            names.iter().any(|n| n == name),
+            "workflows/{name}.toml: {names:?}"
+        );
     }
 }
