@@ -8,7 +8,7 @@ TEST_PKGS += slurm-wlm munge
 APT_PKGS += fonts-dejavu-core
 PY_PKGS := numpy scipy h5py
 
-.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence modulus
+.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence modulus lammps-step
 
 all: build
 
@@ -62,6 +62,13 @@ modulus: reproduce
 	./target/release/shaker observables workflows/plati2020_e2e9.toml --json > runs/plati2020/observables.json.tmp && mv runs/plati2020/observables.json.tmp runs/plati2020/observables.json
 	./target/release/shaker observables workflows/plati2020.toml --json > $(STUDY_WS)/observables.json.tmp && mv $(STUDY_WS)/observables.json.tmp $(STUDY_WS)/observables.json
 	python3 results/plati2020/modulus.py runs/plati2020 $(STUDY_WS) > results/plati2020/modulus.md.tmp && mv results/plati2020/modulus.md.tmp results/plati2020/modulus.md
+
+# Stock LAMMPS's own time-step dependence at the study's modulus, from the convergence beds
+# (results/plati2020/lammps_step.md; ~45 min of LAMMPS at -j 2 here).
+lammps-step: build
+	./target/release/shaker make workflows/plati2020_lammps_step.toml -j 2 -k
+	./target/release/shaker observables workflows/plati2020_lammps_step.toml --json > runs/plati2020-lammps-step/observables.json.tmp && mv runs/plati2020-lammps-step/observables.json.tmp runs/plati2020-lammps-step/observables.json
+	python3 results/plati2020/lammps_step.py runs/plati2020-lammps-step/observables.json > results/plati2020/lammps_step.md.tmp && mv results/plati2020/lammps_step.md.tmp results/plati2020/lammps_step.md
 
 lint: deps
 	$(CARGO) fmt --check
