@@ -31,11 +31,11 @@ def load(ws):
 
 
 def level(p, key):
-    """(value, stderr, lower_bound) of a batch-means level or None."""
+    """(value, stderr, lower_bound, reason for no stderr) of a batch-means level, or None."""
     e = p.get(key)
     if not e:
         return None
-    return e["value"], e["stderr"], not e["converged"]
+    return e["value"], e["stderr"], not e["converged"], None
 
 
 def variance(p, series):
@@ -43,7 +43,7 @@ def variance(p, series):
     if not s:
         return None
     v = s["variance"]
-    return v["value"], v["stderr"], (not v["converged"]) or s["kurtosis"] > KURTOSIS_GAUSSIAN
+    return v["value"], v["stderr"], (not v["converged"]) or s["kurtosis"] > KURTOSIS_GAUSSIAN, None
 
 
 def two_ou(p, series, param):
@@ -51,7 +51,8 @@ def two_ou(p, series, param):
     if not s or param not in s.get("two_ou", {}):
         return None
     value, se = s["two_ou"][param]
-    return value, se, s["kurtosis"] > KURTOSIS_GAUSSIAN
+    # the observables' table gives no reason for a missing error
+    return value, se, s["kurtosis"] > KURTOSIS_GAUSSIAN, "no error: undetermined or at a bound"
 
 
 def tracer(fits, point, param, kurt):
@@ -79,10 +80,9 @@ def why(est):
 
 
 def fmt(x):
-    value, se, bound = x[:3]
+    value, se, bound, reason = x
     if se is None:
-        # a fit of the observables' table without an error: undetermined or at a search bound
-        return f"{value:.4g} ({x[3] if len(x) > 3 else 'no error: undetermined or at a bound'})"
+        return f"{value:.4g} ({reason or 'no error'})"
     return f"{value:.4g} " + (f"(s.e. >= {se:.2g})" if bound else f"+- {se:.2g}")
 
 
