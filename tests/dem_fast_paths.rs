@@ -1,7 +1,8 @@
 //! The fast paths of the native DEM change no bit of the result: testing only the wall faces
-//! a grain can reach before the next list rebuild, and only the pairs of the inner list (near
-//! contact), gives the same trajectory as testing every face of every grain and every listed
-//! pair at every step, in the lab frame (moving walls) and the container frame, over a
+//! a grain can reach before the next list rebuild, only the pairs of the inner list (near
+//! contact), and the contact law four pairs at a time (where the CPU has AVX2), gives the same
+//! trajectory as testing every face of every grain and every listed pair at every step with
+//! the law evaluated pair by pair, in the lab frame (moving walls) and the container frame, over a
 //! shaken bed on a raised cone floor with a cap (cap, slope and ridge contacts).
 
 mod dem_support;
@@ -32,6 +33,7 @@ fn bed(frame: Frame, every_face: bool) -> Simulation {
     let mut sim = Simulation::new(p, s, 0.0).expect("setup");
     sim.set_every_face(every_face);
     sim.set_full_pair_scan(every_face);
+    sim.set_scalar_contact_law(every_face);
     sim
 }
 

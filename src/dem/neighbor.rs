@@ -56,6 +56,9 @@ pub struct Neighbor {
     pub inner_builds: u64,
     /// Test every listed pair at every pass (no inner list; for verification).
     pub full_scan: bool,
+    /// Evaluate the contact law pair by pair even where the CPU runs it four pairs at a time
+    /// (`pairs`; the same bits, for verification).
+    pub scalar_law: bool,
     new_pairs: Vec<[u32; 2]>,
     new_hist: Vec<V3>,
     cell_start: Vec<u32>,

@@ -98,6 +98,7 @@ pub fn pass(
     assert!(nbr.inner.len() == nbr.pairs.len() && nbr.inner_len.len() == nb);
     assert!(nbr.inner_ij.len() == nbr.pairs.len() && nbr.inner_live.len() == nbr.pairs.len());
     let skin_in = nbr.skin_in;
+    let lanes = !nbr.scalar_law && four_lanes();
     let (fp, tp, hp, lp, ip, np) = (
         Disjoint::new(f),
         Disjoint::new(t),
@@ -147,6 +148,7 @@ pub fn pass(
             dt,
             update,
             skin_in,
+            lanes,
         };
         if build {
             block::<true>(list, &c, fs, ts)
@@ -273,6 +275,20 @@ struct BlockCtx<'a> {
     dt: f64,
     update: bool,
     skin_in: f64,
+    /// Evaluate the touching pairs four at a time ([`contact::four`]).
+    lanes: bool,
+}
+
+/// Whether this CPU runs the four-lane contact law (x86-64 with AVX2).
+fn four_lanes() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// The pairs of one block. `BUILD`: test every listed pair and write the inner list (pairs
@@ -280,8 +296,9 @@ struct BlockCtx<'a> {
 /// loop only tests distances and collects the candidates (touching, or a history to clear);
 /// a second loop over the candidates runs the contact law ([`touch`], inlined there: a call
 /// cost ~60 instructions per contact in argument passing, 4 % of a step's at N = 2600; few
-/// listed pairs touch, so the first loop stays free of it). Either way the candidates come in
-/// pair order, so both give the same forces.
+/// listed pairs touch, so the first loop stays free of it), or, with `c.lanes`, collects the
+/// touching pairs four at a time for [`contact::four`] ([`Lanes`]). Either way the candidates
+/// come in pair order, so both give the same forces.
 fn block<const BUILD: bool>(
     l: Lists<'_>,
     c: &BlockCtx<'_>,
@@ -301,6 +318,8 @@ fn block<const BUILD: bool>(
         (*l.inner_len as usize).min(ij.len())
     };
     let mut ni = 0usize;
+    #[cfg(target_arch = "x86_64")]
+    let mut lanes = Lanes::default();
     // candidates by their inner-list slot
     let mut cand = [0u32; FILTER];
     let mut c0 = 0;
@@ -354,7 +373,15 @@ fn block<const BUILD: bool>(
             let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             let radsum = g.radius[i] + g.radius[j];
             let touching = rsq < radsum * radsum;
-            if touching {
+            if touching && c.lanes {
+                #[cfg(target_arch = "x86_64")]
+                {
+                    lanes.push(k, i, j, d, rsq, g, hist[k]);
+                    if lanes.full() {
+                        lanes.flush(c, hist, fs, ts, &mut st);
+                    }
+                }
+            } else if touching {
                 let delta = touch(
                     i,
                     j,
@@ -380,10 +407,82 @@ fn block<const BUILD: bool>(
         }
         c0 = c1;
     }
+    #[cfg(target_arch = "x86_64")]
+    lanes.flush(c, hist, fs, ts, &mut st);
     if BUILD {
         *l.inner_len = ni as u32;
     }
     st
+}
+
+/// Touching pairs waiting for the four-lane contact law: up to four, in pair order, with
+/// their history slots and grains. [`Lanes::flush`] evaluates them and adds their forces and
+/// torques in that order, as [`touch`] would one by one (the law of one pair reads no force,
+/// torque or other pair's history), so both give the same bits.
+#[cfg(target_arch = "x86_64")]
+#[derive(Default)]
+struct Lanes {
+    input: contact::four::Inputs,
+    out: contact::four::Outputs,
+    /// (history slot, i, j) of each waiting pair.
+    pairs: [(usize, usize, usize); 4],
+    len: usize,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Lanes {
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn push(&mut self, k: usize, i: usize, j: usize, d: V3, rsq: f64, g: Grains<'_>, xi: V3) {
+        let l = self.len;
+        self.input.set(
+            l,
+            d,
+            rsq,
+            (g.radius[i], g.radius[j]),
+            (g.mass[i], g.mass[j]),
+            (g.v[i], g.v[j]),
+            (g.omega[i], g.omega[j]),
+            xi,
+        );
+        self.pairs[l] = (k, i, j);
+        self.len += 1;
+    }
+
+    fn full(&self) -> bool {
+        self.len == 4
+    }
+
+    /// Evaluate the waiting pairs (the unused lanes hold an earlier group's or zero inputs,
+    /// whose results are dropped) and add them in order.
+    fn flush(
+        &mut self,
+        c: &BlockCtx<'_>,
+        hist: &mut [V3],
+        fs: &mut [V3],
+        ts: &mut [V3],
+        st: &mut PairStats,
+    ) {
+        use contact::four::Outputs;
+        if self.len == 0 {
+            return;
+        }
+        // SAFETY: a block has lanes only where the CPU has AVX2 (`four_lanes`).
+        unsafe { contact::four::evaluate(c.law, c.dt, c.update, &self.input, &mut self.out) };
+        let o = &self.out;
+        for (l, &(k, i, j)) in self.pairs[..self.len].iter().enumerate() {
+            let (a, b) = (i - c.lo, j - c.lo);
+            let f = Outputs::lane(&o.force, l);
+            fs[a] = add(fs[a], f);
+            fs[b] = sub(fs[b], f);
+            ts[a] = add(ts[a], Outputs::lane(&o.torque_i, l));
+            ts[b] = add(ts[b], Outputs::lane(&o.torque_j, l));
+            hist[k] = Outputs::lane(&o.xi, l);
+            st.max_overlap = st.max_overlap.max(o.delta[l]);
+            st.contacts += 1;
+        }
+        self.len = 0;
+    }
 }
 
 /// One touching pair (i, j) with d = x_i - x_j, |d|^2 = rsq: evaluates the contact law,

@@ -183,6 +183,13 @@ impl Simulation {
         self.nbr.full_scan = on;
     }
 
+    /// Evaluate the grain-grain contact law one pair at a time (`true`) instead of four at a
+    /// time where the CPU has AVX2 (the default). The results are the same bit for bit; this
+    /// is for checking that.
+    pub fn set_scalar_contact_law(&mut self, on: bool) {
+        self.nbr.scalar_law = on;
+    }
+
     /// Current time [s].
     pub fn time(&self) -> f64 {
         self.t0 + self.step as f64 * self.params.dt
