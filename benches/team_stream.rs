@@ -1,6 +1,6 @@
 //! Does a second member of the DEM's team pay on a pure streaming stage? The per-grain drift
-//! loop of the step (`dem::drift::run`: gravity, the two half kicks, the drift into the next
-//! arrays, the skin tests) on N grains of synthetic data, timed three ways in one process:
+//! loop of the step (`dem::drift::run`: gravity, the two half kicks, the drift in place, the
+//! skin tests) on N grains of synthetic data, timed three ways in one process:
 //!
 //! 1. one thread over all N grains;
 //! 2. a [`Team`] of two, each member streaming its half of the same arrays, one fork-join per
@@ -22,13 +22,13 @@ use shaker::dem::team::{Disjoint, Team};
 use shaker::dem::vec3::V3;
 use std::time::Instant;
 
-/// The arrays the loop reads, for `n` grains.
+/// Synthetic grain data: `k` = 0..4 for x, v, w, F, T, 5 for the reference positions.
+fn array(n: usize, k: usize) -> Vec<V3> {
+    (0..n).map(|i| [1e-3 * (i + k) as f64; 3]).collect()
+}
+
+/// The arrays the loop reads only, for `n` grains.
 struct Grains {
-    x: Vec<V3>,
-    v: Vec<V3>,
-    w: Vec<V3>,
-    f: Vec<V3>,
-    t: Vec<V3>,
     coef: Vec<[f64; 2]>,
     mass: Vec<f64>,
     x_ref: Vec<V3>,
@@ -36,26 +36,16 @@ struct Grains {
 
 impl Grains {
     fn new(n: usize) -> Self {
-        let a = |k: usize| {
-            (0..n)
-                .map(|i| [1e-3 * (i + k) as f64; 3])
-                .collect::<Vec<V3>>()
-        };
         Self {
-            x: a(0),
-            v: a(1),
-            w: a(2),
-            f: a(3),
-            t: a(4),
             coef: vec![[1e-3, 1e-2]; n],
             mass: vec![2.6e-4; n],
-            x_ref: a(0),
+            x_ref: array(n, 0),
         }
     }
 
-    /// One pass of the drift loop over grains `lo..hi`, into `next` (x, v, w, F, T of those
-    /// grains).
-    fn pass(&self, lo: usize, hi: usize, next: [&mut [V3]; 5]) {
+    /// One pass of the drift loop over grains `lo..hi` of the state `st` (x, v, w, F, T of
+    /// those grains, advanced in place).
+    fn pass(&self, lo: usize, hi: usize, st: [&mut [V3]; 5]) {
         let c = drift::Consts {
             g_eff: -9.81,
             kick: true,
@@ -63,30 +53,25 @@ impl Grains {
             skin_limit: 1e9,
             inner_limit: 1e9,
         };
-        let [ox, ov, ow, of, ot] = next;
+        let [x, v, w, f, t] = st;
         let a = drift::Arrays {
-            x: &self.x[lo..hi],
-            v: &self.v[lo..hi],
-            w: &self.w[lo..hi],
-            f: &self.f[lo..hi],
-            t: &self.t[lo..hi],
+            x,
+            v,
+            w,
+            f,
+            t,
             coef: &self.coef[lo..hi],
             mass: &self.mass[lo..hi],
             x_ref: &self.x_ref[lo..hi],
             x_in: &self.x_ref[lo..hi],
-            ox,
-            ov,
-            ow,
-            of,
-            ot,
         };
         std::hint::black_box(drift::run::<true>(c, a));
     }
 }
 
-/// Five output arrays of `n` grains.
+/// The five state arrays of `n` grains.
 fn outputs(n: usize) -> [Vec<V3>; 5] {
-    std::array::from_fn(|_| vec![[0.0; 3]; n])
+    std::array::from_fn(|k| array(n, k))
 }
 
 /// The whole of each array.

@@ -130,3 +130,54 @@ fn a_tripped_guard_leaves_the_state_of_its_step() {
     assert_eq!((a.step, &a.state), (b.step, &b.state));
     assert_eq!(a.nbr.hist, b.nbr.hist);
 }
+
+/// The replay that rebuilds a tripped step starts from the run's last snapshot: with
+/// snapshots every 7 steps (the trip far from the first one) the run stops in the same state
+/// as with the default interval and as a run that ends at that step.
+#[test]
+fn the_replay_from_any_snapshot_gives_the_state_of_the_step() {
+    let mk = || head_on([0.0, 30.0, 0.0], 1e-4);
+    let mut a = mk();
+    let step = match a.run(100_000).unwrap_err() {
+        DemError::Guard { step, .. } => step,
+        other => panic!("{other}"),
+    };
+    let mut b = mk();
+    b.set_snapshot_interval(7);
+    assert!(b.run(100_000).is_err());
+    assert!(
+        step > 3 * 7,
+        "the trip at step {step} should be several snapshots in"
+    );
+    let mut c = mk();
+    c.run(step - 1).expect("no guard before the failing step");
+    assert!(c.run(1).is_err());
+    for other in [&b, &c] {
+        assert_eq!((a.step, &a.state), (other.step, &other.state));
+        assert_eq!(a.nbr.hist, other.nbr.hist);
+    }
+}
+
+/// A state changed between two runs (here every velocity, as the container-frame kick does)
+/// is a new start: the replay after a trip begins from a snapshot of the changed state, not
+/// from one taken before the change.
+#[test]
+fn a_state_changed_between_runs_is_replayed_from_the_change() {
+    let kick = |s: &mut Simulation| s.state.v.iter_mut().for_each(|v| v[0] *= 1.01);
+    let mk = || {
+        let mut s = head_on([0.0, 30.0, 0.0], 1e-4);
+        s.run(10).expect("before the kick");
+        kick(&mut s);
+        s
+    };
+    let mut a = mk();
+    let step = match a.run(100_000).unwrap_err() {
+        DemError::Guard { step, .. } => step,
+        other => panic!("{other}"),
+    };
+    let mut c = mk();
+    c.run(step - 11).expect("no guard before the failing step");
+    assert!(c.run(1).is_err());
+    assert_eq!((a.step, &a.state), (c.step, &c.state));
+    assert_eq!(a.nbr.hist, c.nbr.hist);
+}

@@ -78,6 +78,19 @@ impl R<'_> {
 
 /// Write a checkpoint of `sim` with caller sections `extra` to `path` (atomically).
 pub fn save(path: &Path, sim: &Simulation, tag: &str, extra: &[&[f64]]) -> std::io::Result<()> {
+    let bytes = encode(sim, tag, extra);
+    let tmp = path.with_extension("tmp");
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(&bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}
+
+/// The bytes of a checkpoint of `sim`: what [`save`] writes, and the simulation's own
+/// snapshot in memory (`Simulation::run`).
+pub fn encode(sim: &Simulation, tag: &str, extra: &[&[f64]]) -> Vec<u8> {
     let mut w = W(Vec::with_capacity(1 << 20));
     w.0.extend_from_slice(MAGIC);
     w.u(tag.len() as u64);
@@ -122,13 +135,7 @@ pub fn save(path: &Path, sim: &Simulation, tag: &str, extra: &[&[f64]]) -> std::
     }
     let h = blake3::hash(&w.0);
     w.0.extend_from_slice(h.as_bytes());
-    let tmp = path.with_extension("tmp");
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(&w.0)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)
+    w.0
 }
 
 /// Check the magic and checksum of a checkpoint's bytes; its tag and a reader at the step.
@@ -161,13 +168,18 @@ pub fn header(path: &Path) -> Result<(String, u64), String> {
 /// the caller sections. Errors name the file and what is wrong.
 pub fn load(path: &Path, sim: &mut Simulation, tag: &str) -> Result<Vec<Vec<f64>>, String> {
     let b = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let err = |m: String| format!("{}: {m}", path.display());
-    let (t, mut r) = open(&b).map_err(err)?;
+    decode(&b, sim, tag).map_err(|m| format!("{}: {m}", path.display()))
+}
+
+/// Restore `sim` from the bytes of a checkpoint ([`encode`]) written with `tag`; returns the
+/// caller sections.
+pub fn decode(b: &[u8], sim: &mut Simulation, tag: &str) -> Result<Vec<Vec<f64>>, String> {
+    let (t, mut r) = open(b)?;
     if t != tag {
-        return Err(err(format!(
+        return Err(format!(
             "written for another run configuration (tag {t:?}, expected {tag:?}): \
              remove it to start this run over"
-        )));
+        ));
     }
     let mut go = || -> Result<Vec<Vec<f64>>, String> {
         let step = r.u()?;
@@ -217,13 +229,13 @@ pub fn load(path: &Path, sim: &mut Simulation, tag: &str) -> Result<Vec<Vec<f64>
         sim.t0 = t0;
         Ok(extra)
     };
-    let extra = go().map_err(err)?;
+    let extra = go()?;
     if sim.nbr.hist.len() != sim.nbr.pairs.len()
         || sim.wall_hist.len() != sim.state.len() * super::walls::MAX_FACES
         || sim.blade_hist.len() != sim.state.len() * super::sim::blade_slots(&sim.params)
         || sim.blade_ids.len() != sim.state.len() * super::sim::sphere_slots(&sim.params)
     {
-        return Err(err("inconsistent array lengths".into()));
+        return Err("inconsistent array lengths".into());
     }
     sim.nbr.rebuild_csr_only(sim.state.len());
     sim.resize_scratch();

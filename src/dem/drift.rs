@@ -5,8 +5,8 @@
 //! - the final half kick of step n (when `FINAL` and `kick`) and the initial half kick of step
 //!   n + 1: v += (dt/2) F/m, w += (dt/2) T/I, twice as two separate additions
 //!   ([`integrate::kick`]),
-//! - the drift x_(n+1) = x_n + dt v_(n+1/2) into the next arrays, and the next F and T
-//!   zeroed for the pair pass,
+//! - the drift x_(n+1) = x_n + dt v_(n+1/2), in place, and F and T zeroed for the next pair
+//!   pass,
 //! - the skin tests !(|x_(n+1) - x_ref|^2 <= skin^2/4) (true for NaN too) and
 //!   |x_(n+1) - x_in|^2 > skin_in^2/4, the squares summed as (d_x^2 + d_y^2) + d_z^2.
 //!
@@ -30,23 +30,18 @@ pub struct Consts {
     pub inner_limit: f64,
 }
 
-/// The arrays of one range (all of one length): the current state, the reference positions
-/// of the two lists and the next step's x, v, w, F, T.
+/// The arrays of one range (all of one length): the state x, v, w, F, T, updated in place to
+/// the next step's (F and T zeroed), and the reference positions of the two lists.
 pub struct Arrays<'a> {
-    pub x: &'a [V3],
-    pub v: &'a [V3],
-    pub w: &'a [V3],
-    pub f: &'a [V3],
-    pub t: &'a [V3],
+    pub x: &'a mut [V3],
+    pub v: &'a mut [V3],
+    pub w: &'a mut [V3],
+    pub f: &'a mut [V3],
+    pub t: &'a mut [V3],
     pub coef: &'a [[f64; 2]],
     pub mass: &'a [f64],
     pub x_ref: &'a [V3],
     pub x_in: &'a [V3],
-    pub ox: &'a mut [V3],
-    pub ov: &'a mut [V3],
-    pub ow: &'a mut [V3],
-    pub of: &'a mut [V3],
-    pub ot: &'a mut [V3],
 }
 
 impl Arrays<'_> {
@@ -62,11 +57,6 @@ impl Arrays<'_> {
             self.mass.len(),
             self.x_ref.len(),
             self.x_in.len(),
-            self.ox.len(),
-            self.ov.len(),
-            self.ow.len(),
-            self.of.len(),
-            self.ot.len(),
         ];
         assert!(lens.iter().all(|&l| l == n), "arrays of unequal length");
         n
@@ -104,11 +94,11 @@ pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool
             xi[1] + c.dt * vi[1],
             xi[2] + c.dt * vi[2],
         ];
-        a.ox[i] = xn;
-        a.ov[i] = vi;
-        a.ow[i] = wi;
-        a.of[i] = [0.0; 3];
-        a.ot[i] = [0.0; 3];
+        a.x[i] = xn;
+        a.v[i] = vi;
+        a.w[i] = wi;
+        a.f[i] = [0.0; 3];
+        a.t[i] = [0.0; 3];
         let (xr, xq) = (a.x_ref[i], a.x_in[i]);
         let d = [xn[0] - xr[0], xn[1] - xr[1], xn[2] - xr[2]];
         // NaN (a non-finite x_n, v or F) fails the test too
@@ -238,11 +228,11 @@ mod avx2 {
             v = add_scaled(v, cv, f);
             w = add_scaled(w, cw, t);
             let xn = add_scaled(x, [dt; 3], v);
-            store(a.ox, i, xn);
-            store(a.ov, i, v);
-            store(a.ow, i, w);
-            store(a.of, i, zero);
-            store(a.ot, i, zero);
+            store(a.x, i, xn);
+            store(a.v, i, v);
+            store(a.w, i, w);
+            store(a.f, i, zero);
+            store(a.t, i, zero);
             // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
             moved = _mm256_or_pd(
                 moved,
@@ -349,24 +339,18 @@ mod tests {
                     inner_limit: limit * 0.5,
                 };
                 let go = |vector: bool, fin: bool| {
-                    let (mut ox, mut ov, mut ow) =
-                        (vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
-                    let (mut of, mut ot) = (vec![[1.0; 3]; n], vec![[-1.0; 3]; n]);
+                    let (mut ox, mut ov, mut ow) = (x.clone(), v.clone(), w.clone());
+                    let (mut of, mut ot) = (f.clone(), t.clone());
                     let a = Arrays {
-                        x: &x,
-                        v: &v,
-                        w: &w,
-                        f: &f,
-                        t: &t,
+                        x: &mut ox,
+                        v: &mut ov,
+                        w: &mut ow,
+                        f: &mut of,
+                        t: &mut ot,
                         coef: &coef,
                         mass: &mass,
                         x_ref: &x_ref,
                         x_in: &x_in,
-                        ox: &mut ox,
-                        ov: &mut ov,
-                        ow: &mut ow,
-                        of: &mut of,
-                        ot: &mut ot,
                     };
                     let flags = match (vector, fin) {
                         (true, true) => run::<true>(c, a),

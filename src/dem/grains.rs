@@ -10,11 +10,10 @@
 //!    additions as two separate steps, so the same bits) and drift x_(n+1) = x_n + dt
 //!    v_(n+1/2), with the skin check |x_(n+1) - x_ref|^2 > skin^2/4.
 //!
-//! Step 4 writes into a second set of arrays (`next`: x, v, w and zeroed F, T for the next
-//! pair pass) and leaves x_n, v_(n-1/2), w_(n-1/2) and the completed F_n, T_n in place, so a
-//! tripped guard can restore the exact state of step n ([`restore_step`]) instead of the
-//! half-advanced one. The first pass of a run does only step 4 (from the stored forces), the
-//! last only steps 1-3, in place.
+//! Step 4 overwrites the state in place (x_(n+1), v_(n+1/2), w_(n+1/2) and zeroed F, T for
+//! the next pair pass); a guard that trips there gets the exact state of step n back by a
+//! replay from the simulation's last snapshot (`Simulation::run`). The first pass of a run
+//! does only step 4 (from the stored forces), the last only steps 1-3.
 
 use super::blade::{self, BladeState, SphereRow, SPHERE_SLOTS};
 use super::contact::{self, Geometry};
@@ -46,15 +45,13 @@ pub struct Ctx<'a> {
     pub inner_limit: f64,
 }
 
-/// One member's grains `lo..hi`: the current arrays and, for passes that start the next
-/// step, the arrays it is written into.
+/// One member's grains `lo..hi`: the state arrays (updated in place) and what the pass reads.
 pub struct Range<'a> {
-    pub x: &'a [V3],
+    pub x: &'a mut [V3],
     pub v: &'a mut [V3],
     pub w: &'a mut [V3],
     pub f: &'a mut [V3],
     pub t: &'a mut [V3],
-    pub next: Option<Next<'a>>,
     pub radius: &'a [f64],
     pub mass: &'a [f64],
     /// [`integrate::coefficients`] of each grain.
@@ -78,15 +75,6 @@ pub struct Range<'a> {
     pub blade_ids: &'a mut [u16],
     /// Blade torque partials, one per [`CHUNK`] grains (zeroed by the pass).
     pub blade_torque: &'a mut [f64],
-}
-
-/// The arrays of the next step.
-pub struct Next<'a> {
-    pub x: &'a mut [V3],
-    pub v: &'a mut [V3],
-    pub w: &'a mut [V3],
-    pub f: &'a mut [V3],
-    pub t: &'a mut [V3],
 }
 
 /// What a pass found.
@@ -113,14 +101,11 @@ impl Flags {
 }
 
 /// Run steps 1-3 (`FINAL`) and/or step 4 (`INITIAL`) over one range (see the module doc).
-/// `INITIAL` needs `r.next`; without it the pass works in place.
 ///
 /// Two loops: the walls and the blade ([`contacts`]: over the grains near a wall, every grain
 /// when there is a blade), adding their forces to F and T in place; then one streaming loop
 /// over all grains for gravity, the guards, the kicks and the drift ([`drift`] when the pass
-/// drifts). A pass that drifts does
-/// not write F_n back with gravity: [`restore_step`] adds it again (the same operation) when
-/// a guard trips.
+/// drifts).
 pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_>) -> Flags {
     let n = r.x.len();
     assert!(
@@ -147,53 +132,44 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
     let dt = c.walls.dt;
     let (x, v, w, f, t, coef, mass) = (r.x, r.v, r.w, r.f, r.t, r.coef, r.mass);
     let mut bad = false;
-    match r.next {
-        Some(nx) if INITIAL => {
-            // drift::Arrays::len checks every array against x
-            let consts = drift::Consts {
-                g_eff: c.g_eff,
-                kick: c.kick,
-                dt,
-                skin_limit: c.skin_limit,
-                inner_limit: c.inner_limit,
-            };
-            let arrays = drift::Arrays {
-                x,
-                v,
-                w,
-                f,
-                t,
-                coef,
-                mass,
-                x_ref: r.x_ref,
-                x_in: r.x_in,
-                ox: nx.x,
-                ov: nx.v,
-                ow: nx.w,
-                of: nx.f,
-                ot: nx.t,
-            };
-            let (moved, inner_moved) = drift::run::<FINAL>(consts, arrays);
-            flags.moved = moved;
-            flags.inner_moved = inner_moved;
-        }
-        _ => {
-            assert!(!INITIAL, "a pass that drifts writes the next arrays");
-            for i in 0..n {
-                let xi = x[i];
-                let (mut vi, mut wi) = (v[i], w[i]);
-                let (mut fi, ti) = (f[i], t[i]);
-                if FINAL {
-                    fi[2] += mass[i] * c.g_eff;
-                    f[i] = fi;
-                    bad |= !all_finite(xi, vi);
-                    if c.kick {
-                        integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
-                    }
+    if INITIAL {
+        // drift::Arrays::len checks every array against x
+        let consts = drift::Consts {
+            g_eff: c.g_eff,
+            kick: c.kick,
+            dt,
+            skin_limit: c.skin_limit,
+            inner_limit: c.inner_limit,
+        };
+        let arrays = drift::Arrays {
+            x,
+            v,
+            w,
+            f,
+            t,
+            coef,
+            mass,
+            x_ref: r.x_ref,
+            x_in: r.x_in,
+        };
+        let (moved, inner_moved) = drift::run::<FINAL>(consts, arrays);
+        flags.moved = moved;
+        flags.inner_moved = inner_moved;
+    } else {
+        for i in 0..n {
+            let xi = x[i];
+            let (mut vi, mut wi) = (v[i], w[i]);
+            let (mut fi, ti) = (f[i], t[i]);
+            if FINAL {
+                fi[2] += mass[i] * c.g_eff;
+                f[i] = fi;
+                bad |= !all_finite(xi, vi);
+                if c.kick {
+                    integrate::kick(&mut vi, &mut wi, fi, ti, coef[i]);
                 }
-                v[i] = vi;
-                w[i] = wi;
             }
+            v[i] = vi;
+            w[i] = wi;
         }
     }
     flags.bad |= bad;
@@ -280,24 +256,6 @@ fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
 /// Whether every position and velocity is finite.
 pub fn all_finite_state(x: &[V3], v: &[V3]) -> bool {
     x.iter().zip(v).all(|(a, b)| all_finite(*a, *b))
-}
-
-/// After a pass with `FINAL && INITIAL` tripped a guard: gravity and the final half kick of
-/// step n on the arrays it left in place (x_n, v_(n-1/2), w_(n-1/2), F_n without gravity,
-/// T_n), the same operations as in the pass, so the state is exactly that of step n.
-pub fn restore_step(
-    v: &mut [V3],
-    w: &mut [V3],
-    f: &mut [V3],
-    t: &[V3],
-    coef: &[[f64; 2]],
-    mass: &[f64],
-    g_eff: f64,
-) {
-    for i in 0..v.len() {
-        f[i][2] += mass[i] * g_eff;
-        integrate::kick(&mut v[i], &mut w[i], f[i], t[i], coef[i]);
-    }
 }
 
 /// Constants of the wall and blade contacts of one force pass.

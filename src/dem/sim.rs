@@ -5,6 +5,7 @@
 //! next are one sweep over the grains ([`grains`]); parallel stages run on a [`Team`].
 
 use super::blade::{self, BladeState, SPHERE_SLOTS};
+use super::checkpoint;
 use super::counters::Counters;
 use super::grains::{self, Flags, WallCtx};
 use super::integrate;
@@ -36,6 +37,75 @@ pub enum DemError {
 /// of a step of 500 grains take a few microseconds, comparable to a fork-join). The results
 /// do not depend on the number of threads.
 pub const GRAINS_PER_THREAD: usize = 1000;
+
+/// Steps between two snapshots of a run (see [`Simulation::run`]): at N = 2600 a snapshot
+/// (~1 MB) costs about as much as a few steps, and a replay at most this many steps.
+pub const SNAPSHOT_EVERY: u64 = 1 << 14;
+
+/// The checkpoint tag of snapshots.
+const SNAPSHOT_TAG: &str = "snapshot";
+
+/// A checkpoint in memory of a whole step of the run, with the parameters it ran under.
+struct Snapshot {
+    step: u64,
+    bytes: Vec<u8>,
+    params: Params,
+}
+
+impl Snapshot {
+    fn of(sim: &Simulation) -> Self {
+        Self {
+            step: sim.step,
+            bytes: checkpoint::encode(sim, SNAPSHOT_TAG, &[]),
+            params: sim.params.clone(),
+        }
+    }
+}
+
+/// How a run of steps stopped at a guard: at its last step (the state is that step's), or in
+/// the middle (the state advanced in place into the next step).
+enum Trip {
+    AtEnd,
+    Midway,
+}
+
+/// Wrapping sum of words, each mixed with its position (x ^ i), so that a change of any word,
+/// or two words swapped, changes it (a cheap test of a state changed between runs, not a
+/// hash: an xor and an add per word, four lanes at a time).
+#[derive(Default)]
+struct Digest {
+    sum: u64,
+    at: u64,
+}
+
+impl Digest {
+    fn word(&mut self, w: u64) {
+        self.sum = self.sum.wrapping_add(w ^ self.at);
+        self.at += 1;
+    }
+    fn words(&mut self, a: &[f64]) {
+        let quads = a.chunks_exact(4);
+        let rest = quads.remainder();
+        let mut acc = [0u64; 4];
+        let mut at = [0, 1, 2, 3].map(|l| self.at + l);
+        for q in quads {
+            for l in 0..4 {
+                acc[l] = acc[l].wrapping_add(q[l].to_bits() ^ at[l]);
+                at[l] += 4;
+            }
+        }
+        self.at += (a.len() - rest.len()) as u64;
+        for x in acc {
+            self.sum = self.sum.wrapping_add(x);
+        }
+        for x in rest {
+            self.word(x.to_bits());
+        }
+    }
+    fn finish(&self) -> u64 {
+        self.sum ^ self.at
+    }
+}
 
 /// `v` with one slot per member of `team` (kept once sized).
 fn member_slots<'a>(
@@ -93,9 +163,14 @@ pub struct Simulation {
     wall_mask: Vec<u8>,
     /// The grains with a non-zero wall mask, in index order.
     wall_near: Vec<u32>,
-    /// The arrays a pass that drifts writes the next step into (x, v, w, F, T), swapped with
-    /// the state's after it.
-    spare: [Vec<V3>; 5],
+    /// A checkpoint of an earlier whole step of this run, from which a guard that trips in
+    /// the middle of a step (after the state was advanced in place) replays to that step.
+    snapshot: Option<Snapshot>,
+    /// [`Simulation::digest`] of the state the last `run` left: one that differs at the next
+    /// `run` was changed in between, and the snapshot no longer leads to it.
+    exit_digest: u64,
+    /// Steps between snapshots.
+    snapshot_every: u64,
     /// Blade torque partials, one per [`grains::CHUNK`] grains.
     blade_partials: Vec<f64>,
     /// Largest pair overlap of the last force pass.
@@ -146,7 +221,9 @@ impl Simulation {
             counters: Counters::default(),
             wall_mask: Vec::new(),
             wall_near: Vec::new(),
-            spare: std::array::from_fn(|_| vec![[0.0; 3]; n]),
+            snapshot: None,
+            exit_digest: 0,
+            snapshot_every: SNAPSHOT_EVERY,
             blade_partials: vec![0.0; n.div_ceil(grains::CHUNK)],
             pair_max_overlap: 0.0,
             max_radius: state.max_radius(),
@@ -190,6 +267,13 @@ impl Simulation {
         self.nbr.scalar_law = on;
     }
 
+    /// Steps between the snapshots a tripped guard replays from (default [`SNAPSHOT_EVERY`];
+    /// shorter for tests of the replay).
+    pub fn set_snapshot_interval(&mut self, steps: u64) {
+        self.snapshot_every = steps.max(1);
+        self.snapshot = None;
+    }
+
     /// Current time [s].
     pub fn time(&self) -> f64 {
         self.t0 + self.step as f64 * self.params.dt
@@ -198,15 +282,104 @@ impl Simulation {
     /// Recompute forces for the current state without updating histories (after restoring a
     /// checkpoint the stored forces are used instead; this is for setups).
     pub fn setup_forces(&mut self) {
+        self.snapshot = None;
         self.compute_forces(false);
     }
 
     /// Advance `n` steps. The state between runs (and after an error) is that of a whole step:
     /// positions, velocities, forces and torques of the same step.
+    ///
+    /// The per-grain pass advances the state in place, so a guard that trips after it (a
+    /// grain out of the container, an overlap over the limit, a non-finite grain) finds the
+    /// next step half begun. The step's exact state is then rebuilt by a replay from a
+    /// snapshot, a checkpoint in memory ([`checkpoint::encode`]) of an earlier whole step of
+    /// this trajectory, taken every `snapshot_every` steps (and anew when the state or the
+    /// parameters were changed between two runs, which [`Simulation::digest`] tells): the run
+    /// from a checkpoint is the uninterrupted run bit for bit, so the replay ends in the state
+    /// the failing step had.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
         if n == 0 {
             return Ok(());
         }
+        let changed = self.digest() != self.exit_digest;
+        if changed
+            || self
+                .snapshot
+                .as_ref()
+                .is_some_and(|s| s.params != self.params)
+        {
+            self.snapshot = None;
+        }
+        let mut left = n;
+        let out = loop {
+            if left == 0 {
+                break Ok(());
+            }
+            let every = self.snapshot_every.max(1);
+            let due = self
+                .snapshot
+                .as_ref()
+                .is_none_or(|s| self.step >= s.step + every);
+            if due {
+                self.snapshot = Some(Snapshot::of(self));
+            }
+            let s0 = self.snapshot.as_ref().map_or(self.step, |s| s.step);
+            // chunks end at the next snapshot's step (a run split in two is the same run)
+            let m = left.min(s0 + every - self.step);
+            match self.steps(m) {
+                Ok(()) => left -= m,
+                Err(Trip::AtEnd) => break Err(self.diagnose()),
+                Err(Trip::Midway) => break Err(self.replay()),
+            }
+        };
+        self.exit_digest = self.digest();
+        out
+    }
+
+    /// After a guard tripped in the middle of step `self.step`: back to the snapshot and run
+    /// to that step again, which ends there in the whole-step state (the last step of a run
+    /// does not advance the state), and the guard's error.
+    fn replay(&mut self) -> DemError {
+        let target = self.step;
+        let snap = self.snapshot.take().expect("a run holds a snapshot");
+        let counters = self.counters.clone();
+        checkpoint::decode(&snap.bytes, self, SNAPSHOT_TAG).expect("the snapshot decodes");
+        assert!(snap.step < target, "the snapshot precedes the failing step");
+        // the same guard trips at the replay's last step (or, a non-finite grain, is only
+        // seen by the scan the error runs)
+        let again = self.steps(target - snap.step);
+        assert!(
+            !matches!(again, Err(Trip::Midway)) && self.step == target,
+            "the replay from step {} did not reach step {target}",
+            snap.step
+        );
+        self.counters = counters;
+        self.snapshot = Some(snap);
+        self.diagnose()
+    }
+
+    /// A digest of the state a run leaves and the next one starts from (step, time origin,
+    /// positions, velocities, spins, blade), to tell whether it was changed between two runs:
+    /// a wrapping sum of the words' bits, each mixed with its position. (The methods that
+    /// change the forces or the grains, `setup_forces` and a checkpoint restore, drop the
+    /// snapshot themselves.)
+    fn digest(&self) -> u64 {
+        let s = &self.state;
+        let mut h = Digest::default();
+        h.word(self.step);
+        h.word(self.t0.to_bits());
+        for a in [&s.x, &s.v, &s.omega] {
+            h.words(a.as_flattened());
+        }
+        if let Some(b) = &self.blade {
+            h.words(&[b.theta, b.omega, b.torque]);
+        }
+        h.finish()
+    }
+
+    /// `n` steps (`n` >= 1) from a whole-step state; see [`Simulation::run`] for what a trip
+    /// leaves.
+    fn steps(&mut self, n: u64) -> Result<(), Trip> {
         let dt = self.params.dt;
         let lim = self.overlap_limit();
         let mut t = Instant::now();
@@ -248,25 +421,12 @@ impl Simulation {
                 .take_busy(member_slots(&mut self.counters.grains_busy, &self.team));
             self.blade_half_kick();
             self.counters.steps += 1;
-            // a failed skin test may also be a non-finite grain (the pass left x_n, v_(n-1/2))
+            // a failed skin test may also be a non-finite grain (the pass left x_(n+1),
+            // v_(n+1/2))
             let non_finite =
                 !last && flags.moved && !grains::all_finite_state(&self.state.x, &self.state.v);
             if flags.bad || non_finite || self.pair_max_overlap > lim {
-                if !last {
-                    // back to the exact state of this step (the pass left it in place)
-                    let g_eff = self.params.drive.g_eff(self.time());
-                    let s = &mut self.state;
-                    grains::restore_step(
-                        &mut s.v,
-                        &mut s.omega,
-                        &mut s.f,
-                        &s.torque,
-                        &self.kick,
-                        &s.mass,
-                        g_eff,
-                    );
-                }
-                return Err(self.diagnose());
+                return Err(if last { Trip::AtEnd } else { Trip::Midway });
             }
             if !last {
                 moved = flags.moved;
@@ -285,16 +445,9 @@ impl Simulation {
         self.run(1)
     }
 
-    /// After a pass that drifted: its arrays become the state, the blade gets its initial half
-    /// kick and turns, and the step counter moves on.
+    /// After a pass that drifted: the blade gets its initial half kick and turns, and the step
+    /// counter moves on.
     fn start_next_step(&mut self) {
-        let s = &mut self.state;
-        for (a, b) in [&mut s.x, &mut s.v, &mut s.omega, &mut s.f, &mut s.torque]
-            .into_iter()
-            .zip(self.spare.iter_mut())
-        {
-            std::mem::swap(a, b);
-        }
         self.blade_half_kick();
         if let Some(b) = self.blade.as_mut() {
             b.theta += self.params.dt * b.omega;
@@ -349,7 +502,7 @@ impl Simulation {
     /// The per-grain pass of [`grains`] over all grains, shared among the team in ranges cut
     /// at multiples of [`grains::CHUNK`] next to where the members' pair blocks start
     /// ([`pairs::member_starts`]): walls, blade, gravity and (`kick`) the final half
-    /// kick when `FINAL`, the next step's initial kick and drift into the spare arrays when
+    /// kick when `FINAL`, the next step's initial kick and drift in place when
     /// `INITIAL`. With `FINAL` sets the blade torque (its partials summed in order).
     fn grain_pass<const FINAL: bool, const INITIAL: bool>(
         &mut self,
@@ -380,19 +533,34 @@ impl Simulation {
             inner_limit: 0.25 * self.nbr.skin_in * self.nbr.skin_in,
         };
         let n = self.state.len();
-        let s = &mut self.state;
-        let (x, radius, mass) = (&s.x[..], &s.radius[..], &s.mass[..]);
+        // before a list's first build its reference positions are any (the pass reports the
+        // grains as moved): a copy of the positions the pass overwrites
         let stale = self.nbr.x_ref.len() != n;
-        let x_ref = if stale { x } else { &self.nbr.x_ref[..] };
         let inner_stale = self.nbr.x_in.len() != n;
-        let x_in = if inner_stale { x } else { &self.nbr.x_in[..] };
-        let (v, w, f, t) = (
+        let copy = if stale || inner_stale {
+            self.state.x.clone()
+        } else {
+            Vec::new()
+        };
+        let x_ref = if stale {
+            &copy[..]
+        } else {
+            &self.nbr.x_ref[..]
+        };
+        let x_in = if inner_stale {
+            &copy[..]
+        } else {
+            &self.nbr.x_in[..]
+        };
+        let s = &mut self.state;
+        let (radius, mass) = (&s.radius[..], &s.mass[..]);
+        let (x, v, w, f, t) = (
+            Disjoint::new(&mut s.x),
             Disjoint::new(&mut s.v),
             Disjoint::new(&mut s.omega),
             Disjoint::new(&mut s.f),
             Disjoint::new(&mut s.torque),
         );
-        let [nx, nv, nw, nf, nt] = self.spare.each_mut().map(|a| Disjoint::new(a));
         let (wh, bh, bi, bt) = (
             Disjoint::new(&mut self.wall_hist),
             Disjoint::new(&mut self.blade_hist),
@@ -410,18 +578,11 @@ impl Simulation {
             // each array is taken once per member.
             let r = unsafe {
                 grains::Range {
-                    x: &x[lo..hi],
+                    x: x.range(lo, hi),
                     v: v.range(lo, hi),
                     w: w.range(lo, hi),
                     f: f.range(lo, hi),
                     t: t.range(lo, hi),
-                    next: INITIAL.then(|| grains::Next {
-                        x: nx.range(lo, hi),
-                        v: nv.range(lo, hi),
-                        w: nw.range(lo, hi),
-                        f: nf.range(lo, hi),
-                        t: nt.range(lo, hi),
-                    }),
                     radius: &radius[lo..hi],
                     mass: &mass[lo..hi],
                     coef: &coef[lo..hi],
@@ -636,10 +797,8 @@ impl Simulation {
     /// Rebuild the derived per-grain data after a checkpoint restore (wall masks from the
     /// restored reference positions, scratch sized to the grains).
     pub(crate) fn resize_scratch(&mut self) {
+        self.snapshot = None;
         let n = self.state.len();
-        for a in &mut self.spare {
-            a.resize(n, [0.0; 3]);
-        }
         self.blade_partials.resize(n.div_ceil(grains::CHUNK), 0.0);
         self.update_wall_mask(false);
         integrate::coefficients(&self.state, self.params.dt, &mut self.kick);
