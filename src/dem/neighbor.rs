@@ -59,6 +59,8 @@ pub struct Neighbor {
     /// Evaluate the contact law pair by pair even where the CPU runs it four pairs at a time
     /// (`pairs`; the same bits, for verification).
     pub scalar_law: bool,
+    /// Per team member: the touching pairs of the last pair pass (`pairs`).
+    pub(super) touching: Vec<super::pairs::Touching>,
     new_pairs: Vec<[u32; 2]>,
     new_hist: Vec<V3>,
     cell_start: Vec<u32>,

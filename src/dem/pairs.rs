@@ -8,6 +8,12 @@
 //! point, physics.md section 5). A listed pair that does not touch only has its history
 //! zeroed (the test costs one distance; the contact law runs only for touching pairs).
 //!
+//! A member of the team does its blocks in three phases: it collects the touching pairs of
+//! all of them ([`block`]), evaluates their contact law in groups of four ([`Touching`]:
+//! four at once with AVX2, which keeps the law's long chain of square roots and divisions
+//! busy), then adds the forces block by block as below (no phase before the last writes a
+//! force, so only the last waits for a neighbour).
+//!
 //! The pairs are processed by the blocks of [`Neighbor::blocks`]: block b writes the grains of
 //! blocks b and b + 1, so even blocks write pairwise disjoint ranges, and so do odd blocks;
 //! odd block b overlaps only the even blocks b - 1 and b + 1 and runs after both. Each member
@@ -16,12 +22,12 @@
 //! that neighbour's announcement). Every grain thus gets its terms in the same order (its
 //! even block's before its odd block's) for any number of threads: bitwise the same result.
 
-use super::contact::{self, Geometry};
+use super::contact::four;
 use super::neighbor::Neighbor;
 use super::params::ContactLaw;
 use super::state::State;
 use super::team::{Disjoint, Team, MAX_THREADS};
-use super::vec3::{add, scale, sub, V3};
+use super::vec3::{add, sub, V3};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The grain arrays the pair forces read.
@@ -111,56 +117,55 @@ pub fn pass(
         Disjoint::new(&mut nbr.inner_ij),
         Disjoint::new(&mut nbr.inner_live),
     );
+    let members = team.threads();
+    if nbr.touching.len() < members {
+        nbr.touching.resize_with(members, Default::default);
+    }
+    let bufs = Disjoint::new(&mut nbr.touching);
     let (ij, seg, blocks) = (&nbr.checked, &nbr.seg_start, &nbr.blocks);
-    let run = |b: usize| -> PairStats {
+    // block b's grains lo..hi, pairs p0..p1, and the grains it writes, lo..top (all j of
+    // block b are below blocks[b + 2])
+    let span = |b: usize| {
         let (lo, hi) = (blocks[b] as usize, blocks[b + 1] as usize);
-        let (p0, p1) = (seg[lo] as usize, seg[hi] as usize);
-        // grains this block may write: lo..blocks[b + 2] (all j of block b are below it)
         let top = blocks.get(b + 2).map_or(n, |&e| e as usize);
+        (lo, top, seg[lo] as usize, seg[hi] as usize)
+    };
+    let c = BlockCtx { g, skin_in };
+    // the first phase of block b: its touching pairs into `tb`, the inner list
+    let collect = |b: usize, tb: &mut Touching| {
+        let (_, _, p0, p1) = span(b);
+        // SAFETY: each block is collected by one member, and its pair ranges p0..p1 are
+        // disjoint from every other block's.
+        let list = unsafe {
+            Lists {
+                ij: &ij[p0..p1],
+                hist: hp.range(p0, p1),
+                live: lp.range(p0, p1),
+                inner: ip.range(p0, p1),
+                inner_len: &mut np.range(b, b + 1)[0],
+                inner_ij: ijp.range(p0, p1),
+                inner_live: ilp.range(p0, p1),
+            }
+        };
+        if build {
+            block::<true>(list, &c, tb)
+        } else {
+            block::<false>(list, &c, tb)
+        }
+    };
+    // the last phase of block b, its q-th in `tb`: its contacts' forces and histories
+    let apply = |b: usize, q: usize, tb: &Touching| -> PairStats {
+        let (lo, top, p0, p1) = span(b);
         // SAFETY: blocks of one phase are b, b + 2, ...: block b writes grains lo..top =
         // blocks[b]..blocks[b + 2] and histories p0..p1, both disjoint from the ranges of the
         // other blocks of its phase; each block is run by one member.
-        let (fs, ts, hs, ls, is, nl, iij, il) = unsafe {
-            (
-                fp.range(lo, top),
-                tp.range(lo, top),
-                hp.range(p0, p1),
-                lp.range(p0, p1),
-                ip.range(p0, p1),
-                &mut np.range(b, b + 1)[0],
-                ijp.range(p0, p1),
-                ilp.range(p0, p1),
-            )
-        };
-        let list = Lists {
-            ij: &ij[p0..p1],
-            hist: hs,
-            live: ls,
-            inner: is,
-            inner_len: nl,
-            inner_ij: iij,
-            inner_live: il,
-        };
-        let c = BlockCtx {
-            g,
-            lo,
-            law,
-            dt,
-            update,
-            skin_in,
-            lanes,
-        };
-        if build {
-            block::<true>(list, &c, fs, ts)
-        } else {
-            block::<false>(list, &c, fs, ts)
-        }
+        let (fs, ts, hs) = unsafe { (fp.range(lo, top), tp.range(lo, top), hp.range(p0, p1)) };
+        tb.apply(q, lo, hs, fs, ts)
     };
     let merge = |a: PairStats, b: PairStats| PairStats {
         max_overlap: a.max_overlap.max(b.max_overlap),
         contacts: a.contacts + b.contacts,
     };
-    let members = team.threads();
     let owner = |b: usize| block_owner(first_pair(seg, blocks, b), seg[n] as u64, members);
     let evens_done: [AtomicBool; MAX_THREADS] = std::array::from_fn(|_| AtomicBool::new(false));
     let wait_for = |o: usize| {
@@ -175,10 +180,20 @@ pub fn pass(
                 let hi = (lo..nb).find(|&b| owner(b) > m).unwrap_or(nb);
                 (lo, hi)
             };
+            // SAFETY: member m takes buffer m only.
+            let tb = unsafe { &mut bufs.range(m, m + 1)[0] };
+            tb.clear();
+            // the touching pairs of all its blocks, evaluated in groups of four (no force is
+            // written yet, so no block waits for another)
+            for b in b_lo..b_hi {
+                collect(b, tb);
+            }
+            tb.evaluate(law, dt, update, lanes);
+            let tb = &*tb;
             let mut st = PairStats::default();
             // even blocks (pairwise disjoint writes), then announce them
             for b in (b_lo..b_hi).filter(|b| b % 2 == 0) {
-                st = merge(st, run(b));
+                st = merge(st, apply(b, b - b_lo, tb));
             }
             evens_done[m].store(true, Ordering::Release);
             // odd block b overlaps the even blocks b - 1 and b + 1 only: first those whose two
@@ -186,7 +201,7 @@ pub fn pass(
             let external =
                 |b: usize| (b > 0 && owner(b - 1) != m) || (b + 1 < nb && owner(b + 1) != m);
             for b in (b_lo..b_hi).filter(|&b| b % 2 == 1 && !external(b)) {
-                st = merge(st, run(b));
+                st = merge(st, apply(b, b - b_lo, tb));
             }
             for b in (b_lo..b_hi).filter(|&b| b % 2 == 1 && external(b)) {
                 if b > 0 {
@@ -195,7 +210,7 @@ pub fn pass(
                 if b + 1 < nb {
                     wait_for(owner(b + 1));
                 }
-                st = merge(st, run(b));
+                st = merge(st, apply(b, b - b_lo, tb));
             }
             st
         },
@@ -267,16 +282,10 @@ struct Lists<'a> {
     inner_live: &'a mut [bool],
 }
 
-/// Constants of one block pass; `lo` is the block's first grain (where `fs`/`ts` start).
+/// Constants of the first phase of a block.
 struct BlockCtx<'a> {
     g: Grains<'a>,
-    lo: usize,
-    law: &'a ContactLaw,
-    dt: f64,
-    update: bool,
     skin_in: f64,
-    /// Evaluate the touching pairs four at a time ([`contact::four`]).
-    lanes: bool,
 }
 
 /// Whether this CPU runs the four-lane contact law (x86-64 with AVX2).
@@ -291,21 +300,13 @@ fn four_lanes() -> bool {
     }
 }
 
-/// The pairs of one block. `BUILD`: test every listed pair and write the inner list (pairs
-/// closer than R_i + R_j + skin_in, or live); otherwise test the inner list only. One flat
-/// loop only tests distances and collects the candidates (touching, or a history to clear);
-/// a second loop over the candidates runs the contact law ([`touch`], inlined there: a call
-/// cost ~60 instructions per contact in argument passing, 4 % of a step's at N = 2600; few
-/// listed pairs touch, so the first loop stays free of it), or, with `c.lanes`, collects the
-/// touching pairs four at a time for [`contact::four`] ([`Lanes`]). Either way the candidates
-/// come in pair order, so both give the same forces.
-fn block<const BUILD: bool>(
-    l: Lists<'_>,
-    c: &BlockCtx<'_>,
-    fs: &mut [V3],
-    ts: &mut [V3],
-) -> PairStats {
-    let mut st = PairStats::default();
+/// The first phase of one block's pairs. `BUILD`: test every listed pair and write the inner
+/// list (pairs closer than R_i + R_j + skin_in, or live); otherwise test the inner list only.
+/// One flat loop only tests distances and collects the candidates (touching, or a history to
+/// clear); a second loop over the candidates clears the histories of those that do not touch
+/// and hands the touching ones, in pair order, to `tb` (few listed pairs touch, so the first
+/// loop stays free of the contact law).
+fn block<const BUILD: bool>(l: Lists<'_>, c: &BlockCtx<'_>, tb: &mut Touching) {
     let g = c.g;
     let n = g.x.len();
     let (ij, hist, live, inner) = (l.ij, l.hist, l.live, l.inner);
@@ -318,8 +319,6 @@ fn block<const BUILD: bool>(
         (*l.inner_len as usize).min(ij.len())
     };
     let mut ni = 0usize;
-    #[cfg(target_arch = "x86_64")]
-    let mut lanes = Lanes::default();
     // candidates by their inner-list slot
     let mut cand = [0u32; FILTER];
     let mut c0 = 0;
@@ -373,31 +372,8 @@ fn block<const BUILD: bool>(
             let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             let radsum = g.radius[i] + g.radius[j];
             let touching = rsq < radsum * radsum;
-            if touching && c.lanes {
-                #[cfg(target_arch = "x86_64")]
-                {
-                    lanes.push(k, i, j, d, rsq, g, hist[k]);
-                    if lanes.full() {
-                        lanes.flush(c, hist, fs, ts, &mut st);
-                    }
-                }
-            } else if touching {
-                let delta = touch(
-                    i,
-                    j,
-                    d,
-                    rsq,
-                    &mut hist[k],
-                    g,
-                    fs,
-                    ts,
-                    c.lo,
-                    c.law,
-                    c.dt,
-                    c.update,
-                );
-                st.max_overlap = st.max_overlap.max(delta);
-                st.contacts += 1;
+            if touching {
+                tb.push(k, i, j, d, rsq, g, hist[k]);
             } else {
                 // not touching: history zero (+0.0, as a plain store would leave it)
                 hist[k] = [0.0; 3];
@@ -407,36 +383,44 @@ fn block<const BUILD: bool>(
         }
         c0 = c1;
     }
-    #[cfg(target_arch = "x86_64")]
-    lanes.flush(c, hist, fs, ts, &mut st);
     if BUILD {
         *l.inner_len = ni as u32;
     }
-    st
+    tb.end_block();
 }
 
-/// Touching pairs waiting for the four-lane contact law: up to four, in pair order, with
-/// their history slots and grains. [`Lanes::flush`] evaluates them and adds their forces and
-/// torques in that order, as [`touch`] would one by one (the law of one pair reads no force,
-/// torque or other pair's history), so both give the same bits.
-#[cfg(target_arch = "x86_64")]
-#[derive(Default)]
-struct Lanes {
-    input: contact::four::Inputs,
-    out: contact::four::Outputs,
-    /// (history slot, i, j) of each waiting pair.
-    pairs: [(usize, usize, usize); 4],
-    len: usize,
+/// One member's touching pairs of a pass, in block and pair order: collected by [`block`],
+/// evaluated in groups of four ([`contact::four`]: four at once where the CPU has AVX2, else
+/// one by one), then added block by block ([`Touching::apply`]) in the order the blocks
+/// write: each grain gets its pairs' terms in pair order, as one pair at a time would give
+/// them (the law of one pair reads no force, torque or other pair's history), so the result
+/// has the same bits either way and for any team.
+#[derive(Debug, Clone, Default)]
+pub struct Touching {
+    /// (history slot in its block, i, j) of each contact.
+    pairs: Vec<[u32; 3]>,
+    /// The law's inputs and results, contact c in lane c % 4 of group c / 4.
+    input: Vec<four::Inputs>,
+    out: Vec<four::Outputs>,
+    /// Per block of the member, in order: the end of its contacts in `pairs`.
+    ends: Vec<usize>,
 }
 
-#[cfg(target_arch = "x86_64")]
-impl Lanes {
+impl Touching {
+    fn clear(&mut self) {
+        self.pairs.clear();
+        self.ends.clear();
+    }
+
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn push(&mut self, k: usize, i: usize, j: usize, d: V3, rsq: f64, g: Grains<'_>, xi: V3) {
-        let l = self.len;
-        self.input.set(
-            l,
+        let c = self.pairs.len();
+        if self.input.len() <= c / 4 {
+            self.input.push(Default::default());
+        }
+        self.input[c / 4].set(
+            c % 4,
             d,
             rsq,
             (g.radius[i], g.radius[j]),
@@ -445,33 +429,57 @@ impl Lanes {
             (g.omega[i], g.omega[j]),
             xi,
         );
-        self.pairs[l] = (k, i, j);
-        self.len += 1;
+        // pair and grain indices are below 2^32 (the lists store them as u32)
+        self.pairs.push([k as u32, i as u32, j as u32]);
     }
 
-    fn full(&self) -> bool {
-        self.len == 4
+    fn end_block(&mut self) {
+        self.ends.push(self.pairs.len());
     }
 
-    /// Evaluate the waiting pairs (the unused lanes hold an earlier group's or zero inputs,
-    /// whose results are dropped) and add them in order.
-    fn flush(
-        &mut self,
-        c: &BlockCtx<'_>,
+    /// The contact law of every collected pair (`lanes`: four at once; the unused lanes of the
+    /// last group hold an earlier pass's or zero inputs, whose results are not read).
+    fn evaluate(&mut self, law: &ContactLaw, dt: f64, update: bool, lanes: bool) {
+        let nc = self.pairs.len();
+        let groups = nc.div_ceil(4);
+        if self.out.len() < groups {
+            self.out.resize(groups, Default::default());
+        }
+        for (q, (input, out)) in self.input[..groups]
+            .iter()
+            .zip(&mut self.out[..groups])
+            .enumerate()
+        {
+            if lanes {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `lanes` only where the CPU has AVX2 (`four_lanes`).
+                unsafe {
+                    four::evaluate(law, dt, update, input, out)
+                };
+            } else {
+                four::evaluate_scalar(law, dt, update, input, out, nc - 4 * q);
+            }
+        }
+    }
+
+    /// Add the contacts of the member's `q`-th block to its grains' forces and torques (`fs`,
+    /// `ts` start at grain `lo`: F on i, -F on j, each its torque) and write their histories
+    /// (`hist`, the block's).
+    fn apply(
+        &self,
+        q: usize,
+        lo: usize,
         hist: &mut [V3],
         fs: &mut [V3],
         ts: &mut [V3],
-        st: &mut PairStats,
-    ) {
-        use contact::four::Outputs;
-        if self.len == 0 {
-            return;
-        }
-        // SAFETY: a block has lanes only where the CPU has AVX2 (`four_lanes`).
-        unsafe { contact::four::evaluate(c.law, c.dt, c.update, &self.input, &mut self.out) };
-        let o = &self.out;
-        for (l, &(k, i, j)) in self.pairs[..self.len].iter().enumerate() {
-            let (a, b) = (i - c.lo, j - c.lo);
+    ) -> PairStats {
+        use four::Outputs;
+        let from = if q == 0 { 0 } else { self.ends[q - 1] };
+        let mut st = PairStats::default();
+        for c in from..self.ends[q] {
+            let [k, i, j] = self.pairs[c].map(|x| x as usize);
+            let (o, l) = (&self.out[c / 4], c % 4);
+            let (a, b) = (i - lo, j - lo);
             let f = Outputs::lane(&o.force, l);
             fs[a] = add(fs[a], f);
             fs[b] = sub(fs[b], f);
@@ -481,49 +489,8 @@ impl Lanes {
             st.max_overlap = st.max_overlap.max(o.delta[l]);
             st.contacts += 1;
         }
-        self.len = 0;
+        st
     }
-}
-
-/// One touching pair (i, j) with d = x_i - x_j, |d|^2 = rsq: evaluates the contact law,
-/// adds the force and torques to both grains and returns the overlap.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn touch(
-    i: usize,
-    j: usize,
-    d: V3,
-    rsq: f64,
-    xi: &mut V3,
-    g: Grains<'_>,
-    fs: &mut [V3],
-    ts: &mut [V3],
-    lo: usize,
-    law: &ContactLaw,
-    dt: f64,
-    update: bool,
-) -> f64 {
-    let (ri, rj) = (g.radius[i], g.radius[j]);
-    let radsum = ri + rj;
-    let r = rsq.sqrt();
-    let n = scale(d, 1.0 / r);
-    let delta = radsum - r;
-    let (mi, mj) = (g.mass[i], g.mass[j]);
-    let geo = Geometry {
-        n,
-        delta,
-        r_eff: ri * rj / radsum,
-        m_eff: mi * mj / (mi + mj),
-    };
-    let vr = sub(g.v[i], g.v[j]);
-    let wr = add(scale(g.omega[i], ri), scale(g.omega[j], rj));
-    let cf = contact::evaluate(law, &geo, vr, wr, xi, dt, update);
-    let (a, b) = (i - lo, j - lo);
-    fs[a] = add(fs[a], cf.force);
-    fs[b] = sub(fs[b], cf.force);
-    ts[a] = add(ts[a], contact::torque(n, cf.tangential, ri - 0.5 * delta));
-    ts[b] = add(ts[b], contact::torque(n, cf.tangential, rj - 0.5 * delta));
-    delta
 }
 
 /// Largest overlap of each grain over its touching pairs (0 when none), for the guard report

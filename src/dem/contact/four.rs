@@ -1,7 +1,8 @@
-//! The grain-grain contact law of four contacts at once, one per lane of 256-bit registers
-//! (x86-64 with AVX2, detected at run time by the caller): the same floating-point
-//! operations in the same order as the scalar [`super::evaluate`] and [`super::torque`]
-//! called by `pairs::touch`, for every lane:
+//! The grain-grain contact law over groups of four contacts ([`Inputs`] -> [`Outputs`]): one
+//! by one with the scalar law ([`evaluate_scalar`]: [`super::evaluate`] and [`super::torque`]),
+//! or four at once, one per lane of 256-bit registers (`evaluate`, x86-64 with AVX2, detected
+//! at run time by the caller), with the same floating-point operations in the same order for
+//! every lane:
 //!
 //! - r = sqrt(|d|^2), n = d (1/r), delta = R_i + R_j - r, R* = R_i R_j / (R_i + R_j),
 //!   m* = m_i m_j / (m_i + m_j), v_r = v_i - v_j, w_r = R_i w_i + R_j w_j;
@@ -16,15 +17,16 @@
 //! rounded in both, and no fused multiply-add is used, so a lane gives the bits of the scalar
 //! law (`tests`: random contacts in every branch, NaN included, for the three damping laws).
 
-use super::damping::Damping;
+use super::Geometry;
 use crate::dem::params::ContactLaw;
-use crate::dem::vec3::V3;
-use std::arch::x86_64::*;
+use crate::dem::vec3::{add, scale, sub, V3};
+#[cfg(target_arch = "x86_64")]
+pub use avx2::evaluate;
 
 /// The per-contact inputs, lane l holding contact l: d = x_i - x_j and |d|^2 (as the
 /// scalar (d_x^2 + d_y^2) + d_z^2), the radii, masses, velocities and spins of i and j, and
 /// the tangential history.
-#[derive(Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Inputs {
     pub d: [[f64; 4]; 3],
     pub rsq: [f64; 4],
@@ -72,7 +74,7 @@ impl Inputs {
 
 /// The per-contact results, lane l of contact l: the force on i (F on i, -F on j), the
 /// torques on i and j, the overlap and the new tangential history.
-#[derive(Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Outputs {
     pub force: [[f64; 4]; 3],
     pub torque_i: [[f64; 4]; 3],
@@ -89,183 +91,241 @@ impl Outputs {
     }
 }
 
-type F4 = __m256d;
-type V4 = [F4; 3];
-
-#[inline(always)]
-unsafe fn ld(a: &[f64; 4]) -> F4 {
-    _mm256_loadu_pd(a.as_ptr())
-}
-#[inline(always)]
-unsafe fn ld3(a: &[[f64; 4]; 3]) -> V4 {
-    [ld(&a[0]), ld(&a[1]), ld(&a[2])]
-}
-#[inline(always)]
-unsafe fn st(a: &mut [f64; 4], v: F4) {
-    _mm256_storeu_pd(a.as_mut_ptr(), v)
-}
-#[inline(always)]
-unsafe fn st3(a: &mut [[f64; 4]; 3], v: V4) {
-    for c in 0..3 {
-        st(&mut a[c], v[c]);
-    }
-}
-#[inline(always)]
-unsafe fn add(a: F4, b: F4) -> F4 {
-    _mm256_add_pd(a, b)
-}
-#[inline(always)]
-unsafe fn sub(a: F4, b: F4) -> F4 {
-    _mm256_sub_pd(a, b)
-}
-#[inline(always)]
-unsafe fn mul(a: F4, b: F4) -> F4 {
-    _mm256_mul_pd(a, b)
-}
-#[inline(always)]
-unsafe fn div(a: F4, b: F4) -> F4 {
-    _mm256_div_pd(a, b)
-}
-#[inline(always)]
-unsafe fn sqrt(a: F4) -> F4 {
-    _mm256_sqrt_pd(a)
-}
-#[inline(always)]
-unsafe fn splat(a: f64) -> F4 {
-    _mm256_set1_pd(a)
-}
-/// -a (the sign flipped, as the scalar negation).
-#[inline(always)]
-unsafe fn neg(a: F4) -> F4 {
-    _mm256_xor_pd(a, splat(-0.0))
-}
-/// |a| (the sign cleared, as `f64::abs`).
-#[inline(always)]
-unsafe fn abs(a: F4) -> F4 {
-    _mm256_andnot_pd(splat(-0.0), a)
-}
-/// Per lane: `yes` where `mask` is set, else `no`.
-#[inline(always)]
-unsafe fn select(mask: F4, yes: F4, no: F4) -> F4 {
-    _mm256_blendv_pd(no, yes, mask)
-}
-#[inline(always)]
-unsafe fn select3(mask: F4, yes: V4, no: V4) -> V4 {
-    std::array::from_fn(|c| select(mask, yes[c], no[c]))
-}
-/// a > b, false when unordered (the scalar `>`).
-#[inline(always)]
-unsafe fn gt(a: F4, b: F4) -> F4 {
-    _mm256_cmp_pd::<_CMP_GT_OQ>(a, b)
-}
-#[inline(always)]
-unsafe fn add3(a: V4, b: V4) -> V4 {
-    std::array::from_fn(|c| add(a[c], b[c]))
-}
-#[inline(always)]
-unsafe fn sub3(a: V4, b: V4) -> V4 {
-    std::array::from_fn(|c| sub(a[c], b[c]))
-}
-#[inline(always)]
-unsafe fn scale3(a: V4, s: F4) -> V4 {
-    std::array::from_fn(|c| mul(a[c], s))
-}
-/// (a_x b_x + a_y b_y) + a_z b_z, as the scalar `dot`.
-#[inline(always)]
-unsafe fn dot3(a: V4, b: V4) -> F4 {
-    add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]))
-}
-#[inline(always)]
-unsafe fn cross3(a: V4, b: V4) -> V4 {
-    [
-        sub(mul(a[1], b[2]), mul(a[2], b[1])),
-        sub(mul(a[2], b[0]), mul(a[0], b[2])),
-        sub(mul(a[0], b[1]), mul(a[1], b[0])),
-    ]
-}
-#[inline(always)]
-unsafe fn norm3(a: V4) -> F4 {
-    sqrt(dot3(a, a))
-}
-
-/// Evaluate the four contacts of `input` into `out` (see the module doc; `update`: rotate
-/// and increment the histories, as `pairs::touch`).
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[target_feature(enable = "avx2")]
-pub unsafe fn evaluate(law: &ContactLaw, dt: f64, update: bool, input: &Inputs, out: &mut Outputs) {
-    let (ri, rj) = (ld(&input.ri), ld(&input.rj));
-    let radsum = add(ri, rj);
-    let r = sqrt(ld(&input.rsq));
-    let n = scale3(ld3(&input.d), div(splat(1.0), r));
-    let delta = sub(radsum, r);
-    let (mi, mj) = (ld(&input.mi), ld(&input.mj));
-    let r_eff = div(mul(ri, rj), radsum);
-    let m_eff = div(mul(mi, mj), add(mi, mj));
-    let vr = sub3(ld3(&input.vi), ld3(&input.vj));
-    let wr = add3(scale3(ld3(&input.wi), ri), scale3(ld3(&input.wj), rj));
-    // normal::contact_radius, normal::hertz: k_n = ((4/3) E*) a
-    let a = sqrt(mul(r_eff, delta));
-    let kn = mul(splat(4.0 / 3.0 * law.e_star), a);
-    let fne = mul(kn, delta);
-    let eta_n = match law.damping {
-        Damping::Tsuji { alpha } => mul(splat(alpha), sqrt(mul(m_eff, kn))),
-        Damping::Viscoelastic { eta0 } => mul(mul(splat(eta0), a), m_eff),
-        Damping::Restitution { beta } => {
-            let s_n = mul(splat(2.0 * law.e_star), a);
-            mul(
-                splat(-2.0 * (5.0f64 / 6.0).sqrt() * beta),
-                sqrt(mul(s_n, m_eff)),
-            )
+/// The first `lanes` contacts of `input` into `out` with the scalar law, as the pair loop runs
+/// it for one pair: r = sqrt(|d|^2), n = d (1/r), delta = R_i + R_j - r, R* and m*, v_r and
+/// w_r, then [`super::evaluate`] and the two torques ([`super::torque`]).
+pub fn evaluate_scalar(
+    law: &ContactLaw,
+    dt: f64,
+    update: bool,
+    input: &Inputs,
+    out: &mut Outputs,
+    lanes: usize,
+) {
+    let c = input;
+    for l in 0..lanes.min(4) {
+        let lane = |v: &[[f64; 4]; 3]| Outputs::lane(v, l);
+        let (ri, rj) = (c.ri[l], c.rj[l]);
+        let radsum = ri + rj;
+        let r = c.rsq[l].sqrt();
+        let n = scale(lane(&c.d), 1.0 / r);
+        let delta = radsum - r;
+        let (mi, mj) = (c.mi[l], c.mj[l]);
+        let geo = Geometry {
+            n,
+            delta,
+            r_eff: ri * rj / radsum,
+            m_eff: mi * mj / (mi + mj),
+        };
+        let vr = sub(lane(&c.vi), lane(&c.vj));
+        let wr = add(scale(lane(&c.wi), ri), scale(lane(&c.wj), rj));
+        let mut xi = lane(&c.xi);
+        let cf = super::evaluate(law, &geo, vr, wr, &mut xi, dt, update);
+        let ti = super::torque(n, cf.tangential, ri - 0.5 * delta);
+        let tj = super::torque(n, cf.tangential, rj - 0.5 * delta);
+        for k in 0..3 {
+            out.force[k][l] = cf.force[k];
+            out.torque_i[k][l] = ti[k];
+            out.torque_j[k][l] = tj[k];
+            out.xi[k][l] = xi[k];
         }
-    };
-    // relative_velocity
-    let vnn = dot3(vr, n);
-    let vt = add3(sub3(vr, scale3(n, vnn)), cross3(n, wr));
-    let fn_tot = sub(fne, mul(eta_n, vnn));
-    let fs_crit = mul(splat(law.friction), abs(fn_tot));
-    let kt = mul(splat(law.kt_coeff), a);
-    // tangential::mindlin with eta_t = eta_n
-    let mut xi = ld3(&input.xi);
-    if update {
-        let rsht = dot3(xi, n);
-        let rotate = gt(mul(abs(rsht), kt), mul(splat(1e-10), fs_crit));
-        let shrmag = norm3(xi);
-        let p = sub3(xi, scale3(n, rsht));
-        let prjmag = norm3(p);
-        let zero = _mm256_setzero_pd();
-        let s = select(gt(prjmag, zero), div(shrmag, prjmag), zero);
-        xi = select3(rotate, scale3(p, s), xi);
-        xi = add3(xi, scale3(vt, splat(dt)));
+        out.delta[l] = delta;
     }
-    let fs = sub3(scale3(xi, neg(kt)), scale3(vt, eta_n));
-    let fsm = norm3(fs);
-    let slide = gt(fsm, fs_crit);
-    // |xi| != 0, true when unordered
-    let moving = _mm256_cmp_pd::<_CMP_NEQ_UQ>(norm3(xi), _mm256_setzero_pd());
-    let ratio = div(fs_crit, fsm);
-    let xi_slid = scale3(
-        add3(scale3(fs, ratio), scale3(vt, eta_n)),
-        div(splat(-1.0), kt),
-    );
-    let fs_slid = select3(moving, scale3(fs, ratio), [_mm256_setzero_pd(); 3]);
-    let xi = select3(_mm256_and_pd(slide, moving), xi_slid, xi);
-    let ft = select3(slide, fs_slid, fs);
-    let force = add3(scale3(n, fn_tot), ft);
-    // torque: -(lever) (n x F_t), lever = R - 0.5 delta
-    let nxf = cross3(n, ft);
-    let half_delta = mul(splat(0.5), delta);
-    st3(&mut out.force, force);
-    st3(&mut out.torque_i, scale3(nxf, neg(sub(ri, half_delta))));
-    st3(&mut out.torque_j, scale3(nxf, neg(sub(rj, half_delta))));
-    st(&mut out.delta, delta);
-    st3(&mut out.xi, xi);
+}
+
+/// The four-lane law (AVX2).
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{Inputs, Outputs};
+    use crate::dem::contact::damping::Damping;
+    use crate::dem::params::ContactLaw;
+    use std::arch::x86_64::*;
+
+    type F4 = __m256d;
+    type V4 = [F4; 3];
+
+    #[inline(always)]
+    unsafe fn ld(a: &[f64; 4]) -> F4 {
+        _mm256_loadu_pd(a.as_ptr())
+    }
+    #[inline(always)]
+    unsafe fn ld3(a: &[[f64; 4]; 3]) -> V4 {
+        [ld(&a[0]), ld(&a[1]), ld(&a[2])]
+    }
+    #[inline(always)]
+    unsafe fn st(a: &mut [f64; 4], v: F4) {
+        _mm256_storeu_pd(a.as_mut_ptr(), v)
+    }
+    #[inline(always)]
+    unsafe fn st3(a: &mut [[f64; 4]; 3], v: V4) {
+        for c in 0..3 {
+            st(&mut a[c], v[c]);
+        }
+    }
+    #[inline(always)]
+    unsafe fn add(a: F4, b: F4) -> F4 {
+        _mm256_add_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sub(a: F4, b: F4) -> F4 {
+        _mm256_sub_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn mul(a: F4, b: F4) -> F4 {
+        _mm256_mul_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn div(a: F4, b: F4) -> F4 {
+        _mm256_div_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sqrt(a: F4) -> F4 {
+        _mm256_sqrt_pd(a)
+    }
+    #[inline(always)]
+    unsafe fn splat(a: f64) -> F4 {
+        _mm256_set1_pd(a)
+    }
+    /// -a (the sign flipped, as the scalar negation).
+    #[inline(always)]
+    unsafe fn neg(a: F4) -> F4 {
+        _mm256_xor_pd(a, splat(-0.0))
+    }
+    /// |a| (the sign cleared, as `f64::abs`).
+    #[inline(always)]
+    unsafe fn abs(a: F4) -> F4 {
+        _mm256_andnot_pd(splat(-0.0), a)
+    }
+    /// Per lane: `yes` where `mask` is set, else `no`.
+    #[inline(always)]
+    unsafe fn select(mask: F4, yes: F4, no: F4) -> F4 {
+        _mm256_blendv_pd(no, yes, mask)
+    }
+    #[inline(always)]
+    unsafe fn select3(mask: F4, yes: V4, no: V4) -> V4 {
+        std::array::from_fn(|c| select(mask, yes[c], no[c]))
+    }
+    /// a > b, false when unordered (the scalar `>`).
+    #[inline(always)]
+    unsafe fn gt(a: F4, b: F4) -> F4 {
+        _mm256_cmp_pd::<_CMP_GT_OQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn add3(a: V4, b: V4) -> V4 {
+        std::array::from_fn(|c| add(a[c], b[c]))
+    }
+    #[inline(always)]
+    unsafe fn sub3(a: V4, b: V4) -> V4 {
+        std::array::from_fn(|c| sub(a[c], b[c]))
+    }
+    #[inline(always)]
+    unsafe fn scale3(a: V4, s: F4) -> V4 {
+        std::array::from_fn(|c| mul(a[c], s))
+    }
+    /// (a_x b_x + a_y b_y) + a_z b_z, as the scalar `dot`.
+    #[inline(always)]
+    unsafe fn dot3(a: V4, b: V4) -> F4 {
+        add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]))
+    }
+    #[inline(always)]
+    unsafe fn cross3(a: V4, b: V4) -> V4 {
+        [
+            sub(mul(a[1], b[2]), mul(a[2], b[1])),
+            sub(mul(a[2], b[0]), mul(a[0], b[2])),
+            sub(mul(a[0], b[1]), mul(a[1], b[0])),
+        ]
+    }
+    #[inline(always)]
+    unsafe fn norm3(a: V4) -> F4 {
+        sqrt(dot3(a, a))
+    }
+
+    /// Evaluate the four contacts of `input` into `out` (see the module doc; `update`: rotate
+    /// and increment the histories, as `pairs::touch`).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn evaluate(
+        law: &ContactLaw,
+        dt: f64,
+        update: bool,
+        input: &Inputs,
+        out: &mut Outputs,
+    ) {
+        let (ri, rj) = (ld(&input.ri), ld(&input.rj));
+        let radsum = add(ri, rj);
+        let r = sqrt(ld(&input.rsq));
+        let n = scale3(ld3(&input.d), div(splat(1.0), r));
+        let delta = sub(radsum, r);
+        let (mi, mj) = (ld(&input.mi), ld(&input.mj));
+        let r_eff = div(mul(ri, rj), radsum);
+        let m_eff = div(mul(mi, mj), add(mi, mj));
+        let vr = sub3(ld3(&input.vi), ld3(&input.vj));
+        let wr = add3(scale3(ld3(&input.wi), ri), scale3(ld3(&input.wj), rj));
+        // normal::contact_radius, normal::hertz: k_n = ((4/3) E*) a
+        let a = sqrt(mul(r_eff, delta));
+        let kn = mul(splat(4.0 / 3.0 * law.e_star), a);
+        let fne = mul(kn, delta);
+        let eta_n = match law.damping {
+            Damping::Tsuji { alpha } => mul(splat(alpha), sqrt(mul(m_eff, kn))),
+            Damping::Viscoelastic { eta0 } => mul(mul(splat(eta0), a), m_eff),
+            Damping::Restitution { beta } => {
+                let s_n = mul(splat(2.0 * law.e_star), a);
+                mul(
+                    splat(-2.0 * (5.0f64 / 6.0).sqrt() * beta),
+                    sqrt(mul(s_n, m_eff)),
+                )
+            }
+        };
+        // relative_velocity
+        let vnn = dot3(vr, n);
+        let vt = add3(sub3(vr, scale3(n, vnn)), cross3(n, wr));
+        let fn_tot = sub(fne, mul(eta_n, vnn));
+        let fs_crit = mul(splat(law.friction), abs(fn_tot));
+        let kt = mul(splat(law.kt_coeff), a);
+        // tangential::mindlin with eta_t = eta_n
+        let mut xi = ld3(&input.xi);
+        if update {
+            let rsht = dot3(xi, n);
+            let rotate = gt(mul(abs(rsht), kt), mul(splat(1e-10), fs_crit));
+            let shrmag = norm3(xi);
+            let p = sub3(xi, scale3(n, rsht));
+            let prjmag = norm3(p);
+            let zero = _mm256_setzero_pd();
+            let s = select(gt(prjmag, zero), div(shrmag, prjmag), zero);
+            xi = select3(rotate, scale3(p, s), xi);
+            xi = add3(xi, scale3(vt, splat(dt)));
+        }
+        let fs = sub3(scale3(xi, neg(kt)), scale3(vt, eta_n));
+        let fsm = norm3(fs);
+        let slide = gt(fsm, fs_crit);
+        // |xi| != 0, true when unordered
+        let moving = _mm256_cmp_pd::<_CMP_NEQ_UQ>(norm3(xi), _mm256_setzero_pd());
+        let ratio = div(fs_crit, fsm);
+        let xi_slid = scale3(
+            add3(scale3(fs, ratio), scale3(vt, eta_n)),
+            div(splat(-1.0), kt),
+        );
+        let fs_slid = select3(moving, scale3(fs, ratio), [_mm256_setzero_pd(); 3]);
+        let xi = select3(_mm256_and_pd(slide, moving), xi_slid, xi);
+        let ft = select3(slide, fs_slid, fs);
+        let force = add3(scale3(n, fn_tot), ft);
+        // torque: -(lever) (n x F_t), lever = R - 0.5 delta
+        let nxf = cross3(n, ft);
+        let half_delta = mul(splat(0.5), delta);
+        st3(&mut out.force, force);
+        st3(&mut out.torque_i, scale3(nxf, neg(sub(ri, half_delta))));
+        st3(&mut out.torque_j, scale3(nxf, neg(sub(rj, half_delta))));
+        st(&mut out.delta, delta);
+        st3(&mut out.xi, xi);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dem::contact::damping::Damping;
     use crate::dem::contact::{self, Geometry};
     use crate::dem::vec3::{add as vadd, scale as vscale, sub as vsub};
     use rand::{Rng, SeedableRng};
@@ -274,7 +334,7 @@ mod tests {
         Outputs::lane(v, l)
     }
 
-    /// The scalar law exactly as `pairs::touch` runs it.
+    /// The scalar law of one pair, written out here as the reference.
     fn scalar(
         law: &ContactLaw,
         dt: f64,
@@ -306,11 +366,16 @@ mod tests {
 
     /// Random contacts of every kind: small and large histories (sticking, sliding, rotated
     /// or not), histories along n, zero histories, and a NaN velocity; each lane's results
-    /// are the scalar law's bits, for the three damping laws, with and without the update.
+    /// are the scalar law's bits, for the three damping laws, with and without the update, in
+    /// both [`evaluate_scalar`] and (where the CPU has AVX2) the four-lane `evaluate`.
     #[test]
     fn four_lanes_give_the_scalar_bits() {
-        if !std::arch::is_x86_feature_detected!("avx2") {
-            return;
+        #[cfg(target_arch = "x86_64")]
+        let simd = std::arch::is_x86_feature_detected!("avx2");
+        #[cfg(not(target_arch = "x86_64"))]
+        let simd = false;
+        if !simd {
+            eprintln!("no AVX2 here: only the scalar path runs");
         }
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(19);
         let laws = [
@@ -350,17 +415,25 @@ mod tests {
                 let m = |r: f64| 7800.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
                 c.set(l, d, rsq, (ri, rj), (m(ri), m(rj)), (vi, vj), (wi, wj), xi);
             }
-            let mut out = Outputs::default();
-            // SAFETY: AVX2 checked above.
-            unsafe { evaluate(law, dt, update, &c, &mut out) };
+            let mut outs = vec![Outputs::default()];
+            evaluate_scalar(law, dt, update, &c, &mut outs[0], 4);
+            #[cfg(target_arch = "x86_64")]
+            if simd {
+                let mut out = Outputs::default();
+                // SAFETY: AVX2 checked above.
+                unsafe { evaluate(law, dt, update, &c, &mut out) };
+                outs.push(out);
+            }
             for l in 0..4 {
                 let (f, ft, ti, tj, delta, xi) = scalar(law, dt, update, &c, l);
                 let bits = |v: V3| v.map(f64::to_bits);
-                assert_eq!(bits(f), bits(Outputs::lane(&out.force, l)), "round {round}");
-                assert_eq!(bits(ti), bits(Outputs::lane(&out.torque_i, l)));
-                assert_eq!(bits(tj), bits(Outputs::lane(&out.torque_j, l)));
-                assert_eq!(delta.to_bits(), out.delta[l].to_bits());
-                assert_eq!(bits(xi), bits(Outputs::lane(&out.xi, l)), "round {round}");
+                for out in &outs {
+                    assert_eq!(bits(f), bits(Outputs::lane(&out.force, l)), "round {round}");
+                    assert_eq!(bits(ti), bits(Outputs::lane(&out.torque_i, l)));
+                    assert_eq!(bits(tj), bits(Outputs::lane(&out.torque_j, l)));
+                    assert_eq!(delta.to_bits(), out.delta[l].to_bits());
+                    assert_eq!(bits(xi), bits(Outputs::lane(&out.xi, l)), "round {round}");
+                }
                 // which branch the scalar law took: zero history, sticking, sliding, NaN
                 let nhat = vscale(lane3(&c.d, l), 1.0 / c.rsq[l].sqrt());
                 let fs_crit = law.friction * crate::dem::vec3::dot(vsub(f, ft), nhat).abs();
