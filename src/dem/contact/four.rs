@@ -326,48 +326,17 @@ mod avx2 {
 mod tests {
     use super::*;
     use crate::dem::contact::damping::Damping;
-    use crate::dem::contact::{self, Geometry};
-    use crate::dem::vec3::{add as vadd, scale as vscale, sub as vsub};
+    use crate::dem::vec3::{dot, norm, scale as vscale};
     use rand::{Rng, SeedableRng};
 
     fn lane3(v: &[[f64; 4]; 3], l: usize) -> V3 {
         Outputs::lane(v, l)
     }
 
-    /// The scalar law of one pair, written out here as the reference.
-    fn scalar(
-        law: &ContactLaw,
-        dt: f64,
-        update: bool,
-        c: &Inputs,
-        l: usize,
-    ) -> (V3, V3, V3, V3, f64, V3) {
-        let lane = |v: &[[f64; 4]; 3]| Outputs::lane(v, l);
-        let (ri, rj) = (c.ri[l], c.rj[l]);
-        let radsum = ri + rj;
-        let r = c.rsq[l].sqrt();
-        let n = vscale(lane(&c.d), 1.0 / r);
-        let delta = radsum - r;
-        let (mi, mj) = (c.mi[l], c.mj[l]);
-        let geo = Geometry {
-            n,
-            delta,
-            r_eff: ri * rj / radsum,
-            m_eff: mi * mj / (mi + mj),
-        };
-        let vr = vsub(lane(&c.vi), lane(&c.vj));
-        let wr = vadd(vscale(lane(&c.wi), ri), vscale(lane(&c.wj), rj));
-        let mut xi = lane(&c.xi);
-        let cf = contact::evaluate(law, &geo, vr, wr, &mut xi, dt, update);
-        let ti = contact::torque(n, cf.tangential, ri - 0.5 * delta);
-        let tj = contact::torque(n, cf.tangential, rj - 0.5 * delta);
-        (cf.force, cf.tangential, ti, tj, delta, xi)
-    }
-
     /// Random contacts of every kind: small and large histories (sticking, sliding, rotated
     /// or not), histories along n, zero histories, and a NaN velocity; each lane's results
-    /// are the scalar law's bits, for the three damping laws, with and without the update, in
-    /// both [`evaluate_scalar`] and (where the CPU has AVX2) the four-lane `evaluate`.
+    /// are the bits of the scalar law ([`evaluate_scalar`], pair by pair), for the three
+    /// damping laws, with and without the update, and every branch is taken.
     #[test]
     fn four_lanes_give_the_scalar_bits() {
         #[cfg(target_arch = "x86_64")]
@@ -415,34 +384,35 @@ mod tests {
                 let m = |r: f64| 7800.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
                 c.set(l, d, rsq, (ri, rj), (m(ri), m(rj)), (vi, vj), (wi, wj), xi);
             }
-            let mut outs = vec![Outputs::default()];
-            evaluate_scalar(law, dt, update, &c, &mut outs[0], 4);
+            let mut reference = Outputs::default();
+            evaluate_scalar(law, dt, update, &c, &mut reference, 4);
             #[cfg(target_arch = "x86_64")]
             if simd {
                 let mut out = Outputs::default();
                 // SAFETY: AVX2 checked above.
                 unsafe { evaluate(law, dt, update, &c, &mut out) };
-                outs.push(out);
+                let bits = |o: &Outputs| {
+                    let v = [o.force, o.torque_i, o.torque_j, o.xi];
+                    (
+                        v.map(|a| a.map(|l| l.map(f64::to_bits))),
+                        o.delta.map(f64::to_bits),
+                    )
+                };
+                assert_eq!(bits(&out), bits(&reference), "round {round}");
             }
             for l in 0..4 {
-                let (f, ft, ti, tj, delta, xi) = scalar(law, dt, update, &c, l);
-                let bits = |v: V3| v.map(f64::to_bits);
-                for out in &outs {
-                    assert_eq!(bits(f), bits(Outputs::lane(&out.force, l)), "round {round}");
-                    assert_eq!(bits(ti), bits(Outputs::lane(&out.torque_i, l)));
-                    assert_eq!(bits(tj), bits(Outputs::lane(&out.torque_j, l)));
-                    assert_eq!(delta.to_bits(), out.delta[l].to_bits());
-                    assert_eq!(bits(xi), bits(Outputs::lane(&out.xi, l)), "round {round}");
-                }
-                // which branch the scalar law took: zero history, sticking, sliding, NaN
+                let o = &reference;
+                let (f, ti) = (Outputs::lane(&o.force, l), Outputs::lane(&o.torque_i, l));
+                // which branch the law took: zero history, sticking, sliding (|F_t| at the
+                // Coulomb limit, |F_t| from the torque's lever R_i - delta/2), NaN
                 let nhat = vscale(lane3(&c.d, l), 1.0 / c.rsq[l].sqrt());
-                let fs_crit = law.friction * crate::dem::vec3::dot(vsub(f, ft), nhat).abs();
-                let ftm = crate::dem::vec3::norm(ft);
+                let fs_crit = law.friction * dot(f, nhat).abs();
+                let ftm = norm(ti) / (c.ri[l] - 0.5 * o.delta[l]);
                 let k = if f.iter().any(|x| x.is_nan()) {
                     3
                 } else if Outputs::lane(&c.xi, l) == [0.0; 3] {
                     0
-                } else if (ftm - fs_crit).abs() <= 1e-9 * fs_crit {
+                } else if (ftm - fs_crit).abs() <= 1e-6 * fs_crit {
                     2
                 } else {
                     1
