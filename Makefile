@@ -8,7 +8,7 @@ TEST_PKGS += slurm-wlm munge
 APT_PKGS += fonts-dejavu-core
 PY_PKGS := numpy scipy h5py
 
-.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence modulus lammps-step
+.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence modulus lammps-step validate-beds
 
 all: build
 
@@ -69,6 +69,12 @@ lammps-step: build
 	./target/release/shaker make workflows/plati2020_lammps_step.toml -j 2 -k
 	./target/release/shaker observables workflows/plati2020_lammps_step.toml --json > runs/plati2020-lammps-step/observables.json.tmp && mv runs/plati2020-lammps-step/observables.json.tmp runs/plati2020-lammps-step/observables.json
 	python3 results/plati2020/lammps_step.py runs/plati2020-lammps-step/observables.json > results/plati2020/lammps_step.md.tmp && mv results/plati2020/lammps_step.md.tmp results/plati2020/lammps_step.md
+
+# LAMMPS against the native engine from the three settled beds at the study's setting, native
+# walls as stock LAMMPS's and as the defaults (results/plati2020/validate_e2e10_beds/; ~40 min).
+validate-beds: build
+	results/plati2020/validate_beds.sh ./target/release/shaker
+	python3 results/plati2020/validate_table.py $(addprefix validate_e2e10_beds/,stock-a default-a stock-b default-b stock-c default-c)
 
 lint: deps
 	$(CARGO) fmt --check
