@@ -74,7 +74,7 @@ lammps-step: build
 # walls as stock LAMMPS's and as the defaults (results/plati2020/validate_e2e10_beds/; ~40 min).
 validate-beds: build
 	results/plati2020/validate_beds.sh ./target/release/shaker
-	python3 results/plati2020/validate_table.py $(addprefix validate_e2e10_beds/,stock-a default-a stock-b default-b stock-c default-c)
+	python3 results/plati2020/validate_table.py $(addprefix results/plati2020/validate_e2e10_beds/,stock-a stock-b stock-c default-a default-b default-c)
 
 lint: deps
 	$(CARGO) fmt --check
