@@ -614,7 +614,9 @@ impl Simulation {
     /// moves at most skin_in/2 before the next inner build; otherwise (setups, restores) from
     /// the outer list's `x_ref` with skin/2; the walls at rest; the walls move at most the drive
     /// amplitude (lab frame) from rest. The histories of faces a grain cannot touch are zeroed
-    /// (they are not touching now, so the contact law would zero them too). Each member of the
+    /// (they are not touching now, so the contact law would zero them too): after an inner
+    /// build only those its last mask had (the masks are re-sorted with the grains), the others
+    /// being zero already. Each member of the
     /// team does the grains it takes in the per-grain pass ([`member_grains`]), so that the
     /// masks and histories stay in its core's cache.
     fn update_wall_mask(&mut self, from_inner: bool) {
@@ -658,10 +660,16 @@ impl Simulation {
                 } else {
                     walls::near_mask(faces, xr, s.radius[i], margin)
                 };
-                let h = &mut hist[(i - lo) * MAX_FACES..(i - lo + 1) * MAX_FACES];
-                for (k, h) in h.iter_mut().enumerate() {
-                    if m & (1 << k) == 0 {
-                        *h = [0.0; 3];
+                // a history is written only for the faces of the grain's mask, so after an
+                // inner build only those of its last mask can be non-zero; after a setup or
+                // restore any can
+                let stale = if from_inner { mask[i - lo] & !m } else { !m };
+                if stale != 0 {
+                    let h = &mut hist[(i - lo) * MAX_FACES..(i - lo + 1) * MAX_FACES];
+                    for (k, h) in h.iter_mut().enumerate() {
+                        if stale & (1 << k) != 0 {
+                            *h = [0.0; 3];
+                        }
                     }
                 }
                 mask[i - lo] = m;
@@ -756,6 +764,11 @@ impl Simulation {
             apply(a, &perm, 1, b3);
         }
         apply(&mut self.wall_hist, &perm, MAX_FACES, b3);
+        if self.wall_mask.len() == n {
+            // with the histories, so that a grain's mask still names its non-zero ones
+            let mut buf = Vec::with_capacity(n);
+            apply(&mut self.wall_mask, &perm, 1, &mut buf);
+        }
         apply(&mut self.blade_hist, &perm, blade_slots(&self.params), b3);
         if !self.blade_ids.is_empty() {
             let mut buf = Vec::new();
