@@ -1,5 +1,6 @@
-//! Grain-grain contact forces over the Verlet list, accumulated with Newton's third law
-//! straight into the per-grain force and torque arrays (no per-pair output slots).
+//! Grain-grain contact forces over the Verlet list, accumulated with Newton's third law into
+//! the per-grain force and torque arrays (from per-member buffers of the touching pairs only,
+//! [`Touching`]; no slot per listed pair).
 //!
 //! For a listed pair (i, j) with d = x_i - x_j, r = |d|, delta = R_i + R_j - r > 0:
 //! n = d / r, R* = R_i R_j / (R_i + R_j), m* = m_i m_j / (m_i + m_j), the contact law of

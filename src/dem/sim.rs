@@ -315,7 +315,7 @@ impl Simulation {
             if left == 0 {
                 break Ok(());
             }
-            let every = self.snapshot_every.max(1);
+            let every = self.snapshot_every;
             let due = self
                 .snapshot
                 .as_ref()

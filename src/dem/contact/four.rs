@@ -241,7 +241,7 @@ mod avx2 {
     }
 
     /// Evaluate the four contacts of `input` into `out` (see the module doc; `update`: rotate
-    /// and increment the histories, as `pairs::touch`).
+    /// and increment the histories, as [`super::evaluate_scalar`]).
     ///
     /// # Safety
     /// The CPU must have AVX2.
