@@ -308,6 +308,82 @@ fn a_run_extended_to_a_longer_run_time_equals_the_longer_run() {
     );
 }
 
+/// A run interrupted at a checkpoint is continued, not started over, by a run of the same
+/// point with a shorter or a longer run time (its progress record names the interrupted run's
+/// length, its checkpoint's tag confirms it), and equals that run made in one go, bit for bit;
+/// a checkpoint beyond the shorter run's end is refused, in words.
+#[test]
+fn an_interrupted_run_continues_as_a_shorter_or_a_longer_one() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let w = workflow(
+        dir.path(),
+        "n_grains = 120\nsettle_time = 0.01\nrun_time = 0.009\nrestart_interval = 0.003",
+    );
+    let long = point(&w);
+    let with_run_time = |t: f64| {
+        let mut q = long.clone();
+        q.config.run.run_time = t;
+        q
+    };
+    let quiet = RunOptions::default();
+    let resume = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    // the long run stopped after its fourth checkpoint (t = 0.012 s, 2 ms into shaking)
+    let cut = |name: &str| {
+        let d = dir.path().join(name);
+        let r = native::run_point_limited(
+            &long,
+            &d,
+            &quiet,
+            &Native::default().tag(&long),
+            &native::provenance(&w, &long, &native::engine_version()),
+            native::RunLimits {
+                stop_after_checkpoints: Some(4),
+                ..Default::default()
+            },
+        )
+        .expect("the interrupted long run");
+        assert!(r.series_file.is_none() && r.sim.step == 12_000);
+        d
+    };
+    for (t, samples) in [(0.004, 40), (0.012, 120)] {
+        let other = with_run_time(t);
+        let whole = Native::default()
+            .run(&w, &other, &dir.path().join(format!("whole-{t}")), &quiet)
+            .expect("the run in one go");
+        let d = cut(&format!("cut-{t}"));
+        let (step, extends) = Native::default()
+            .resumable(&other, &d, None)
+            .expect("resumable");
+        assert_eq!((step, extends), (12_000, Some(0.009)));
+        let continued = Native {
+            extends_run_time: extends,
+            ..Native::default()
+        }
+        .run(&w, &other, &d, &resume)
+        .expect("the continued run");
+        let (a, b) = (
+            series_bits(&whole.series_file),
+            series_bits(&continued.series_file),
+        );
+        assert!(
+            a.iter().all(|(_, v)| v.len() == samples),
+            "{t}: {}",
+            a[0].1.len()
+        );
+        assert_eq!(a, b, "{t}");
+    }
+    // a run that ends before the checkpoint (1 ms of shaking: last step 10 950) cannot
+    // continue from it
+    let d = cut("cut2");
+    let err = Native::default()
+        .resumable(&with_run_time(0.001), &d, None)
+        .unwrap_err();
+    assert!(err.contains("beyond this run's last step"), "{err}");
+}
+
 #[test]
 fn interrupted_library_run_resumes_bit_for_bit() {
     // a grain bed mid-flight: checkpoint at an arbitrary step, restore into a fresh simulation

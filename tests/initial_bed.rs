@@ -399,3 +399,73 @@ fn a_sweep_over_beds_names_its_points_by_the_beds_and_locates_a_wrong_one_at_its
         "{e}"
     );
 }
+
+/// A light blade (I = 1e-10 kg m^2) in a 12 mm cylinder over 60 grains: the grains settling
+/// on it push it round.
+fn blade_workflow(dir: &Path, name: &str, run_extra: &str) -> PathBuf {
+    let path = dir.join(name);
+    let text = format!(
+        "[workflow]\nname = \"t\"\nworkspace = \"ws-{name}\"\n\
+         [system.container]\nradius = 0.012\nheight = 0.08\ncone_apex_height = 0.002\ncap_radius = 0.003\n\
+         [system.blade]\nenabled = true\nlength = 0.012\nthickness = 0.002\nheight = 0.004\ninertia = 1e-10\nclearance = 0.006\n\
+         [drive]\ngamma = [30.0]\n\
+         [run]\nengine = \"native\"\nn_grains = 60\ntimestep = 1e-6\nrun_time = 0.002\noutput_interval = 1e-4\nseed = 11\n{run_extra}\n\
+         [analysis]\nseries = [\"omega\", \"omega_i\", \"blade\"]\nnperseg = 8\nlog_bins = 4\ntau_f = [0.001]\n\
+         [fit]\nmodels = [\"ou\"]\n"
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_bed_settled_on_the_blade_is_turned_back_to_the_blade_at_rest() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let wf = blade_workflow(dir, "settle.toml", "settle_time = 0.1");
+    let bed = dir.join("bed.data");
+    let s = ok(shaker(&[
+        "bed",
+        wf.to_str().unwrap(),
+        "-o",
+        bed.to_str().unwrap(),
+    ]));
+    let theta: f64 = s
+        .lines()
+        .find_map(|l| l.strip_prefix("the blade turned by "))
+        .and_then(|l| l.split_whitespace().next())
+        .unwrap_or_else(|| panic!("no blade angle:\n{s}"))
+        .parse()
+        .unwrap();
+    assert!(
+        theta.abs() > 0.1,
+        "the blade turned by {theta} rad: no test"
+    );
+    let line = s.lines().find(|l| l.starts_with("initial_bed = ")).unwrap();
+    // a run from the bed starts: the bed fits the blade at rest at theta = 0
+    let run = blade_workflow(dir, "run.toml", &format!("settle_time = 0.0\n{line}"));
+    ok(shaker(&["make", run.to_str().unwrap(), "run"]));
+    // the grains as they lay around the turned blade (the bed turned by +theta) are refused:
+    // they overlap the blade at rest
+    let mut st = shaker::deck::data::read_lammps_data(&bed).unwrap();
+    st.rotate_about_axis(theta);
+    let w = shaker::config::load(&run).unwrap();
+    let plan = shaker::deck::lammps::plan(&w.points().unwrap()[0]).unwrap();
+    let density = w.points().unwrap()[0].config.system.grains.density;
+    let text_turned =
+        shaker::deck::data::lammps_data_titled(&st, density, plan.box_lo, plan.box_hi, "turned");
+    std::fs::write(dir.join("turned.data"), &text_turned).unwrap();
+    let hash = blake3::hash(text_turned.as_bytes()).to_hex().to_string();
+    let turned = blade_workflow(
+        dir,
+        "turned.toml",
+        &format!(
+            "settle_time = 0.0\ninitial_bed = {{ path = \"turned.data\", blake3 = \"{hash}\" }}"
+        ),
+    );
+    let out = shaker(&["make", turned.to_str().unwrap(), "run"]);
+    let e = text(&out);
+    assert!(
+        !out.status.success() && e.contains("overlaps the blade"),
+        "{e}"
+    );
+}

@@ -230,3 +230,65 @@ fn native_container_frame_kick_is_minus_a_omega_as_in_the_decks() {
         }
     }
 }
+
+/// `--resume` never throws a native checkpoint away: with an option that changes the run (the
+/// wall lever), the earlier run's checkpoint cannot be continued, and the validation stops
+/// before anything is removed, saying why; without `--resume` it starts over.
+#[test]
+fn resume_refuses_to_discard_a_native_checkpoint_it_cannot_continue() {
+    let tmp = tempfile::tempdir().unwrap();
+    let wf = fixture::ci_workflow_copy(tmp.path());
+    let text = std::fs::read_to_string(&wf).unwrap();
+    assert!(text.contains("run_time = 0.05\n"));
+    std::fs::write(
+        &wf,
+        text.replace(
+            "run_time = 0.05\n",
+            "run_time = 0.05\nrestart_interval = 0.1\n",
+        ),
+    )
+    .unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "report",
+            "--validate",
+            wf.to_str().unwrap(),
+            "--skip-lammps",
+            "--skip-liggghts",
+            "--skip-audit",
+            "--run-time",
+            "0.4",
+            "--warmup",
+            "0.1",
+        ];
+        args.extend(extra);
+        let out = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
+            .args(&args)
+            .output()
+            .expect("run shaker");
+        let log = String::from_utf8_lossy(&out.stdout).to_string()
+            + &String::from_utf8_lossy(&out.stderr);
+        (out.status.success(), log)
+    };
+    let (ok, log) = run(&[]);
+    assert!(ok, "{log}");
+    let ck = tmp.path().join("runs/ci/validate/native/checkpoint.dem");
+    let before = std::fs::read(&ck).unwrap_or_else(|e| panic!("{}: {e}\n{log}", ck.display()));
+    let (ok, log) = run(&["--resume", "--native-wall-lever", "0"]);
+    assert!(
+        !ok && log.contains("cannot continue") && log.contains("nothing was removed"),
+        "{log}"
+    );
+    assert_eq!(
+        std::fs::read(&ck).unwrap(),
+        before,
+        "the checkpoint was touched"
+    );
+    // the same options continue it
+    let (ok, log) = run(&["--resume"]);
+    let md = std::fs::read_to_string(tmp.path().join("runs/ci/validate/validate.md")).unwrap();
+    assert!(ok && md.contains("resumed: continues"), "{log}\n{md}");
+    let (ok, log) = run(&["--native-wall-lever", "0"]);
+    assert!(ok, "{log}");
+    assert_ne!(std::fs::read(&ck).unwrap(), before);
+}

@@ -36,7 +36,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(seed) = a.seed {
         point.seed = seed;
     }
-    let state = crate::engine::native::settled_bed(&point, true)?;
+    let (state, theta) = crate::engine::native::settled_bed(&point, true)?;
     let plan = crate::deck::lammps::plan(&point)?;
     let text = crate::deck::data::lammps_data_titled(
         &state,
@@ -57,6 +57,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         point.config.run.settle_time,
         point.derived().timestep
     );
+    if theta != 0.0 {
+        println!(
+            "the blade turned by {theta:.6e} rad while the grains settled; the bed is turned back by it (it fits the blade at rest at theta = 0)"
+        );
+    }
     println!("start a workflow's points from it with, under [run] (the path relative to that workflow file):");
     println!(
         "initial_bed = {{ path = \"{}\", blake3 = \"{hash}\" }}",

@@ -35,6 +35,19 @@ impl State {
         self.x.is_empty()
     }
 
+    /// Turn every grain about the container's axis (z) by `angle` [rad]: positions,
+    /// velocities and spins, x' = R_z(angle) x (the walls are symmetric about that axis, so the
+    /// bed stays a bed of the same container).
+    pub fn rotate_about_axis(&mut self, angle: f64) {
+        let (s, c) = angle.sin_cos();
+        let turn = |a: &mut V3| *a = [c * a[0] - s * a[1], s * a[0] + c * a[1], a[2]];
+        for i in 0..self.len() {
+            turn(&mut self.x[i]);
+            turn(&mut self.v[i]);
+            turn(&mut self.omega[i]);
+        }
+    }
+
     /// Remove the net linear momentum and the net angular momentum about the centre of mass,
     /// as LAMMPS `velocity ... mom yes rot yes` does: v -= v_cm, then v -= w x (r - r_cm) with
     /// I w = L (I the inertia tensor of the point masses about the centre of mass). A bed

@@ -402,8 +402,13 @@ pub fn bed_state(point: &Point, params: &Params, path: &Path) -> anyhow::Result<
 /// `run.initial_bed` says), `run.settle_time` under plain gravity with its contact law and
 /// time step, the container at rest (shaking starts at t_s). Contact histories are not kept:
 /// a data file has none, and a run from the bed starts its contacts afresh, as LAMMPS's
-/// `read_data` does.
-pub fn settled_bed(point: &Point, progress: bool) -> anyhow::Result<State> {
+/// `read_data` does. With the blade, the blade turns while the grains settle on it (it is free
+/// about the axis) and a bed file has no blade angle: the grains are turned back by the
+/// blade's angle theta ([`State::rotate_about_axis`] by -theta, exact, the walls being
+/// symmetric about the axis), so that the bed fits the blade at rest at theta = 0, where every
+/// run from a bed starts it ([`bed_state`] checks that); the blade's last angular velocity is
+/// dropped with it. Returns the bed and theta (0 without the blade).
+pub fn settled_bed(point: &Point, progress: bool) -> anyhow::Result<(State, f64)> {
     let params = dem_params(point)?;
     let sched = Schedule::of(point, params.dt)?;
     let state = inserted_state(point, &params)?;
@@ -431,7 +436,12 @@ pub fn settled_bed(point: &Point, progress: bool) -> anyhow::Result<State> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    Ok(sim.state)
+    let theta = sim.blade.map_or(0.0, |b| b.theta);
+    let mut state = sim.state;
+    if theta != 0.0 {
+        state.rotate_about_axis(-theta);
+    }
+    Ok((state, theta))
 }
 
 /// Step counts of a run.
@@ -922,9 +932,11 @@ impl Native {
     /// Whether a run of `point` in `dir` may continue from the checkpoint there (bit for bit):
     /// `Ok((step, None))` when the checkpoint was written for this run (its tag), `Ok((step,
     /// Some(t)))` when it was written for the same point run `earlier = t` seconds, shorter than
-    /// this run (an extension: set [`Native::extends_run_time`] to `t`), in both cases only if
-    /// the series beside it was written by this engine version (its provenance); `Err(why
-    /// not)` otherwise, in words.
+    /// this run (an extension: set [`Native::extends_run_time`] to `t`), or for the same point
+    /// run for another length `t`, interrupted at a checkpoint within this run's length (`t`
+    /// from the run's progress record, [`interrupted_run_time`]: another target continues that
+    /// run rather than starting over), in all cases only if the series beside it was written by
+    /// this engine version (its provenance); `Err(why not)` otherwise, in words.
     pub fn resumable(
         &self,
         point: &Point,
@@ -937,10 +949,22 @@ impl Native {
         }
         let (tag, step) = dem::checkpoint::header(&ck)?;
         let shorter = earlier.filter(|&t| t < point.config.run.run_time);
+        let interrupted = interrupted_run_time(point, dir);
         let extends = if tag == self.tag(point) {
             None
         } else if shorter.is_some_and(|t| tag == self.tag(&with_run_time(point, t))) {
             shorter
+        } else if interrupted.is_some_and(|t| tag == self.tag(&with_run_time(point, t))) {
+            let sched = point.schedule().map_err(|e| e.to_string())?;
+            let last = sched.settle_steps + (sched.n_samples.max(1) - 1) * sched.sample_every;
+            if step > last {
+                return Err(format!(
+                    "{} of a {} s run is at step {step}, beyond this run's last step {last}",
+                    ck.display(),
+                    interrupted.unwrap_or_default()
+                ));
+            }
+            interrupted
         } else {
             return Err(format!(
                 "{} was written for another run (configuration, or a run length other than {})",
@@ -967,6 +991,21 @@ impl Native {
         }
         Ok((step, extends))
     }
+}
+
+/// The run length [s] of the interrupted run whose progress record (`progress.json`, written
+/// at each checkpoint, removed when the run finishes) is in `dir`, when it is not `point`'s:
+/// (last_step - settle_steps) / sample_every + 1 samples of `point`'s schedule, times the
+/// sampling interval, to 12 significant digits as [`Native::earlier_run`] (a candidate only:
+/// [`Native::resumable`] accepts it when the checkpoint's tag is that of `point` run this long).
+fn interrupted_run_time(point: &Point, dir: &Path) -> Option<f64> {
+    let rec = super::progress::read(dir)?;
+    let sched = point.schedule().ok()?;
+    let shaken = rec.last_step.checked_sub(sched.settle_steps)?;
+    let samples = shaken / sched.sample_every + 1;
+    let t = samples as f64 * sched.sample_every as f64 * sched.dt;
+    let t: f64 = format!("{t:.11e}").parse().ok()?;
+    (t != point.config.run.run_time).then_some(t)
 }
 
 /// `point` with another `run.run_time` [s].

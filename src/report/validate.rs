@@ -649,8 +649,9 @@ pub fn validate(
         diagnostics: opts.native_diagnostics,
         extends_run_time: None,
     };
-    // the native run: continued (its own checkpoint, or a shorter run's of the same point that
-    // the earlier validation.json records), else started over
+    // the native run: continued (its own checkpoint, a shorter run's of the same point that
+    // the earlier validation.json records, or a longer interrupted one's), else started over
+    // where there is no checkpoint to lose
     // the point an engine runs: this one, on that engine, for the validation length
     let engine_point = |kind: EngineKind| {
         let mut q = p.clone();
@@ -676,6 +677,18 @@ pub fn validate(
                         native_dir.display()
                     ),
                 })
+            }
+            // a checkpoint that cannot be continued is not thrown away (as the LAMMPS deck
+            // check below): hours of a long run would be lost to a changed option
+            Err(why)
+                if native_dir
+                    .join(crate::engine::native::CHECKPOINT_FILE)
+                    .is_file() =>
+            {
+                anyhow::bail!(
+                    "--resume: the native run in {} cannot continue: {why}; nothing was removed: run without --resume to start it over",
+                    native_dir.display()
+                )
             }
             Err(why) => Err(format!("started over: {why}")),
         });
