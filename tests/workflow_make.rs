@@ -309,3 +309,59 @@ fn full_chain_and_a_fit_band_edit_reruns_only_fits_and_report() {
     let again = ok(shaker(&["make"], &wf));
     assert!(again.contains("ran 3 target(s), 0 failed"), "{again}");
 }
+
+/// A run killed mid-way, then asked for a shorter `run.run_time` in the workflow, continues
+/// from its checkpoint (it lies within the shorter run) instead of refusing or starting over,
+/// bit for bit the shorter run made in one go.
+#[test]
+fn an_interrupted_run_continues_to_a_changed_run_time() {
+    let extra = "restart_interval = 0.002";
+    let dir = tempfile::tempdir().unwrap();
+    let (fresh, killed) = (dir.path().join("fresh"), dir.path().join("killed"));
+    std::fs::create_dir_all(&fresh).unwrap();
+    std::fs::create_dir_all(&killed).unwrap();
+    let wf = with_run_time(workflow(&killed, "30.0", extra, ""), "0.1");
+    let mut child = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
+        .arg("make")
+        .arg(&wf)
+        .arg("run")
+        .spawn()
+        .unwrap();
+    let progress = killed.join("ws/points/gamma-30/run/progress.json");
+    // killed after its first checkpoint in the first 20 ms
+    let t0 = std::time::Instant::now();
+    while !std::fs::read_to_string(&progress).is_ok_and(|t| {
+        serde_json::from_str::<serde_json::Value>(&t)
+            .is_ok_and(|v| v["checkpoint_time"].as_f64().is_some_and(|c| c > 0.0))
+    }) && t0.elapsed().as_secs() < 60
+    {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let at: f64 =
+        serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(&progress).unwrap())
+            .unwrap()["checkpoint_time"]
+            .as_f64()
+            .unwrap();
+    assert!(
+        at < 0.02,
+        "checkpoint at {at} s: not within the shorter run"
+    );
+    let wf = with_run_time(wf, "0.02");
+    let out = ok(shaker(&["make", "run"], &wf));
+    assert!(
+        out.contains("gamma-30 run continues its interrupted 0.1 s run"),
+        "{out}"
+    );
+    ok(shaker(
+        &["make", "run"],
+        &with_run_time(workflow(&fresh, "30.0", extra, ""), "0.02"),
+    ));
+    let (a, b) = (
+        omega(&killed.join("ws"), "gamma-30"),
+        omega(&fresh.join("ws"), "gamma-30"),
+    );
+    assert_eq!(a.len(), 200);
+    assert_eq!(a, b);
+}

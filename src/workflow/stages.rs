@@ -87,13 +87,19 @@ fn run_engine(
     let ck = run_dir.join(engine::native::CHECKPOINT_FILE);
     if p.config.run.engine == crate::config::EngineKind::Native && ck.exists() {
         let native = engine::native::Native::default();
-        match native.earlier_run(p, &run_dir) {
-            Some(t) => {
-                eprintln!(
-                    "shaker: {} run extends its earlier {t} s run from {}",
-                    p.id,
-                    ck.display()
-                );
+        // a finished shorter run, else an interrupted run of another length (the run time
+        // changed in the workflow meanwhile) that the checkpoint lies within
+        let other = match native.earlier_run(p, &run_dir) {
+            Some(t) => Some((t, "extends its earlier")),
+            None => native
+                .resumable(p, &run_dir, None)
+                .ok()
+                .and_then(|r| r.1)
+                .map(|t| (t, "continues its interrupted")),
+        };
+        match other {
+            Some((t, how)) => {
+                eprintln!("shaker: {} run {how} {t} s run from {}", p.id, ck.display());
                 eng = Box::new(engine::native::Native {
                     extends_run_time: Some(t),
                     ..native
