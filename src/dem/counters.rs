@@ -16,6 +16,9 @@ pub struct Counters {
     pub guards: Duration,
     /// Listed pairs and touching pairs, summed over the force passes.
     pub listed_pairs: u64,
+    /// Pairs of the inner list (those the pair pass tests between its builds), summed over
+    /// the force passes.
+    pub inner_pairs: u64,
     pub contacts: u64,
     /// Grains tested against walls (those near one), summed over the force passes.
     pub near_walls: u64,
@@ -50,6 +53,10 @@ impl Counters {
                 "  {:.1} % of {} listed pairs touching\n",
                 100.0 * self.contacts as f64 / self.listed_pairs as f64,
                 self.listed_pairs / self.steps.max(1)
+            );
+            s += &format!(
+                "  {} pairs in the inner list per step\n",
+                self.inner_pairs / self.steps.max(1)
             );
             s += &format!(
                 "  {} grains tested against walls per step\n",

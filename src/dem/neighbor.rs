@@ -235,20 +235,21 @@ impl Neighbor {
                 let c = cell_of[i] as usize;
                 let (cx, cy, cz) = (c % dim[0], (c / dim[0]) % dim[1], c / (dim[0] * dim[1]));
                 let start = part.len();
+                let (x0, x1) = (cx.saturating_sub(1), (cx + 1).min(dim[0] - 1));
                 for zz in cz.saturating_sub(1)..=(cz + 1).min(dim[2] - 1) {
                     for yy in cy.saturating_sub(1)..=(cy + 1).min(dim[1] - 1) {
-                        for xx in cx.saturating_sub(1)..=(cx + 1).min(dim[0] - 1) {
-                            let cc = (zz * dim[1] + yy) * dim[0] + xx;
-                            for &j in
-                                &cell_items[cell_start[cc] as usize..cell_start[cc + 1] as usize]
-                            {
-                                if (j as usize) <= i {
-                                    continue;
-                                }
-                                let d = sub(x[i], x[j as usize]);
-                                if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
-                                    part.push([i as u32, j]);
-                                }
+                        // the cells x0..=x1 of a row are consecutive: their items are one
+                        // range of `cell_items`, in the order of the cells
+                        let row = (zz * dim[1] + yy) * dim[0];
+                        let items =
+                            cell_start[row + x0] as usize..cell_start[row + x1 + 1] as usize;
+                        for &j in &cell_items[items] {
+                            if (j as usize) <= i {
+                                continue;
+                            }
+                            let d = sub(x[i], x[j as usize]);
+                            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
+                                part.push([i as u32, j]);
                             }
                         }
                     }

@@ -496,6 +496,7 @@ impl Simulation {
         }
         self.counters.contacts += st.contacts;
         self.counters.listed_pairs += self.nbr.pairs.len() as u64;
+        self.counters.inner_pairs += self.nbr.inner_len.iter().map(|&l| l as u64).sum::<u64>();
         self.counters.near_walls += self.near_walls;
     }
 
