@@ -8,7 +8,7 @@ TEST_PKGS += slurm-wlm munge
 APT_PKGS += fonts-dejavu-core
 PY_PKGS := numpy scipy h5py
 
-.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence modulus lammps-step validate-beds
+.PHONY: all build deps deps-test demo test lint bench clean patched-lammps reproduce convergence modulus lammps-step validate-beds validate-blade-beds
 
 all: build
 
@@ -73,8 +73,12 @@ lammps-step: build
 # LAMMPS against the native engine from the three settled beds at the study's setting, native
 # walls as stock LAMMPS's and as the defaults (results/plati2020/validate_e2e10_beds/; ~40 min).
 validate-beds: build
-	results/plati2020/validate_beds.sh ./target/release/shaker
+	results/plati2020/validate_beds.sh e2e10 ./target/release/shaker
 	python3 results/plati2020/validate_table.py $(addprefix results/plati2020/validate_e2e10_beds/,stock-a stock-b stock-c default-a default-b default-c)
+
+validate-blade-beds: build
+	results/plati2020/validate_beds.sh blade ./target/release/shaker
+	python3 results/plati2020/validate_table.py $(addprefix results/plati2020/validate_blade_beds/,stock-a stock-b stock-c default-a default-b default-c)
 
 lint: deps
 	$(CARGO) fmt --check
