@@ -43,19 +43,27 @@ fn ok(out: Output) -> String {
 /// it prints.
 fn make_bed(dir: &Path) -> String {
     let wf = workflow(dir, "settle.toml", "native", "settle_time = 0.004");
-    let bed = dir.join("bed.data");
-    let s = ok(shaker(&[
+    bed_line(&shaker_bed(&wf, &dir.join("bed.data"))).to_string()
+}
+
+/// `shaker bed WF -o BED`'s output.
+fn shaker_bed(wf: &Path, bed: &Path) -> String {
+    ok(shaker(&[
         "bed",
         wf.to_str().unwrap(),
         "-o",
         bed.to_str().unwrap(),
-    ]));
+    ]))
+}
+
+/// The `initial_bed = ...` line of `shaker bed`'s output `s` (a bed.data beside the workflow).
+fn bed_line(s: &str) -> &str {
     let line = s
         .lines()
         .find(|l| l.starts_with("initial_bed = "))
         .unwrap_or_else(|| panic!("no initial_bed line:\n{s}"));
     assert!(line.contains("path = \"bed.data\""), "{line}");
-    line.to_string()
+    line
 }
 
 fn first(ws: &Path, id: &str, series: &str) -> f64 {
@@ -423,12 +431,7 @@ fn a_bed_settled_on_the_blade_is_turned_back_to_the_blade_at_rest() {
     let dir = tmp.path();
     let wf = blade_workflow(dir, "settle.toml", "settle_time = 0.1");
     let bed = dir.join("bed.data");
-    let s = ok(shaker(&[
-        "bed",
-        wf.to_str().unwrap(),
-        "-o",
-        bed.to_str().unwrap(),
-    ]));
+    let s = shaker_bed(&wf, &bed);
     let theta: f64 = s
         .lines()
         .find_map(|l| l.strip_prefix("the blade turned by "))
@@ -440,7 +443,7 @@ fn a_bed_settled_on_the_blade_is_turned_back_to_the_blade_at_rest() {
         theta.abs() > 0.1,
         "the blade turned by {theta} rad: no test"
     );
-    let line = s.lines().find(|l| l.starts_with("initial_bed = ")).unwrap();
+    let line = bed_line(&s);
     // a run from the bed starts: the bed fits the blade at rest at theta = 0
     let run = blade_workflow(dir, "run.toml", &format!("settle_time = 0.0\n{line}"));
     ok(shaker(&["make", run.to_str().unwrap(), "run"]));

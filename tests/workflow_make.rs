@@ -49,6 +49,15 @@ fn with_run_time(wf: PathBuf, t: &str) -> PathBuf {
     wf
 }
 
+/// A temporary directory with two empty subdirectories `a` and `b` (two workspaces to compare).
+fn two_dirs(a: &str, b: &str) -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join(a), dir.path().join(b));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&b).unwrap();
+    (dir, a, b)
+}
+
 fn omega(ws: &Path, id: &str) -> Vec<f64> {
     store::read_series(&ws.join("points").join(id).join("run/series.h5"), "omega")
         .unwrap()
@@ -95,11 +104,7 @@ fn make_twice_runs_nothing_and_edits_rerun_exactly_their_targets() {
 #[test]
 fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
     let extra = "restart_interval = 0.002";
-    let dir = tempfile::tempdir().unwrap();
-    let reference = dir.path().join("ref");
-    let killed = dir.path().join("killed");
-    std::fs::create_dir_all(&reference).unwrap();
-    std::fs::create_dir_all(&killed).unwrap();
+    let (_dir, reference, killed) = two_dirs("ref", "killed");
     // long enough (100k steps) to be killed mid-run, after the first checkpoints
     let lengthen = |wf: PathBuf| with_run_time(wf, "0.1");
     let wf_ref = lengthen(workflow(&reference, "30.0", extra, ""));
@@ -172,10 +177,7 @@ fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
 #[test]
 fn a_longer_run_time_extends_the_finished_runs_bit_for_bit() {
     let extra = "restart_interval = 0.002";
-    let dir = tempfile::tempdir().unwrap();
-    let (grown, fresh) = (dir.path().join("grown"), dir.path().join("fresh"));
-    std::fs::create_dir_all(&grown).unwrap();
-    std::fs::create_dir_all(&fresh).unwrap();
+    let (_dir, grown, fresh) = two_dirs("grown", "fresh");
     let wf = workflow(&grown, "20.0, 30.0", extra, "");
     ok(shaker(&["make", "run"], &wf));
     let ws = grown.join("ws");
@@ -316,10 +318,7 @@ fn full_chain_and_a_fit_band_edit_reruns_only_fits_and_report() {
 #[test]
 fn an_interrupted_run_continues_to_a_changed_run_time() {
     let extra = "restart_interval = 0.002";
-    let dir = tempfile::tempdir().unwrap();
-    let (fresh, killed) = (dir.path().join("fresh"), dir.path().join("killed"));
-    std::fs::create_dir_all(&fresh).unwrap();
-    std::fs::create_dir_all(&killed).unwrap();
+    let (_dir, fresh, killed) = two_dirs("fresh", "killed");
     let wf = with_run_time(workflow(&killed, "30.0", extra, ""), "0.1");
     let mut child = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
         .arg("make")
