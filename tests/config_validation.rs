@@ -107,6 +107,26 @@ fn blade_too_low_over_the_floor() {
 }
 
 #[test]
+fn insertion_lattice_above_the_lid() {
+    // 150 grains fit the 12 mm cylinder at random close packing (422), but their insertion
+    // lattice (1.05 d spacing, 15 % spare sites, 16 sites a layer) needs layers above 50 mm
+    let src = "[system.container]\nradius = 0.012\nheight = 0.05\ncone_apex_height = 0.002\ncap_radius = 0.003\n[run]\nn_grains = 150\n";
+    let e = err(src);
+    assert_eq!(e.kind, ErrorKind::Physics);
+    assert_eq!((e.line, e.field.as_str()), (3, "system.container.height"));
+    assert!(e.message.contains("above the lid at 5e-2 m"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("wf.toml:3:1: field `system.container.height`: at point `gamma-39.8`: 150 grains need lattice layers"),
+        "{e}"
+    );
+    config::parse(Path::new("wf.toml"), src.replace("0.05", "0.08"))
+        .unwrap()
+        .points()
+        .unwrap();
+}
+
+#[test]
 fn cap_radius_below_grain_radius() {
     let e = err("[system.container]\ncap_radius = 0.001\n");
     assert_eq!(e.field, "system.container.cap_radius");
