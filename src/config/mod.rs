@@ -7,6 +7,7 @@
 
 mod derived;
 mod error;
+mod insertion;
 mod locate;
 mod schedule;
 mod schema;
@@ -17,6 +18,7 @@ pub use derived::{
     container_volume, floor_top, grain_mass, hertz_contact_time, plate_inertia, Derived, G,
 };
 pub use error::{line_col, ConfigError, ErrorKind};
+pub use insertion::insertion_lattice;
 pub use schedule::{default_timestep, seconds, Schedule, ScheduleError, MAX_STEPS};
 pub use schema::*;
 pub use sweep::{value_label, Point};

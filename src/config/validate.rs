@@ -559,7 +559,7 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
     }
     // the grains' insertion lattice fits below the lid (every engine inserts from it; a bed
     // from `run.initial_bed` is settled from one too)
-    crate::deck::lammps::insertion_fits(p).map_err(|(field, why)| err(field, why))?;
+    super::insertion_lattice(p).map_err(|(field, why)| err(field, why))?;
     let b = &cfg.system.blade;
     if b.enabled {
         let diameter = cfg.system.grains.diameter;
