@@ -108,9 +108,10 @@ fn blade_too_low_over_the_floor() {
 
 #[test]
 fn insertion_lattice_above_the_lid() {
-    // 150 grains fit the 12 mm cylinder at random close packing (422), but their insertion
-    // lattice (1.05 d spacing, 15 % spare sites, 16 sites a layer) needs layers above 50 mm
-    let src = "[system.container]\nradius = 0.012\nheight = 0.05\ncone_apex_height = 0.002\ncap_radius = 0.003\n[run]\nn_grains = 150\n";
+    // 150 grains fit the 12 mm cylinder at random close packing (422), but the LAMMPS deck's
+    // insertion lattice (1.05 d spacing, 15 % spare sites, 16 sites a layer) needs layers
+    // above 50 mm
+    let src = "[system.container]\nradius = 0.012\nheight = 0.05\ncone_apex_height = 0.002\ncap_radius = 0.003\n[run]\nengine = \"lammps\"\nn_grains = 150\n";
     let e = err(src);
     assert_eq!(e.kind, ErrorKind::Physics);
     assert_eq!((e.line, e.field.as_str()), (3, "system.container.height"));
@@ -124,6 +125,14 @@ fn insertion_lattice_above_the_lid() {
         .unwrap()
         .points()
         .unwrap();
+    // the native engine inserts from a lattice of its own (`config check`'s preflight)
+    config::parse(
+        Path::new("wf.toml"),
+        src.replace("engine = \"lammps\"\n", ""),
+    )
+    .unwrap()
+    .points()
+    .unwrap();
 }
 
 #[test]

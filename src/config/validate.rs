@@ -557,9 +557,11 @@ pub fn point(w: &LoadedWorkflow, p: &Point) -> Result<(), ConfigError> {
         initial_bed(bed, path)
             .map_err(|(field, m)| err(if swept { "run.initial_bed" } else { field }, m))?;
     }
-    // the grains' insertion lattice fits below the lid (every engine inserts from it; a bed
-    // from `run.initial_bed` is settled from one too)
-    super::insertion_lattice(p).map_err(|(field, why)| err(field, why))?;
+    // the decks insert the grains from their lattice: it fits below the lid (the native
+    // engine's own insertion is checked by `config check`'s preflight)
+    if cfg.run.engine != super::EngineKind::Native {
+        super::insertion_lattice(p).map_err(|(field, why)| err(field, why))?;
+    }
     let b = &cfg.system.blade;
     if b.enabled {
         let diameter = cfg.system.grains.diameter;
