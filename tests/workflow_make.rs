@@ -21,6 +21,16 @@ fn workflow(dir: &Path, gammas: &str, run_extra: &str, tail: &str) -> PathBuf {
 }
 
 /// `shaker CMD [FLAGS...] WORKFLOW [TARGETS...]`: flags start with `-`, the rest are targets.
+/// `shaker make WF run` in the background (to be stopped or killed mid-run).
+fn spawn_make_run(wf: &Path) -> std::process::Child {
+    shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
+        .arg("make")
+        .arg(wf)
+        .arg("run")
+        .spawn()
+        .unwrap()
+}
+
 fn shaker(args: &[&str], wf: &Path) -> Output {
     let (flags, targets): (Vec<&str>, Vec<&str>) =
         args[1..].iter().partition(|a| a.starts_with('-'));
@@ -110,12 +120,7 @@ fn kill_minus_9_during_a_run_resumes_to_identical_outputs() {
     let wf_ref = lengthen(workflow(&reference, "30.0", extra, ""));
     ok(shaker(&["make", "run"], &wf_ref));
     let wf = lengthen(workflow(&killed, "30.0", extra, ""));
-    let mut child = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
-        .arg("make")
-        .arg(&wf)
-        .arg("run")
-        .spawn()
-        .unwrap();
+    let mut child = spawn_make_run(&wf);
     let marker = killed.join("ws/points/gamma-30/.state/run.running");
     let checkpoint = killed.join("ws/points/gamma-30/run/checkpoint.dem");
     let progress = killed.join("ws/points/gamma-30/run/progress.json");
@@ -320,12 +325,7 @@ fn an_interrupted_run_continues_to_a_changed_run_time() {
     let extra = "restart_interval = 0.002";
     let (_dir, fresh, killed) = two_dirs("fresh", "killed");
     let wf = with_run_time(workflow(&killed, "30.0", extra, ""), "0.1");
-    let mut child = shaker::spawn::command(env!("CARGO_BIN_EXE_shaker"))
-        .arg("make")
-        .arg(&wf)
-        .arg("run")
-        .spawn()
-        .unwrap();
+    let mut child = spawn_make_run(&wf);
     let progress = killed.join("ws/points/gamma-30/run/progress.json");
     // killed after its first checkpoint in the first 20 ms
     let t0 = std::time::Instant::now();

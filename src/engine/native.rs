@@ -923,9 +923,7 @@ impl Native {
             let first = series.member_names().ok()?.into_iter().next()?;
             series.dataset(&first).ok()?.size()
         };
-        let sched = point.schedule().ok()?;
-        let t = samples as f64 * sched.sample_every as f64 * sched.dt;
-        let t: f64 = format!("{t:.11e}").parse().ok()?;
+        let t = run_length(point, samples as u64)?;
         self.resumable(point, dir, Some(t)).ok()?.1
     }
 
@@ -954,17 +952,17 @@ impl Native {
             None
         } else if shorter.is_some_and(|t| tag == self.tag(&with_run_time(point, t))) {
             shorter
-        } else if interrupted.is_some_and(|t| tag == self.tag(&with_run_time(point, t))) {
-            let sched = point.schedule().map_err(|e| e.to_string())?;
-            let last = sched.settle_steps + (sched.n_samples.max(1) - 1) * sched.sample_every;
+        } else if let Some(t) = interrupted.filter(|&t| tag == self.tag(&with_run_time(point, t))) {
+            let last = Schedule::of(point, point.derived().timestep)
+                .map_err(|e| e.to_string())?
+                .last_step();
             if step > last {
                 return Err(format!(
-                    "{} of a {} s run is at step {step}, beyond this run's last step {last}",
-                    ck.display(),
-                    interrupted.unwrap_or_default()
+                    "{} of a {t} s run is at step {step}, beyond this run's last step {last}",
+                    ck.display()
                 ));
             }
-            interrupted
+            Some(t)
         } else {
             return Err(format!(
                 "{} was written for another run (configuration, or a run length other than {})",
@@ -995,17 +993,24 @@ impl Native {
 
 /// The run length [s] of the interrupted run whose progress record (`progress.json`, written
 /// at each checkpoint, removed when the run finishes) is in `dir`, when it is not `point`'s:
-/// (last_step - settle_steps) / sample_every + 1 samples of `point`'s schedule, times the
-/// sampling interval, to 12 significant digits as [`Native::earlier_run`] (a candidate only:
-/// [`Native::resumable`] accepts it when the checkpoint's tag is that of `point` run this long).
+/// (last_step - settle_steps) / sample_every + 1 samples of `point`'s schedule
+/// ([`run_length`]; a candidate only: [`Native::resumable`] accepts it when the checkpoint's
+/// tag is that of `point` run this long).
 fn interrupted_run_time(point: &Point, dir: &Path) -> Option<f64> {
     let rec = super::progress::read(dir)?;
     let sched = point.schedule().ok()?;
     let shaken = rec.last_step.checked_sub(sched.settle_steps)?;
-    let samples = shaken / sched.sample_every + 1;
-    let t = samples as f64 * sched.sample_every as f64 * sched.dt;
-    let t: f64 = format!("{t:.11e}").parse().ok()?;
+    let t = run_length(point, shaken / sched.sample_every + 1)?;
     (t != point.config.run.run_time).then_some(t)
+}
+
+/// The run length [s] of `samples` samples of `point`'s schedule: samples x the sampling
+/// interval, to 12 significant digits (as a run length is written), the candidate length of a
+/// run found in a directory ([`Native::earlier_run`], [`interrupted_run_time`]).
+fn run_length(point: &Point, samples: u64) -> Option<f64> {
+    let sched = point.schedule().ok()?;
+    let t = samples as f64 * sched.sample_every as f64 * sched.dt;
+    format!("{t:.11e}").parse().ok()
 }
 
 /// `point` with another `run.run_time` [s].

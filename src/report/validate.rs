@@ -650,8 +650,8 @@ pub fn validate(
         extends_run_time: None,
     };
     // the native run: continued (its own checkpoint, a shorter run's of the same point that
-    // the earlier validation.json records, or a longer interrupted one's), else started over
-    // where there is no checkpoint to lose
+    // the earlier validation.json records, or an interrupted one's of another length), else
+    // started over where there is no checkpoint to lose
     // the point an engine runs: this one, on that engine, for the validation length
     let engine_point = |kind: EngineKind| {
         let mut q = p.clone();
