@@ -12,16 +12,21 @@ PY_PKGS := numpy scipy h5py
 
 all: build
 
-# Install what is missing, and only that (Debian packages via apt-get).
-deps:
-	@missing=""; for p in $(APT_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+# $(call install_missing,PACKAGES): apt-get install the Debian packages that are not installed
+install_missing = @missing=""; for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then echo "installing:$$missing"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; fi
 
+# $(call atomically,COMMAND,FILE): COMMAND's output into FILE by way of FILE.tmp (an
+# interrupted command leaves no FILE that looks finished)
+atomically = $(1) > $(2).tmp && mv $(2).tmp $(2)
+
+# Install what is missing, and only that (Debian packages via apt-get).
+deps:
+	$(call install_missing,$(APT_PKGS))
+
 deps-test: deps
-	@missing=""; for p in $(TEST_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
-	if [ -n "$$missing" ]; then echo "installing:$$missing"; \
-	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; fi
+	$(call install_missing,$(TEST_PKGS))
 	@python3 -c "import numpy, scipy, h5py" 2>/dev/null || python3 -m pip install -q $(PY_PKGS) || echo "warning: numpy/scipy/h5py unavailable: their comparison tests are skipped"
 
 build: deps
@@ -49,7 +54,7 @@ STUDY_WS = runs/plati2020-e2e10
 reproduce: build convergence
 	./target/release/shaker make workflows/plati2020.toml -j 2 -k
 	./target/release/shaker status workflows/plati2020.toml
-	./target/release/shaker observables workflows/plati2020.toml > results/plati2020/observables_study.md.tmp && mv results/plati2020/observables_study.md.tmp results/plati2020/observables_study.md
+	$(call atomically,./target/release/shaker observables workflows/plati2020.toml,results/plati2020/observables_study.md)
 	STUDY=$(STUDY_WS) sh results/plati2020/fit_tables.sh
 	rm -rf results/plati2020/report && mkdir -p results/plati2020/report/figures
 	cp $(STUDY_WS)/report/report.md $(STUDY_WS)/report/summary.md $(STUDY_WS)/report/summary.json results/plati2020/report/
@@ -59,16 +64,16 @@ reproduce: build convergence
 # against the study (results/plati2020/modulus.md): another 1.6 core-hours for the first.
 modulus: reproduce
 	./target/release/shaker make workflows/plati2020_e2e9.toml -j 2 -k
-	./target/release/shaker observables workflows/plati2020_e2e9.toml --json > runs/plati2020/observables.json.tmp && mv runs/plati2020/observables.json.tmp runs/plati2020/observables.json
-	./target/release/shaker observables workflows/plati2020.toml --json > $(STUDY_WS)/observables.json.tmp && mv $(STUDY_WS)/observables.json.tmp $(STUDY_WS)/observables.json
-	python3 results/plati2020/modulus.py runs/plati2020 $(STUDY_WS) > results/plati2020/modulus.md.tmp && mv results/plati2020/modulus.md.tmp results/plati2020/modulus.md
+	$(call atomically,./target/release/shaker observables workflows/plati2020_e2e9.toml --json,runs/plati2020/observables.json)
+	$(call atomically,./target/release/shaker observables workflows/plati2020.toml --json,$(STUDY_WS)/observables.json)
+	$(call atomically,python3 results/plati2020/modulus.py runs/plati2020 $(STUDY_WS),results/plati2020/modulus.md)
 
 # Stock LAMMPS's own time-step dependence at the study's modulus, from the convergence beds
 # (results/plati2020/lammps_step.md; ~45 min of LAMMPS at -j 2 here).
 lammps-step: build
 	./target/release/shaker make workflows/plati2020_lammps_step.toml -j 2 -k
-	./target/release/shaker observables workflows/plati2020_lammps_step.toml --json > runs/plati2020-lammps-step/observables.json.tmp && mv runs/plati2020-lammps-step/observables.json.tmp runs/plati2020-lammps-step/observables.json
-	python3 results/plati2020/lammps_step.py runs/plati2020-lammps-step/observables.json > results/plati2020/lammps_step.md.tmp && mv results/plati2020/lammps_step.md.tmp results/plati2020/lammps_step.md
+	$(call atomically,./target/release/shaker observables workflows/plati2020_lammps_step.toml --json,runs/plati2020-lammps-step/observables.json)
+	$(call atomically,python3 results/plati2020/lammps_step.py runs/plati2020-lammps-step/observables.json,results/plati2020/lammps_step.md)
 
 # LAMMPS against the native engine from the three settled beds at the study's setting, native
 # walls as stock LAMMPS's and as the defaults (results/plati2020/validate_e2e10_beds/; ~40 min).
