@@ -232,6 +232,7 @@ impl Neighbor {
             part.clear();
             let (i0, i1) = team::share(n, 1, members, m);
             for i in i0..i1 {
+                let xi = x[i];
                 let c = cell_of[i] as usize;
                 let (cx, cy, cz) = (c % dim[0], (c / dim[0]) % dim[1], c / (dim[0] * dim[1]));
                 let start = part.len();
@@ -243,15 +244,25 @@ impl Neighbor {
                         let row = (zz * dim[1] + yy) * dim[0];
                         let items =
                             cell_start[row + x0] as usize..cell_start[row + x1 + 1] as usize;
-                        for &j in &cell_items[items] {
-                            if (j as usize) <= i {
-                                continue;
-                            }
-                            let d = sub(x[i], x[j as usize]);
-                            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
-                                part.push([i as u32, j]);
-                            }
+                        // without branches (half the items are j <= i, and which of the
+                        // rest are near is as unpredictable): every item is tested and
+                        // written after the pairs found so far, which it joins when it is a
+                        // partner (j > i, closer than the cutoff; the same pairs in the same
+                        // order as skipping the others)
+                        let items = &cell_items[items];
+                        part.reserve(items.len());
+                        let (ptr, mut len) = (part.as_mut_ptr(), part.len());
+                        for &j in items {
+                            let d = sub(xi, x[j as usize]);
+                            let near = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2;
+                            // SAFETY: len is below the length before the loop plus the items
+                            // tested so far, so below the capacity reserved
+                            unsafe { ptr.add(len).write([i as u32, j]) };
+                            len += usize::from(near & (j as usize > i));
                         }
+                        // SAFETY: the first len entries are written (those before the loop,
+                        // then one per partner)
+                        unsafe { part.set_len(len) };
                     }
                 }
                 part[start..].sort_unstable();
