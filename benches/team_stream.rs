@@ -54,14 +54,19 @@ impl Grains {
             inner_limit: 1e9,
         };
         let [x, v, w, f, t] = st;
+        // every grain loaded (the loop's whole traffic)
+        let mut loaded = vec![1; hi - lo];
         let a = drift::Arrays {
             x,
             v,
             w,
             f,
             t,
-            coef: &self.coef[lo..hi],
-            mass: &self.mass[lo..hi],
+            loaded: &mut loaded,
+            factors: drift::Factors::Each {
+                coef: &self.coef[lo..hi],
+                mass: &self.mass[lo..hi],
+            },
             x_ref: &self.x_ref[lo..hi],
             x_in: &self.x_ref[lo..hi],
         };

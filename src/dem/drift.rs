@@ -10,6 +10,14 @@
 //! - the skin tests !(|x_(n+1) - x_ref|^2 <= skin^2/4) (true for NaN too) and
 //!   |x_(n+1) - x_in|^2 > skin_in^2/4, the squares summed as (d_x^2 + d_y^2) + d_z^2.
 //!
+//! The loop is bound by the bytes it moves between the caches (a grain's x, v, w, F, T, its
+//! factors and its two reference positions: 312 bytes, read and written back at ~30 bytes
+//! per cycle here), so it moves fewer where it can without changing an operation: a grain
+//! whose flag in `loaded` is 0 has F = T = +0 (most grains touch nothing), which the loop
+//! then neither reads nor writes back, and a bed of equal spheres has one mass and one pair
+//! of factors for all ([`Factors::All`]). Either way the operations are the same, on the same
+//! values, so the bits are.
+//!
 //! Two implementations of the same floating-point operations in the same order: a scalar
 //! loop, and (x86-64 with AVX2, detected at run time) four grains at a time on the
 //! array-of-structures layout as it is, 12 doubles = three 256-bit registers per array. No
@@ -30,6 +38,32 @@ pub struct Consts {
     pub inner_limit: f64,
 }
 
+/// The mass m and the half-kick factors [(dt/2)/m, (dt/2)/I] ([`integrate::coefficients`])
+/// of the grains: one of each per grain, or the same for all (a bed of equal spheres, whose
+/// values are then read once instead of once per grain).
+#[derive(Clone, Copy)]
+pub enum Factors<'a> {
+    Each {
+        coef: &'a [[f64; 2]],
+        mass: &'a [f64],
+    },
+    All {
+        coef: [f64; 2],
+        mass: f64,
+    },
+}
+
+impl Factors<'_> {
+    /// The factors and the mass of grain i.
+    #[inline(always)]
+    fn at(&self, i: usize) -> ([f64; 2], f64) {
+        match *self {
+            Factors::Each { coef, mass } => (coef[i], mass[i]),
+            Factors::All { coef, mass } => (coef, mass),
+        }
+    }
+}
+
 /// The arrays of one range (all of one length): the state x, v, w, F, T, updated in place to
 /// the next step's (F and T zeroed), and the reference positions of the two lists.
 pub struct Arrays<'a> {
@@ -38,8 +72,10 @@ pub struct Arrays<'a> {
     pub w: &'a mut [V3],
     pub f: &'a mut [V3],
     pub t: &'a mut [V3],
-    pub coef: &'a [[f64; 2]],
-    pub mass: &'a [f64],
+    /// Per grain: 0 promises F = T = +0 (so the loop neither reads nor writes them), any other
+    /// value that they may be anything; the loop leaves every flag 0.
+    pub loaded: &'a mut [u8],
+    pub factors: Factors<'a>,
     pub x_ref: &'a [V3],
     pub x_in: &'a [V3],
 }
@@ -48,16 +84,18 @@ impl Arrays<'_> {
     /// The number of grains; panics unless every array has it.
     fn len(&self) -> usize {
         let n = self.x.len();
-        let lens = [
+        let mut lens = vec![
             self.v.len(),
             self.w.len(),
             self.f.len(),
             self.t.len(),
-            self.coef.len(),
-            self.mass.len(),
+            self.loaded.len(),
             self.x_ref.len(),
             self.x_in.len(),
         ];
+        if let Factors::Each { coef, mass } = self.factors {
+            lens.extend([coef.len(), mass.len()]);
+        }
         assert!(lens.iter().all(|&l| l == n), "arrays of unequal length");
         n
     }
@@ -81,14 +119,20 @@ pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool
     for i in from..n {
         let xi = a.x[i];
         let (mut vi, mut wi) = (a.v[i], a.w[i]);
-        let (mut fi, ti) = (a.f[i], a.t[i]);
+        let loaded = a.loaded[i] != 0;
+        let (mut fi, ti) = if loaded {
+            (a.f[i], a.t[i])
+        } else {
+            ([0.0; 3], [0.0; 3])
+        };
+        let (coef, mass) = a.factors.at(i);
         if FINAL {
-            fi[2] += a.mass[i] * c.g_eff;
+            fi[2] += mass * c.g_eff;
             if c.kick {
-                integrate::kick(&mut vi, &mut wi, fi, ti, a.coef[i]);
+                integrate::kick(&mut vi, &mut wi, fi, ti, coef);
             }
         }
-        integrate::kick(&mut vi, &mut wi, fi, ti, a.coef[i]);
+        integrate::kick(&mut vi, &mut wi, fi, ti, coef);
         let xn = [
             xi[0] + c.dt * vi[0],
             xi[1] + c.dt * vi[1],
@@ -97,8 +141,11 @@ pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool
         a.x[i] = xn;
         a.v[i] = vi;
         a.w[i] = wi;
-        a.f[i] = [0.0; 3];
-        a.t[i] = [0.0; 3];
+        if loaded {
+            a.f[i] = [0.0; 3];
+            a.t[i] = [0.0; 3];
+            a.loaded[i] = 0;
+        }
         let (xr, xq) = (a.x_ref[i], a.x_in[i]);
         let d = [xn[0] - xr[0], xn[1] - xr[1], xn[2] - xr[2]];
         // NaN (a non-finite x_n, v or F) fails the test too
@@ -113,7 +160,7 @@ pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{scalar, Arrays, Consts};
+    use super::{scalar, Arrays, Consts, Factors};
     use std::arch::x86_64::*;
 
     /// `_mm256_permute4x64_pd` immediates: lane k of the result is source lane s_k, the
@@ -200,21 +247,48 @@ mod avx2 {
         let mut inner_moved = _mm256_setzero_pd();
         let n4 = n / 4 * 4;
         let mut i = 0;
+        // the factors of equal grains, spread once ([c c c c] spread is itself)
+        let all = match a.factors {
+            Factors::All { coef, mass } => Some((
+                [_mm256_set1_pd(coef[0]); 3],
+                [_mm256_set1_pd(coef[1]); 3],
+                [_mm256_mul_pd(_mm256_set1_pd(mass), g); 3],
+            )),
+            Factors::Each { .. } => None,
+        };
         while i < n4 {
-            // [dtfm dtirot] of four grains -> [dtfm0..3], [dtirot0..3]
-            let cp = a.coef.as_ptr().add(i) as *const f64;
-            let (p, q) = (_mm256_loadu_pd(cp), _mm256_loadu_pd(cp.add(4)));
-            let cv = spread(_mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(
-                _mm256_unpacklo_pd(p, q),
-            ));
-            let cw = spread(_mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(
-                _mm256_unpackhi_pd(p, q),
-            ));
+            let (cv, cw, mg) = match (all, a.factors) {
+                (Some(all), _) => all,
+                (None, Factors::Each { coef, mass }) => {
+                    // [dtfm dtirot] of four grains -> [dtfm0..3], [dtirot0..3]
+                    let cp = coef.as_ptr().add(i) as *const f64;
+                    let (p, q) = (_mm256_loadu_pd(cp), _mm256_loadu_pd(cp.add(4)));
+                    let cv = spread(_mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(
+                        _mm256_unpacklo_pd(p, q),
+                    ));
+                    let cw = spread(_mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(
+                        _mm256_unpackhi_pd(p, q),
+                    ));
+                    let mg = if FINAL {
+                        spread(_mm256_mul_pd(_mm256_loadu_pd(mass.as_ptr().add(i)), g))
+                    } else {
+                        [_mm256_setzero_pd(); 3]
+                    };
+                    (cv, cw, mg)
+                }
+                (None, Factors::All { .. }) => unreachable!("`all` is set for equal grains"),
+            };
             let (x, mut v, mut w) = (load(a.x, i), load(a.v, i), load(a.w, i));
-            let (mut f, t) = (load(a.f, i), load(a.t, i));
+            // the four grains' flags as one word: 0 when none has a force or torque
+            let flags = a.loaded.as_mut_ptr().add(i) as *mut u32;
+            let loaded = flags.read_unaligned() != 0;
+            let (mut f, t) = if loaded {
+                (load(a.f, i), load(a.t, i))
+            } else {
+                (zero, zero)
+            };
             if FINAL {
                 // F_z += m g: the z slots are A2, B1, C0 and C3
-                let mg = spread(_mm256_mul_pd(_mm256_loadu_pd(a.mass.as_ptr().add(i)), g));
                 f = Four([
                     _mm256_blend_pd::<0b0100>(f.0[0], _mm256_add_pd(f.0[0], mg[0])),
                     _mm256_blend_pd::<0b0010>(f.0[1], _mm256_add_pd(f.0[1], mg[1])),
@@ -231,8 +305,11 @@ mod avx2 {
             store(a.x, i, xn);
             store(a.v, i, v);
             store(a.w, i, w);
-            store(a.f, i, zero);
-            store(a.t, i, zero);
+            if loaded {
+                store(a.f, i, zero);
+                store(a.t, i, zero);
+                flags.write_unaligned(0);
+            }
             // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
             moved = _mm256_or_pd(
                 moved,
@@ -303,7 +380,8 @@ mod tests {
 
     /// The AVX2 loop and the scalar loop give the same bits (next x, v, w) and the same flags,
     /// for lengths that are and are not multiples of four, with and without gravity and the final
-    /// kick,
+    /// kick, with every grain loaded or some (and a group of four) flagged force-free, with the
+    /// factors per grain or (equal grains) once,
     /// on data with NaN and infinities in some grains, and for limits that trip some grains
     /// and none.
     #[test]
@@ -329,8 +407,13 @@ mod tests {
                     v[5][1] = f64::NAN;
                     v[2][2] = f64::INFINITY;
                 }
-                let coef: Vec<[f64; 2]> = (0..n).map(|k| [1e-3 + k as f64 * 1e-6, 2.0]).collect();
-                let mass: Vec<f64> = (0..n).map(|k| 2.6e-4 + k as f64 * 1e-9).collect();
+                // equal grains (`equal`: the factors given once) or each its own
+                let equal = kick && limit > 0.5;
+                let step = if equal { 0.0 } else { 1.0 };
+                let coef: Vec<[f64; 2]> = (0..n)
+                    .map(|k| [1e-3 + step * k as f64 * 1e-6, 2.0])
+                    .collect();
+                let mass: Vec<f64> = (0..n).map(|k| 2.6e-4 + step * k as f64 * 1e-9).collect();
                 let c = Consts {
                     g_eff: -9.81 * 3.7,
                     kick,
@@ -338,17 +421,39 @@ mod tests {
                     skin_limit: limit,
                     inner_limit: limit * 0.5,
                 };
-                let go = |vector: bool, fin: bool| {
+                // grains without forces (flag 0): the even ones and a run of four, which the
+                // vector loop skips as one group
+                let unloaded = |k: usize| k % 2 == 0 || (8..12).contains(&k);
+                let loaded: Vec<u8> = (0..n).map(|k| u8::from(!unloaded(k))).collect();
+                let zero_unloaded = |s: &[V3]| -> Vec<V3> {
+                    (0..n)
+                        .map(|k| if unloaded(k) { [0.0; 3] } else { s[k] })
+                        .collect()
+                };
+                let (f0, t0) = (zero_unloaded(&f), zero_unloaded(&t));
+                let go = |vector: bool, fin: bool, flags: bool, once: bool| {
                     let (mut ox, mut ov, mut ow) = (x.clone(), v.clone(), w.clone());
-                    let (mut of, mut ot) = (f.clone(), t.clone());
+                    let (mut of, mut ot) = (f0.clone(), t0.clone());
+                    let mut ol = if flags { loaded.clone() } else { vec![1; n] };
+                    let factors = if once {
+                        Factors::All {
+                            coef: coef[0],
+                            mass: mass[0],
+                        }
+                    } else {
+                        Factors::Each {
+                            coef: &coef,
+                            mass: &mass,
+                        }
+                    };
                     let a = Arrays {
                         x: &mut ox,
                         v: &mut ov,
                         w: &mut ow,
                         f: &mut of,
                         t: &mut ot,
-                        coef: &coef,
-                        mass: &mass,
+                        loaded: &mut ol,
+                        factors,
                         x_ref: &x_ref,
                         x_in: &x_in,
                     };
@@ -363,14 +468,22 @@ mod tests {
                     };
                     let zeroed = |s: &[V3]| s.iter().flatten().all(|q| q.to_bits() == 0);
                     assert!(zeroed(&of) && zeroed(&ot), "next F, T not zeroed");
+                    assert!(ol.iter().all(|&l| l == 0), "flags not cleared");
                     (flags, bits(&ox), bits(&ov), bits(&ow))
                 };
                 for fin in [true, false] {
-                    let (vector, scalar) = (go(true, fin), go(false, fin));
-                    assert_eq!(
-                        vector, scalar,
-                        "n {n}, kick {kick}, limit {limit}, final {fin}"
-                    );
+                    // every loop, with the flags or all loaded, is the scalar loop over all
+                    let scalar = go(false, fin, false, false);
+                    for (vector, flags) in [(true, false), (true, true), (false, true)] {
+                        for once in [false, equal] {
+                            let other = go(vector, fin, flags, once && n > 0);
+                            assert_eq!(
+                                other, scalar,
+                                "n {n}, kick {kick}, limit {limit}, final {fin}, vector \
+                                 {vector}, flags {flags}, factors once {once}"
+                            );
+                        }
+                    }
                     if n > 5 {
                         assert!(scalar.0 .0, "a NaN grain fails the skin test");
                     }

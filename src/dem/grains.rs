@@ -43,6 +43,9 @@ pub struct Ctx<'a> {
     pub skin_limit: f64,
     /// skin_in^2/4 (the inner list's skin).
     pub inner_limit: f64,
+    /// The factors and the mass of every grain when all are equal
+    /// ([`integrate::coefficients`]).
+    pub equal: Option<([f64; 2], f64)>,
 }
 
 /// One member's grains `lo..hi`: the state arrays (updated in place) and what the pass reads.
@@ -56,6 +59,9 @@ pub struct Range<'a> {
     pub mass: &'a [f64],
     /// [`integrate::coefficients`] of each grain.
     pub coef: &'a [[f64; 2]],
+    /// Per grain: 0 when F = T = +0 ([`drift::Arrays::loaded`]); the wall and blade contacts
+    /// set it, the drift clears it.
+    pub loaded: &'a mut [u8],
     /// Faces each grain may touch (bit k: face k).
     pub mask: &'a [u8],
     /// First grain of the range (the grains are `lo..lo + x.len()`).
@@ -116,6 +122,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
             && r.radius.len() == n
             && r.mass.len() == n
             && r.coef.len() == n
+            && r.loaded.len() == n
             && r.mask.len() == n
             && r.x_ref.len() == n
             && r.x_in.len() == n
@@ -130,7 +137,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
         flags.bad = overlap > c.overlap_limit || escaped;
     }
     let dt = c.walls.dt;
-    let (x, v, w, f, t, coef, mass) = (r.x, r.v, r.w, r.f, r.t, r.coef, r.mass);
+    let (x, v, w, f, t, coef, mass, loaded) = (r.x, r.v, r.w, r.f, r.t, r.coef, r.mass, r.loaded);
     let mut bad = false;
     if INITIAL {
         // drift::Arrays::len checks every array against x
@@ -147,8 +154,11 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
             w,
             f,
             t,
-            coef,
-            mass,
+            loaded,
+            factors: match c.equal {
+                Some((coef, mass)) => drift::Factors::All { coef, mass },
+                None => drift::Factors::Each { coef, mass },
+            },
             x_ref: r.x_ref,
             x_in: r.x_in,
         };
@@ -156,6 +166,8 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
         flags.moved = moved;
         flags.inner_moved = inner_moved;
     } else {
+        // every F holds gravity now
+        loaded.fill(1);
         for i in 0..n {
             let xi = x[i];
             let (mut vi, mut wi) = (v[i], w[i]);
@@ -239,6 +251,7 @@ fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
         }
         r.f[i] = fi;
         r.t[i] = ti;
+        r.loaded[i] = 1;
     };
     if c.blade.is_some() {
         for i in 0..r.x.len() {

@@ -11,8 +11,9 @@
 use super::state::{State, INERTIA_SPHERE};
 use super::vec3::V3;
 
-/// The factors [(dt/2)/m, (dt/2)/(I = 0.4 m R^2)] of every grain.
-pub fn coefficients(s: &State, dt: f64, out: &mut Vec<[f64; 2]>) {
+/// The factors [(dt/2)/m, (dt/2)/(I = 0.4 m R^2)] of every grain, into `out`; returns the
+/// factors and the mass when every grain has the same (bit for bit: a bed of equal spheres).
+pub fn coefficients(s: &State, dt: f64, out: &mut Vec<[f64; 2]>) -> Option<([f64; 2], f64)> {
     let dtf = 0.5 * dt;
     out.clear();
     out.extend(
@@ -21,6 +22,13 @@ pub fn coefficients(s: &State, dt: f64, out: &mut Vec<[f64; 2]>) {
             .zip(&s.mass)
             .map(|(&r, &m)| [dtf / m, dtf / (INERTIA_SPHERE * r * r * m)]),
     );
+    let (&c0, &m0) = (out.first()?, s.mass.first()?);
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+    let equal = out
+        .iter()
+        .zip(&s.mass)
+        .all(|(c, &m)| same(c[0], c0[0]) && same(c[1], c0[1]) && same(m, m0));
+    equal.then_some((c0, m0))
 }
 
 /// Step 3 for one grain with force f, torque t and factors `coef` (see [`coefficients`]).

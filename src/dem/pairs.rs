@@ -66,6 +66,15 @@ impl<'a> Grains<'a> {
     }
 }
 
+/// The per-grain arrays the pair forces are added to: force, torque, and the flag of a grain
+/// given a force ([`super::drift::Arrays::loaded`], set to 1 for both grains of every
+/// touching pair).
+pub struct Forces<'a> {
+    pub f: &'a mut [V3],
+    pub t: &'a mut [V3],
+    pub loaded: &'a mut [u8],
+}
+
 /// Summary of one pair pass.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PairStats {
@@ -75,8 +84,9 @@ pub struct PairStats {
     pub contacts: u64,
 }
 
-/// Add the pair forces and torques of every listed pair to `f` and `t` (which hold whatever
-/// the caller put there, normally zeros) and update (`update`) or keep the pair histories.
+/// Add the pair forces and torques of every listed pair to `out.f` and `out.t` (which hold
+/// whatever the caller put there, normally zeros), flag their grains in `out.loaded`, and
+/// update (`update`) or keep the pair histories.
 /// The members of `team` share each phase's blocks (contiguous runs of nearly equal pair
 /// counts).
 #[allow(clippy::too_many_arguments)]
@@ -84,14 +94,15 @@ pub fn pass(
     team: &Team,
     nbr: &mut Neighbor,
     g: Grains<'_>,
-    f: &mut [V3],
-    t: &mut [V3],
+    out: Forces<'_>,
     law: &ContactLaw,
     dt: f64,
     update: bool,
 ) -> PairStats {
     let n = g.x.len();
-    assert!(f.len() == n && t.len() == n && g.radius.len() == n && g.mass.len() == n);
+    let Forces { f, t, loaded } = out;
+    assert!(f.len() == n && t.len() == n && loaded.len() == n);
+    assert!(g.radius.len() == n && g.mass.len() == n);
     assert!(nbr.hist.len() == nbr.pairs.len() && nbr.seg_start.len() == n + 1);
     let nb = nbr.blocks.len().saturating_sub(1);
     assert!(nbr.checked.len() == nbr.pairs.len() && nbr.live.len() == nbr.pairs.len());
@@ -106,6 +117,7 @@ pub fn pass(
     assert!(nbr.inner_ij.len() == nbr.pairs.len() && nbr.inner_live.len() == nbr.pairs.len());
     let skin_in = nbr.skin_in;
     let lanes = !nbr.scalar_law && four_lanes();
+    let flp = Disjoint::new(loaded);
     let (fp, tp, hp, lp, ip, np) = (
         Disjoint::new(f),
         Disjoint::new(t),
@@ -160,8 +172,15 @@ pub fn pass(
         // SAFETY: blocks of one phase are b, b + 2, ...: block b writes grains lo..top =
         // blocks[b]..blocks[b + 2] and histories p0..p1, both disjoint from the ranges of the
         // other blocks of its phase; each block is run by one member.
-        let (fs, ts, hs) = unsafe { (fp.range(lo, top), tp.range(lo, top), hp.range(p0, p1)) };
-        tb.apply(q, lo, hs, fs, ts)
+        let (fs, ts, ls, hs) = unsafe {
+            (
+                fp.range(lo, top),
+                tp.range(lo, top),
+                flp.range(lo, top),
+                hp.range(p0, p1),
+            )
+        };
+        tb.apply(q, lo, hs, fs, ts, ls)
     };
     let merge = |a: PairStats, b: PairStats| PairStats {
         max_overlap: a.max_overlap.max(b.max_overlap),
@@ -464,8 +483,8 @@ impl Touching {
     }
 
     /// Add the contacts of the member's `q`-th block to its grains' forces and torques (`fs`,
-    /// `ts` start at grain `lo`: F on i, -F on j, each its torque) and write their histories
-    /// (`hist`, the block's).
+    /// `ts` start at grain `lo`: F on i, -F on j, each its torque), flag the grains (`ls`,
+    /// from `lo` too) and write their histories (`hist`, the block's).
     fn apply(
         &self,
         q: usize,
@@ -473,6 +492,7 @@ impl Touching {
         hist: &mut [V3],
         fs: &mut [V3],
         ts: &mut [V3],
+        ls: &mut [u8],
     ) -> PairStats {
         use four::Outputs;
         let from = if q == 0 { 0 } else { self.ends[q - 1] };
@@ -486,6 +506,8 @@ impl Touching {
             fs[b] = sub(fs[b], f);
             ts[a] = add(ts[a], Outputs::lane(&o.torque_i, l));
             ts[b] = add(ts[b], Outputs::lane(&o.torque_j, l));
+            ls[a] = 1;
+            ls[b] = 1;
             hist[k] = Outputs::lane(&o.xi, l);
             st.max_overlap = st.max_overlap.max(o.delta[l]);
             st.contacts += 1;
@@ -570,8 +592,16 @@ mod tests {
             let mut nbr = nbr0.clone();
             let mut out = Vec::new();
             for _ in 0..3 {
-                let (mut f, mut t) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
-                let st = pass(&team, &mut nbr, g, &mut f, &mut t, &law, 1e-6, true);
+                let (mut f, mut t, mut loaded) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![0; n]);
+                let forces = Forces {
+                    f: &mut f,
+                    t: &mut t,
+                    loaded: &mut loaded,
+                };
+                let st = pass(&team, &mut nbr, g, forces, &law, 1e-6, true);
+                // a grain left unflagged has no force and no torque
+                let free = |k: usize| f[k] == [0.0; 3] && t[k] == [0.0; 3];
+                assert!((0..n).all(|k| loaded[k] == 1 || free(k)));
                 out.push((f, t, nbr.hist.clone(), st));
             }
             results.push(out);

@@ -179,10 +179,19 @@ pub struct Simulation {
     max_radius: f64,
     /// Per grain: the half-kick factors of [`integrate::coefficients`].
     kick: Vec<[f64; 2]>,
+    /// The factors and the mass of every grain when all are equal (a bed of equal spheres).
+    equal: Option<([f64; 2], f64)>,
+    /// Per grain: 0 when its force and torque are +0 (the pair pass and the wall and blade
+    /// contacts set it, the drift clears it: [`super::drift::Arrays::loaded`]); all set at
+    /// the start of every run, so that forces put into the state between runs are read.
+    loaded: Vec<u8>,
     /// Grains with a non-zero wall mask.
     near_walls: u64,
     /// Test every face for every grain (no wall culling; for verification).
     every_face: bool,
+    /// The drift reads and zeroes every grain's force and torque and its own factors (no
+    /// skipping of force-free grains, no factors shared by equal grains; for verification).
+    full_drift: bool,
     /// Buffers of the grain re-sort.
     perm: Vec<u32>,
     inv: Vec<u32>,
@@ -229,7 +238,10 @@ impl Simulation {
             max_radius: state.max_radius(),
             near_walls: 0,
             every_face: false,
+            full_drift: false,
             kick: Vec::new(),
+            equal: None,
+            loaded: vec![1; n],
             perm: Vec::new(),
             inv: Vec::new(),
             buf3: Vec::new(),
@@ -241,7 +253,7 @@ impl Simulation {
         };
         sim.nbr.rebuild(&sim.team, &sim.state.x);
         sim.update_wall_mask(false);
-        integrate::coefficients(&sim.state, sim.params.dt, &mut sim.kick);
+        sim.equal = integrate::coefficients(&sim.state, sim.params.dt, &mut sim.kick);
         sim.compute_forces(false);
         Ok(sim)
     }
@@ -265,6 +277,13 @@ impl Simulation {
     /// is for checking that.
     pub fn set_scalar_contact_law(&mut self, on: bool) {
         self.nbr.scalar_law = on;
+    }
+
+    /// Drift every grain with its force, torque and factors read from their arrays (`true`)
+    /// instead of skipping the force-free grains and using the one set of factors of equal
+    /// grains (the default). The results are the same bit for bit; this is for checking that.
+    pub fn set_full_drift(&mut self, on: bool) {
+        self.full_drift = on;
     }
 
     /// Steps between the snapshots a tripped guard replays from (default [`SNAPSHOT_EVERY`];
@@ -383,6 +402,8 @@ impl Simulation {
         let dt = self.params.dt;
         let lim = self.overlap_limit();
         let mut t = Instant::now();
+        self.loaded.clear();
+        self.loaded.resize(self.state.len(), 1);
         // step 1 of the first step, from the stored forces
         let first = self.grain_pass::<false, true>(true, true);
         let mut moved = first.moved;
@@ -398,7 +419,7 @@ impl Simulation {
             if moved {
                 if self.params.reorder {
                     self.reorder();
-                    integrate::coefficients(&self.state, dt, &mut self.kick);
+                    self.equal = integrate::coefficients(&self.state, dt, &mut self.kick);
                 }
                 // the pair pass that follows builds the inner list, and the wall mask with it
                 self.nbr.rebuild(&self.team, &self.state.x);
@@ -484,8 +505,11 @@ impl Simulation {
             &self.team,
             &mut self.nbr,
             g,
-            f,
-            t,
+            pairs::Forces {
+                f,
+                t,
+                loaded: &mut self.loaded,
+            },
             &self.params.pair,
             self.params.dt,
             update,
@@ -532,7 +556,11 @@ impl Simulation {
             kick,
             skin_limit: 0.25 * p.skin * p.skin,
             inner_limit: 0.25 * self.nbr.skin_in * self.nbr.skin_in,
+            equal: self.equal.filter(|_| !self.full_drift),
         };
+        if self.full_drift {
+            self.loaded.fill(1);
+        }
         let n = self.state.len();
         // before a list's first build its reference positions are any (the pass reports the
         // grains as moved): a copy of the positions the pass overwrites
@@ -562,6 +590,7 @@ impl Simulation {
             Disjoint::new(&mut s.f),
             Disjoint::new(&mut s.torque),
         );
+        let loaded = Disjoint::new(&mut self.loaded);
         let (wh, bh, bi, bt) = (
             Disjoint::new(&mut self.wall_hist),
             Disjoint::new(&mut self.blade_hist),
@@ -587,6 +616,7 @@ impl Simulation {
                     radius: &radius[lo..hi],
                     mass: &mass[lo..hi],
                     coef: &coef[lo..hi],
+                    loaded: loaded.range(lo, hi),
                     mask: &mask[lo..hi],
                     lo,
                     near: &near[near.partition_point(|&g| (g as usize) < lo)
@@ -778,6 +808,8 @@ impl Simulation {
         apply(&mut s.radius, &perm, 1, &mut self.buf1);
         apply(&mut s.mass, &perm, 1, &mut self.buf1);
         apply(&mut s.id, &perm, 1, &mut self.buf_id);
+        let mut buf = Vec::with_capacity(n);
+        apply(&mut self.loaded, &perm, 1, &mut buf);
         self.inv.clear();
         self.inv.resize(n, 0);
         for (new, &old) in perm.iter().enumerate() {
@@ -814,7 +846,9 @@ impl Simulation {
         self.snapshot = None;
         let n = self.state.len();
         self.blade_partials.resize(n.div_ceil(grains::CHUNK), 0.0);
+        self.loaded.clear();
+        self.loaded.resize(n, 1);
         self.update_wall_mask(false);
-        integrate::coefficients(&self.state, self.params.dt, &mut self.kick);
+        self.equal = integrate::coefficients(&self.state, self.params.dt, &mut self.kick);
     }
 }
