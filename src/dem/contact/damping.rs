@@ -111,8 +111,27 @@ pub fn restitution_of_alpha(alpha: f64) -> f64 {
 }
 
 /// alpha that gives restitution e with eta_n = alpha sqrt(m* k_n) (bisection on
-/// [`restitution_of_alpha`], which falls monotonically with alpha).
+/// [`restitution_of_alpha`], which falls monotonically with alpha). Remembered per process:
+/// the solve takes ~0.4 s and every engine setup, test and sweep point asks again for the
+/// same few values of e (the same bits as a new solve: [`solve_alpha_for_restitution`]).
 pub fn alpha_for_restitution(e: f64) -> f64 {
+    static SOLVED: std::sync::Mutex<Vec<(u64, f64)>> = std::sync::Mutex::new(Vec::new());
+    let known = |s: &[(u64, f64)]| s.iter().find(|k| k.0 == e.to_bits()).map(|k| k.1);
+    let lock = || SOLVED.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some(alpha) = known(&lock()) {
+        return alpha;
+    }
+    // solved without holding the lock (other values may be solved meanwhile)
+    let alpha = solve_alpha_for_restitution(e);
+    let mut solved = lock();
+    if known(&solved).is_none() {
+        solved.push((e.to_bits(), alpha));
+    }
+    alpha
+}
+
+/// The bisection of [`alpha_for_restitution`], every call anew.
+pub fn solve_alpha_for_restitution(e: f64) -> f64 {
     if e >= 1.0 {
         return 0.0;
     }
@@ -147,6 +166,20 @@ pub fn tsuji_input_for(e: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_remembered_alpha_is_the_solved_one() {
+        for e in [0.8, 0.9, 0.8, 0.5, 1.0] {
+            let (a, b) = (alpha_for_restitution(e), solve_alpha_for_restitution(e));
+            assert_eq!(a.to_bits(), b.to_bits(), "e = {e}");
+            assert_eq!(
+                alpha_for_restitution(e).to_bits(),
+                b.to_bits(),
+                "e = {e}, again"
+            );
+        }
+        assert!(alpha_for_restitution(0.8) > alpha_for_restitution(0.9));
+    }
 
     #[test]
     fn undamped_collision_is_elastic() {
