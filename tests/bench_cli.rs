@@ -1,5 +1,5 @@
 //! `shaker bench dem --json`: one object per case, whose median native rate lies within the
-//! range of its repeats.
+//! range of its repeats, with the machine's steal time over the case.
 
 #[test]
 fn the_median_native_rate_lies_within_the_range_of_the_repeats() {
@@ -40,4 +40,9 @@ fn the_median_native_rate_lies_within_the_range_of_the_repeats() {
         (per_particle - median * n).abs() <= 1e-9 * per_particle,
         "{c}"
     );
+    // the steal time is a share of the machine's CPU time (where Linux reports it)
+    if std::path::Path::new("/proc/stat").is_file() {
+        let st = c["steal_percent"].as_f64().expect("steal_percent");
+        assert!((0.0..=100.0).contains(&st), "{c}");
+    }
 }

@@ -95,6 +95,10 @@ pub struct Case {
     /// point), and that sum over the two-thread run's steps/s.
     pub native_two_single_runs_steps_per_s: Option<f64>,
     pub two_single_runs_vs_two_threads: Option<f64>,
+    /// The machine's steal time over the case's runs [% of its CPU time] (/proc/stat): time
+    /// the host of a virtual machine gave its cores to others, which a team of threads that
+    /// waits for its slowest member feels most. None where not readable.
+    pub steal_percent: Option<f64>,
 }
 
 pub fn run(c: BenchCmd) -> anyhow::Result<()> {
@@ -130,6 +134,26 @@ fn cpu_seconds() -> f64 {
         (Some(u), Some(k)) => (u + k) / tick,
         _ => f64::NAN,
     }
+}
+
+/// The machine's (steal, total) CPU ticks so far, from the `cpu` line of /proc/stat (user
+/// nice system idle iowait irq softirq steal ...).
+fn machine_ticks() -> Option<(u64, u64)> {
+    let s = std::fs::read_to_string("/proc/stat").ok()?;
+    let line = s.lines().find(|l| l.starts_with("cpu "))?;
+    let f: Vec<u64> = line
+        .split_whitespace()
+        .skip(1)
+        .take(8)
+        .map(|v| v.parse().ok())
+        .collect::<Option<_>>()?;
+    (f.len() == 8).then(|| (f[7], f.iter().sum()))
+}
+
+/// Steal time between two [`machine_ticks`] readings [% of the CPU time].
+fn steal_percent(a: Option<(u64, u64)>, b: Option<(u64, u64)>) -> Option<f64> {
+    let ((s0, t0), (s1, t1)) = (a?, b?);
+    (t1 > t0).then(|| 100.0 * s1.saturating_sub(s0) as f64 / (t1 - t0) as f64)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -316,6 +340,7 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut mem = None;
         let mut prof = String::new();
+        let ticks = machine_ticks();
         for _ in 0..a.repeat.max(1) {
             let (s, c, p) = native_case(&point, &state, cores, steps, warm)?;
             nat.push(s);
@@ -370,6 +395,7 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
             native_profile: prof,
             native_two_single_runs_steps_per_s: None,
             two_single_runs_vs_two_threads: None,
+            steal_percent: steal_percent(ticks, machine_ticks()),
         });
     }
     if let Some(c) = cases.iter_mut().find(|c| c.cores == 2) {
@@ -449,6 +475,9 @@ fn print_table(cases: &[Case]) {
             println!(
                 "        two one-thread runs side by side: {sum:.0} steps/s together, {r:.2} x the two-thread run"
             );
+        }
+        if let Some(st) = c.steal_percent {
+            println!("        steal time during the case: {st:.1} % of the machine's CPU time");
         }
     }
     println!("\nscaling: ns per particle-step (ratio to N = 2600, same engine and cores)");
