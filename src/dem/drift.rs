@@ -239,6 +239,15 @@ mod avx2 {
     /// The loop four grains at a time, the remainder by [`scalar`].
     #[target_feature(enable = "avx2")]
     pub unsafe fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
+        match a.factors {
+            Factors::All { .. } => with::<FINAL, true>(c, a),
+            Factors::Each { .. } => with::<FINAL, false>(c, a),
+        }
+    }
+
+    /// [`run`] for factors given once (`EQUAL`) or per grain, each its own loop.
+    #[target_feature(enable = "avx2")]
+    unsafe fn with<const FINAL: bool, const EQUAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
         let n = a.len();
         let zero = Four([_mm256_setzero_pd(); 3]);
         let (g, dt) = (_mm256_set1_pd(c.g_eff), _mm256_set1_pd(c.dt));
@@ -247,19 +256,19 @@ mod avx2 {
         let mut inner_moved = _mm256_setzero_pd();
         let n4 = n / 4 * 4;
         let mut i = 0;
-        // the factors of equal grains, spread once ([c c c c] spread is itself)
-        let all = match a.factors {
-            Factors::All { coef, mass } => Some((
-                [_mm256_set1_pd(coef[0]); 3],
-                [_mm256_set1_pd(coef[1]); 3],
-                [_mm256_mul_pd(_mm256_set1_pd(mass), g); 3],
-            )),
-            Factors::Each { .. } => None,
+        // the factors of equal grains, spread once ([c c c c] spread is itself), or the
+        // arrays of the factors of each
+        let (once, each) = match a.factors {
+            Factors::All { coef, mass } => ((coef, mass), ([].as_slice(), [].as_slice())),
+            Factors::Each { coef, mass } => (([0.0; 2], 0.0), (coef, mass)),
         };
+        let (cv_once, cw_once) = (_mm256_set1_pd(once.0[0]), _mm256_set1_pd(once.0[1]));
+        let mg_once = _mm256_mul_pd(_mm256_set1_pd(once.1), g);
         while i < n4 {
-            let (cv, cw, mg) = match (all, a.factors) {
-                (Some(all), _) => all,
-                (None, Factors::Each { coef, mass }) => {
+            let (cv, cw, mg) = match EQUAL {
+                true => ([cv_once; 3], [cw_once; 3], [mg_once; 3]),
+                false => {
+                    let (coef, mass) = each;
                     // [dtfm dtirot] of four grains -> [dtfm0..3], [dtirot0..3]
                     let cp = coef.as_ptr().add(i) as *const f64;
                     let (p, q) = (_mm256_loadu_pd(cp), _mm256_loadu_pd(cp.add(4)));
@@ -276,7 +285,6 @@ mod avx2 {
                     };
                     (cv, cw, mg)
                 }
-                (None, Factors::All { .. }) => unreachable!("`all` is set for equal grains"),
             };
             let (x, mut v, mut w) = (load(a.x, i), load(a.v, i), load(a.w, i));
             // the four grains' flags as one word: 0 when none has a force or torque
