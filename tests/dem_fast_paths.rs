@@ -1,10 +1,11 @@
 //! The fast paths of the native DEM change no bit of the result: testing only the wall faces
 //! a grain can reach before the next list rebuild, only the pairs of the inner list (near
-//! contact), the contact law four pairs at a time (where the CPU has AVX2), and a drift that
-//! skips force-free grains and shares the factors of equal grains, gives the same trajectory
-//! as testing every face of every grain and every listed pair at every step with the law
-//! evaluated pair by pair and every grain's force and factors read, in the lab frame (moving walls) and the container frame, over a
-//! shaken bed on a raised cone floor with a cap (cap, slope and ridge contacts).
+//! contact), the contact law four pair or wall contacts at a time (where the CPU has AVX2),
+//! and a drift that skips force-free grains and shares the factors of equal grains, gives the
+//! same trajectory as testing every face of every grain and every listed pair at every step
+//! with the law evaluated contact by contact and every grain's force and factors read, in the
+//! lab frame (moving walls) and the container frame, over a shaken bed on a raised cone floor
+//! with a cap (cap, slope and ridge contacts).
 
 mod dem_support;
 use dem_support::*;

@@ -16,7 +16,7 @@
 //! does only step 4 (from the stored forces), the last only steps 1-3.
 
 use super::blade::{self, BladeState, SphereRow, SPHERE_SLOTS};
-use super::contact::{self, Geometry};
+use super::contact::{self, four, Geometry};
 use super::drift;
 use super::integrate;
 use super::params::{BladeBody, BladeParams, ContactLaw, Escape, WallCurvature};
@@ -108,8 +108,9 @@ impl Flags {
 
 /// Run steps 1-3 (`FINAL`) and/or step 4 (`INITIAL`) over one range (see the module doc).
 ///
-/// Two loops: the walls and the blade ([`contacts`]: over the grains near a wall, every grain
-/// when there is a blade), adding their forces to F and T in place; then one streaming loop
+/// Two stages: the walls and the blade ([`contacts`]: the walls over the grains near a wall,
+/// the blade over every grain when there is one), adding their forces to F and T in place;
+/// then one streaming loop
 /// over all grains for gravity, the guards, the kicks and the drift ([`drift`] when the pass
 /// drifts).
 pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_>) -> Flags {
@@ -189,81 +190,171 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
 }
 
 /// The wall and blade contacts of a range, added to its F and T in place (step 1 without
-/// gravity), the blade torque partials and the escape test. With a blade every grain is
-/// tested; without, only the grains of `r.near`: a grain near no wall at the last list build
-/// is inside the container until the next (it moves less than the wall margin of the mask),
-/// so only those can have left it. Returns the largest overlap (0 when none) and whether
-/// some grain left the container.
+/// gravity), the blade torque partials and the escape test. The walls first, over the grains
+/// of `r.near` (their contacts evaluated four at a time, [`WallBatch`]), then the blade over
+/// every grain: each grain gets its wall terms in face order and then its blade terms, as one
+/// grain at a time would add them. Without a blade only the grains of `r.near` are tested for
+/// escape: a grain near no wall at the last list build is inside the container until the next
+/// (it moves less than the wall margin of the mask), so only those can have left it. Returns
+/// the largest overlap (0 when none) and whether some grain left the container.
 fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
     let mut max: f64 = 0.0;
     let mut escaped = false;
     r.blade_torque.fill(0.0);
-    // the blade's angle, the same for every grain of the pass
-    let blade_sc = c
-        .blade
-        .as_ref()
-        .map_or((0.0, 1.0), |bl| bl.0.theta.sin_cos());
-    let mut one = |i: usize, r: &mut Range<'_>| {
+    let mut batch = WallBatch::default();
+    for k in 0..r.near.len() {
+        let i = r.near[k] as usize - r.lo;
         let (xi, ri, mask) = (r.x[i], r.radius[i], r.mask[i]);
         let pc = [xi[0], xi[1], xi[2] - c.walls.zw];
-        escaped |= c.escape.escaped(pc);
+        if c.blade.is_none() {
+            escaped |= c.escape.escaped(pc);
+        }
+        if mask == 0 {
+            continue;
+        }
+        let wh = &mut r.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES];
+        if c.walls.cone_continuous {
+            c.walls.carry_cone_history(mask, pc, ri, wh);
+        }
+        let (vi, mi) = (r.v[i], r.mass[i]);
+        let wr = scale(r.w[i], ri);
+        let vr = sub(vi, c.walls.vw);
+        for (k, face) in c.walls.faces.iter().enumerate() {
+            if mask & (1 << k) == 0 {
+                continue;
+            }
+            match face.hit(pc, ri) {
+                Some((n, delta)) => {
+                    let g = Geometry {
+                        n,
+                        delta,
+                        r_eff: face.r_eff(c.walls.curvature, pc, n, delta, ri),
+                        m_eff: mi,
+                    };
+                    if batch.len == WALL_BATCH {
+                        batch.flush(&c.walls, r.f, r.t, r.wall_hist);
+                    }
+                    let xi_k = r.wall_hist[i * MAX_FACES + k];
+                    batch.push(i, k, &g, ri, vr, wr, xi_k);
+                    max = max.max(delta);
+                }
+                None => r.wall_hist[i * MAX_FACES + k] = [0.0; 3],
+            }
+        }
+        r.loaded[i] = 1;
+    }
+    batch.flush(&c.walls, r.f, r.t, r.wall_hist);
+    let Some(bl) = c.blade.as_ref() else {
+        return (max, escaped);
+    };
+    // the blade's angle, the same for every grain of the pass
+    let blade_sc = bl.0.theta.sin_cos();
+    for i in 0..r.x.len() {
+        let (xi, ri) = (r.x[i], r.radius[i]);
+        escaped |= c.escape.escaped([xi[0], xi[1], xi[2] - c.walls.zw]);
         // the blade's contacts of a grain that may touch it now or touched it at the last pass
         // (whose history the contact clears); the others, most of the bed, add exactly nothing
-        let blade = c.blade.as_ref().filter(|(_, bp)| match bp.body {
+        let touch = match bl.1.body {
             BladeBody::Box => {
-                r.blade_hist[i] != [0.0; 3] || blade::may_touch_box(bp, c.walls.zw, xi, ri)
+                r.blade_hist[i] != [0.0; 3] || blade::may_touch_box(&bl.1, c.walls.zw, xi, ri)
             }
             BladeBody::Spheres(row) => {
                 r.blade_ids[i * SPHERE_SLOTS] != 0
-                    || row.may_touch(blade_sc, bp.mid_height(c.walls.zw), xi, ri)
+                    || row.may_touch(blade_sc, bl.1.mid_height(c.walls.zw), xi, ri)
             }
-        });
-        if mask == 0 && blade.is_none() {
-            return;
+        };
+        if !touch {
+            continue;
         }
         let (vi, mi) = (r.v[i], r.mass[i]);
         let wr = scale(r.w[i], ri);
         let (mut fi, mut ti) = (r.f[i], r.t[i]);
-        if mask != 0 {
-            let wh = &mut r.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES];
-            let d = c
-                .walls
-                .walls(mask, pc, vi, wr, ri, mi, wh, &mut fi, &mut ti);
-            max = max.max(d);
-        }
-        if let Some(bl) = blade {
-            let (tz, d) = match bl.1.body {
-                BladeBody::Box => {
-                    let bh = &mut r.blade_hist[i];
-                    c.walls
-                        .blade(bl, blade_sc, xi, vi, wr, ri, mi, bh, &mut fi, &mut ti)
-                }
-                BladeBody::Spheres(row) => {
-                    let slots = i * SPHERE_SLOTS..(i + 1) * SPHERE_SLOTS;
-                    let hist = (&mut r.blade_hist[slots.clone()], &mut r.blade_ids[slots]);
-                    c.walls.blade_spheres(
-                        bl, blade_sc, &row, xi, vi, wr, ri, mi, hist, &mut fi, &mut ti,
-                    )
-                }
-            };
-            r.blade_torque[i / CHUNK] += tz;
-            max = max.max(d);
-        }
+        let (tz, d) = match bl.1.body {
+            BladeBody::Box => {
+                let bh = &mut r.blade_hist[i];
+                c.walls
+                    .blade(bl, blade_sc, xi, vi, wr, ri, mi, bh, &mut fi, &mut ti)
+            }
+            BladeBody::Spheres(row) => {
+                let slots = i * SPHERE_SLOTS..(i + 1) * SPHERE_SLOTS;
+                let hist = (&mut r.blade_hist[slots.clone()], &mut r.blade_ids[slots]);
+                c.walls.blade_spheres(
+                    bl, blade_sc, &row, xi, vi, wr, ri, mi, hist, &mut fi, &mut ti,
+                )
+            }
+        };
+        r.blade_torque[i / CHUNK] += tz;
+        max = max.max(d);
         r.f[i] = fi;
         r.t[i] = ti;
         r.loaded[i] = 1;
-    };
-    if c.blade.is_some() {
-        for i in 0..r.x.len() {
-            one(i, r);
-        }
-    } else {
-        for k in 0..r.near.len() {
-            let i = r.near[k] as usize - r.lo;
-            one(i, r);
-        }
     }
     (max, escaped)
+}
+
+/// Most wall contacts [`WallBatch`] holds before it evaluates them.
+const WALL_BATCH: usize = 32;
+
+/// Wall contacts collected for the contact law four at a time ([`four::evaluate_walls`],
+/// where the CPU has AVX2 and [`WallCtx::lanes`], else one by one: the same bits), with the
+/// grain (index in the range) and face of each, in the order they were found.
+struct WallBatch {
+    input: [four::WallInputs; WALL_BATCH / 4],
+    out: [four::WallOutputs; WALL_BATCH / 4],
+    slot: [(u32, u8); WALL_BATCH],
+    len: usize,
+}
+
+impl Default for WallBatch {
+    fn default() -> Self {
+        Self {
+            input: [Default::default(); WALL_BATCH / 4],
+            out: [Default::default(); WALL_BATCH / 4],
+            slot: [(0, 0); WALL_BATCH],
+            len: 0,
+        }
+    }
+}
+
+impl WallBatch {
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn push(&mut self, i: usize, k: usize, g: &Geometry, ri: f64, vr: V3, wr: V3, xi: V3) {
+        let c = self.len;
+        self.input[c / 4].set(c % 4, g, ri, vr, wr, xi);
+        // range indices are below 2^32 (the near list stores them as u32), k < MAX_FACES
+        self.slot[c] = (i as u32, k as u8);
+        self.len += 1;
+    }
+
+    /// Evaluate the collected contacts and add them in order to the forces `f`, torques `t`
+    /// of their grains, writing their histories (`wh`, [`MAX_FACES`] per grain); empties the
+    /// batch. The unused lanes of the last group hold earlier or zero inputs, whose results
+    /// are not read.
+    #[inline(never)]
+    fn flush(&mut self, w: &WallCtx<'_>, f: &mut [V3], t: &mut [V3], wh: &mut [V3]) {
+        let args = (w.dt, w.update, w.lever_c);
+        for q in 0..self.len.div_ceil(4) {
+            let (input, out) = (&self.input[q], &mut self.out[q]);
+            if w.lanes {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `lanes` only where the CPU has AVX2 (`four::available`).
+                unsafe {
+                    four::evaluate_walls(&w.law, args, input, out)
+                };
+            } else {
+                four::evaluate_walls_scalar(&w.law, args, input, out, self.len - 4 * q);
+            }
+        }
+        for c in 0..self.len {
+            let (i, k) = (self.slot[c].0 as usize, self.slot[c].1 as usize);
+            let (o, l) = (&self.out[c / 4], c % 4);
+            f[i] = add(f[i], four::Outputs::lane(&o.force, l));
+            t[i] = add(t[i], four::Outputs::lane(&o.torque, l));
+            wh[i * MAX_FACES + k] = four::Outputs::lane(&o.xi, l);
+        }
+        self.len = 0;
+    }
 }
 
 /// Whether every position and velocity is finite.
@@ -288,59 +379,12 @@ pub struct WallCtx<'a> {
     pub vw: V3,
     pub dt: f64,
     pub update: bool,
+    /// The wall contact law four contacts at a time ([`four::evaluate_walls`]; only where
+    /// [`four::available`]).
+    pub lanes: bool,
 }
 
 impl WallCtx<'_> {
-    /// Contacts of grain (radius ri, mass mi, velocity v, R w = wr, container-frame centre
-    /// pc) with the faces in `mask`, added to `fi`/`ti`; the histories of faces it does not
-    /// touch are zeroed. Returns the largest overlap (0 when none). Out of line: most grains
-    /// are near no wall.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
-    pub fn walls(
-        &self,
-        mask: u8,
-        pc: V3,
-        v: V3,
-        wr: V3,
-        ri: f64,
-        mi: f64,
-        wh: &mut [V3],
-        fi: &mut V3,
-        ti: &mut V3,
-    ) -> f64 {
-        let vr = sub(v, self.vw);
-        let mut wall_max: f64 = 0.0;
-        if self.cone_continuous {
-            self.carry_cone_history(mask, pc, ri, wh);
-        }
-        for (k, face) in self.faces.iter().enumerate() {
-            if mask & (1 << k) == 0 {
-                continue;
-            }
-            match face.hit(pc, ri) {
-                Some((n, delta)) => {
-                    let g = Geometry {
-                        n,
-                        delta,
-                        r_eff: face.r_eff(self.curvature, pc, n, delta, ri),
-                        m_eff: mi,
-                    };
-                    let cf =
-                        contact::evaluate(&self.law, &g, vr, wr, &mut wh[k], self.dt, self.update);
-                    *fi = add(*fi, cf.force);
-                    *ti = add(
-                        *ti,
-                        contact::torque(n, cf.tangential, ri - self.lever_c * delta),
-                    );
-                    wall_max = wall_max.max(delta);
-                }
-                None => wh[k] = [0.0; 3],
-            }
-        }
-        wall_max
-    }
-
     /// [`super::params::ConeHistory::Continuous`]: a part of the cone floor that the grain
     /// touches now without a history takes over that of another part (the contact crossed a
     /// seam), before the contact loop zeroes the histories of the parts it does not touch. The

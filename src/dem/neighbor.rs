@@ -56,8 +56,8 @@ pub struct Neighbor {
     pub inner_builds: u64,
     /// Test every listed pair at every pass (no inner list; for verification).
     pub full_scan: bool,
-    /// Evaluate the contact law pair by pair even where the CPU runs it four pairs at a time
-    /// (`pairs`; the same bits, for verification).
+    /// Evaluate the contact law contact by contact even where the CPU runs it four at a time
+    /// (`pairs`, and the wall contacts of the per-grain pass; the same bits, for verification).
     pub scalar_law: bool,
     /// Per team member: the touching pairs of the last pair pass (`pairs`).
     pub(super) touching: Vec<super::pairs::Touching>,

@@ -116,7 +116,7 @@ pub fn pass(
     assert!(nbr.inner.len() == nbr.pairs.len() && nbr.inner_len.len() == nb);
     assert!(nbr.inner_ij.len() == nbr.pairs.len() && nbr.inner_live.len() == nbr.pairs.len());
     let skin_in = nbr.skin_in;
-    let lanes = !nbr.scalar_law && four_lanes();
+    let lanes = !nbr.scalar_law && four::available();
     let flp = Disjoint::new(loaded);
     let (fp, tp, hp, lp, ip, np) = (
         Disjoint::new(f),
@@ -308,18 +308,6 @@ struct BlockCtx<'a> {
     skin_in: f64,
 }
 
-/// Whether this CPU runs the four-lane contact law (x86-64 with AVX2).
-fn four_lanes() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// The first phase of one block's pairs. `BUILD`: test every listed pair and write the inner
 /// list (pairs closer than R_i + R_j + skin_in, or live); otherwise test the inner list only.
 /// One flat loop only tests distances and collects the candidates (touching, or a history to
@@ -472,7 +460,7 @@ impl Touching {
         {
             if lanes {
                 #[cfg(target_arch = "x86_64")]
-                // SAFETY: `lanes` only where the CPU has AVX2 (`four_lanes`).
+                // SAFETY: `lanes` only where the CPU has AVX2 (`four::available`).
                 unsafe {
                     four::evaluate(law, dt, update, input, out)
                 };

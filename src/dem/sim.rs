@@ -272,9 +272,9 @@ impl Simulation {
         self.nbr.full_scan = on;
     }
 
-    /// Evaluate the grain-grain contact law one pair at a time (`true`) instead of four at a
-    /// time where the CPU has AVX2 (the default). The results are the same bit for bit; this
-    /// is for checking that.
+    /// Evaluate the grain-grain and the wall contact law one contact at a time (`true`)
+    /// instead of four at a time where the CPU has AVX2 (the default). The results are the
+    /// same bit for bit; this is for checking that.
     pub fn set_scalar_contact_law(&mut self, on: bool) {
         self.nbr.scalar_law = on;
     }
@@ -548,6 +548,7 @@ impl Simulation {
                 vw: [0.0, 0.0, p.drive.wall_vz(time)],
                 dt: p.dt,
                 update,
+                lanes: !self.nbr.scalar_law && crate::dem::contact::four::available(),
             },
             blade: self.blade.map(|b| (b, p.blade.expect("blade params"))),
             g_eff: p.drive.g_eff(time),

@@ -1,8 +1,10 @@
 //! The grain-grain contact law over groups of four contacts ([`Inputs`] -> [`Outputs`]): one
 //! by one with the scalar law ([`evaluate_scalar`]: [`super::evaluate`] and [`super::torque`]),
 //! or four at once, one per lane of 256-bit registers (`evaluate`, x86-64 with AVX2, detected
-//! at run time by the caller), with the same floating-point operations in the same order for
-//! every lane:
+//! at run time by the caller, [`available`]), with the same floating-point operations in the
+//! same order for every lane; and the wall law the same way ([`WallInputs`] -> [`WallOutputs`]:
+//! [`evaluate_walls_scalar`], `evaluate_walls`), from the geometry the wall gives (n, delta,
+//! R*, m*) on, with the torque's lever R - c delta. The grain-grain law:
 //!
 //! - r = sqrt(|d|^2), n = d (1/r), delta = R_i + R_j - r, R* = R_i R_j / (R_i + R_j),
 //!   m* = m_i m_j / (m_i + m_j), v_r = v_i - v_j, w_r = R_i w_i + R_j w_j;
@@ -21,7 +23,7 @@ use super::Geometry;
 use crate::dem::params::ContactLaw;
 use crate::dem::vec3::{add, scale, sub, V3};
 #[cfg(target_arch = "x86_64")]
-pub use avx2::evaluate;
+pub use avx2::{evaluate, evaluate_walls};
 
 /// The per-contact inputs, lane l holding contact l: d = x_i - x_j and |d|^2 (as the
 /// scalar (d_x^2 + d_y^2) + d_z^2), the radii, masses, velocities and spins of i and j, and
@@ -133,10 +135,93 @@ pub fn evaluate_scalar(
     }
 }
 
+/// The per-contact inputs of four contacts of grains with a wall ([`crate::dem::walls`]),
+/// lane l holding contact l: the geometry of [`Geometry`] (unit normal towards the grain,
+/// overlap, R*, m*), the grain's radius R, v_r = v - v_wall, w_r = R w and the history.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WallInputs {
+    pub n: [[f64; 4]; 3],
+    pub delta: [f64; 4],
+    pub r_eff: [f64; 4],
+    pub m_eff: [f64; 4],
+    pub ri: [f64; 4],
+    pub vr: [[f64; 4]; 3],
+    pub wr: [[f64; 4]; 3],
+    pub xi: [[f64; 4]; 3],
+}
+
+impl WallInputs {
+    /// Put one contact into lane l.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, g: &Geometry, ri: f64, vr: V3, wr: V3, xi: V3) {
+        for c in 0..3 {
+            self.n[c][l] = g.n[c];
+            self.vr[c][l] = vr[c];
+            self.wr[c][l] = wr[c];
+            self.xi[c][l] = xi[c];
+        }
+        self.delta[l] = g.delta;
+        self.r_eff[l] = g.r_eff;
+        self.m_eff[l] = g.m_eff;
+        self.ri[l] = ri;
+    }
+}
+
+/// The results of four wall contacts, lane l of contact l: the force and the torque on the
+/// grain, and the new history.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WallOutputs {
+    pub force: [[f64; 4]; 3],
+    pub torque: [[f64; 4]; 3],
+    pub xi: [[f64; 4]; 3],
+}
+
+/// The first `lanes` wall contacts of `input` into `out` with the scalar law, as the wall
+/// loop runs it for one contact: [`super::evaluate`], then the torque [`super::torque`] with
+/// the lever R - lever_c delta.
+pub fn evaluate_walls_scalar(
+    law: &ContactLaw,
+    (dt, update, lever_c): (f64, bool, f64),
+    input: &WallInputs,
+    out: &mut WallOutputs,
+    lanes: usize,
+) {
+    let c = input;
+    for l in 0..lanes.min(4) {
+        let lane = |v: &[[f64; 4]; 3]| Outputs::lane(v, l);
+        let geo = Geometry {
+            n: lane(&c.n),
+            delta: c.delta[l],
+            r_eff: c.r_eff[l],
+            m_eff: c.m_eff[l],
+        };
+        let mut xi = lane(&c.xi);
+        let cf = super::evaluate(law, &geo, lane(&c.vr), lane(&c.wr), &mut xi, dt, update);
+        let t = super::torque(geo.n, cf.tangential, c.ri[l] - lever_c * geo.delta);
+        for k in 0..3 {
+            out.force[k][l] = cf.force[k];
+            out.torque[k][l] = t[k];
+            out.xi[k][l] = xi[k];
+        }
+    }
+}
+
+/// Whether this CPU runs the four-lane law (x86-64 with AVX2).
+pub fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// The four-lane law (AVX2).
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Inputs, Outputs};
+    use super::{Inputs, Outputs, WallInputs, WallOutputs};
     use crate::dem::contact::damping::Damping;
     use crate::dem::params::ContactLaw;
     use std::arch::x86_64::*;
@@ -240,29 +325,34 @@ mod avx2 {
         sqrt(dot3(a, a))
     }
 
-    /// Evaluate the four contacts of `input` into `out` (see the module doc; `update`: rotate
-    /// and increment the histories, as [`super::evaluate_scalar`]).
-    ///
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn evaluate(
+    /// The geometry of four contacts (see [`crate::dem::contact::Geometry`]).
+    #[derive(Clone, Copy)]
+    struct Lanes {
+        n: V4,
+        delta: F4,
+        r_eff: F4,
+        m_eff: F4,
+    }
+
+    /// The law of four contacts from their geometry, relative velocity v_r, R-weighted spin
+    /// w_r and history xi, with the operations of [`crate::dem::contact::evaluate`] in its
+    /// order: the force on the first body, n x F_t (for the torques) and the new history.
+    #[inline(always)]
+    unsafe fn law4(
         law: &ContactLaw,
         dt: f64,
         update: bool,
-        input: &Inputs,
-        out: &mut Outputs,
-    ) {
-        let (ri, rj) = (ld(&input.ri), ld(&input.rj));
-        let radsum = add(ri, rj);
-        let r = sqrt(ld(&input.rsq));
-        let n = scale3(ld3(&input.d), div(splat(1.0), r));
-        let delta = sub(radsum, r);
-        let (mi, mj) = (ld(&input.mi), ld(&input.mj));
-        let r_eff = div(mul(ri, rj), radsum);
-        let m_eff = div(mul(mi, mj), add(mi, mj));
-        let vr = sub3(ld3(&input.vi), ld3(&input.vj));
-        let wr = add3(scale3(ld3(&input.wi), ri), scale3(ld3(&input.wj), rj));
+        g: &Lanes,
+        vr: V4,
+        wr: V4,
+        xi: V4,
+    ) -> (V4, V4, V4) {
+        let Lanes {
+            n,
+            delta,
+            r_eff,
+            m_eff,
+        } = *g;
         // normal::contact_radius, normal::hertz: k_n = ((4/3) E*) a
         let a = sqrt(mul(r_eff, delta));
         let kn = mul(splat(4.0 / 3.0 * law.e_star), a);
@@ -285,7 +375,7 @@ mod avx2 {
         let fs_crit = mul(splat(law.friction), abs(fn_tot));
         let kt = mul(splat(law.kt_coeff), a);
         // tangential::mindlin with eta_t = eta_n
-        let mut xi = ld3(&input.xi);
+        let mut xi = xi;
         if update {
             let rsht = dot3(xi, n);
             let rotate = gt(mul(abs(rsht), kt), mul(splat(1e-10), fs_crit));
@@ -311,8 +401,67 @@ mod avx2 {
         let xi = select3(_mm256_and_pd(slide, moving), xi_slid, xi);
         let ft = select3(slide, fs_slid, fs);
         let force = add3(scale3(n, fn_tot), ft);
+        (force, cross3(n, ft), xi)
+    }
+
+    /// Evaluate the four wall contacts of `input` into `out` (see [`super::WallInputs`];
+    /// `lever_c`: the torque's lever R - lever_c delta).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn evaluate_walls(
+        law: &ContactLaw,
+        (dt, update, lever_c): (f64, bool, f64),
+        input: &WallInputs,
+        out: &mut WallOutputs,
+    ) {
+        let delta = ld(&input.delta);
+        let geo = Lanes {
+            n: ld3(&input.n),
+            delta,
+            r_eff: ld(&input.r_eff),
+            m_eff: ld(&input.m_eff),
+        };
+        let (wr, vr) = (ld3(&input.wr), ld3(&input.vr));
+        let (force, nxf, xi) = law4(law, dt, update, &geo, vr, wr, ld3(&input.xi));
+        let lever = sub(ld(&input.ri), mul(splat(lever_c), delta));
+        st3(&mut out.force, force);
+        st3(&mut out.torque, scale3(nxf, neg(lever)));
+        st3(&mut out.xi, xi);
+    }
+
+    /// Evaluate the four contacts of `input` into `out` (see the module doc; `update`: rotate
+    /// and increment the histories, as [`super::evaluate_scalar`]).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn evaluate(
+        law: &ContactLaw,
+        dt: f64,
+        update: bool,
+        input: &Inputs,
+        out: &mut Outputs,
+    ) {
+        let (ri, rj) = (ld(&input.ri), ld(&input.rj));
+        let radsum = add(ri, rj);
+        let r = sqrt(ld(&input.rsq));
+        let n = scale3(ld3(&input.d), div(splat(1.0), r));
+        let delta = sub(radsum, r);
+        let (mi, mj) = (ld(&input.mi), ld(&input.mj));
+        let r_eff = div(mul(ri, rj), radsum);
+        let m_eff = div(mul(mi, mj), add(mi, mj));
+        let vr = sub3(ld3(&input.vi), ld3(&input.vj));
+        let wr = add3(scale3(ld3(&input.wi), ri), scale3(ld3(&input.wj), rj));
+        let geo = Lanes {
+            n,
+            delta,
+            r_eff,
+            m_eff,
+        };
+        let (force, nxf, xi) = law4(law, dt, update, &geo, vr, wr, ld3(&input.xi));
         // torque: -(lever) (n x F_t), lever = R - 0.5 delta
-        let nxf = cross3(n, ft);
         let half_delta = mul(splat(0.5), delta);
         st3(&mut out.force, force);
         st3(&mut out.torque_i, scale3(nxf, neg(sub(ri, half_delta))));
@@ -421,5 +570,82 @@ mod tests {
             }
         }
         assert!(kinds.iter().all(|&k| k > 0), "branches reached: {kinds:?}");
+    }
+
+    /// Random wall contacts (the same kinds of history as above, a NaN velocity now and then,
+    /// three torque levers): each lane of [`evaluate_walls`] gives the bits of the scalar wall
+    /// law ([`evaluate_walls_scalar`]), and both sticking and sliding contacts are met.
+    #[test]
+    fn four_wall_lanes_give_the_scalar_bits() {
+        #[cfg(target_arch = "x86_64")]
+        let simd = available();
+        #[cfg(not(target_arch = "x86_64"))]
+        let simd = false;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(23);
+        let laws = [
+            ContactLaw::pair(2e10, 0.3, 0.5, Damping::tsuji_from_input(0.9)),
+            ContactLaw::pair(2e9, 0.3, 0.3, Damping::Viscoelastic { eta0: 3e5 }),
+            ContactLaw::pair(2e8, 0.25, 0.5, Damping::restitution(0.8)),
+        ];
+        let (mut sliding, mut sticking) = (0, 0);
+        for round in 0..4000 {
+            let law = &laws[round % 3];
+            let args = (1.25e-6, round % 5 != 0, [0.0, 0.5, 1.0][round % 3]);
+            let mut c = WallInputs::default();
+            for l in 0..4 {
+                let v = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus, s: f64| -> V3 {
+                    std::array::from_fn(|_| rng.random_range(-s..s))
+                };
+                let dir = v(&mut rng, 1.0);
+                let n = vscale(dir, 1.0 / norm(dir));
+                let ri = rng.random_range(1e-3..2e-3);
+                let g = Geometry {
+                    n,
+                    delta: ri * rng.random_range(1e-5..0.02),
+                    r_eff: ri * rng.random_range(0.5..1.0),
+                    m_eff: 7800.0 * 4.0 / 3.0 * std::f64::consts::PI * ri * ri * ri,
+                };
+                let mut vr = v(&mut rng, 0.5);
+                if round % 89 == 0 && l == 1 {
+                    vr[2] = f64::NAN;
+                }
+                let xi = match rng.random_range(0..5) {
+                    0 => [0.0; 3],
+                    1 => v(&mut rng, 1e-9),
+                    2 => v(&mut rng, 1e-5),
+                    3 => vscale(n, rng.random_range(-1e-6..1e-6)),
+                    _ => v(&mut rng, 1e-7),
+                };
+                c.set(l, &g, ri, vr, vscale(v(&mut rng, 300.0), ri), xi);
+            }
+            let mut reference = WallOutputs::default();
+            evaluate_walls_scalar(law, args, &c, &mut reference, 4);
+            #[cfg(target_arch = "x86_64")]
+            if simd {
+                let mut out = WallOutputs::default();
+                // SAFETY: AVX2 checked above.
+                unsafe { evaluate_walls(law, args, &c, &mut out) };
+                let bits = |o: &WallOutputs| {
+                    [o.force, o.torque, o.xi].map(|a| a.map(|l| l.map(f64::to_bits)))
+                };
+                assert_eq!(bits(&out), bits(&reference), "round {round}");
+            }
+            for l in 0..4 {
+                let o = &reference;
+                let f = Outputs::lane(&o.force, l);
+                let n = Outputs::lane(&c.n, l);
+                let fs_crit = law.friction * dot(f, n).abs();
+                let ft = norm(crate::dem::vec3::sub(f, vscale(n, dot(f, n))));
+                if (ft - fs_crit).abs() <= 1e-6 * fs_crit {
+                    sliding += 1;
+                } else if ft < fs_crit {
+                    sticking += 1;
+                }
+            }
+        }
+        assert!(
+            sliding > 100 && sticking > 100,
+            "{sliding} sliding, {sticking} sticking"
+        );
     }
 }

@@ -6,7 +6,8 @@
 //! velocity of the contact point, exactly in LAMMPS `pair granular`'s order:
 //! v_r = v_i - v_j, v_n = (v_r.n) n, v_t = v_r - v_n + n x (R_i w_i + R_j w_j)
 //! (full radii, as LAMMPS), F_n = F_ne - eta_n (v_r.n), F = F_n n + F_t. [`four`] evaluates
-//! the grain-grain law over groups of four contacts, four at once with AVX2 (the same bits).
+//! the grain-grain and the wall law over groups of four contacts, four at once with AVX2 (the
+//! same bits).
 
 pub mod damping;
 pub mod four;
