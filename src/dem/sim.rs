@@ -161,6 +161,11 @@ pub struct Simulation {
     /// Per grain: the faces it may touch until the next inner-list build (bit k: face k),
     /// from [`walls::near_mask`] at the inner list's positions (see `update_wall_mask`).
     wall_mask: Vec<u8>,
+    /// Per grain: the faces it may touch until the next outer-list build, from
+    /// [`walls::near_mask`] at the outer list's positions with the margin of the inner masks
+    /// plus skin/2 (see `update_wall_mask`); and the outer build (`nbr.builds`) it is of.
+    wall_outer: Vec<u8>,
+    wall_outer_at: Option<u64>,
     /// The grains with a non-zero wall mask, in index order.
     wall_near: Vec<u32>,
     /// A checkpoint of an earlier whole step of this run, from which a guard that trips in
@@ -229,6 +234,8 @@ impl Simulation {
             t0,
             counters: Counters::default(),
             wall_mask: Vec::new(),
+            wall_outer: Vec::new(),
+            wall_outer_at: None,
             wall_near: Vec::new(),
             snapshot: None,
             exit_digest: 0,
@@ -651,6 +658,13 @@ impl Simulation {
     /// being zero already. Each member of the
     /// team does the grains it takes in the per-grain pass ([`member_grains`]), so that the
     /// masks and histories stay in its core's cache.
+    ///
+    /// After an inner build a grain first passes the outer mask (`wall_outer`, computed at the
+    /// first inner build after each outer build): faces from `x_ref` within the inner margin
+    /// plus skin/2, which `x_in` is within (else the outer list would have been rebuilt). The
+    /// face bounds of [`walls::near_mask`] are 1-Lipschitz in the centre, so a grain with no
+    /// outer face has no face from `x_in` either and is skipped; the others get the mask
+    /// they would get without it.
     fn update_wall_mask(&mut self, from_inner: bool) {
         let p = &self.params;
         let amp = match p.drive.frame {
@@ -659,52 +673,65 @@ impl Simulation {
         };
         let s = &self.state;
         let n = s.len();
-        let (reference, skin) = if from_inner && self.nbr.x_in.len() == n {
+        let inner = from_inner && self.nbr.x_in.len() == n && self.nbr.x_ref.len() == n;
+        let (reference, skin) = if inner {
             (&self.nbr.x_in, self.nbr.skin_in)
         } else {
             (&self.nbr.x_ref, p.skin)
         };
         let margin = (0.5 * skin + amp) * 1.001;
+        let outer_margin = (0.5 * p.skin + 0.5 * skin + amp) * 1.001;
+        let fresh_outer = inner && self.wall_outer_at != Some(self.nbr.builds);
+        self.wall_outer_at = if inner { Some(self.nbr.builds) } else { None };
         let inside = walls::Interior::of(&self.faces);
         let (faces, every_face) = (&self.faces[..], self.every_face);
+        let x_ref = &self.nbr.x_ref;
         self.wall_mask.resize(n, 0);
-        let (mask, hist) = (
+        self.wall_outer.resize(n, 0);
+        let (mask, outer, hist) = (
             Disjoint::new(&mut self.wall_mask),
+            Disjoint::new(&mut self.wall_outer),
             Disjoint::new(&mut self.wall_hist),
         );
         let members = self.team.threads();
         let starts = pairs::member_starts(&self.nbr, members);
+        let near = |x: V3, r: f64, margin: f64| walls::mask_of(faces, &inside, x, r, margin);
         self.team.run(&|m| {
             let (lo, hi) = member_grains(starts.as_deref(), n, members, m);
             // SAFETY: the members' ranges lo..hi are disjoint.
-            let (mask, hist) = unsafe {
+            let (mask, outer, hist) = unsafe {
                 (
                     mask.range(lo, hi),
+                    outer.range(lo, hi),
                     hist.range(lo * MAX_FACES, hi * MAX_FACES),
                 )
             };
-            for i in lo..hi {
-                let xr = reference.get(i).copied().unwrap_or(s.x[i]);
+            let grains = mask.iter_mut().zip(outer.iter_mut()).zip(&s.radius[lo..hi]);
+            for (j, ((mask, outer), &ri)) in grains.enumerate() {
+                let i = lo + j;
+                if fresh_outer {
+                    *outer = near(x_ref[i], ri, outer_margin);
+                }
                 let m = if every_face {
                     u8::MAX
-                } else if inside.contains(xr, s.radius[i] + margin) {
+                } else if inner && *outer == 0 {
                     0
                 } else {
-                    walls::near_mask(faces, xr, s.radius[i], margin)
+                    near(reference.get(i).copied().unwrap_or(s.x[i]), ri, margin)
                 };
                 // a history is written only for the faces of the grain's mask, so after an
                 // inner build only those of its last mask can be non-zero; after a setup or
                 // restore any can
-                let stale = if from_inner { mask[i - lo] & !m } else { !m };
+                let stale = if from_inner { *mask & !m } else { !m };
                 if stale != 0 {
-                    let h = &mut hist[(i - lo) * MAX_FACES..(i - lo + 1) * MAX_FACES];
+                    let h = &mut hist[j * MAX_FACES..(j + 1) * MAX_FACES];
                     for (k, h) in h.iter_mut().enumerate() {
                         if stale & (1 << k) != 0 {
                             *h = [0.0; 3];
                         }
                     }
                 }
-                mask[i - lo] = m;
+                *mask = m;
             }
         });
         self.wall_near.clear();

@@ -166,6 +166,17 @@ pub fn near_mask(faces: &[Face], p: V3, r: f64, margin: f64) -> u8 {
     mask
 }
 
+/// [`near_mask`] with the interior's fast path: 0 for a centre more than r + margin inside
+/// [`Interior`] `inside` (of the same faces).
+#[inline]
+pub fn mask_of(faces: &[Face], inside: &Interior, p: V3, r: f64, margin: f64) -> u8 {
+    if inside.contains(p, r + margin) {
+        0
+    } else {
+        near_mask(faces, p, r, margin)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -293,6 +304,68 @@ mod tests {
             if matches!(floor, Floor::Up { .. }) {
                 assert!(n_low > 5_000, "{n_low} inside below the cone's top");
             }
+        }
+    }
+
+    /// The outer prefilter of the wall masks (`Simulation::update_wall_mask`): a centre q
+    /// within s of p has no face within r + margin when p has none within r + margin + s
+    /// ([`mask_of`], interior fast path included), and every face q has within r + margin is
+    /// one p has within r + margin + s (the bounds are 1-Lipschitz); sampled over the whole
+    /// container of both cone orientations, with displacements up to s.
+    #[test]
+    fn an_outer_mask_covers_the_masks_of_every_centre_within_its_extra_margin() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let (r, margin, s) = (0.002, 0.00012, 0.0004);
+        for floor in [
+            Floor::Up {
+                h: 0.006,
+                cap: 0.003,
+            },
+            Floor::Down {
+                h: 0.006,
+                cap: 0.003,
+            },
+            Floor::Flat,
+        ] {
+            let c = Container {
+                radius: 0.045,
+                height: 0.05,
+                floor,
+                side_and_lid: true,
+                has_floor: true,
+            };
+            let f = faces(&c);
+            let inside = Interior::of(&f);
+            let (mut skipped, mut near) = (0, 0);
+            for k in 0..300_000 {
+                let (rho_max, z) = if k % 3 == 0 {
+                    (0.008, rng.random_range(-0.002..0.014))
+                } else {
+                    (0.045, rng.random_range(-0.002..0.052))
+                };
+                let (rho, phi): (f64, f64) = (
+                    rng.random_range(0.0..rho_max),
+                    rng.random_range(0.0..std::f64::consts::TAU),
+                );
+                let p = [rho * phi.cos(), rho * phi.sin(), z];
+                let dir: V3 = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+                let u = s * rng.random_range(0.0..1.0f64).cbrt() / len;
+                let q = [p[0] + u * dir[0], p[1] + u * dir[1], p[2] + u * dir[2]];
+                let outer = mask_of(&f, &inside, p, r, margin + s);
+                let m = mask_of(&f, &inside, q, r, margin);
+                assert_eq!(
+                    m & !outer,
+                    0,
+                    "{floor:?}: {q:?} near {m:b}, {p:?} only {outer:b}"
+                );
+                skipped += usize::from(outer == 0);
+                near += usize::from(m != 0);
+            }
+            assert!(
+                skipped > 100_000 && near > 10_000,
+                "{skipped} skipped, {near} near"
+            );
         }
     }
 }
