@@ -182,32 +182,51 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    type Rng64 = rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// The faces and the interior of a container of radius 45 mm with side wall and lid.
+    fn walls_of(floor: Floor, height: f64) -> (Vec<Face>, Interior) {
+        let f = faces(&Container {
+            radius: 0.045,
+            height,
+            floor,
+            side_and_lid: true,
+            has_floor: true,
+        });
+        let inside = Interior::of(&f);
+        (f, inside)
+    }
+
+    /// A raised and a sunk cone floor, 6 mm high with a 3 mm cap.
+    const CONES: [Floor; 2] = [
+        Floor::Up {
+            h: 0.006,
+            cap: 0.003,
+        },
+        Floor::Down {
+            h: 0.006,
+            cap: 0.003,
+        },
+    ];
+
+    /// A centre at height z, uniform in angle and in distance from the axis up to `rho_max`.
+    fn centre(rng: &mut Rng64, rho_max: f64, z: f64) -> V3 {
+        let (rho, phi): (f64, f64) = (
+            rng.random_range(0.0..rho_max),
+            rng.random_range(0.0..std::f64::consts::TAU),
+        );
+        [rho * phi.cos(), rho * phi.sin(), z]
+    }
+
     /// No false negative: whenever a grain displaced by at most the margin touches a face, the
     /// mask at its old position has that face (sampled densely around the cap, ridge and
     /// valley of both cone orientations, and the side wall).
     #[test]
     fn near_mask_covers_every_reachable_contact() {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut rng = Rng64::seed_from_u64(3);
         let (r, margin) = (0.002, 0.0007);
-        for floor in [
-            Floor::Up {
-                h: 0.006,
-                cap: 0.003,
-            },
-            Floor::Down {
-                h: 0.006,
-                cap: 0.003,
-            },
-        ] {
-            let c = Container {
-                radius: 0.045,
-                height: 0.2,
-                floor,
-                side_and_lid: true,
-                has_floor: true,
-            };
-            let f = faces(&c);
-            let inside = Interior::of(&f);
+        for floor in CONES {
+            let (f, inside) = walls_of(floor, 0.2);
             let (mut hits, mut culled, mut interior) = (0, 0, 0);
             for s in 0..400_000 {
                 // half the samples near the axis (cap, ridge), half anywhere up to the side
@@ -256,7 +275,7 @@ mod tests {
     /// cone also many below its top (above its slope).
     #[test]
     fn the_interior_holds_no_face_within_reach() {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4);
+        let mut rng = Rng64::seed_from_u64(4);
         let (r, margin) = (0.002, 0.0004);
         for floor in [
             Floor::Flat,
@@ -265,15 +284,7 @@ mod tests {
                 cap: 0.003,
             },
         ] {
-            let c = Container {
-                radius: 0.045,
-                height: 0.05,
-                floor,
-                side_and_lid: true,
-                has_floor: true,
-            };
-            let f = faces(&c);
-            let inside = Interior::of(&f);
+            let (f, inside) = walls_of(floor, 0.05);
             let (mut n_in, mut n_out, mut n_low) = (0, 0, 0);
             for k in 0..300_000 {
                 // a third of the samples over the cap and its edge, just above the floor
@@ -282,11 +293,7 @@ mod tests {
                 } else {
                     (0.045, rng.random_range(0.0..0.05))
                 };
-                let (rho, phi): (f64, f64) = (
-                    rng.random_range(0.0..rho_max),
-                    rng.random_range(0.0..std::f64::consts::TAU),
-                );
-                let p = [rho * phi.cos(), rho * phi.sin(), z];
+                let p = centre(&mut rng, rho_max, z);
                 let m = near_mask(&f, p, r, margin);
                 if inside.contains(p, r + margin) {
                     assert_eq!(m, 0, "{floor:?}: {p:?} is inside but near a face");
@@ -314,28 +321,10 @@ mod tests {
     /// container of both cone orientations, with displacements up to s.
     #[test]
     fn an_outer_mask_covers_the_masks_of_every_centre_within_its_extra_margin() {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut rng = Rng64::seed_from_u64(5);
         let (r, margin, s) = (0.002, 0.00012, 0.0004);
-        for floor in [
-            Floor::Up {
-                h: 0.006,
-                cap: 0.003,
-            },
-            Floor::Down {
-                h: 0.006,
-                cap: 0.003,
-            },
-            Floor::Flat,
-        ] {
-            let c = Container {
-                radius: 0.045,
-                height: 0.05,
-                floor,
-                side_and_lid: true,
-                has_floor: true,
-            };
-            let f = faces(&c);
-            let inside = Interior::of(&f);
+        for floor in CONES.into_iter().chain([Floor::Flat]) {
+            let (f, inside) = walls_of(floor, 0.05);
             let (mut skipped, mut near) = (0, 0);
             for k in 0..300_000 {
                 let (rho_max, z) = if k % 3 == 0 {
@@ -343,11 +332,7 @@ mod tests {
                 } else {
                     (0.045, rng.random_range(-0.002..0.052))
                 };
-                let (rho, phi): (f64, f64) = (
-                    rng.random_range(0.0..rho_max),
-                    rng.random_range(0.0..std::f64::consts::TAU),
-                );
-                let p = [rho * phi.cos(), rho * phi.sin(), z];
+                let p = centre(&mut rng, rho_max, z);
                 let dir: V3 = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
                 let len = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
                 let u = s * rng.random_range(0.0..1.0f64).cbrt() / len;
