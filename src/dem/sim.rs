@@ -166,6 +166,8 @@ pub struct Simulation {
     /// plus skin/2 (see `update_wall_mask`); and the outer build (`nbr.builds`) it is of.
     wall_outer: Vec<u8>,
     wall_outer_at: Option<u64>,
+    /// The grains with a non-zero outer mask, in index order.
+    wall_outer_near: Vec<u32>,
     /// The grains with a non-zero wall mask, in index order.
     wall_near: Vec<u32>,
     /// A checkpoint of an earlier whole step of this run, from which a guard that trips in
@@ -236,6 +238,7 @@ impl Simulation {
             wall_mask: Vec::new(),
             wall_outer: Vec::new(),
             wall_outer_at: None,
+            wall_outer_near: Vec::new(),
             wall_near: Vec::new(),
             snapshot: None,
             exit_digest: 0,
@@ -663,8 +666,9 @@ impl Simulation {
     /// first inner build after each outer build): faces from `x_ref` within the inner margin
     /// plus skin/2, which `x_in` is within (else the outer list would have been rebuilt). The
     /// face bounds of [`walls::near_mask`] are 1-Lipschitz in the centre, so a grain with no
-    /// outer face has no face from `x_in` either and is skipped; the others get the mask
-    /// they would get without it.
+    /// outer face has no face from `x_in` either; the others get the mask they would get
+    /// without it. Until the next outer build only the grains with an outer face
+    /// (`wall_outer_near`) are visited: the others have no face and no history already.
     fn update_wall_mask(&mut self, from_inner: bool) {
         let p = &self.params;
         let amp = match p.drive.frame {
@@ -696,6 +700,36 @@ impl Simulation {
         let members = self.team.threads();
         let starts = pairs::member_starts(&self.nbr, members);
         let near = |x: V3, r: f64, margin: f64| walls::mask_of(faces, &inside, x, r, margin);
+        // grain i's masks and histories
+        let update = |i: usize, mask: &mut u8, outer: &mut u8, hist: &mut [V3]| {
+            let ri = s.radius[i];
+            if fresh_outer {
+                *outer = near(x_ref[i], ri, outer_margin);
+            }
+            let m = if every_face {
+                u8::MAX
+            } else if inner && *outer == 0 {
+                0
+            } else {
+                near(reference.get(i).copied().unwrap_or(s.x[i]), ri, margin)
+            };
+            // a history is written only for the faces of the grain's mask, so after an inner
+            // build only those of its last mask can be non-zero; after a setup or restore any
+            // can
+            let stale = if from_inner { *mask & !m } else { !m };
+            if stale != 0 {
+                for (k, h) in hist.iter_mut().enumerate() {
+                    if stale & (1 << k) != 0 {
+                        *h = [0.0; 3];
+                    }
+                }
+            }
+            *mask = m;
+        };
+        // after the first inner build of an outer list, a grain with no outer face has no
+        // face, and keeps none: only the grains with one are updated
+        let quick = inner && !fresh_outer && !every_face;
+        let outer_near = &self.wall_outer_near;
         self.team.run(&|m| {
             let (lo, hi) = member_grains(starts.as_deref(), n, members, m);
             // SAFETY: the members' ranges lo..hi are disjoint.
@@ -706,37 +740,35 @@ impl Simulation {
                     hist.range(lo * MAX_FACES, hi * MAX_FACES),
                 )
             };
-            let grains = mask.iter_mut().zip(outer.iter_mut()).zip(&s.radius[lo..hi]);
-            for (j, ((mask, outer), &ri)) in grains.enumerate() {
-                let i = lo + j;
-                if fresh_outer {
-                    *outer = near(x_ref[i], ri, outer_margin);
+            let mut one = |j: usize| {
+                let h = &mut hist[j * MAX_FACES..(j + 1) * MAX_FACES];
+                update(lo + j, &mut mask[j], &mut outer[j], h);
+            };
+            if quick {
+                let at = |i: usize| outer_near.partition_point(|&g| (g as usize) < i);
+                for &g in &outer_near[at(lo)..at(hi)] {
+                    one(g as usize - lo);
                 }
-                let m = if every_face {
-                    u8::MAX
-                } else if inner && *outer == 0 {
-                    0
-                } else {
-                    near(reference.get(i).copied().unwrap_or(s.x[i]), ri, margin)
-                };
-                // a history is written only for the faces of the grain's mask, so after an
-                // inner build only those of its last mask can be non-zero; after a setup or
-                // restore any can
-                let stale = if from_inner { *mask & !m } else { !m };
-                if stale != 0 {
-                    let h = &mut hist[j * MAX_FACES..(j + 1) * MAX_FACES];
-                    for (k, h) in h.iter_mut().enumerate() {
-                        if stale & (1 << k) != 0 {
-                            *h = [0.0; 3];
-                        }
-                    }
-                }
-                *mask = m;
+            } else {
+                (0..hi - lo).for_each(one);
             }
         });
+        if fresh_outer {
+            self.wall_outer_near.clear();
+            let outer = &self.wall_outer;
+            self.wall_outer_near
+                .extend((0..n as u32).filter(|&i| outer[i as usize] != 0));
+        }
+        let mask = &self.wall_mask;
         self.wall_near.clear();
-        self.wall_near
-            .extend((0..n as u32).filter(|&i| self.wall_mask[i as usize] != 0));
+        if quick {
+            let near = self.wall_outer_near.iter().copied();
+            self.wall_near
+                .extend(near.filter(|&i| mask[i as usize] != 0));
+        } else {
+            self.wall_near
+                .extend((0..n as u32).filter(|&i| mask[i as usize] != 0));
+        }
         self.near_walls = self.wall_near.len() as u64;
     }
 
