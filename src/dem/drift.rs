@@ -84,7 +84,11 @@ impl Arrays<'_> {
     /// The number of grains; panics unless every array has it.
     fn len(&self) -> usize {
         let n = self.x.len();
-        let mut lens = vec![
+        let factors = match self.factors {
+            Factors::Each { coef, mass } => [coef.len(), mass.len()],
+            Factors::All { .. } => [n; 2],
+        };
+        let lens = [
             self.v.len(),
             self.w.len(),
             self.f.len(),
@@ -92,10 +96,9 @@ impl Arrays<'_> {
             self.loaded.len(),
             self.x_ref.len(),
             self.x_in.len(),
+            factors[0],
+            factors[1],
         ];
-        if let Factors::Each { coef, mass } = self.factors {
-            lens.extend([coef.len(), mass.len()]);
-        }
         assert!(lens.iter().all(|&l| l == n), "arrays of unequal length");
         n
     }

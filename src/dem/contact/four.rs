@@ -478,8 +478,36 @@ mod tests {
     use crate::dem::vec3::{dot, norm, scale as vscale};
     use rand::{Rng, SeedableRng};
 
+    type Rng64 = rand_xoshiro::Xoshiro256PlusPlus;
+
     fn lane3(v: &[[f64; 4]; 3], l: usize) -> V3 {
         Outputs::lane(v, l)
+    }
+
+    /// The three damping laws, each with its own modulus and friction.
+    fn laws() -> [ContactLaw; 3] {
+        [
+            ContactLaw::pair(2e10, 0.3, 0.5, Damping::tsuji_from_input(0.9)),
+            ContactLaw::pair(2e9, 0.3, 0.3, Damping::Viscoelastic { eta0: 3e5 }),
+            ContactLaw::pair(2e8, 0.25, 0.5, Damping::restitution(0.8)),
+        ]
+    }
+
+    /// A vector of components uniform in (-s, s).
+    fn uniform(rng: &mut Rng64, s: f64) -> V3 {
+        std::array::from_fn(|_| rng.random_range(-s..s))
+    }
+
+    /// A tangential history of one of five kinds: zero, small, large (sliding), along the
+    /// normal `n` (to be rotated away), medium.
+    fn history(rng: &mut Rng64, n: V3) -> V3 {
+        match rng.random_range(0..5) {
+            0 => [0.0; 3],
+            1 => uniform(rng, 1e-9),
+            2 => uniform(rng, 1e-5),
+            3 => vscale(n, rng.random_range(-1e-6..1e-6)),
+            _ => uniform(rng, 1e-7),
+        }
     }
 
     /// Random contacts of every kind: small and large histories (sticking, sliding, rotated
@@ -488,19 +516,12 @@ mod tests {
     /// damping laws, with and without the update, and every branch is taken.
     #[test]
     fn four_lanes_give_the_scalar_bits() {
-        #[cfg(target_arch = "x86_64")]
-        let simd = std::arch::is_x86_feature_detected!("avx2");
-        #[cfg(not(target_arch = "x86_64"))]
-        let simd = false;
+        let simd = available();
         if !simd {
             eprintln!("no AVX2 here: only the scalar path runs");
         }
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(19);
-        let laws = [
-            ContactLaw::pair(2e10, 0.3, 0.5, Damping::tsuji_from_input(0.9)),
-            ContactLaw::pair(2e9, 0.3, 0.3, Damping::Viscoelastic { eta0: 3e5 }),
-            ContactLaw::pair(2e8, 0.25, 0.5, Damping::restitution(0.8)),
-        ];
+        let mut rng = Rng64::seed_from_u64(19);
+        let laws = laws();
         let mut kinds = [0usize; 4];
         for round in 0..4000 {
             let law = &laws[round % 3];
@@ -513,19 +534,9 @@ mod tests {
                 let dir: V3 = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
                 let d = vscale(dir, r / crate::dem::vec3::norm(dir));
                 let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let v = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus, s: f64| -> V3 {
-                    std::array::from_fn(|_| rng.random_range(-s..s))
-                };
-                let (vi, vj) = (v(&mut rng, 0.5), v(&mut rng, 0.5));
-                let (wi, wj) = (v(&mut rng, 300.0), v(&mut rng, 300.0));
-                let nhat = vscale(d, 1.0 / rsq.sqrt());
-                let xi = match rng.random_range(0..5) {
-                    0 => [0.0; 3],
-                    1 => v(&mut rng, 1e-9),
-                    2 => v(&mut rng, 1e-5),
-                    3 => vscale(nhat, rng.random_range(-1e-6..1e-6)),
-                    _ => v(&mut rng, 1e-7),
-                };
+                let (vi, vj) = (uniform(&mut rng, 0.5), uniform(&mut rng, 0.5));
+                let (wi, wj) = (uniform(&mut rng, 300.0), uniform(&mut rng, 300.0));
+                let xi = history(&mut rng, vscale(d, 1.0 / rsq.sqrt()));
                 let mut vi = vi;
                 if round % 97 == 0 && l == 2 {
                     vi[1] = f64::NAN;
@@ -577,26 +588,16 @@ mod tests {
     /// law ([`evaluate_walls_scalar`]), and both sticking and sliding contacts are met.
     #[test]
     fn four_wall_lanes_give_the_scalar_bits() {
-        #[cfg(target_arch = "x86_64")]
         let simd = available();
-        #[cfg(not(target_arch = "x86_64"))]
-        let simd = false;
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(23);
-        let laws = [
-            ContactLaw::pair(2e10, 0.3, 0.5, Damping::tsuji_from_input(0.9)),
-            ContactLaw::pair(2e9, 0.3, 0.3, Damping::Viscoelastic { eta0: 3e5 }),
-            ContactLaw::pair(2e8, 0.25, 0.5, Damping::restitution(0.8)),
-        ];
+        let mut rng = Rng64::seed_from_u64(23);
+        let laws = laws();
         let (mut sliding, mut sticking) = (0, 0);
         for round in 0..4000 {
             let law = &laws[round % 3];
             let args = (1.25e-6, round % 5 != 0, [0.0, 0.5, 1.0][round % 3]);
             let mut c = WallInputs::default();
             for l in 0..4 {
-                let v = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus, s: f64| -> V3 {
-                    std::array::from_fn(|_| rng.random_range(-s..s))
-                };
-                let dir = v(&mut rng, 1.0);
+                let dir = uniform(&mut rng, 1.0);
                 let n = vscale(dir, 1.0 / norm(dir));
                 let ri = rng.random_range(1e-3..2e-3);
                 let g = Geometry {
@@ -605,18 +606,12 @@ mod tests {
                     r_eff: ri * rng.random_range(0.5..1.0),
                     m_eff: 7800.0 * 4.0 / 3.0 * std::f64::consts::PI * ri * ri * ri,
                 };
-                let mut vr = v(&mut rng, 0.5);
+                let mut vr = uniform(&mut rng, 0.5);
                 if round % 89 == 0 && l == 1 {
                     vr[2] = f64::NAN;
                 }
-                let xi = match rng.random_range(0..5) {
-                    0 => [0.0; 3],
-                    1 => v(&mut rng, 1e-9),
-                    2 => v(&mut rng, 1e-5),
-                    3 => vscale(n, rng.random_range(-1e-6..1e-6)),
-                    _ => v(&mut rng, 1e-7),
-                };
-                c.set(l, &g, ri, vr, vscale(v(&mut rng, 300.0), ri), xi);
+                let xi = history(&mut rng, n);
+                c.set(l, &g, ri, vr, vscale(uniform(&mut rng, 300.0), ri), xi);
             }
             let mut reference = WallOutputs::default();
             evaluate_walls_scalar(law, args, &c, &mut reference, 4);
