@@ -11,8 +11,9 @@
 //! cargo bench --bench dem_paths -- scalar-law 2600 2 60  # 60 rounds (default 30)
 //! ```
 //!
-//! Paths: `full-drift` ([`Simulation::set_full_drift`]), `scalar-law`, `full-scan`,
-//! `every-face`. Prints the steps/s of each and their ratio per round and the median ratio.
+//! Paths: `full-drift` ([`Simulation::set_full_drift`]), `scalar-law`, `scalar-filter`,
+//! `full-scan`, `every-face`. Prints the steps/s of each and their ratio per round and the
+//! median ratio.
 
 use shaker::dem::Simulation;
 use shaker::engine::bed;
@@ -45,6 +46,7 @@ fn main() -> anyhow::Result<()> {
     match path.as_str() {
         "full-drift" => sims[1].set_full_drift(true),
         "scalar-law" => sims[1].set_scalar_contact_law(true),
+        "scalar-filter" => sims[1].set_scalar_pair_filter(true),
         "full-scan" => sims[1].set_full_pair_scan(true),
         "every-face" => sims[1].set_every_face(true),
         other => anyhow::bail!("unknown path {other}"),

@@ -52,6 +52,7 @@ impl Grains {
             dt: 2e-6,
             skin_limit: 1e9,
             inner_limit: 1e9,
+            outer_implied: false,
         };
         let [x, v, w, f, t] = st;
         // every grain loaded (the loop's whole traffic)

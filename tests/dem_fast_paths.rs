@@ -36,6 +36,7 @@ fn bed(frame: Frame, every_face: bool) -> Simulation {
     sim.set_every_face(every_face);
     sim.set_full_pair_scan(every_face);
     sim.set_scalar_contact_law(every_face);
+    sim.set_scalar_pair_filter(every_face);
     sim.set_full_drift(every_face);
     sim
 }

@@ -15,8 +15,10 @@
 //! per cycle here), so it moves fewer where it can without changing an operation: a grain
 //! whose flag in `loaded` is 0 has F = T = +0 (most grains touch nothing), which the loop
 //! then neither reads nor writes back, and a bed of equal spheres has one mass and one pair
-//! of factors for all ([`Factors::All`]). Either way the operations are the same, on the same
-//! values, so the bits are.
+//! of factors for all ([`Factors::All`]), and while the inner test implies the outer one
+//! ([`Consts::outer_implied`]) the four-lane loop reads x_ref only for a group of four with a
+//! grain beyond skin_in/2. Either way the operations are the same, on the same values, and
+//! the flags are those of both tests on every grain, so the bits are.
 //!
 //! Two implementations of the same floating-point operations in the same order: a scalar
 //! loop, and (x86-64 with AVX2, detected at run time) four grains at a time on the
@@ -36,6 +38,11 @@ pub struct Consts {
     pub dt: f64,
     pub skin_limit: f64,
     pub inner_limit: f64,
+    /// Every grain that passes the inner test, |x_(n+1) - x_in|^2 <= skin_in^2/4, passes the
+    /// outer one ([`super::neighbor::Neighbor::outer_implied`]): the four-lane loop then reads
+    /// x_ref only for a group of four with a grain beyond skin_in/2 (or NaN), and the flags
+    /// are those of both tests on every grain.
+    pub outer_implied: bool,
 }
 
 /// The mass m and the half-kick factors [(dt/2)/m, (dt/2)/I] ([`integrate::coefficients`])
@@ -322,14 +329,16 @@ mod avx2 {
                 flags.write_unaligned(0);
             }
             // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
-            moved = _mm256_or_pd(
-                moved,
-                _mm256_cmp_pd::<_CMP_NLE_UQ>(dist2(xn, load(a.x_ref, i)), skin),
-            );
-            inner_moved = _mm256_or_pd(
-                inner_moved,
-                _mm256_cmp_pd::<_CMP_GT_OQ>(dist2(xn, load(a.x_in, i)), inner),
-            );
+            let d_in = dist2(xn, load(a.x_in, i));
+            let both = !c.outer_implied
+                || _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(d_in, inner)) != 0;
+            if both {
+                moved = _mm256_or_pd(
+                    moved,
+                    _mm256_cmp_pd::<_CMP_NLE_UQ>(dist2(xn, load(a.x_ref, i)), skin),
+                );
+                inner_moved = _mm256_or_pd(inner_moved, _mm256_cmp_pd::<_CMP_GT_OQ>(d_in, inner));
+            }
             i += 4;
         }
         let (m, q) = scalar::<FINAL>(c, a, n4);
@@ -431,6 +440,7 @@ mod tests {
                     dt: 2e-6,
                     skin_limit: limit,
                     inner_limit: limit * 0.5,
+                    outer_implied: false,
                 };
                 // grains without forces (flag 0): the even ones and a run of four, which the
                 // vector loop skips as one group

@@ -43,6 +43,9 @@ pub struct Ctx<'a> {
     pub skin_limit: f64,
     /// skin_in^2/4 (the inner list's skin).
     pub inner_limit: f64,
+    /// A grain within skin_in/2 of x_in is within skin/2 of x_ref until the next inner build
+    /// ([`super::neighbor::Neighbor::outer_implied`]; [`drift::Consts::outer_implied`]).
+    pub outer_implied: bool,
     /// The factors and the mass of every grain when all are equal
     /// ([`integrate::coefficients`]).
     pub equal: Option<([f64; 2], f64)>,
@@ -148,6 +151,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
             dt,
             skin_limit: c.skin_limit,
             inner_limit: c.inner_limit,
+            outer_implied: c.outer_implied,
         };
         let arrays = drift::Arrays {
             x,

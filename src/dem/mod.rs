@@ -38,6 +38,7 @@ pub mod contact;
 pub mod counters;
 pub mod drift;
 pub mod dump;
+pub mod filter;
 pub mod grains;
 pub mod integrate;
 pub mod neighbor;

@@ -54,11 +54,21 @@ pub struct Neighbor {
     pub(super) inner_stale: bool,
     /// Number of inner builds so far.
     pub inner_builds: u64,
+    /// max_i |x_in,i - x_ref,i|^2 (each summed as (d_x^2 + d_y^2) + d_z^2; NaN if any is) at
+    /// the last inner build: how far the inner list's positions are from the outer list's
+    /// ([`Neighbor::outer_implied`]).
+    ref_gap2: f64,
+    /// Every grain's radius at the last inner build when all are the same
+    /// ([`super::filter::equal_radius`]; the radii do not change between builds).
+    pub(super) equal_radius: Option<f64>,
     /// Test every listed pair at every pass (no inner list; for verification).
     pub full_scan: bool,
     /// Evaluate the contact law contact by contact even where the CPU runs it four at a time
     /// (`pairs`, and the wall contacts of the per-grain pass; the same bits, for verification).
     pub scalar_law: bool,
+    /// Test the listed pairs' distances one pair at a time even where the CPU tests four at a
+    /// time (`pairs`, [`super::filter`]; the same pairs, for verification).
+    pub scalar_filter: bool,
     /// Per team member: the touching pairs of the last pair pass (`pairs`).
     pub(super) touching: Vec<super::pairs::Touching>,
     new_pairs: Vec<[u32; 2]>,
@@ -94,6 +104,42 @@ impl Neighbor {
             cutoff: 2.0 * max_radius + skin,
             ..Default::default()
         }
+    }
+
+    /// The inner list's positions are `x` (at an inner build), and [`Neighbor::outer_implied`]
+    /// is measured for them: one pass that copies x and compares it with `x_ref`.
+    pub(super) fn set_x_in(&mut self, x: &[V3]) {
+        self.x_in.clear();
+        self.x_in.extend_from_slice(x);
+        self.ref_gap2 = if self.x_ref.len() == x.len() {
+            let mut m = 0.0f64;
+            for (a, b) in x.iter().zip(&self.x_ref) {
+                let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+                let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                // NaN stays (f64::max would drop it)
+                m = if d2 > m || d2.is_nan() { d2 } else { m };
+            }
+            m
+        } else {
+            f64::NAN
+        };
+    }
+
+    /// Whether every grain that stays within the inner list's skin, |x - x_in|^2 <=
+    /// `inner_limit` (skin_in^2/4, as the drift tests it), also passes the outer list's test
+    /// |x - x_ref|^2 <= `skin_limit` (skin^2/4) before the next inner build, so that the drift
+    /// need not read x_ref for it: by the triangle inequality |x - x_ref| <= |x - x_in| +
+    /// |x_in - x_ref|, when sqrt(inner_limit) + max |x_in - x_ref| < sqrt(skin_limit) with a
+    /// margin of 1e-9 of each term for the roundings (each test's value is within a few
+    /// 1e-16 of its exact square: the differences of two doubles, their squares and sums are
+    /// rounded relative to their exact values). The inner list must be built (not stale):
+    /// x_in and x_ref change only with a build that marks it stale ([`Neighbor::rebuild`],
+    /// the restore of a saved list).
+    pub fn outer_implied(&self, skin_limit: f64, inner_limit: f64) -> bool {
+        let (slack, margin) = (1.0 + 1e-9, 1.0 - 1e-9);
+        !self.inner_stale
+            && self.ref_gap2.sqrt() * slack + inner_limit.sqrt() * slack
+                < skin_limit.sqrt() * margin
     }
 
     /// Rebuild the pair list for positions `x`, carrying the history over. The members of
@@ -545,5 +591,86 @@ mod tests {
         for r in &results[1..] {
             assert!(*r == results[0]);
         }
+    }
+
+    /// Where `outer_implied` claims it, every position that passes the inner test passes the
+    /// outer one: inner-list positions at up to the largest gap to x_ref it allows (one grain
+    /// exactly there), positions at the inner limit (within rounding) in the worst direction
+    /// (along the gap) and at random; not claimed a little beyond that gap, with a NaN, or
+    /// with the inner list stale.
+    #[test]
+    fn the_inner_test_implies_the_outer_where_claimed() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        let skin = 0.0004;
+        let mut nb = Neighbor::new(skin, 0.001);
+        let (skin_limit, inner_limit) = (0.25 * skin * skin, 0.25 * nb.skin_in * nb.skin_in);
+        let widest = skin_limit.sqrt() - inner_limit.sqrt();
+        let n = 2000;
+        nb.x_ref = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.random_range(-0.05..0.05)))
+            .collect();
+        let unit = |rng: &mut rand_xoshiro::Xoshiro256PlusPlus| -> V3 {
+            let u: V3 = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            let r = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+            u.map(|c| c / r)
+        };
+        let d2 = |a: V3, b: V3| {
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        };
+        let mut tight = 0;
+        for (f, claim) in [(0.5, true), (1.0 - 1e-6, true), (1.0 + 1e-6, false)] {
+            let gap = widest * f;
+            let dir: Vec<V3> = (0..n).map(|_| unit(&mut rng)).collect();
+            let x_in: Vec<V3> = (0..n)
+                .map(|i| {
+                    let l = if i == 7 {
+                        gap
+                    } else {
+                        gap * rng.random_range(0.9..1.0)
+                    };
+                    std::array::from_fn(|c| nb.x_ref[i][c] + dir[i][c] * l)
+                })
+                .collect();
+            nb.set_x_in(&x_in);
+            nb.inner_stale = false;
+            assert_eq!(
+                nb.outer_implied(skin_limit, inner_limit),
+                claim,
+                "gap {f} of widest"
+            );
+            if !claim {
+                continue;
+            }
+            for i in 0..n {
+                for k in 0..20 {
+                    // along the gap (the worst case) at the limit within a few roundings, or
+                    // in a random direction
+                    let (u, e) = if k < 10 {
+                        (dir[i], 1.0 + (k as f64 - 5.0) * 2e-16)
+                    } else {
+                        (unit(&mut rng), rng.random_range(0.5..1.0))
+                    };
+                    let l = inner_limit.sqrt() * e;
+                    let x: V3 = std::array::from_fn(|c| x_in[i][c] + u[c] * l);
+                    if d2(x, x_in[i]) <= inner_limit {
+                        assert!(d2(x, nb.x_ref[i]) <= skin_limit, "grain {i}, sample {k}");
+                        tight += usize::from(k < 10 && f > 0.9);
+                    }
+                }
+            }
+        }
+        assert!(tight > 5000, "{tight} samples at the edge");
+        // a NaN position, or a stale inner list: not claimed
+        let mut x_in = nb.x_ref.clone();
+        nb.set_x_in(&x_in);
+        nb.inner_stale = false;
+        assert!(nb.outer_implied(skin_limit, inner_limit));
+        x_in[3][1] = f64::NAN;
+        nb.set_x_in(&x_in);
+        assert!(!nb.outer_implied(skin_limit, inner_limit));
+        nb.set_x_in(&nb.x_ref.clone());
+        nb.inner_stale = true;
+        assert!(!nb.outer_implied(skin_limit, inner_limit));
     }
 }

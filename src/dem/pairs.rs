@@ -24,6 +24,7 @@
 //! even block's before its odd block's) for any number of threads: bitwise the same result.
 
 use super::contact::four;
+use super::filter;
 use super::neighbor::Neighbor;
 use super::params::ContactLaw;
 use super::state::State;
@@ -117,6 +118,7 @@ pub fn pass(
     assert!(nbr.inner_ij.len() == nbr.pairs.len() && nbr.inner_live.len() == nbr.pairs.len());
     let skin_in = nbr.skin_in;
     let lanes = !nbr.scalar_law && four::available();
+    let filter_lanes = !nbr.scalar_filter && four::available();
     let flp = Disjoint::new(loaded);
     let (fp, tp, hp, lp, ip, np) = (
         Disjoint::new(f),
@@ -143,7 +145,15 @@ pub fn pass(
         let top = blocks.get(b + 2).map_or(n, |&e| e as usize);
         (lo, top, seg[lo] as usize, seg[hi] as usize)
     };
-    let c = BlockCtx { g, skin_in };
+    if build {
+        nbr.equal_radius = filter::equal_radius(g.radius);
+    }
+    let c = BlockCtx {
+        g,
+        skin_in,
+        lanes: filter_lanes,
+        equal_radius: nbr.equal_radius,
+    };
     // the first phase of block b: its touching pairs into `tb`, the inner list
     let collect = |b: usize, tb: &mut Touching| {
         let (_, _, p0, p1) = span(b);
@@ -237,8 +247,7 @@ pub fn pass(
         merge,
     );
     if build {
-        nbr.x_in.clear();
-        nbr.x_in.extend_from_slice(g.x);
+        nbr.set_x_in(g.x);
         nbr.inner_stale = false;
         nbr.inner_builds += 1;
     }
@@ -286,9 +295,6 @@ pub fn member_starts(nbr: &Neighbor, members: usize) -> Option<Vec<usize>> {
     Some(starts)
 }
 
-/// Partners tested per round of the candidate filter in [`block`].
-const FILTER: usize = 64;
-
 /// The pair arrays of one block (all starting at the block's first pair).
 struct Lists<'a> {
     ij: &'a [[u32; 2]],
@@ -306,6 +312,11 @@ struct Lists<'a> {
 struct BlockCtx<'a> {
     g: Grains<'a>,
     skin_in: f64,
+    /// The distance filter four pairs at a time ([`filter::avx2`]; only where the CPU has
+    /// AVX2).
+    lanes: bool,
+    /// Every grain's radius when all are the same ([`filter::equal_radius`]).
+    equal_radius: Option<f64>,
 }
 
 /// The first phase of one block's pairs. `BUILD`: test every listed pair and write the inner
@@ -327,51 +338,58 @@ fn block<const BUILD: bool>(l: Lists<'_>, c: &BlockCtx<'_>, tb: &mut Touching) {
         (*l.inner_len as usize).min(ij.len())
     };
     let mut ni = 0usize;
-    // candidates by their inner-list slot
-    let mut cand = [0u32; FILTER];
+    let mut cand = filter::Candidates::default();
     let mut c0 = 0;
     while c0 < m {
-        let c1 = (c0 + FILTER).min(m);
-        let mut nc = 0usize;
-        for q in c0..c1 {
-            // SAFETY: q < m <= every array's length (asserted above); ni <= q. Every pair
-            // index, of the checked list and of its copies in `inner_ij`, is below n (checked
-            // when the list is built: `Neighbor::build_csr`, which also marks the inner list
-            // stale, so `inner_ij` is always a copy from this list) and n is the length of x
-            // and radius (asserted above); nc <= q - c0 < FILTER.
-            let ([i, j], was) = unsafe {
-                if BUILD {
-                    (*ij.get_unchecked(q), *live.get_unchecked(q))
-                } else {
-                    (*inner_ij.get_unchecked(q), *inner_live.get_unchecked(q))
-                }
-            };
-            let (d, radsum) = unsafe {
-                let (i, j) = (i as usize, j as usize);
-                (
-                    sub(*g.x.get_unchecked(i), *g.x.get_unchecked(j)),
-                    *g.radius.get_unchecked(i) + *g.radius.get_unchecked(j),
-                )
-            };
-            let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            let slot = if BUILD {
-                let reach = radsum + c.skin_in;
-                unsafe {
-                    *inner.get_unchecked_mut(ni) = q as u32;
-                    *inner_ij.get_unchecked_mut(ni) = [i, j];
-                    *inner_live.get_unchecked_mut(ni) = was;
-                }
-                let slot = ni;
-                ni += usize::from((rsq < reach * reach) | was);
-                slot
+        let c1 = (c0 + filter::CHUNK).min(m);
+        {
+            // at a build the checked list's pairs, written to the inner list's entries;
+            // otherwise the inner list's, written only below
+            let (x, radius, skin_in, equal_radius) = (g.x, g.radius, c.skin_in, c.equal_radius);
+            let (src, mut out) = if BUILD {
+                let src = filter::Source {
+                    x,
+                    radius,
+                    equal_radius,
+                    ij,
+                    live: &*live,
+                    skin_in,
+                };
+                let out = filter::Inner {
+                    slot: &mut *inner,
+                    ij: &mut *inner_ij,
+                    live: &mut *inner_live,
+                    len: ni,
+                };
+                (src, out)
             } else {
-                q
+                let src = filter::Source {
+                    x,
+                    radius,
+                    equal_radius,
+                    ij: &*inner_ij,
+                    live: &*inner_live,
+                    skin_in,
+                };
+                (src, filter::Inner::none())
             };
-            // a candidate (touching or live) is also in the inner list (radsum <= reach)
-            unsafe { *cand.get_unchecked_mut(nc) = slot as u32 };
-            nc += usize::from((rsq < radsum * radsum) | was);
+            // SAFETY: c0 < c1 <= m <= the lengths of the source's arrays (asserted above),
+            // c1 - c0 <= CHUNK; the pair indices are below n (checked when the list is
+            // built: `Neighbor::build_csr`, which also marks the inner list stale, so
+            // `inner_ij` is always a copy from this list), n the length of x and radius
+            // (asserted above); at a build ni <= c0 and the inner arrays have ij.len() >= c1
+            // entries; `lanes` only where the CPU has AVX2.
+            unsafe {
+                if c.lanes {
+                    #[cfg(target_arch = "x86_64")]
+                    filter::avx2::chunk::<BUILD>(&src, (c0, c1), &mut out, &mut cand);
+                } else {
+                    filter::chunk::<BUILD>(&src, (c0, c1), &mut out, &mut cand);
+                }
+            }
+            ni = out.len;
         }
-        for &s in &cand[..nc] {
+        for &s in &cand.slot[..cand.n] {
             let s = s as usize;
             let k = inner[s] as usize;
             let [i, j] = inner_ij[s];

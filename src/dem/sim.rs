@@ -289,6 +289,13 @@ impl Simulation {
         self.nbr.scalar_law = on;
     }
 
+    /// Test the listed pairs' distances one pair at a time (`true`) instead of four at a time
+    /// where the CPU has AVX2 (the default). The same pairs are selected, so the results are
+    /// the same bit for bit; this is for checking that.
+    pub fn set_scalar_pair_filter(&mut self, on: bool) {
+        self.nbr.scalar_filter = on;
+    }
+
     /// Drift every grain with its force, torque and factors read from their arrays (`true`)
     /// instead of skipping the force-free grains and using the one set of factors of equal
     /// grains (the default). The results are the same bit for bit; this is for checking that.
@@ -546,6 +553,13 @@ impl Simulation {
     ) -> Flags {
         let p = &self.params;
         let time = self.time();
+        let n = self.state.len();
+        // before a list's first build its reference positions are any (the pass reports the
+        // grains as moved): a copy of the positions the pass overwrites
+        let stale = self.nbr.x_ref.len() != n;
+        let inner_stale = self.nbr.x_in.len() != n;
+        let skin_limit = 0.25 * p.skin * p.skin;
+        let inner_limit = 0.25 * self.nbr.skin_in * self.nbr.skin_in;
         let ctx = grains::Ctx {
             walls: WallCtx {
                 faces: &self.faces,
@@ -565,18 +579,17 @@ impl Simulation {
             escape: p.container.escape(p.guards.escape_margin),
             overlap_limit: self.overlap_limit(),
             kick,
-            skin_limit: 0.25 * p.skin * p.skin,
-            inner_limit: 0.25 * self.nbr.skin_in * self.nbr.skin_in,
+            skin_limit,
+            inner_limit,
+            outer_implied: !stale
+                && !inner_stale
+                && !self.full_drift
+                && self.nbr.outer_implied(skin_limit, inner_limit),
             equal: self.equal.filter(|_| !self.full_drift),
         };
         if self.full_drift {
             self.loaded.fill(1);
         }
-        let n = self.state.len();
-        // before a list's first build its reference positions are any (the pass reports the
-        // grains as moved): a copy of the positions the pass overwrites
-        let stale = self.nbr.x_ref.len() != n;
-        let inner_stale = self.nbr.x_in.len() != n;
         let copy = if stale || inner_stale {
             self.state.x.clone()
         } else {
