@@ -12,8 +12,9 @@
 //! timing. With one thread no worker exists and jobs run inline.
 
 use std::cell::UnsafeCell;
+use std::mem::MaybeUninit;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -88,19 +89,30 @@ impl Team {
         job: &(dyn Fn(usize) -> R + Sync),
         merge: impl Fn(R, R) -> R,
     ) -> R {
-        let slots: [Mutex<Option<R>>; MAX_THREADS] = std::array::from_fn(|_| Mutex::new(None));
+        let threads = self.threads();
+        // one slot per member, written by that member only (nothing to initialise: a fork-join
+        // costs ~0.2 us here, and 64 slots with a lock each took half as much again)
+        let slots = Slots::<R>(std::array::from_fn(|_| {
+            UnsafeCell::new(MaybeUninit::uninit())
+        }));
+        let filled: [AtomicBool; MAX_THREADS] = std::array::from_fn(|_| AtomicBool::new(false));
         self.run(&|m| {
             let r = job(m);
-            *slots[m].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+            // SAFETY: member m alone writes slot m, once per run.
+            unsafe { slots.put(m, r) };
+            filled[m].store(true, Ordering::Release);
         });
-        slots
-            .into_iter()
-            .take(self.threads())
-            .map(|s| {
-                s.into_inner()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .expect("every member stored its result")
-            })
+        // `run` returned: every member finished (a panic was re-raised above), so slots
+        // 0..threads hold their results; nothing else reads or writes them now
+        let results = (0..threads).map(|m| {
+            assert!(
+                filled[m].load(Ordering::Acquire),
+                "member {m} stored its result"
+            );
+            // SAFETY: slot m was written (flag above) and is read once, here.
+            unsafe { slots.take(m) }
+        });
+        results
             .reduce(merge)
             .expect("a team has at least one member")
     }
@@ -223,6 +235,27 @@ fn worker(sh: &Shared, member: usize) {
     }
 }
 
+/// The result slots of [`Team::reduce`], one per member.
+struct Slots<R>([UnsafeCell<MaybeUninit<R>>; MAX_THREADS]);
+
+// SAFETY: each member writes only its own slot, and the caller reads them after the join.
+unsafe impl<R: Send> Sync for Slots<R> {}
+
+impl<R> Slots<R> {
+    /// # Safety
+    /// Only member m writes slot m, once, while nothing reads it.
+    unsafe fn put(&self, m: usize, r: R) {
+        (*self.0[m].get()).write(r);
+    }
+
+    /// # Safety
+    /// Slot m was written and is read once, after its writer finished. (A result whose
+    /// member's team panicked is never read, and leaks: no slot drops its value.)
+    unsafe fn take(&self, m: usize) -> R {
+        (*self.0[m].get()).assume_init_read()
+    }
+}
+
 /// A mutable slice shared by the members of a team, each taking its own disjoint range.
 #[derive(Clone, Copy)]
 pub struct Disjoint<T> {
@@ -315,6 +348,20 @@ mod tests {
             team.run(&|m| assert!(m != 2, "member 2 fails"))
         }));
         assert!(r.is_err());
+    }
+
+    /// `reduce` merges every member's result once, in member order, for teams of 1 to 5, with
+    /// a result that owns heap memory (each slot read exactly once).
+    #[test]
+    fn reduce_merges_each_result_in_member_order() {
+        for threads in 1..=5 {
+            let team = Team::new(threads).unwrap();
+            for round in 0..200 {
+                let r = team.reduce(&|m| format!("{m}.{round} "), |a, b| a + &b);
+                let want: String = (0..threads).map(|m| format!("{m}.{round} ")).collect();
+                assert_eq!(r, want);
+            }
+        }
     }
 
     #[test]
