@@ -14,11 +14,13 @@
 //! factors and its two reference positions: 312 bytes, read and written back at ~30 bytes
 //! per cycle here), so it moves fewer where it can without changing an operation: a grain
 //! whose flag in `loaded` is 0 has F = T = +0 (most grains touch nothing), which the loop
-//! then neither reads nor writes back, and a bed of equal spheres has one mass and one pair
-//! of factors for all ([`Factors::All`]), and while the inner test implies the outer one
-//! ([`Consts::outer_implied`]) the four-lane loop reads x_ref only for a group of four with a
-//! grain beyond skin_in/2. Either way the operations are the same, on the same values, and
-//! the flags are those of both tests on every grain, so the bits are.
+//! then neither reads nor writes back; the four-lane loop does not write back the w of four
+//! such grains either (a zero torque leaves it as it is, bit for bit, but for a -0
+//! component, which becomes +0: it stores w only then). A bed of equal spheres has one mass
+//! and one pair of factors for all ([`Factors::All`]), and while the inner test implies the
+//! outer one ([`Consts::outer_implied`]) the four-lane loop reads x_ref only for a group of
+//! four with a grain beyond skin_in/2. Either way the operations are the same, on the same
+//! values, and the flags are those of both tests on every grain, so the bits are.
 //!
 //! Two implementations of the same floating-point operations in the same order: a scalar
 //! loop, and (x86-64 with AVX2, detected at run time) four grains at a time on the
@@ -222,6 +224,15 @@ mod avx2 {
         ]
     }
 
+    /// Whether any bit of a differs from b.
+    #[inline(always)]
+    unsafe fn changed(a: Four, b: Four) -> bool {
+        let x =
+            |k: usize| _mm256_xor_si256(_mm256_castpd_si256(a.0[k]), _mm256_castpd_si256(b.0[k]));
+        let any = _mm256_or_si256(_mm256_or_si256(x(0), x(1)), x(2));
+        _mm256_testz_si256(any, any) == 0
+    }
+
     /// |a - b|^2 of the four grains, each as (d_x^2 + d_y^2) + d_z^2.
     #[inline(always)]
     unsafe fn dist2(a: Four, b: Four) -> __m256d {
@@ -296,7 +307,8 @@ mod avx2 {
                     (cv, cw, mg)
                 }
             };
-            let (x, mut v, mut w) = (load(a.x, i), load(a.v, i), load(a.w, i));
+            let (x, mut v, w0) = (load(a.x, i), load(a.v, i), load(a.w, i));
+            let mut w = w0;
             // the four grains' flags as one word: 0 when none has a force or torque
             let flags = a.loaded.as_mut_ptr().add(i) as *mut u32;
             let loaded = flags.read_unaligned() != 0;
@@ -322,11 +334,15 @@ mod avx2 {
             let xn = add_scaled(x, [dt; 3], v);
             store(a.x, i, xn);
             store(a.v, i, v);
-            store(a.w, i, w);
             if loaded {
+                store(a.w, i, w);
                 store(a.f, i, zero);
                 store(a.t, i, zero);
                 flags.write_unaligned(0);
+            } else if changed(w, w0) {
+                // T = 0: w + c 0 is w itself, bit for bit, unless a component is -0 (which
+                // becomes +0): only then is there anything to store
+                store(a.w, i, w);
             }
             // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
             let d_in = dist2(xn, load(a.x_in, i));
@@ -418,7 +434,13 @@ mod tests {
                 let mk = |s: f64, v3: &mut dyn FnMut(f64) -> V3| (0..n).map(|_| v3(s)).collect();
                 let x: Vec<V3> = mk(0.05, &mut v3);
                 let mut v: Vec<V3> = mk(1.0, &mut v3);
-                let w: Vec<V3> = mk(100.0, &mut v3);
+                let mut w: Vec<V3> = mk(100.0, &mut v3);
+                // -0 in force-free grains (w + c 0 makes it +0): one in the group of four
+                // that is skipped as one, and a grain with every component -0
+                if n > 12 {
+                    w[9][1] = -0.0;
+                    w[12] = [-0.0; 3];
+                }
                 let f: Vec<V3> = mk(1e-2, &mut v3);
                 let t: Vec<V3> = mk(1e-5, &mut v3);
                 let x_ref: Vec<V3> = x.iter().map(|p| [p[0], p[1] + 1e-7, p[2]]).collect();
@@ -442,6 +464,12 @@ mod tests {
                     inner_limit: limit * 0.5,
                     outer_implied: false,
                 };
+                // with the wide limits every grain is within both (the data's positions are
+                // within 0.2 of each other): the inner test implies the outer one there
+                let c_implied = Consts {
+                    outer_implied: limit > 0.5,
+                    ..c
+                };
                 // grains without forces (flag 0): the even ones and a run of four, which the
                 // vector loop skips as one group
                 let unloaded = |k: usize| k % 2 == 0 || (8..12).contains(&k);
@@ -452,7 +480,7 @@ mod tests {
                         .collect()
                 };
                 let (f0, t0) = (zero_unloaded(&f), zero_unloaded(&t));
-                let go = |vector: bool, fin: bool, flags: bool, once: bool| {
+                let go = |vector: bool, fin: bool, flags: bool, once: bool, c: Consts| {
                     let (mut ox, mut ov, mut ow) = (x.clone(), v.clone(), w.clone());
                     let (mut of, mut ot) = (f0.clone(), t0.clone());
                     let mut ol = if flags { loaded.clone() } else { vec![1; n] };
@@ -494,10 +522,10 @@ mod tests {
                 };
                 for fin in [true, false] {
                     // every loop, with the flags or all loaded, is the scalar loop over all
-                    let scalar = go(false, fin, false, false);
+                    let scalar = go(false, fin, false, false, c);
                     for (vector, flags) in [(true, false), (true, true), (false, true)] {
-                        for once in [false, equal] {
-                            let other = go(vector, fin, flags, once && n > 0);
+                        for (once, c) in [(false, c), (equal, c), (false, c_implied)] {
+                            let other = go(vector, fin, flags, once && n > 0, c);
                             assert_eq!(
                                 other, scalar,
                                 "n {n}, kick {kick}, limit {limit}, final {fin}, vector \
