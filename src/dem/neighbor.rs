@@ -57,7 +57,7 @@ pub struct Neighbor {
     /// max_i |x_in,i - x_ref,i|^2 (each summed as (d_x^2 + d_y^2) + d_z^2; NaN if any is) at
     /// the last inner build: how far the inner list's positions are from the outer list's
     /// ([`Neighbor::outer_implied`]).
-    ref_gap2: f64,
+    pub(super) ref_gap2: f64,
     /// Every grain's radius at the last inner build when all are the same
     /// ([`super::filter::equal_radius`]; the radii do not change between builds).
     pub(super) equal_radius: Option<f64>,
@@ -95,6 +95,47 @@ pub struct Neighbor {
     pub builds: u64,
 }
 
+/// The largest |x - x_ref|^2 over some grains (each summed as (d_x^2 + d_y^2) + d_z^2), and
+/// whether any is NaN; merged over ranges in any order to the same value.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Gap {
+    max: f64,
+    nan: bool,
+}
+
+impl Gap {
+    /// Copy `x` to `out` (of its length) and measure the gap to `x_ref` (its length too, or
+    /// `None`: nothing measured).
+    pub(super) fn copy(x: &[V3], out: &mut [V3], x_ref: Option<&[V3]>) -> Self {
+        out.copy_from_slice(x);
+        let mut g = Self::default();
+        for (a, b) in x.iter().zip(x_ref.unwrap_or_default()) {
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            // two accumulations the compiler keeps in vector registers (f64::max drops NaN)
+            g.max = g.max.max(d2);
+            g.nan |= d2.is_nan();
+        }
+        g
+    }
+
+    pub(super) fn merge(self, o: Self) -> Self {
+        Self {
+            max: self.max.max(o.max),
+            nan: self.nan | o.nan,
+        }
+    }
+
+    /// The gap squared, NaN if any was or if nothing was `measured` (x_ref not of the grains).
+    pub(super) fn value(self, measured: bool) -> f64 {
+        if self.nan || !measured {
+            f64::NAN
+        } else {
+            self.max
+        }
+    }
+}
+
 impl Neighbor {
     pub fn new(skin: f64, max_radius: f64) -> Self {
         Self {
@@ -107,22 +148,11 @@ impl Neighbor {
     }
 
     /// The inner list's positions are `x` (at an inner build), and [`Neighbor::outer_implied`]
-    /// is measured for them: one pass that copies x and compares it with `x_ref`.
+    /// is measured for them (the pair pass does the same in the members' ranges).
     pub(super) fn set_x_in(&mut self, x: &[V3]) {
-        self.x_in.clear();
-        self.x_in.extend_from_slice(x);
-        self.ref_gap2 = if self.x_ref.len() == x.len() {
-            let mut m = 0.0f64;
-            for (a, b) in x.iter().zip(&self.x_ref) {
-                let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-                let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                // NaN stays (f64::max would drop it)
-                m = if d2 > m || d2.is_nan() { d2 } else { m };
-            }
-            m
-        } else {
-            f64::NAN
-        };
+        self.x_in.resize(x.len(), [0.0; 3]);
+        let x_ref = self.x_ref.get(..).filter(|r| r.len() == x.len());
+        self.ref_gap2 = Gap::copy(x, &mut self.x_in, x_ref).value(x_ref.is_some());
     }
 
     /// Whether every grain that stays within the inner list's skin, |x - x_in|^2 <=

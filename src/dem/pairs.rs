@@ -25,7 +25,7 @@
 
 use super::contact::four;
 use super::filter;
-use super::neighbor::Neighbor;
+use super::neighbor::{Gap, Neighbor};
 use super::params::ContactLaw;
 use super::state::State;
 use super::team::{Disjoint, Team, MAX_THREADS};
@@ -203,7 +203,22 @@ pub fn pass(
             std::hint::spin_loop();
         }
     };
-    let stats = team.reduce(
+    // at a build each member copies the positions of its blocks' grains to x_in and measures
+    // their distance to x_ref ([`Neighbor::outer_implied`]), in the time it may wait below
+    let covered = blocks.first() == Some(&0) && blocks.last() == Some(&(n as u32));
+    let copy = build && covered;
+    if copy {
+        nbr.x_in.resize(n, [0.0; 3]);
+    }
+    let x_ref = if nbr.x_ref.len() == n {
+        &nbr.x_ref[..]
+    } else {
+        &[]
+    };
+    let xin = Disjoint::new(&mut nbr.x_in);
+    let merge_all =
+        |(a, ga): (PairStats, Gap), (b, gb): (PairStats, Gap)| (merge(a, b), ga.merge(gb));
+    let (stats, gap) = team.reduce(
         &|m| {
             let (b_lo, b_hi) = {
                 let lo = (0..nb).find(|&b| owner(b) >= m).unwrap_or(nb);
@@ -233,6 +248,14 @@ pub fn pass(
             for b in (b_lo..b_hi).filter(|&b| b % 2 == 1 && !external(b)) {
                 st = merge(st, apply(b, b - b_lo, tb));
             }
+            let gap = if copy {
+                let (lo, hi) = (blocks[b_lo] as usize, blocks[b_hi] as usize);
+                // SAFETY: the members' block runs are disjoint, and so are their grains.
+                let out = unsafe { xin.range(lo, hi) };
+                Gap::copy(&g.x[lo..hi], out, x_ref.get(lo..hi))
+            } else {
+                Gap::default()
+            };
             for b in (b_lo..b_hi).filter(|&b| b % 2 == 1 && external(b)) {
                 if b > 0 {
                     wait_for(owner(b - 1));
@@ -242,12 +265,16 @@ pub fn pass(
                 }
                 st = merge(st, apply(b, b - b_lo, tb));
             }
-            st
+            (st, gap)
         },
-        merge,
+        merge_all,
     );
     if build {
-        nbr.set_x_in(g.x);
+        if copy {
+            nbr.ref_gap2 = gap.value(x_ref.len() == n);
+        } else {
+            nbr.set_x_in(g.x);
+        }
         nbr.inner_stale = false;
         nbr.inner_builds += 1;
     }
