@@ -12,7 +12,8 @@
 //! cargo bench --bench team_stream -- 500 50000 # other sizes
 //! ```
 //!
-//! Prints ns per grain and the speed-ups of 2 and 3 over 1. When 2 is close to 3 the team's
+//! Prints ns per grain and the speed-ups of 2 and 3 over 1, then the cost of one fork-join of
+//! the team of two (an empty job, and [`Team::reduce`] with a result per member). When 2 is close to 3 the team's
 //! hand-over and the split of the arrays cost nothing, and a step whose two threads gain less
 //! (`shaker bench dem`, its members' busy times) loses it elsewhere: in serial stages, in the
 //! imbalance of its members, or in the work itself.
@@ -142,4 +143,22 @@ fn main() {
             one / bound
         );
     }
+    // the hand-over alone: a fork-join of an empty job, and one that returns a result per
+    // member (`Team::reduce`, which each stage of the step is)
+    let team = Team::new(2).expect("team");
+    let rounds = 200_000;
+    let per = |f: &dyn Fn()| {
+        let t = Instant::now();
+        for _ in 0..rounds {
+            f();
+        }
+        t.elapsed().as_nanos() as f64 / rounds as f64
+    };
+    let run = per(&|| team.run(&|_| {}));
+    let reduce = per(&|| {
+        std::hint::black_box(team.reduce(&|m| m, |a, b| a + b));
+    });
+    println!(
+        "team of 2, one fork-join: empty job {run:.0} ns, with a result per member {reduce:.0} ns"
+    );
 }
