@@ -12,7 +12,8 @@
 //! same values: one pair at a time ([`chunk`]), and four pairs at a time (x86-64 with AVX2,
 //! detected at run time: [`avx2::chunk`]), whose comparisons are those of the scalar loop lane
 //! by lane (no fused multiply-add; `<` is false for NaN in both), so both select the same
-//! pairs. `tests` checks it on random pairs with NaN positions and live flags.
+//! pairs and write the same entries. `tests` checks it on random pairs with NaN positions and
+//! live flags, and on pairs at the two distances within a few roundings.
 
 use super::vec3::{sub, V3};
 
@@ -165,7 +166,7 @@ unsafe fn one_at_a_time<const BUILD: bool>(
 /// Four pairs at a time (AVX2).
 #[cfg(target_arch = "x86_64")]
 pub mod avx2 {
-    use super::{one_at_a_time, record, Candidates, Inner, Source, CHUNK};
+    use super::{one_at_a_time, Candidates, Inner, Source, CHUNK};
     use std::arch::x86_64::*;
 
     /// Per 4-bit mask: the positions of its set bits in order (zeros after them), and how
@@ -188,6 +189,60 @@ pub mod avx2 {
         t
     };
 
+    /// Per 4-bit mask: the 32-bit lanes that gather its kept pairs ([u32; 2] each, at the set
+    /// bits' positions) to the front of eight.
+    const PAIRS: [[i32; 8]; 16] = {
+        let mut t = [[0; 8]; 16];
+        let mut m = 0;
+        while m < 16 {
+            let mut r = 0;
+            while r < COMPRESS[m].1 {
+                let a = COMPRESS[m].0[r] as i32;
+                t[m][2 * r] = 2 * a;
+                t[m][2 * r + 1] = 2 * a + 1;
+                r += 1;
+            }
+            m += 1;
+        }
+        t
+    };
+
+    /// `EXTRACT[keep][m]`: the bits of m at the set bits of `keep`, moved to the front in
+    /// order (which of the kept entries have m's bit).
+    const EXTRACT: [[u8; 16]; 16] = {
+        let mut t = [[0; 16]; 16];
+        let mut keep = 0;
+        while keep < 16 {
+            let mut m = 0;
+            while m < 16 {
+                let mut r = 0;
+                while r < COMPRESS[keep].1 {
+                    let a = COMPRESS[keep].0[r];
+                    t[keep][m] |= ((m >> a & 1) << r) as u8;
+                    r += 1;
+                }
+                m += 1;
+            }
+            keep += 1;
+        }
+        t
+    };
+
+    /// Per 4-bit mask: four bytes, byte k 1 where bit k is set (four bools).
+    const BYTES: [u32; 16] = {
+        let mut t = [0; 16];
+        let mut m = 0;
+        while m < 16 {
+            let mut k = 0;
+            while k < 4 {
+                t[m] |= ((m as u32 >> k) & 1) << (8 * k);
+                k += 1;
+            }
+            m += 1;
+        }
+        t
+    };
+
     /// The live flags of pairs q..q + 4 as the bits 0..3 of a mask (a bool is 0 or 1: the
     /// four bytes' low bits gathered by one multiplication, whose partial products do not
     /// overlap).
@@ -200,14 +255,18 @@ pub mod avx2 {
         (w.wrapping_mul(0x0102_0408) >> 24) & 0xf
     }
 
-    /// The candidate and inner-list masks of pairs q..q + 4 (bit k for pair q + k); with
+    /// The candidate, inner-list and live masks of pairs q..q + 4 (bit k for pair q + k); with
     /// `EQUAL`, R = `radsum` for all (every grain's radius the same).
     ///
     /// # Safety
     /// As [`super::chunk`]'s for pairs q..q + 4.
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn masks<const EQUAL: bool>(s: &Source<'_>, q: usize, radsum: __m256d) -> (u32, u32) {
+    unsafe fn masks<const EQUAL: bool>(
+        s: &Source<'_>,
+        q: usize,
+        radsum: __m256d,
+    ) -> (u32, u32, u32) {
         let p: [[u32; 2]; 4] = std::array::from_fn(|k| *s.ij.get_unchecked(q + k));
         let xp = s.x.as_ptr() as *const f64;
         let three = _mm256_set_epi64x(0, -1, -1, -1);
@@ -250,10 +309,15 @@ pub mod avx2 {
             _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(rsq, _mm256_mul_pd(a, a))) as u32
         };
         let was = live_bits(s.live, q);
-        (below(radsum) | was, below(reach) | was)
+        (below(radsum) | was, below(reach) | was, was)
     }
 
-    /// [`super::chunk`], four pairs at a time (the last `(q1 - q0) % 4` one at a time).
+    /// [`super::chunk`], four pairs at a time (the last `(q1 - q0) % 4` one at a time). The
+    /// outcomes of four pairs are written at once, compacted by tables of the 16 masks: four
+    /// slots, inner-list entries, pairs and live flags are stored where the next kept entry
+    /// goes, and the counts move by the number kept (the entries past them are written over
+    /// by the next four or lie past the list's end). A build writes up to three entries past
+    /// its kept ones, within `out` (each pair adds at most one entry).
     ///
     /// # Safety
     /// As [`super::chunk`]'s, and the CPU has AVX2.
@@ -288,14 +352,28 @@ pub mod avx2 {
         let (mut ni, mut nc) = (out.len, 0);
         let mut q = q0;
         while q + 4 <= q1 {
-            let (cand, inner) = masks::<EQUAL>(s, q, radsum);
+            let (cand, inner, was) = masks::<EQUAL>(s, q, radsum);
             if BUILD {
-                for k in 0..4 {
-                    let bit = |m: u32| (m >> k) & 1 == 1;
-                    let (p, was) = (*s.ij.get_unchecked(q + k), *s.live.get_unchecked(q + k));
-                    let t = (bit(cand), bit(inner));
-                    record::<BUILD>((q + k, p, was), t, out, &mut c.slot, (&mut ni, &mut nc));
-                }
+                // the kept entries, four stored at once (ni + 4 <= out.len + q1 - q0): their
+                // pairs' indices q + k, the pairs and their live flags; the candidates' slots
+                // are their places among them (every candidate is kept)
+                let (at, kept) = COMPRESS[inner as usize];
+                let at = _mm_loadu_si128(at.as_ptr() as *const __m128i);
+                let slots = _mm_add_epi32(_mm_set1_epi32(q as i32), at);
+                _mm_storeu_si128(out.slot.as_mut_ptr().add(ni) as *mut __m128i, slots);
+                let pairs = _mm256_loadu_si256(s.ij.as_ptr().add(q) as *const __m256i);
+                let lanes = _mm256_loadu_si256(PAIRS[inner as usize].as_ptr() as *const __m256i);
+                let kept_pairs = _mm256_permutevar8x32_epi32(pairs, lanes);
+                _mm256_storeu_si256(out.ij.as_mut_ptr().add(ni) as *mut __m256i, kept_pairs);
+                let live = BYTES[EXTRACT[inner as usize][was as usize] as usize];
+                // bytes 0 and 1 only: valid bools
+                (out.live.as_mut_ptr().add(ni) as *mut u32).write_unaligned(live);
+                let (at, n) = COMPRESS[EXTRACT[inner as usize][cand as usize] as usize];
+                let at = _mm_loadu_si128(at.as_ptr() as *const __m128i);
+                let slots = _mm_add_epi32(_mm_set1_epi32(ni as i32), at);
+                _mm_storeu_si128(c.slot.as_mut_ptr().add(nc) as *mut __m128i, slots);
+                nc += n;
+                ni += kept;
             } else {
                 // the candidates' slots q + k, four stored at once (nc + 4 <= CHUNK + 3)
                 let (at, n) = COMPRESS[cand as usize];
