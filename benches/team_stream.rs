@@ -13,10 +13,10 @@
 //! ```
 //!
 //! Prints ns per grain and the speed-ups of 2 and 3 over 1, then the cost of one fork-join of
-//! the team of two (an empty job, and [`Team::reduce`] with a result per member). When 2 is close to 3 the team's
-//! hand-over and the split of the arrays cost nothing, and a step whose two threads gain less
-//! (`shaker bench dem`, its members' busy times) loses it elsewhere: in serial stages, in the
-//! imbalance of its members, or in the work itself.
+//! the team of two (an empty job, and [`Team::reduce`] with a result per member). When 2 is
+//! close to 3 the team's hand-over and the split of the arrays cost nothing, and a step whose
+//! two threads gain less (`shaker bench dem`, its members' busy times) loses it elsewhere: in
+//! serial stages, in the imbalance of its members, or in the work itself.
 
 use shaker::dem::drift;
 use shaker::dem::team::{Disjoint, Team};

@@ -372,33 +372,24 @@ fn block<const BUILD: bool>(l: Lists<'_>, c: &BlockCtx<'_>, tb: &mut Touching) {
         {
             // at a build the checked list's pairs, written to the inner list's entries;
             // otherwise the inner list's, written only below
-            let (x, radius, skin_in, equal_radius) = (g.x, g.radius, c.skin_in, c.equal_radius);
-            let (src, mut out) = if BUILD {
-                let src = filter::Source {
-                    x,
-                    radius,
-                    equal_radius,
-                    ij,
-                    live: &*live,
-                    skin_in,
-                };
+            let (pairs, flags, mut out) = if BUILD {
                 let out = filter::Inner {
                     slot: &mut *inner,
                     ij: &mut *inner_ij,
                     live: &mut *inner_live,
                     len: ni,
                 };
-                (src, out)
+                (ij, &*live, out)
             } else {
-                let src = filter::Source {
-                    x,
-                    radius,
-                    equal_radius,
-                    ij: &*inner_ij,
-                    live: &*inner_live,
-                    skin_in,
-                };
-                (src, filter::Inner::none())
+                (&*inner_ij, &*inner_live, filter::Inner::none())
+            };
+            let src = filter::Source {
+                x: g.x,
+                radius: g.radius,
+                equal_radius: c.equal_radius,
+                ij: pairs,
+                live: flags,
+                skin_in: c.skin_in,
             };
             // SAFETY: c0 < c1 <= m <= the lengths of the source's arrays (asserted above),
             // c1 - c0 <= CHUNK; the pair indices are below n (checked when the list is
