@@ -37,8 +37,8 @@ fn main() -> anyhow::Result<()> {
         .max(20.0) as u64;
     let point = bed::scaled_point(&base, n, steps)?;
     let (_, mut state) = bed::prepare(&point, &bed::Prep::default(), &bed::default_cache_dir(), 1)?;
-    bed::spatial_order(&mut state);
     let p = bed::bench_params(&point, threads)?;
+    bed::spatial_order(&mut state, p.skin);
     let mut sims = [
         Simulation::new(p.clone(), state.clone(), 0.0).map_err(anyhow::Error::msg)?,
         Simulation::new(p, state, 0.0).map_err(anyhow::Error::msg)?,

@@ -125,14 +125,23 @@ fn bench_bed_gives_both_engines_the_same_state_and_forces() {
         state
     );
 
-    // the Morton re-sort only permutes storage: the same grains by id
+    // the re-sort only permutes storage: the same grains by id, in the engine's own order
+    // (which its sort at a list rebuild then keeps: the identity permutation)
+    let skin = bed::bench_params(&point, 1).expect("params").skin;
     let mut sorted = state.clone();
-    bed::spatial_order(&mut sorted);
+    bed::spatial_order(&mut sorted, skin);
     assert_ne!(sorted.id, state.id, "no permutation");
     for (i, id) in sorted.id.iter().enumerate() {
         let j = state.id.iter().position(|x| x == id).expect("id");
         assert_eq!((sorted.x[i], sorted.v[i]), (state.x[j], state.v[j]));
     }
+    let mut perm = Vec::new();
+    shaker::dem::neighbor::Neighbor::new(skin, sorted.max_radius())
+        .cell_order(&sorted.x, &mut perm);
+    assert!(
+        perm.iter().enumerate().all(|(i, &p)| p as usize == i),
+        "not the engine's order"
+    );
     // a moment when many grains touch the walls, under plain gravity: the state the engines
     // are compared on, written and read back as the bench does
     let mut rest = bed::bench_params(&point, 1).expect("params");

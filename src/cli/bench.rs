@@ -329,7 +329,7 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
     let point = bed::scaled_point(base, n, steps)?;
     let threads = a.cores.iter().copied().max().unwrap_or(1);
     let (data, mut state) = bed::prepare(&point, &bed::Prep::default(), cache, threads)?;
-    bed::spatial_order(&mut state);
+    bed::spatial_order(&mut state, bed::bench_params(&point, 1)?.skin);
     let n = n as usize;
     let mut cases = Vec::new();
     for &cores in &a.cores {

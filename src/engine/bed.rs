@@ -27,6 +27,7 @@ use crate::config::{self, LoadedWorkflow, Point, Workflow};
 use crate::deck::data::{read_lammps_data, write_lammps_data};
 use crate::deck::{self, Deck};
 use crate::dem::contact::damping::Damping;
+use crate::dem::neighbor::Neighbor;
 use crate::dem::{Params, Simulation, State};
 use anyhow::{bail, Context};
 use rand::{Rng, SeedableRng};
@@ -294,35 +295,22 @@ pub fn prepare(
     Ok((path, state))
 }
 
-/// Re-store the grains along a Morton (Z-order) curve of cells of one diameter (ids, and so
-/// the physics, unchanged): a data file sorted by id keeps the packing's layer order, whose
-/// neighbours are far apart in memory for a large bed; LAMMPS sorts its atoms spatially
-/// itself, the native engine only at its first pair-list rebuild.
-pub fn spatial_order(s: &mut State) {
-    let n = s.len();
-    if n < 2 {
+/// Re-store the grains in the order the native engine sorts them to at each pair-list
+/// rebuild ([`Neighbor::cell_order`] with the list's skin `skin`: slabs of cells across the
+/// widest axis; ids, and so the physics, unchanged), so that a bench measures the engine as it
+/// runs after its first rebuild. A data file sorted by id keeps the packing's layer order,
+/// whose neighbours are far apart in memory for a large bed, and the pair-force blocks of any
+/// other order are few and large (at N = 50 000 seven blocks in a Morton order, so that one of
+/// two threads held 79 % of the pairs until the first rebuild); LAMMPS sorts its atoms
+/// spatially itself.
+pub fn spatial_order(s: &mut State, skin: f64) {
+    if s.len() < 2 {
         return;
     }
-    let cell = 2.0 * s.max_radius();
-    let lo = (0..3).map(|k| s.x.iter().map(|x| x[k]).fold(f64::INFINITY, f64::min));
-    let lo: Vec<f64> = lo.collect();
-    let spread = |v: u64| {
-        // 21 bits of v to every third bit
-        let mut x = v & 0x1f_ffff;
-        x = (x | x << 32) & 0x1f00000000ffff;
-        x = (x | x << 16) & 0x1f0000ff0000ff;
-        x = (x | x << 8) & 0x100f00f00f00f00f;
-        x = (x | x << 4) & 0x10c30c30c30c30c3;
-        (x | x << 2) & 0x1249249249249249
-    };
-    let key = |x: &[f64; 3]| {
-        let c = [0, 1, 2].map(|k| (((x[k] - lo[k]) / cell).max(0.0) as u64).min(0x1f_ffff));
-        spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2
-    };
-    let mut perm: Vec<usize> = (0..n).collect();
-    perm.sort_by_key(|&i| (key(&s.x[i]), s.id[i]));
-    fn apply<T: Copy>(v: &mut Vec<T>, perm: &[usize]) {
-        *v = perm.iter().map(|&i| v[i]).collect();
+    let mut perm = Vec::new();
+    Neighbor::new(skin, s.max_radius()).cell_order(&s.x, &mut perm);
+    fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
+        *v = perm.iter().map(|&i| v[i as usize]).collect();
     }
     apply(&mut s.id, &perm);
     apply(&mut s.x, &perm);
