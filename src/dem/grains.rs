@@ -84,6 +84,9 @@ pub struct Range<'a> {
     pub blade_ids: &'a mut [u16],
     /// Blade torque partials, one per [`CHUNK`] grains (zeroed by the pass).
     pub blade_torque: &'a mut [f64],
+    /// The member's wall contacts awaiting their law (empty between passes; kept from pass
+    /// to pass, so that it is not cleared and zeroed each time).
+    pub batch: &'a mut WallBatch,
 }
 
 /// What a pass found.
@@ -205,7 +208,8 @@ fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
     let mut max: f64 = 0.0;
     let mut escaped = false;
     r.blade_torque.fill(0.0);
-    let mut batch = WallBatch::default();
+    let batch = &mut *r.batch;
+    batch.len = 0;
     for k in 0..r.near.len() {
         let i = r.near[k] as usize - r.lo;
         let (xi, ri, mask) = (r.x[i], r.radius[i], r.mask[i]);
@@ -301,8 +305,10 @@ const WALL_BATCH: usize = 32;
 
 /// Wall contacts collected for the contact law four at a time ([`four::evaluate_walls`],
 /// where the CPU has AVX2 and [`WallCtx::lanes`], else one by one: the same bits), with the
-/// grain (index in the range) and face of each, in the order they were found.
-struct WallBatch {
+/// grain (index in the range) and face of each, in the order they were found. One per member
+/// of the team, kept between passes (6.4 kB, which a fresh one per pass zeroed: 2.5 % of the
+/// step's instructions at N = 2600).
+pub struct WallBatch {
     input: [four::WallInputs; WALL_BATCH / 4],
     out: [four::WallOutputs; WALL_BATCH / 4],
     slot: [(u32, u8); WALL_BATCH],

@@ -180,6 +180,8 @@ pub struct Simulation {
     snapshot_every: u64,
     /// Blade torque partials, one per [`grains::CHUNK`] grains.
     blade_partials: Vec<f64>,
+    /// Per member: its wall contacts awaiting their law ([`grains::WallBatch`]).
+    wall_batches: Vec<grains::WallBatch>,
     /// Largest pair overlap of the last force pass.
     pair_max_overlap: f64,
     /// The largest grain radius, fixed at [`Simulation::new`] (as the neighbour cutoff is).
@@ -244,6 +246,7 @@ impl Simulation {
             exit_digest: 0,
             snapshot_every: SNAPSHOT_EVERY,
             blade_partials: vec![0.0; n.div_ceil(grains::CHUNK)],
+            wall_batches: Vec::new(),
             pair_max_overlap: 0.0,
             max_radius: state.max_radius(),
             near_walls: 0,
@@ -625,6 +628,10 @@ impl Simulation {
         let (coef, mask, near) = (&self.kick[..], &self.wall_mask[..], &self.wall_near[..]);
         let members = self.team.threads();
         let starts = pairs::member_starts(&self.nbr, members);
+        if self.wall_batches.len() < members {
+            self.wall_batches.resize_with(members, Default::default);
+        }
+        let batches = Disjoint::new(&mut self.wall_batches);
         let job = |m: usize| -> Flags {
             let (lo, hi) = member_grains(starts.as_deref(), n, members, m);
             let (c0, c1) = (lo.div_ceil(grains::CHUNK), hi.div_ceil(grains::CHUNK));
@@ -651,6 +658,7 @@ impl Simulation {
                     blade_hist: bh.range(lo * bs, hi * bs),
                     blade_ids: bi.range(lo * ss, hi * ss),
                     blade_torque: bt.range(c0, c1),
+                    batch: &mut batches.range(m, m + 1)[0],
                 }
             };
             grains::pass::<FINAL, INITIAL>(&ctx, r)
