@@ -12,8 +12,8 @@
 //! ```
 //!
 //! Paths: `full-drift` ([`Simulation::set_full_drift`]), `scalar-law`, `scalar-filter`,
-//! `full-scan`, `every-face`. Prints the steps/s of each and their ratio per round and the
-//! median ratio.
+//! `full-scan`, `every-face`, `four-lane-drift`. Prints the steps/s of each and their ratio
+//! per round and the median ratio.
 
 use shaker::dem::Simulation;
 use shaker::engine::bed;
@@ -45,6 +45,7 @@ fn main() -> anyhow::Result<()> {
     ];
     match path.as_str() {
         "full-drift" => sims[1].set_full_drift(true),
+        "four-lane-drift" => sims[1].set_four_lane_drift(true),
         "scalar-law" => sims[1].set_scalar_contact_law(true),
         "scalar-filter" => sims[1].set_scalar_pair_filter(true),
         "full-scan" => sims[1].set_full_pair_scan(true),

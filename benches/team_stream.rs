@@ -54,6 +54,7 @@ impl Grains {
             skin_limit: 1e9,
             inner_limit: 1e9,
             outer_implied: false,
+            eight_lanes: true,
         };
         let [x, v, w, f, t] = st;
         // every grain loaded (the loop's whole traffic)

@@ -1,9 +1,10 @@
 //! The fast paths of the native DEM change no bit of the result: testing only the wall faces
 //! a grain can reach before the next list rebuild, only the pairs of the inner list (near
 //! contact), the contact law four pair or wall contacts at a time (where the CPU has AVX2),
-//! and a drift that skips force-free grains and shares the factors of equal grains, gives the
-//! same trajectory as testing every face of every grain and every listed pair at every step
-//! with the law evaluated contact by contact and every grain's force and factors read, in the
+//! and a drift that skips force-free grains, shares the factors of equal grains and runs eight
+//! grains at a time (where the CPU has AVX-512F), gives the same trajectory as testing every
+//! face of every grain and every listed pair at every step with the law evaluated contact by
+//! contact and every grain's force and factors read four grains at a time, in the
 //! lab frame (moving walls) and the container frame, over a shaken bed on a raised cone floor
 //! with a cap (cap, slope and ridge contacts).
 
@@ -38,6 +39,7 @@ fn bed(frame: Frame, every_face: bool) -> Simulation {
     sim.set_scalar_contact_law(every_face);
     sim.set_scalar_pair_filter(every_face);
     sim.set_full_drift(every_face);
+    sim.set_four_lane_drift(every_face);
     sim
 }
 

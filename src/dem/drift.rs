@@ -22,12 +22,12 @@
 //! four with a grain beyond skin_in/2. Either way the operations are the same, on the same
 //! values, and the flags are those of both tests on every grain, so the bits are.
 //!
-//! Two implementations of the same floating-point operations in the same order: a scalar
-//! loop, and (x86-64 with AVX2, detected at run time) four grains at a time on the
-//! array-of-structures layout as it is, 12 doubles = three 256-bit registers per array. No
-//! fused multiply-add is used (that would round once instead of twice), so the two give the
-//! same bits; `tests` checks it on random data with NaN and infinities, and
-//! `tests/dem_bits.rs` checks the whole engine against the reference run.
+//! Three implementations of the same floating-point operations in the same order: a scalar
+//! loop, and (x86-64, detected at run time) four grains at a time with AVX2 or eight with
+//! AVX-512F on the array-of-structures layout as it is, 12 or 24 doubles = three 256- or
+//! 512-bit registers per array. No fused multiply-add is used (that would round once instead
+//! of twice), so the three give the same bits; `tests` checks it on random data with NaN and
+//! infinities, and `tests/dem_bits.rs` checks the whole engine against the reference run.
 
 use super::integrate;
 use super::vec3::V3;
@@ -45,6 +45,8 @@ pub struct Consts {
     /// x_ref only for a group of four with a grain beyond skin_in/2 (or NaN), and the flags
     /// are those of both tests on every grain.
     pub outer_implied: bool,
+    /// Eight grains at a time where the CPU has AVX-512F (else four with AVX2, else one).
+    pub eight_lanes: bool,
 }
 
 /// The mass m and the half-kick factors [(dt/2)/m, (dt/2)/I] ([`integrate::coefficients`])
@@ -113,9 +115,14 @@ impl Arrays<'_> {
     }
 }
 
-/// Run the loop over all grains of `a`; returns (moved, inner_moved). Uses AVX2 where the
-/// CPU has it.
+/// Run the loop over all grains of `a`; returns (moved, inner_moved). Uses AVX-512F
+/// ([`Consts::eight_lanes`]) or AVX2 where the CPU has it.
 pub fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
+    #[cfg(target_arch = "x86_64")]
+    if c.eight_lanes && avx512::available() {
+        // SAFETY: the CPU has AVX-512F (checked just above).
+        return unsafe { avx512::run::<FINAL>(c, a) };
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2 (checked just above).
@@ -409,6 +416,245 @@ mod avx2 {
     }
 }
 
+/// The loop eight grains at a time (x86-64 with AVX-512F), the same operations as
+/// [`avx2`] and [`scalar`] on 24 doubles = three 512-bit registers per array: half the
+/// instructions of the four-lane loop for the same bytes.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{scalar, Arrays, Consts, Factors};
+    use std::arch::x86_64::*;
+
+    /// Three registers of eight grains' vectors: A = [x0 y0 z0 x1 y1 z1 x2 y2],
+    /// B = [z2 x3 y3 z3 x4 y4 z4 x5], C = [y5 z5 x6 y6 z6 x7 y7 z7].
+    #[derive(Clone, Copy)]
+    struct Eight([__m512d; 3]);
+
+    /// Lanes of A, B, C that hold a z component.
+    const Z_SLOTS: [__mmask8; 3] = [0b0010_0100, 0b0100_1001, 0b1001_0010];
+
+    #[inline(always)]
+    unsafe fn load(s: &[[f64; 3]], i: usize) -> Eight {
+        let p = s.as_ptr().add(i) as *const f64;
+        Eight([
+            _mm512_loadu_pd(p),
+            _mm512_loadu_pd(p.add(8)),
+            _mm512_loadu_pd(p.add(16)),
+        ])
+    }
+
+    #[inline(always)]
+    unsafe fn store(s: &mut [[f64; 3]], i: usize, v: Eight) {
+        let p = s.as_mut_ptr().add(i) as *mut f64;
+        _mm512_storeu_pd(p, v.0[0]);
+        _mm512_storeu_pd(p.add(8), v.0[1]);
+        _mm512_storeu_pd(p.add(16), v.0[2]);
+    }
+
+    /// a + c b with c per grain (spread), as the scalar a + c * b.
+    #[inline(always)]
+    unsafe fn add_scaled(a: Eight, c: [__m512d; 3], b: Eight) -> Eight {
+        Eight(std::array::from_fn(|k| {
+            _mm512_add_pd(a.0[k], _mm512_mul_pd(c[k], b.0[k]))
+        }))
+    }
+
+    /// Eight per-grain values [c0 .. c7] spread over the x, y, z slots of the three registers:
+    /// [c0 c0 c0 c1 c1 c1 c2 c2], [c2 c3 c3 c3 c4 c4 c4 c5], [c5 c5 c6 c6 c6 c7 c7 c7].
+    #[inline(always)]
+    unsafe fn spread(c: __m512d) -> [__m512d; 3] {
+        [
+            _mm512_permutexvar_pd(_mm512_setr_epi64(0, 0, 0, 1, 1, 1, 2, 2), c),
+            _mm512_permutexvar_pd(_mm512_setr_epi64(2, 3, 3, 3, 4, 4, 4, 5), c),
+            _mm512_permutexvar_pd(_mm512_setr_epi64(5, 5, 6, 6, 6, 7, 7, 7), c),
+        ]
+    }
+
+    /// Whether any bit of a differs from b.
+    #[inline(always)]
+    unsafe fn changed(a: Eight, b: Eight) -> bool {
+        let x =
+            |k: usize| _mm512_xor_si512(_mm512_castpd_si512(a.0[k]), _mm512_castpd_si512(b.0[k]));
+        let any = _mm512_or_si512(_mm512_or_si512(x(0), x(1)), x(2));
+        _mm512_test_epi64_mask(any, any) != 0
+    }
+
+    /// |a - b|^2 of the eight grains, each as (d_x^2 + d_y^2) + d_z^2: the squares' x, y and z
+    /// components gathered from A and B (one two-source permutation), then C.
+    #[inline(always)]
+    unsafe fn dist2(a: Eight, b: Eight) -> __m512d {
+        let s: [__m512d; 3] = std::array::from_fn(|k| {
+            let d = _mm512_sub_pd(a.0[k], b.0[k]);
+            _mm512_mul_pd(d, d)
+        });
+        let [p, q, r] = s;
+        // component c of grain g is element 3 g + c of P Q R (8 each)
+        let x = _mm512_permutex2var_pd(p, _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), q);
+        let x = _mm512_mask_permutexvar_pd(
+            x,
+            0b1100_0000,
+            _mm512_setr_epi64(0, 0, 0, 0, 0, 0, 2, 5),
+            r,
+        );
+        let y = _mm512_permutex2var_pd(p, _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), q);
+        let y = _mm512_mask_permutexvar_pd(
+            y,
+            0b1110_0000,
+            _mm512_setr_epi64(0, 0, 0, 0, 0, 0, 3, 6),
+            r,
+        );
+        let z = _mm512_permutex2var_pd(p, _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), q);
+        let z = _mm512_mask_permutexvar_pd(
+            z,
+            0b1110_0000,
+            _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 4, 7),
+            r,
+        );
+        _mm512_add_pd(_mm512_add_pd(x, y), z)
+    }
+
+    /// Whether the CPU has the instructions of this loop.
+    pub fn available() -> bool {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+
+    /// The loop eight grains at a time, the remainder by [`scalar`].
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
+        match a.factors {
+            Factors::All { .. } => with::<FINAL, true>(c, a),
+            Factors::Each { .. } => with::<FINAL, false>(c, a),
+        }
+    }
+
+    /// [`run`] for factors given once (`EQUAL`) or per grain, each its own loop.
+    #[target_feature(enable = "avx512f")]
+    unsafe fn with<const FINAL: bool, const EQUAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
+        let n = a.len();
+        let zero = Eight([_mm512_setzero_pd(); 3]);
+        let (g, dt) = (_mm512_set1_pd(c.g_eff), _mm512_set1_pd(c.dt));
+        let (skin, inner) = (_mm512_set1_pd(c.skin_limit), _mm512_set1_pd(c.inner_limit));
+        let (mut moved, mut inner_moved): (__mmask8, __mmask8) = (0, 0);
+        let n8 = n / 8 * 8;
+        let mut i = 0;
+        let (once, each) = match a.factors {
+            Factors::All { coef, mass } => ((coef, mass), ([].as_slice(), [].as_slice())),
+            Factors::Each { coef, mass } => (([0.0; 2], 0.0), (coef, mass)),
+        };
+        let (cv_once, cw_once) = (_mm512_set1_pd(once.0[0]), _mm512_set1_pd(once.0[1]));
+        let mg_once = _mm512_mul_pd(_mm512_set1_pd(once.1), g);
+        while i < n8 {
+            let (cv, cw, mg) = match EQUAL {
+                true => ([cv_once; 3], [cw_once; 3], [mg_once; 3]),
+                false => {
+                    let (coef, mass) = each;
+                    // [dtfm dtirot] of eight grains -> [dtfm0..7], [dtirot0..7]
+                    let cp = coef.as_ptr().add(i) as *const f64;
+                    let (p, q) = (_mm512_loadu_pd(cp), _mm512_loadu_pd(cp.add(8)));
+                    let even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
+                    let odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
+                    let cv = spread(_mm512_permutex2var_pd(p, even, q));
+                    let cw = spread(_mm512_permutex2var_pd(p, odd, q));
+                    let mg = if FINAL {
+                        spread(_mm512_mul_pd(_mm512_loadu_pd(mass.as_ptr().add(i)), g))
+                    } else {
+                        [_mm512_setzero_pd(); 3]
+                    };
+                    (cv, cw, mg)
+                }
+            };
+            let (x, mut v, w0) = (load(a.x, i), load(a.v, i), load(a.w, i));
+            let mut w = w0;
+            // the eight grains' flags as one word: 0 when none has a force or torque
+            let flags = a.loaded.as_mut_ptr().add(i) as *mut u64;
+            let loaded = flags.read_unaligned() != 0;
+            let (mut f, t) = if loaded {
+                (load(a.f, i), load(a.t, i))
+            } else {
+                (zero, zero)
+            };
+            if FINAL {
+                // F_z += m g in the z slots only
+                f = Eight(std::array::from_fn(|k| {
+                    _mm512_mask_add_pd(f.0[k], Z_SLOTS[k], f.0[k], mg[k])
+                }));
+                if c.kick {
+                    v = add_scaled(v, cv, f);
+                    w = add_scaled(w, cw, t);
+                }
+            }
+            v = add_scaled(v, cv, f);
+            w = add_scaled(w, cw, t);
+            let xn = add_scaled(x, [dt; 3], v);
+            store(a.x, i, xn);
+            store(a.v, i, v);
+            if loaded {
+                store(a.w, i, w);
+                store(a.f, i, zero);
+                store(a.t, i, zero);
+                flags.write_unaligned(0);
+            } else if changed(w, w0) {
+                // T = 0: w + c 0 is w itself, bit for bit, unless a component is -0
+                store(a.w, i, w);
+            }
+            // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
+            let d_in = dist2(xn, load(a.x_in, i));
+            let both = !c.outer_implied || _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(d_in, inner) != 0;
+            if both {
+                moved |= _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(dist2(xn, load(a.x_ref, i)), skin);
+                inner_moved |= _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d_in, inner);
+            }
+            i += 8;
+        }
+        let (m, q) = scalar::<FINAL>(c, a, n8);
+        (m || moved != 0, q || inner_moved != 0)
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        /// The squared distances of the eight-lane loop are the scalar (d_x^2 + d_y^2) + d_z^2
+        /// bit for bit, each grain in its own lane (grains for which another order of the sum
+        /// gives other bits).
+        #[test]
+        fn squared_distances_are_summed_in_the_scalar_order() {
+            if !available() {
+                return;
+            }
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            while a.len() < 8 {
+                let p: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                let q: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                let d: [f64; 3] = std::array::from_fn(|c| p[c] - q[c]);
+                let s = d.map(|e| e * e);
+                let one = s[0] + s[1] + s[2];
+                if one.to_bits() != (s[0] + (s[1] + s[2])).to_bits()
+                    && one.to_bits() != ((s[0] + s[2]) + s[1]).to_bits()
+                {
+                    a.push(p);
+                    b.push(q);
+                }
+            }
+            let mut out = [0.0; 8];
+            // SAFETY: AVX-512F checked above; a and b hold eight grains each.
+            unsafe {
+                #[target_feature(enable = "avx512f")]
+                unsafe fn go(a: &[[f64; 3]], b: &[[f64; 3]], out: &mut [f64; 8]) {
+                    _mm512_storeu_pd(out.as_mut_ptr(), dist2(load(a, 0), load(b, 0)));
+                }
+                go(&a, &b, &mut out);
+            }
+            for k in 0..8 {
+                let d: [f64; 3] = std::array::from_fn(|c| a[k][c] - b[k][c]);
+                let want = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                assert_eq!(out[k].to_bits(), want.to_bits(), "grain {k}");
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -429,7 +675,11 @@ mod tests {
         }
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
         let mut v3 = |s: f64| -> V3 { std::array::from_fn(|_| rng.random_range(-s..s)) };
-        for n in [0usize, 1, 3, 4, 7, 64, 257] {
+        let eight = avx512::available();
+        if !eight {
+            eprintln!("no AVX-512F here: the eight-lane loop is not checked");
+        }
+        for n in [0usize, 1, 3, 4, 7, 8, 15, 16, 31, 64, 257] {
             for (kick, limit) in [(true, 1e-12), (false, 1e-12), (true, 1.0)] {
                 let mk = |s: f64, v3: &mut dyn FnMut(f64) -> V3| (0..n).map(|_| v3(s)).collect();
                 let x: Vec<V3> = mk(0.05, &mut v3);
@@ -440,6 +690,11 @@ mod tests {
                 if n > 12 {
                     w[9][1] = -0.0;
                     w[12] = [-0.0; 3];
+                }
+                // and in the group of eight skipped as one
+                if n > 24 {
+                    w[17][1] = -0.0;
+                    w[20] = [-0.0; 3];
                 }
                 let f: Vec<V3> = mk(1e-2, &mut v3);
                 let t: Vec<V3> = mk(1e-5, &mut v3);
@@ -463,6 +718,7 @@ mod tests {
                     skin_limit: limit,
                     inner_limit: limit * 0.5,
                     outer_implied: false,
+                    eight_lanes: false,
                 };
                 // with the wide limits every grain is within both (the data's positions are
                 // within 0.2 of each other): the inner test implies the outer one there
@@ -470,9 +726,10 @@ mod tests {
                     outer_implied: limit > 0.5,
                     ..c
                 };
-                // grains without forces (flag 0): the even ones and a run of four, which the
-                // vector loop skips as one group
-                let unloaded = |k: usize| k % 2 == 0 || (8..12).contains(&k);
+                // grains without forces (flag 0): the even ones, a run of four and one of
+                // eight, which the vector loops skip as one group
+                let unloaded =
+                    |k: usize| k % 2 == 0 || (8..12).contains(&k) || (16..24).contains(&k);
                 let loaded: Vec<u8> = (0..n).map(|k| u8::from(!unloaded(k))).collect();
                 let zero_unloaded = |s: &[V3]| -> Vec<V3> {
                     (0..n)
@@ -480,7 +737,8 @@ mod tests {
                         .collect()
                 };
                 let (f0, t0) = (zero_unloaded(&f), zero_unloaded(&t));
-                let go = |vector: bool, fin: bool, flags: bool, once: bool, c: Consts| {
+                // the loop: 0 scalar, 4 or 8 lanes
+                let go = |lanes: usize, fin: bool, flags: bool, once: bool, c: Consts| {
                     let (mut ox, mut ov, mut ow) = (x.clone(), v.clone(), w.clone());
                     let (mut of, mut ot) = (f0.clone(), t0.clone());
                     let mut ol = if flags { loaded.clone() } else { vec![1; n] };
@@ -506,11 +764,15 @@ mod tests {
                         x_ref: &x_ref,
                         x_in: &x_in,
                     };
-                    let flags = match (vector, fin) {
-                        (true, true) => run::<true>(c, a),
-                        (true, false) => run::<false>(c, a),
-                        (false, true) => scalar::<true>(c, a, 0),
-                        (false, false) => scalar::<false>(c, a, 0),
+                    let c = Consts {
+                        eight_lanes: lanes == 8,
+                        ..c
+                    };
+                    let flags = match (lanes, fin) {
+                        (0, true) => scalar::<true>(c, a, 0),
+                        (0, false) => scalar::<false>(c, a, 0),
+                        (_, true) => run::<true>(c, a),
+                        (_, false) => run::<false>(c, a),
                     };
                     let bits = |s: &[V3]| -> Vec<u64> {
                         s.iter().flatten().map(|q| q.to_bits()).collect()
@@ -522,14 +784,15 @@ mod tests {
                 };
                 for fin in [true, false] {
                     // every loop, with the flags or all loaded, is the scalar loop over all
-                    let scalar = go(false, fin, false, false, c);
-                    for (vector, flags) in [(true, false), (true, true), (false, true)] {
+                    let scalar = go(0, fin, false, false, c);
+                    let loops = [(4, false), (4, true), (0, true), (8, false), (8, true)];
+                    for (lanes, flags) in loops.into_iter().filter(|l| eight || l.0 != 8) {
                         for (once, c) in [(false, c), (equal, c), (false, c_implied)] {
-                            let other = go(vector, fin, flags, once && n > 0, c);
+                            let other = go(lanes, fin, flags, once && n > 0, c);
                             assert_eq!(
                                 other, scalar,
-                                "n {n}, kick {kick}, limit {limit}, final {fin}, vector \
-                                 {vector}, flags {flags}, factors once {once}"
+                                "n {n}, kick {kick}, limit {limit}, final {fin}, lanes \
+                                 {lanes}, flags {flags}, factors once {once}"
                             );
                         }
                     }

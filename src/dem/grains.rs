@@ -46,6 +46,9 @@ pub struct Ctx<'a> {
     /// A grain within skin_in/2 of x_in is within skin/2 of x_ref until the next inner build
     /// ([`super::neighbor::Neighbor::outer_implied`]; [`drift::Consts::outer_implied`]).
     pub outer_implied: bool,
+    /// The drift eight grains at a time where the CPU has AVX-512F
+    /// ([`drift::Consts::eight_lanes`]).
+    pub eight_lanes: bool,
     /// The factors and the mass of every grain when all are equal
     /// ([`integrate::coefficients`]).
     pub equal: Option<([f64; 2], f64)>,
@@ -155,6 +158,7 @@ pub fn pass<const FINAL: bool, const INITIAL: bool>(c: &Ctx<'_>, mut r: Range<'_
             skin_limit: c.skin_limit,
             inner_limit: c.inner_limit,
             outer_implied: c.outer_implied,
+            eight_lanes: c.eight_lanes,
         };
         let arrays = drift::Arrays {
             x,

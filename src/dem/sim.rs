@@ -201,6 +201,8 @@ pub struct Simulation {
     /// The drift reads and zeroes every grain's force and torque and its own factors (no
     /// skipping of force-free grains, no factors shared by equal grains; for verification).
     full_drift: bool,
+    /// The drift four grains at a time even where the CPU has AVX-512F (for verification).
+    four_lane_drift: bool,
     /// Buffers of the grain re-sort.
     perm: Vec<u32>,
     inv: Vec<u32>,
@@ -252,6 +254,7 @@ impl Simulation {
             near_walls: 0,
             every_face: false,
             full_drift: false,
+            four_lane_drift: false,
             kick: Vec::new(),
             equal: None,
             loaded: vec![1; n],
@@ -304,6 +307,12 @@ impl Simulation {
     /// grains (the default). The results are the same bit for bit; this is for checking that.
     pub fn set_full_drift(&mut self, on: bool) {
         self.full_drift = on;
+    }
+
+    /// Drift four grains at a time (AVX2, `true`) instead of eight (AVX-512F, the default)
+    /// where the CPU has both. The results are the same bit for bit; this is for checking that.
+    pub fn set_four_lane_drift(&mut self, on: bool) {
+        self.four_lane_drift = on;
     }
 
     /// Steps between the snapshots a tripped guard replays from (default [`SNAPSHOT_EVERY`];
@@ -588,6 +597,7 @@ impl Simulation {
                 && !inner_stale
                 && !self.full_drift
                 && self.nbr.outer_implied(skin_limit, inner_limit),
+            eight_lanes: !self.four_lane_drift,
             equal: self.equal.filter(|_| !self.full_drift),
         };
         if self.full_drift {
