@@ -36,7 +36,7 @@ pub fn assert_matches_scipy(s: &Spectrum, f: &[f64], p: &[f64], nperseg: usize, 
             s.f[k],
             f[k]
         );
-        let edge = k == 0 || (nperseg % 2 == 0 && k == f.len() - 1);
+        let edge = k == 0 || (nperseg.is_multiple_of(2) && k == f.len() - 1);
         let expect = p[k] / if edge { 2.0 } else { 4.0 } / std::f64::consts::PI;
         let tol = 1e-10 * expect.abs() + 1e-13 * pmax;
         assert!(

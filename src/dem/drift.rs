@@ -729,7 +729,7 @@ mod tests {
                 // grains without forces (flag 0): the even ones, a run of four and one of
                 // eight, which the vector loops skip as one group
                 let unloaded =
-                    |k: usize| k % 2 == 0 || (8..12).contains(&k) || (16..24).contains(&k);
+                    |k: usize| k.is_multiple_of(2) || (8..12).contains(&k) || (16..24).contains(&k);
                 let loaded: Vec<u8> = (0..n).map(|k| u8::from(!unloaded(k))).collect();
                 let zero_unloaded = |s: &[V3]| -> Vec<V3> {
                     (0..n)

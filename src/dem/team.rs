@@ -157,7 +157,7 @@ impl Team {
         let mut spins = 0u32;
         while sh.done.load(Ordering::Acquire) < self.workers.len() {
             spins = spins.wrapping_add(1);
-            if spins % 4096 == 0 {
+            if spins.is_multiple_of(4096) {
                 // an oversubscribed machine may have descheduled a worker
                 std::thread::yield_now();
             } else {
@@ -206,7 +206,7 @@ fn worker(sh: &Shared, member: usize) {
                 break;
             }
             spins = spins.wrapping_add(1);
-            if spins % 256 == 0 && t0.elapsed() > SPIN {
+            if spins.is_multiple_of(256) && t0.elapsed() > SPIN {
                 let flag = &sh.parked[member - 1];
                 flag.store(true, Ordering::SeqCst);
                 // re-check after announcing: either the caller sees the flag and unparks, or

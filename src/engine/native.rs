@@ -759,7 +759,9 @@ pub fn run_point_limited(
         tracker.resumed_from(sim.step);
     }
     let on_step = |step: u64, every: Option<u64>| {
-        every.is_some_and(|e| step >= sched.settle_steps && (step - sched.settle_steps) % e == 0)
+        every.is_some_and(|e| {
+            step >= sched.settle_steps && (step - sched.settle_steps).is_multiple_of(e)
+        })
     };
     let mut checkpoints = 0u64;
     // sample (and dump) the state the loop is at before it advances
@@ -1158,14 +1160,15 @@ mod tests {
                 dump_every: dump,
                 checkpoint_every: ck,
             };
-            let on =
-                |st: u64, e: Option<u64>| e.is_some_and(|e| st >= settle && (st - settle) % e == 0);
+            let on = |st: u64, e: Option<u64>| {
+                e.is_some_and(|e| st >= settle && (st - settle).is_multiple_of(e))
+            };
             let acts = |st: u64| {
                 st == settle
                     || on(st, Some(every))
                     || on(st, dump)
-                    || ck.is_some_and(|e| st % e == 0)
-                    || bar.is_some_and(|e| st % e == 0)
+                    || ck.is_some_and(|e| st.is_multiple_of(e))
+                    || bar.is_some_and(|e| st.is_multiple_of(e))
                     || st == s.last_step()
             };
             let brute: Vec<u64> = (1..=s.last_step()).filter(|&st| acts(st)).collect();

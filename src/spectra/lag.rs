@@ -475,11 +475,11 @@ mod tests {
             let s = smooth_even_size(m);
             let mut r = s / 2;
             for p in [2, 3, 5] {
-                while r % p == 0 {
+                while r.is_multiple_of(p) {
                     r /= p;
                 }
             }
-            assert!(s >= m && s % 2 == 0 && r == 1, "{m} -> {s}");
+            assert!(s >= m && s.is_multiple_of(2) && r == 1, "{m} -> {s}");
         }
     }
 }

@@ -216,7 +216,7 @@ impl SegmentAverager {
         let s = self.acc.iter().map(|a| a * norm).collect();
         let dof = (0..m)
             .map(|i| {
-                if i == 0 || (n % 2 == 0 && i == m - 1) {
+                if i == 0 || (n.is_multiple_of(2) && i == m - 1) {
                     nu / 2.0
                 } else {
                     nu
