@@ -12,7 +12,7 @@
 //! ```
 //!
 //! Paths: `full-drift` ([`Simulation::set_full_drift`]), `scalar-law`, `scalar-filter`,
-//! `full-scan`, `every-face`, `four-lane-drift`. Prints the steps/s of each and their ratio
+//! `full-scan`, `every-face`, `four-lanes`. Prints the steps/s of each and their ratio
 //! per round and the median ratio.
 
 use shaker::dem::Simulation;
@@ -45,7 +45,7 @@ fn main() -> anyhow::Result<()> {
     ];
     match path.as_str() {
         "full-drift" => sims[1].set_full_drift(true),
-        "four-lane-drift" => sims[1].set_four_lane_drift(true),
+        "four-lanes" => sims[1].set_four_lanes(true),
         "scalar-law" => sims[1].set_scalar_contact_law(true),
         "scalar-filter" => sims[1].set_scalar_pair_filter(true),
         "full-scan" => sims[1].set_full_pair_scan(true),

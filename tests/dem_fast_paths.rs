@@ -1,7 +1,7 @@
 //! The fast paths of the native DEM change no bit of the result: testing only the wall faces
 //! a grain can reach before the next list rebuild, only the pairs of the inner list (near
-//! contact), the contact law four pair or wall contacts at a time (where the CPU has AVX2),
-//! and a drift that skips force-free grains, shares the factors of equal grains and runs eight
+//! contact), the contact law four pair or wall contacts at a time (where the CPU has AVX2;
+//! eight pair contacts with AVX-512F), and a drift that skips force-free grains, shares the factors of equal grains and runs eight
 //! grains at a time (where the CPU has AVX-512F), gives the same trajectory as testing every
 //! face of every grain and every listed pair at every step with the law evaluated contact by
 //! contact and every grain's force and factors read four grains at a time, in the
@@ -39,7 +39,7 @@ fn bed(frame: Frame, every_face: bool) -> Simulation {
     sim.set_scalar_contact_law(every_face);
     sim.set_scalar_pair_filter(every_face);
     sim.set_full_drift(every_face);
-    sim.set_four_lane_drift(every_face);
+    sim.set_four_lanes(every_face);
     sim
 }
 

@@ -66,6 +66,9 @@ pub struct Neighbor {
     /// Evaluate the contact law contact by contact even where the CPU runs it four at a time
     /// (`pairs`, and the wall contacts of the per-grain pass; the same bits, for verification).
     pub scalar_law: bool,
+    /// Evaluate the pair contact law four contacts at a time even where the CPU runs eight
+    /// (`pairs`; the same bits, for verification).
+    pub four_lanes: bool,
     /// Test the listed pairs' distances one pair at a time even where the CPU tests four at a
     /// time (`pairs`, [`super::filter`]; the same pairs, for verification).
     pub scalar_filter: bool,

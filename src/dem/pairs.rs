@@ -118,6 +118,10 @@ pub fn pass(
     assert!(nbr.inner_ij.len() == nbr.pairs.len() && nbr.inner_live.len() == nbr.pairs.len());
     let skin_in = nbr.skin_in;
     let lanes = !nbr.scalar_law && four::available();
+    #[cfg(target_arch = "x86_64")]
+    let eight = lanes && !nbr.four_lanes && four::eight_available();
+    #[cfg(not(target_arch = "x86_64"))]
+    let eight = false;
     let filter_lanes = !nbr.scalar_filter && four::available();
     let flp = Disjoint::new(loaded);
     let (fp, tp, hp, lp, ip, np) = (
@@ -233,7 +237,7 @@ pub fn pass(
             for b in b_lo..b_hi {
                 collect(b, tb);
             }
-            tb.evaluate(law, dt, update, lanes);
+            tb.evaluate(law, dt, update, lanes, eight);
             let tb = &*tb;
             let mut st = PairStats::default();
             // even blocks (pairwise disjoint writes), then announce them
@@ -481,19 +485,29 @@ impl Touching {
         self.ends.push(self.pairs.len());
     }
 
-    /// The contact law of every collected pair (`lanes`: four at once; the unused lanes of the
-    /// last group hold an earlier pass's or zero inputs, whose results are not read).
-    fn evaluate(&mut self, law: &ContactLaw, dt: f64, update: bool, lanes: bool) {
+    /// The contact law of every collected pair (`lanes`: four at once, and `eight`: two groups
+    /// of four at once where the CPU has AVX-512F; the unused lanes of the last group hold an
+    /// earlier pass's or zero inputs, whose results are not read).
+    fn evaluate(&mut self, law: &ContactLaw, dt: f64, update: bool, lanes: bool, eight: bool) {
         let nc = self.pairs.len();
         let groups = nc.div_ceil(4);
         if self.out.len() < groups {
             self.out.resize(groups, Default::default());
         }
-        for (q, (input, out)) in self.input[..groups]
-            .iter()
-            .zip(&mut self.out[..groups])
-            .enumerate()
-        {
+        let mut q = 0;
+        while q < groups {
+            #[cfg(target_arch = "x86_64")]
+            if eight && q + 1 < groups {
+                let (input, out) = (&self.input[q..q + 2], &mut self.out[q..q + 2]);
+                let ([ia, ib], [oa, ob]) = (input, out) else {
+                    unreachable!("two groups")
+                };
+                // SAFETY: `eight` only where the CPU has AVX-512F (`four::eight_available`).
+                unsafe { four::evaluate_eight(law, dt, update, [ia, ib], [oa, ob]) };
+                q += 2;
+                continue;
+            }
+            let (input, out) = (&self.input[q], &mut self.out[q]);
             if lanes {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `lanes` only where the CPU has AVX2 (`four::available`).
@@ -503,6 +517,7 @@ impl Touching {
             } else {
                 four::evaluate_scalar(law, dt, update, input, out, nc - 4 * q);
             }
+            q += 1;
         }
     }
 

@@ -201,8 +201,9 @@ pub struct Simulation {
     /// The drift reads and zeroes every grain's force and torque and its own factors (no
     /// skipping of force-free grains, no factors shared by equal grains; for verification).
     full_drift: bool,
-    /// The drift four grains at a time even where the CPU has AVX-512F (for verification).
-    four_lane_drift: bool,
+    /// The drift four grains at a time even where the CPU has AVX-512F (for verification;
+    /// the pair law's the same in `nbr.four_lanes`).
+    four_lanes: bool,
     /// Buffers of the grain re-sort.
     perm: Vec<u32>,
     inv: Vec<u32>,
@@ -254,7 +255,7 @@ impl Simulation {
             near_walls: 0,
             every_face: false,
             full_drift: false,
-            four_lane_drift: false,
+            four_lanes: false,
             kick: Vec::new(),
             equal: None,
             loaded: vec![1; n],
@@ -309,10 +310,12 @@ impl Simulation {
         self.full_drift = on;
     }
 
-    /// Drift four grains at a time (AVX2, `true`) instead of eight (AVX-512F, the default)
-    /// where the CPU has both. The results are the same bit for bit; this is for checking that.
-    pub fn set_four_lane_drift(&mut self, on: bool) {
-        self.four_lane_drift = on;
+    /// Drift four grains at a time and evaluate the pair contact law for four contacts at a
+    /// time (AVX2, `true`) instead of eight (AVX-512F, the default) where the CPU has both. The
+    /// results are the same bit for bit; this is for checking that.
+    pub fn set_four_lanes(&mut self, on: bool) {
+        self.four_lanes = on;
+        self.nbr.four_lanes = on;
     }
 
     /// Steps between the snapshots a tripped guard replays from (default [`SNAPSHOT_EVERY`];
@@ -597,7 +600,7 @@ impl Simulation {
                 && !inner_stale
                 && !self.full_drift
                 && self.nbr.outer_implied(skin_limit, inner_limit),
-            eight_lanes: !self.four_lane_drift,
+            eight_lanes: !self.four_lanes,
             equal: self.equal.filter(|_| !self.full_drift),
         };
         if self.full_drift {

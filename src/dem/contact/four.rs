@@ -1,8 +1,11 @@
 //! The grain-grain contact law over groups of four contacts ([`Inputs`] -> [`Outputs`]): one
 //! by one with the scalar law ([`evaluate_scalar`]: [`super::evaluate`] and [`super::torque`]),
-//! or four at once, one per lane of 256-bit registers (`evaluate`, x86-64 with AVX2, detected
-//! at run time by the caller, [`available`]), with the same floating-point operations in the
-//! same order for every lane; and the wall law the same way ([`WallInputs`] -> [`WallOutputs`]:
+//! four at once, one per lane of 256-bit registers (`evaluate`, x86-64 with AVX2, detected
+//! at run time by the caller, [`available`]), or two groups at once in 512-bit registers
+//! (`evaluate_eight`, AVX-512F, `eight_available`: the division and square root units take a
+//! 512-bit register in the time of a 256-bit one here), with the same floating-point
+//! operations in the same order for every lane (one body, `lane_law!`, for both widths); and
+//! the wall law the same way ([`WallInputs`] -> [`WallOutputs`]:
 //! [`evaluate_walls_scalar`], `evaluate_walls`), from the geometry the wall gives (n, delta,
 //! R*, m*) on, with the torque's lever R - c delta. The grain-grain law:
 //!
@@ -24,6 +27,8 @@ use crate::dem::params::ContactLaw;
 use crate::dem::vec3::{add, scale, sub, V3};
 #[cfg(target_arch = "x86_64")]
 pub use avx2::{evaluate, evaluate_walls};
+#[cfg(target_arch = "x86_64")]
+pub use avx512::{available as eight_available, evaluate as evaluate_eight};
 
 /// The per-contact inputs, lane l holding contact l: d = x_i - x_j and |d|^2 (as the
 /// scalar (d_x^2 + d_y^2) + d_z^2), the radii, masses, velocities and spins of i and j, and
@@ -218,6 +223,127 @@ pub fn available() -> bool {
     }
 }
 
+/// The contact law and the vector helpers it needs, over lanes of any width: expanded in
+/// each vector module ([`avx2`], [`avx512`]), which defines the lane types `F` (doubles),
+/// `V = [F; 3]`, `M` (a per-lane mask) and the primitive operations `add`, `sub`, `mul`,
+/// `div`, `sqrt`, `splat`, `zero`, `neg`, `abs`, `select`, `gt`, `neq`, `and`, each the scalar
+/// operation per lane (the same rounding, the scalar comparison's NaN behaviour).
+macro_rules! lane_law {
+    () => {
+        #[inline(always)]
+        unsafe fn select3(mask: M, yes: V, no: V) -> V {
+            std::array::from_fn(|c| select(mask, yes[c], no[c]))
+        }
+        #[inline(always)]
+        unsafe fn add3(a: V, b: V) -> V {
+            std::array::from_fn(|c| add(a[c], b[c]))
+        }
+        #[inline(always)]
+        unsafe fn sub3(a: V, b: V) -> V {
+            std::array::from_fn(|c| sub(a[c], b[c]))
+        }
+        #[inline(always)]
+        unsafe fn scale3(a: V, s: F) -> V {
+            std::array::from_fn(|c| mul(a[c], s))
+        }
+        /// (a_x b_x + a_y b_y) + a_z b_z, as the scalar `dot`.
+        #[inline(always)]
+        unsafe fn dot3(a: V, b: V) -> F {
+            add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]))
+        }
+        #[inline(always)]
+        unsafe fn cross3(a: V, b: V) -> V {
+            [
+                sub(mul(a[1], b[2]), mul(a[2], b[1])),
+                sub(mul(a[2], b[0]), mul(a[0], b[2])),
+                sub(mul(a[0], b[1]), mul(a[1], b[0])),
+            ]
+        }
+        #[inline(always)]
+        unsafe fn norm3(a: V) -> F {
+            sqrt(dot3(a, a))
+        }
+
+        /// The geometry of the lanes' contacts (see [`crate::dem::contact::Geometry`]).
+        #[derive(Clone, Copy)]
+        struct Lanes {
+            n: V,
+            delta: F,
+            r_eff: F,
+            m_eff: F,
+        }
+
+        /// The law of the lanes' contacts from their geometry, relative velocity v_r, R-weighted spin
+        /// w_r and history xi, with the operations of [`crate::dem::contact::evaluate`] in its
+        /// order: the force on the first body, n x F_t (for the torques) and the new history.
+        #[inline(always)]
+        unsafe fn contact_law(
+            law: &ContactLaw,
+            dt: f64,
+            update: bool,
+            g: &Lanes,
+            vr: V,
+            wr: V,
+            xi: V,
+        ) -> (V, V, V) {
+            let Lanes {
+                n,
+                delta,
+                r_eff,
+                m_eff,
+            } = *g;
+            // normal::contact_radius, normal::hertz: k_n = ((4/3) E*) a
+            let a = sqrt(mul(r_eff, delta));
+            let kn = mul(splat(4.0 / 3.0 * law.e_star), a);
+            let fne = mul(kn, delta);
+            let eta_n = match law.damping {
+                Damping::Tsuji { alpha } => mul(splat(alpha), sqrt(mul(m_eff, kn))),
+                Damping::Viscoelastic { eta0 } => mul(mul(splat(eta0), a), m_eff),
+                Damping::Restitution { beta } => {
+                    let s_n = mul(splat(2.0 * law.e_star), a);
+                    mul(
+                        splat(-2.0 * (5.0f64 / 6.0).sqrt() * beta),
+                        sqrt(mul(s_n, m_eff)),
+                    )
+                }
+            };
+            // relative_velocity
+            let vnn = dot3(vr, n);
+            let vt = add3(sub3(vr, scale3(n, vnn)), cross3(n, wr));
+            let fn_tot = sub(fne, mul(eta_n, vnn));
+            let fs_crit = mul(splat(law.friction), abs(fn_tot));
+            let kt = mul(splat(law.kt_coeff), a);
+            // tangential::mindlin with eta_t = eta_n
+            let mut xi = xi;
+            if update {
+                let rsht = dot3(xi, n);
+                let rotate = gt(mul(abs(rsht), kt), mul(splat(1e-10), fs_crit));
+                let shrmag = norm3(xi);
+                let p = sub3(xi, scale3(n, rsht));
+                let prjmag = norm3(p);
+                let s = select(gt(prjmag, zero()), div(shrmag, prjmag), zero());
+                xi = select3(rotate, scale3(p, s), xi);
+                xi = add3(xi, scale3(vt, splat(dt)));
+            }
+            let fs = sub3(scale3(xi, neg(kt)), scale3(vt, eta_n));
+            let fsm = norm3(fs);
+            let slide = gt(fsm, fs_crit);
+            // |xi| != 0, true when unordered
+            let moving = neq(norm3(xi), zero());
+            let ratio = div(fs_crit, fsm);
+            let xi_slid = scale3(
+                add3(scale3(fs, ratio), scale3(vt, eta_n)),
+                div(splat(-1.0), kt),
+            );
+            let fs_slid = select3(moving, scale3(fs, ratio), [zero(); 3]);
+            let xi = select3(and(slide, moving), xi_slid, xi);
+            let ft = select3(slide, fs_slid, fs);
+            let force = add3(scale3(n, fn_tot), ft);
+            (force, cross3(n, ft), xi)
+        }
+    };
+}
+
 /// The four-lane law (AVX2).
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
@@ -226,184 +352,87 @@ mod avx2 {
     use crate::dem::params::ContactLaw;
     use std::arch::x86_64::*;
 
-    type F4 = __m256d;
-    type V4 = [F4; 3];
+    type F = __m256d;
+    type V = [F; 3];
+    type M = __m256d;
 
     #[inline(always)]
-    unsafe fn ld(a: &[f64; 4]) -> F4 {
+    unsafe fn ld(a: &[f64; 4]) -> F {
         _mm256_loadu_pd(a.as_ptr())
     }
     #[inline(always)]
-    unsafe fn ld3(a: &[[f64; 4]; 3]) -> V4 {
+    unsafe fn ld3(a: &[[f64; 4]; 3]) -> V {
         [ld(&a[0]), ld(&a[1]), ld(&a[2])]
     }
     #[inline(always)]
-    unsafe fn st(a: &mut [f64; 4], v: F4) {
+    unsafe fn st(a: &mut [f64; 4], v: F) {
         _mm256_storeu_pd(a.as_mut_ptr(), v)
     }
     #[inline(always)]
-    unsafe fn st3(a: &mut [[f64; 4]; 3], v: V4) {
+    unsafe fn st3(a: &mut [[f64; 4]; 3], v: V) {
         for c in 0..3 {
             st(&mut a[c], v[c]);
         }
     }
     #[inline(always)]
-    unsafe fn add(a: F4, b: F4) -> F4 {
+    unsafe fn add(a: F, b: F) -> F {
         _mm256_add_pd(a, b)
     }
     #[inline(always)]
-    unsafe fn sub(a: F4, b: F4) -> F4 {
+    unsafe fn sub(a: F, b: F) -> F {
         _mm256_sub_pd(a, b)
     }
     #[inline(always)]
-    unsafe fn mul(a: F4, b: F4) -> F4 {
+    unsafe fn mul(a: F, b: F) -> F {
         _mm256_mul_pd(a, b)
     }
     #[inline(always)]
-    unsafe fn div(a: F4, b: F4) -> F4 {
+    unsafe fn div(a: F, b: F) -> F {
         _mm256_div_pd(a, b)
     }
     #[inline(always)]
-    unsafe fn sqrt(a: F4) -> F4 {
+    unsafe fn sqrt(a: F) -> F {
         _mm256_sqrt_pd(a)
     }
     #[inline(always)]
-    unsafe fn splat(a: f64) -> F4 {
+    unsafe fn splat(a: f64) -> F {
         _mm256_set1_pd(a)
     }
     /// -a (the sign flipped, as the scalar negation).
     #[inline(always)]
-    unsafe fn neg(a: F4) -> F4 {
+    unsafe fn neg(a: F) -> F {
         _mm256_xor_pd(a, splat(-0.0))
     }
     /// |a| (the sign cleared, as `f64::abs`).
     #[inline(always)]
-    unsafe fn abs(a: F4) -> F4 {
+    unsafe fn abs(a: F) -> F {
         _mm256_andnot_pd(splat(-0.0), a)
+    }
+    #[inline(always)]
+    unsafe fn zero() -> F {
+        _mm256_setzero_pd()
     }
     /// Per lane: `yes` where `mask` is set, else `no`.
     #[inline(always)]
-    unsafe fn select(mask: F4, yes: F4, no: F4) -> F4 {
+    unsafe fn select(mask: M, yes: F, no: F) -> F {
         _mm256_blendv_pd(no, yes, mask)
-    }
-    #[inline(always)]
-    unsafe fn select3(mask: F4, yes: V4, no: V4) -> V4 {
-        std::array::from_fn(|c| select(mask, yes[c], no[c]))
     }
     /// a > b, false when unordered (the scalar `>`).
     #[inline(always)]
-    unsafe fn gt(a: F4, b: F4) -> F4 {
+    unsafe fn gt(a: F, b: F) -> M {
         _mm256_cmp_pd::<_CMP_GT_OQ>(a, b)
     }
+    /// a != b, true when unordered (the scalar `!=`).
     #[inline(always)]
-    unsafe fn add3(a: V4, b: V4) -> V4 {
-        std::array::from_fn(|c| add(a[c], b[c]))
+    unsafe fn neq(a: F, b: F) -> M {
+        _mm256_cmp_pd::<_CMP_NEQ_UQ>(a, b)
     }
     #[inline(always)]
-    unsafe fn sub3(a: V4, b: V4) -> V4 {
-        std::array::from_fn(|c| sub(a[c], b[c]))
-    }
-    #[inline(always)]
-    unsafe fn scale3(a: V4, s: F4) -> V4 {
-        std::array::from_fn(|c| mul(a[c], s))
-    }
-    /// (a_x b_x + a_y b_y) + a_z b_z, as the scalar `dot`.
-    #[inline(always)]
-    unsafe fn dot3(a: V4, b: V4) -> F4 {
-        add(add(mul(a[0], b[0]), mul(a[1], b[1])), mul(a[2], b[2]))
-    }
-    #[inline(always)]
-    unsafe fn cross3(a: V4, b: V4) -> V4 {
-        [
-            sub(mul(a[1], b[2]), mul(a[2], b[1])),
-            sub(mul(a[2], b[0]), mul(a[0], b[2])),
-            sub(mul(a[0], b[1]), mul(a[1], b[0])),
-        ]
-    }
-    #[inline(always)]
-    unsafe fn norm3(a: V4) -> F4 {
-        sqrt(dot3(a, a))
+    unsafe fn and(a: M, b: M) -> M {
+        _mm256_and_pd(a, b)
     }
 
-    /// The geometry of four contacts (see [`crate::dem::contact::Geometry`]).
-    #[derive(Clone, Copy)]
-    struct Lanes {
-        n: V4,
-        delta: F4,
-        r_eff: F4,
-        m_eff: F4,
-    }
-
-    /// The law of four contacts from their geometry, relative velocity v_r, R-weighted spin
-    /// w_r and history xi, with the operations of [`crate::dem::contact::evaluate`] in its
-    /// order: the force on the first body, n x F_t (for the torques) and the new history.
-    #[inline(always)]
-    unsafe fn law4(
-        law: &ContactLaw,
-        dt: f64,
-        update: bool,
-        g: &Lanes,
-        vr: V4,
-        wr: V4,
-        xi: V4,
-    ) -> (V4, V4, V4) {
-        let Lanes {
-            n,
-            delta,
-            r_eff,
-            m_eff,
-        } = *g;
-        // normal::contact_radius, normal::hertz: k_n = ((4/3) E*) a
-        let a = sqrt(mul(r_eff, delta));
-        let kn = mul(splat(4.0 / 3.0 * law.e_star), a);
-        let fne = mul(kn, delta);
-        let eta_n = match law.damping {
-            Damping::Tsuji { alpha } => mul(splat(alpha), sqrt(mul(m_eff, kn))),
-            Damping::Viscoelastic { eta0 } => mul(mul(splat(eta0), a), m_eff),
-            Damping::Restitution { beta } => {
-                let s_n = mul(splat(2.0 * law.e_star), a);
-                mul(
-                    splat(-2.0 * (5.0f64 / 6.0).sqrt() * beta),
-                    sqrt(mul(s_n, m_eff)),
-                )
-            }
-        };
-        // relative_velocity
-        let vnn = dot3(vr, n);
-        let vt = add3(sub3(vr, scale3(n, vnn)), cross3(n, wr));
-        let fn_tot = sub(fne, mul(eta_n, vnn));
-        let fs_crit = mul(splat(law.friction), abs(fn_tot));
-        let kt = mul(splat(law.kt_coeff), a);
-        // tangential::mindlin with eta_t = eta_n
-        let mut xi = xi;
-        if update {
-            let rsht = dot3(xi, n);
-            let rotate = gt(mul(abs(rsht), kt), mul(splat(1e-10), fs_crit));
-            let shrmag = norm3(xi);
-            let p = sub3(xi, scale3(n, rsht));
-            let prjmag = norm3(p);
-            let zero = _mm256_setzero_pd();
-            let s = select(gt(prjmag, zero), div(shrmag, prjmag), zero);
-            xi = select3(rotate, scale3(p, s), xi);
-            xi = add3(xi, scale3(vt, splat(dt)));
-        }
-        let fs = sub3(scale3(xi, neg(kt)), scale3(vt, eta_n));
-        let fsm = norm3(fs);
-        let slide = gt(fsm, fs_crit);
-        // |xi| != 0, true when unordered
-        let moving = _mm256_cmp_pd::<_CMP_NEQ_UQ>(norm3(xi), _mm256_setzero_pd());
-        let ratio = div(fs_crit, fsm);
-        let xi_slid = scale3(
-            add3(scale3(fs, ratio), scale3(vt, eta_n)),
-            div(splat(-1.0), kt),
-        );
-        let fs_slid = select3(moving, scale3(fs, ratio), [_mm256_setzero_pd(); 3]);
-        let xi = select3(_mm256_and_pd(slide, moving), xi_slid, xi);
-        let ft = select3(slide, fs_slid, fs);
-        let force = add3(scale3(n, fn_tot), ft);
-        (force, cross3(n, ft), xi)
-    }
-
+    lane_law!();
     /// Evaluate the four wall contacts of `input` into `out` (see [`super::WallInputs`];
     /// `lever_c`: the torque's lever R - lever_c delta).
     ///
@@ -424,7 +453,7 @@ mod avx2 {
             m_eff: ld(&input.m_eff),
         };
         let (wr, vr) = (ld3(&input.wr), ld3(&input.vr));
-        let (force, nxf, xi) = law4(law, dt, update, &geo, vr, wr, ld3(&input.xi));
+        let (force, nxf, xi) = contact_law(law, dt, update, &geo, vr, wr, ld3(&input.xi));
         let lever = sub(ld(&input.ri), mul(splat(lever_c), delta));
         st3(&mut out.force, force);
         st3(&mut out.torque, scale3(nxf, neg(lever)));
@@ -460,7 +489,7 @@ mod avx2 {
             r_eff,
             m_eff,
         };
-        let (force, nxf, xi) = law4(law, dt, update, &geo, vr, wr, ld3(&input.xi));
+        let (force, nxf, xi) = contact_law(law, dt, update, &geo, vr, wr, ld3(&input.xi));
         // torque: -(lever) (n x F_t), lever = R - 0.5 delta
         let half_delta = mul(splat(0.5), delta);
         st3(&mut out.force, force);
@@ -468,6 +497,156 @@ mod avx2 {
         st3(&mut out.torque_j, scale3(nxf, neg(sub(rj, half_delta))));
         st(&mut out.delta, delta);
         st3(&mut out.xi, xi);
+    }
+}
+
+/// The eight-lane law (AVX-512F): two groups of four contacts at once, lanes 0-3 the first
+/// group's and 4-7 the second's.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{Inputs, Outputs};
+    use crate::dem::contact::damping::Damping;
+    use crate::dem::params::ContactLaw;
+    use std::arch::x86_64::*;
+
+    type F = __m512d;
+    type V = [F; 3];
+    type M = __mmask8;
+
+    /// The lanes of two groups' field: a's four, then b's.
+    #[inline(always)]
+    unsafe fn ld(a: &[f64; 4], b: &[f64; 4]) -> F {
+        let lo = _mm512_castpd256_pd512(_mm256_loadu_pd(a.as_ptr()));
+        _mm512_insertf64x4::<1>(lo, _mm256_loadu_pd(b.as_ptr()))
+    }
+    #[inline(always)]
+    unsafe fn ld3(a: &[[f64; 4]; 3], b: &[[f64; 4]; 3]) -> V {
+        std::array::from_fn(|c| ld(&a[c], &b[c]))
+    }
+    #[inline(always)]
+    unsafe fn st(a: &mut [f64; 4], b: &mut [f64; 4], v: F) {
+        _mm256_storeu_pd(a.as_mut_ptr(), _mm512_castpd512_pd256(v));
+        _mm256_storeu_pd(b.as_mut_ptr(), _mm512_extractf64x4_pd::<1>(v));
+    }
+    #[inline(always)]
+    unsafe fn st3(a: &mut [[f64; 4]; 3], b: &mut [[f64; 4]; 3], v: V) {
+        for c in 0..3 {
+            st(&mut a[c], &mut b[c], v[c]);
+        }
+    }
+    #[inline(always)]
+    unsafe fn add(a: F, b: F) -> F {
+        _mm512_add_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sub(a: F, b: F) -> F {
+        _mm512_sub_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn mul(a: F, b: F) -> F {
+        _mm512_mul_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn div(a: F, b: F) -> F {
+        _mm512_div_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn sqrt(a: F) -> F {
+        _mm512_sqrt_pd(a)
+    }
+    #[inline(always)]
+    unsafe fn splat(a: f64) -> F {
+        _mm512_set1_pd(a)
+    }
+    #[inline(always)]
+    unsafe fn zero() -> F {
+        _mm512_setzero_pd()
+    }
+    /// -a (the sign bit flipped, as the scalar negation).
+    #[inline(always)]
+    unsafe fn neg(a: F) -> F {
+        let sign = _mm512_set1_epi64(i64::MIN);
+        _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), sign))
+    }
+    /// |a| (the sign bit cleared, as `f64::abs`).
+    #[inline(always)]
+    unsafe fn abs(a: F) -> F {
+        _mm512_abs_pd(a)
+    }
+    /// Per lane: `yes` where `mask` is set, else `no`.
+    #[inline(always)]
+    unsafe fn select(mask: M, yes: F, no: F) -> F {
+        _mm512_mask_blend_pd(mask, no, yes)
+    }
+    /// a > b, false when unordered (the scalar `>`).
+    #[inline(always)]
+    unsafe fn gt(a: F, b: F) -> M {
+        _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b)
+    }
+    /// a != b, true when unordered (the scalar `!=`).
+    #[inline(always)]
+    unsafe fn neq(a: F, b: F) -> M {
+        _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(a, b)
+    }
+    #[inline(always)]
+    unsafe fn and(a: M, b: M) -> M {
+        a & b
+    }
+
+    lane_law!();
+
+    /// Whether this CPU runs the eight-lane law.
+    pub fn available() -> bool {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+
+    /// Evaluate the eight contacts of two groups, `input[0]` and `input[1]`, into `out[0]` and
+    /// `out[1]`: the operations of [`super::avx2::evaluate`], lane for lane.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn evaluate(
+        law: &ContactLaw,
+        dt: f64,
+        update: bool,
+        input: [&Inputs; 2],
+        out: [&mut Outputs; 2],
+    ) {
+        let [a, b] = input;
+        let [oa, ob] = out;
+        let (ri, rj) = (ld(&a.ri, &b.ri), ld(&a.rj, &b.rj));
+        let radsum = add(ri, rj);
+        let r = sqrt(ld(&a.rsq, &b.rsq));
+        let n = scale3(ld3(&a.d, &b.d), div(splat(1.0), r));
+        let delta = sub(radsum, r);
+        let (mi, mj) = (ld(&a.mi, &b.mi), ld(&a.mj, &b.mj));
+        let r_eff = div(mul(ri, rj), radsum);
+        let m_eff = div(mul(mi, mj), add(mi, mj));
+        let vr = sub3(ld3(&a.vi, &b.vi), ld3(&a.vj, &b.vj));
+        let wr = add3(scale3(ld3(&a.wi, &b.wi), ri), scale3(ld3(&a.wj, &b.wj), rj));
+        let geo = Lanes {
+            n,
+            delta,
+            r_eff,
+            m_eff,
+        };
+        let (force, nxf, xi) = contact_law(law, dt, update, &geo, vr, wr, ld3(&a.xi, &b.xi));
+        // torque: -(lever) (n x F_t), lever = R - 0.5 delta
+        let half_delta = mul(splat(0.5), delta);
+        st3(&mut oa.force, &mut ob.force, force);
+        st3(
+            &mut oa.torque_i,
+            &mut ob.torque_i,
+            scale3(nxf, neg(sub(ri, half_delta))),
+        );
+        st3(
+            &mut oa.torque_j,
+            &mut ob.torque_j,
+            scale3(nxf, neg(sub(rj, half_delta))),
+        );
+        st(&mut oa.delta, &mut ob.delta, delta);
+        st3(&mut oa.xi, &mut ob.xi, xi);
     }
 }
 
@@ -511,22 +690,27 @@ mod tests {
     }
 
     /// Random contacts of every kind: small and large histories (sticking, sliding, rotated
-    /// or not), histories along n, zero histories, and a NaN velocity; each lane's results
-    /// are the bits of the scalar law ([`evaluate_scalar`], pair by pair), for the three
-    /// damping laws, with and without the update, and every branch is taken.
+    /// or not), histories along n, zero histories, and a NaN velocity; each lane's results,
+    /// four and eight lanes wide, are the bits of the scalar law ([`evaluate_scalar`], pair by
+    /// pair), for the three damping laws, with and without the update, and every branch is
+    /// taken.
     #[test]
     fn four_lanes_give_the_scalar_bits() {
         let simd = available();
         if !simd {
             eprintln!("no AVX2 here: only the scalar path runs");
         }
+        #[cfg(target_arch = "x86_64")]
+        let eight = eight_available();
+        #[cfg(target_arch = "x86_64")]
+        if !eight {
+            eprintln!("no AVX-512F here: the eight-lane law is not checked");
+        }
         let mut rng = Rng64::seed_from_u64(19);
         let laws = laws();
         let mut kinds = [0usize; 4];
-        for round in 0..4000 {
-            let law = &laws[round % 3];
-            let update = round % 5 != 0;
-            let dt = 1.25e-6;
+        // four random contacts (a NaN velocity in lane 2 when `nan`)
+        let group = |rng: &mut Rng64, nan: bool| {
             let mut c = Inputs::default();
             for l in 0..4 {
                 let (ri, rj) = (rng.random_range(1e-3..2e-3), rng.random_range(1e-3..2e-3));
@@ -534,16 +718,34 @@ mod tests {
                 let dir: V3 = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
                 let d = vscale(dir, r / crate::dem::vec3::norm(dir));
                 let rsq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let (vi, vj) = (uniform(&mut rng, 0.5), uniform(&mut rng, 0.5));
-                let (wi, wj) = (uniform(&mut rng, 300.0), uniform(&mut rng, 300.0));
-                let xi = history(&mut rng, vscale(d, 1.0 / rsq.sqrt()));
+                let (vi, vj) = (uniform(rng, 0.5), uniform(rng, 0.5));
+                let (wi, wj) = (uniform(rng, 300.0), uniform(rng, 300.0));
+                let xi = history(rng, vscale(d, 1.0 / rsq.sqrt()));
                 let mut vi = vi;
-                if round % 97 == 0 && l == 2 {
+                if nan && l == 2 {
                     vi[1] = f64::NAN;
                 }
                 let m = |r: f64| 7800.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
                 c.set(l, d, rsq, (ri, rj), (m(ri), m(rj)), (vi, vj), (wi, wj), xi);
             }
+            c
+        };
+        let bits = |o: &Outputs| {
+            let v = [o.force, o.torque_i, o.torque_j, o.xi];
+            (
+                v.map(|a| a.map(|l| l.map(f64::to_bits))),
+                o.delta.map(f64::to_bits),
+            )
+        };
+        for round in 0..4000 {
+            let law = &laws[round % 3];
+            let update = round % 5 != 0;
+            let dt = 1.25e-6;
+            // two groups: the first as the four-lane law takes it, both as the eight-lane one
+            let (c, c2) = (
+                group(&mut rng, round % 97 == 0),
+                group(&mut rng, round % 89 == 0),
+            );
             let mut reference = Outputs::default();
             evaluate_scalar(law, dt, update, &c, &mut reference, 4);
             #[cfg(target_arch = "x86_64")]
@@ -551,14 +753,21 @@ mod tests {
                 let mut out = Outputs::default();
                 // SAFETY: AVX2 checked above.
                 unsafe { evaluate(law, dt, update, &c, &mut out) };
-                let bits = |o: &Outputs| {
-                    let v = [o.force, o.torque_i, o.torque_j, o.xi];
-                    (
-                        v.map(|a| a.map(|l| l.map(f64::to_bits))),
-                        o.delta.map(f64::to_bits),
-                    )
-                };
                 assert_eq!(bits(&out), bits(&reference), "round {round}");
+            }
+            #[cfg(target_arch = "x86_64")]
+            if eight {
+                let mut second = Outputs::default();
+                evaluate_scalar(law, dt, update, &c2, &mut second, 4);
+                let (mut o1, mut o2) = (Outputs::default(), Outputs::default());
+                // SAFETY: AVX-512F checked above.
+                unsafe { evaluate_eight(law, dt, update, [&c, &c2], [&mut o1, &mut o2]) };
+                assert_eq!(
+                    bits(&o1),
+                    bits(&reference),
+                    "round {round}, eight lanes 0-3"
+                );
+                assert_eq!(bits(&o2), bits(&second), "round {round}, eight lanes 4-7");
             }
             for l in 0..4 {
                 let o = &reference;
