@@ -874,14 +874,21 @@ impl Simulation {
         }
         let mut perm = std::mem::take(&mut self.perm);
         self.nbr.cell_order(&self.state.x, &mut perm);
-        // perm[new] = old
-        fn apply<T: Copy>(v: &mut [T], perm: &[u32], width: usize, buf: &mut Vec<T>) {
+        // perm[new] = old: v's blocks of `width` in the new order, built in `buf`, which then
+        // takes v's place (v's old allocation becoming the buffer)
+        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32], width: usize, buf: &mut Vec<T>) {
             buf.clear();
-            buf.extend(perm.iter().flat_map(|&o| {
-                let o = o as usize * width;
-                v[o..o + width].iter().copied()
-            }));
-            v.copy_from_slice(buf);
+            if width == 1 {
+                buf.extend(perm.iter().map(|&o| v[o as usize]));
+            } else {
+                buf.reserve(v.len());
+                for &o in perm {
+                    let o = o as usize * width;
+                    buf.extend_from_slice(&v[o..o + width]);
+                }
+            }
+            assert_eq!(buf.len(), v.len(), "a per-grain array of another length");
+            std::mem::swap(v, buf);
         }
         let s = &mut self.state;
         let b3 = &mut self.buf3;
