@@ -225,7 +225,7 @@ fn contacts(c: &Ctx<'_>, r: &mut Range<'_>) -> (f64, bool) {
             continue;
         }
         let wh = &mut r.wall_hist[i * MAX_FACES..(i + 1) * MAX_FACES];
-        if c.walls.cone_continuous {
+        if c.walls.cone_continuous && mask & c.walls.cone_faces != 0 {
             c.walls.carry_cone_history(mask, pc, ri, wh);
         }
         let (vi, mi) = (r.v[i], r.mass[i]);
@@ -388,6 +388,8 @@ pub struct WallCtx<'a> {
     pub curvature: WallCurvature,
     /// One history for the parts of the cone floor ([`super::params::ConeHistory::Continuous`]).
     pub cone_continuous: bool,
+    /// The cone floor's faces (bit k: face k is a part of the cone, [`Face::Cone`]).
+    pub cone_faces: u8,
     /// Wall displacement and velocity (lab frame; 0 in the container frame).
     pub zw: f64,
     pub vw: V3,
@@ -405,8 +407,12 @@ impl WallCtx<'_> {
     /// parts of a raised cone are touched one at a time.
     #[inline(never)]
     fn carry_cone_history(&self, mask: u8, pc: V3, ri: f64, wh: &mut [V3]) {
-        let cone = |j: usize| matches!(self.faces[j], Face::Cone(..));
-        for k in (0..self.faces.len()).filter(|&k| mask & (1 << k) != 0 && cone(k)) {
+        let cone = |j: usize| self.cone_faces & (1 << j) != 0;
+        // the grain's cone faces in order
+        let mut near = mask & self.cone_faces;
+        while near != 0 {
+            let k = near.trailing_zeros() as usize;
+            near &= near - 1;
             if wh[k] == [0.0; 3] && self.faces[k].hit(pc, ri).is_some() {
                 let from = (0..self.faces.len()).find(|&j| j != k && cone(j) && wh[j] != [0.0; 3]);
                 if let Some(j) = from {

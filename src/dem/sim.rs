@@ -583,6 +583,12 @@ impl Simulation {
                 lever_c: p.wall_lever_overlap,
                 curvature: p.wall_curvature,
                 cone_continuous: p.cone_history == ConeHistory::Continuous,
+                cone_faces: self
+                    .faces
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, f)| matches!(f, walls::Face::Cone(..)))
+                    .fold(0, |m, (k, _)| m | 1 << k),
                 zw: p.drive.wall_z(time),
                 vw: [0.0, 0.0, p.drive.wall_vz(time)],
                 dt: p.dt,
