@@ -177,6 +177,105 @@ pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool
     (moved, inner_moved)
 }
 
+/// The vector loop over lanes of any width: expanded in [`avx2`] (four grains a pass) and
+/// [`avx512`] (eight) with the target feature `$feature`, each of which defines the group of
+/// `W` grains' vectors `Group` (three registers `R` per array: `load`, `store`, `add_scaled`,
+/// `changed`, `dist2`), the per-grain spread of a register (`spread`), the mask type `M` and
+/// the operations `splat`, `zero`, `mul`, `loadu`, `factors`, `add_z`, `outside`, `beyond`,
+/// `none`, `or`, `any`, and `Flags`, the word of `W` `loaded` flags.
+macro_rules! lane_drift {
+    ($feature:literal) => {
+        /// The loop `W` grains at a time, the remainder by [`scalar`].
+        #[target_feature(enable = $feature)]
+        pub unsafe fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
+            match a.factors {
+                Factors::All { .. } => with::<FINAL, true>(c, a),
+                Factors::Each { .. } => with::<FINAL, false>(c, a),
+            }
+        }
+
+        /// [`run`] for factors given once (`EQUAL`) or per grain, each its own loop.
+        #[target_feature(enable = $feature)]
+        unsafe fn with<const FINAL: bool, const EQUAL: bool>(
+            c: Consts,
+            a: Arrays<'_>,
+        ) -> (bool, bool) {
+            let n = a.len();
+            let zeros = Group([zero(); 3]);
+            let (g, dt) = (splat(c.g_eff), splat(c.dt));
+            let (skin, inner) = (splat(c.skin_limit), splat(c.inner_limit));
+            let (mut moved, mut inner_moved) = (none(), none());
+            let nw = n / W * W;
+            let mut i = 0;
+            // the factors of equal grains, spread once ([c c c c] spread is itself), or the
+            // arrays of the factors of each
+            let (once, each) = match a.factors {
+                Factors::All { coef, mass } => ((coef, mass), ([].as_slice(), [].as_slice())),
+                Factors::Each { coef, mass } => (([0.0; 2], 0.0), (coef, mass)),
+            };
+            let (cv_once, cw_once) = (splat(once.0[0]), splat(once.0[1]));
+            let mg_once = mul(splat(once.1), g);
+            while i < nw {
+                let (cv, cw, mg) = match EQUAL {
+                    true => ([cv_once; 3], [cw_once; 3], [mg_once; 3]),
+                    false => {
+                        let (coef, mass) = each;
+                        let (cv, cw) = factors(coef.as_ptr().add(i) as *const f64);
+                        let mg = if FINAL {
+                            spread(mul(loadu(mass.as_ptr().add(i)), g))
+                        } else {
+                            [zero(); 3]
+                        };
+                        (spread(cv), spread(cw), mg)
+                    }
+                };
+                let (x, mut v, w0) = (load(a.x, i), load(a.v, i), load(a.w, i));
+                let mut w = w0;
+                // the grains' flags as one word: 0 when none has a force or torque
+                let flags = a.loaded.as_mut_ptr().add(i) as *mut Flags;
+                let loaded = flags.read_unaligned() != 0;
+                let (mut f, t) = if loaded {
+                    (load(a.f, i), load(a.t, i))
+                } else {
+                    (zeros, zeros)
+                };
+                if FINAL {
+                    f = add_z(f, mg);
+                    if c.kick {
+                        v = add_scaled(v, cv, f);
+                        w = add_scaled(w, cw, t);
+                    }
+                }
+                v = add_scaled(v, cv, f);
+                w = add_scaled(w, cw, t);
+                let xn = add_scaled(x, [dt; 3], v);
+                store(a.x, i, xn);
+                store(a.v, i, v);
+                if loaded {
+                    store(a.w, i, w);
+                    store(a.f, i, zeros);
+                    store(a.t, i, zeros);
+                    flags.write_unaligned(0);
+                } else if changed(w, w0) {
+                    // T = 0: w + c 0 is w itself, bit for bit, unless a component is -0
+                    // (which becomes +0): only then is there anything to store
+                    store(a.w, i, w);
+                }
+                // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
+                let d_in = dist2(xn, load(a.x_in, i));
+                let both = !c.outer_implied || any(outside(d_in, inner));
+                if both {
+                    moved = or(moved, outside(dist2(xn, load(a.x_ref, i)), skin));
+                    inner_moved = or(inner_moved, beyond(d_in, inner));
+                }
+                i += W;
+            }
+            let (m, q) = scalar::<FINAL>(c, a, nw);
+            (m || any(moved), q || any(inner_moved))
+        }
+    };
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::{scalar, Arrays, Consts, Factors};
@@ -194,12 +293,12 @@ mod avx2 {
     /// Three registers of four grains' vectors, A = [x0 y0 z0 x1], B = [y1 z1 x2 y2],
     /// C = [z2 x3 y3 z3].
     #[derive(Clone, Copy)]
-    struct Four([__m256d; 3]);
+    struct Group([__m256d; 3]);
 
     #[inline(always)]
-    unsafe fn load(s: &[[f64; 3]], i: usize) -> Four {
+    unsafe fn load(s: &[[f64; 3]], i: usize) -> Group {
         let p = s.as_ptr().add(i) as *const f64;
-        Four([
+        Group([
             _mm256_loadu_pd(p),
             _mm256_loadu_pd(p.add(4)),
             _mm256_loadu_pd(p.add(8)),
@@ -207,7 +306,7 @@ mod avx2 {
     }
 
     #[inline(always)]
-    unsafe fn store(s: &mut [[f64; 3]], i: usize, v: Four) {
+    unsafe fn store(s: &mut [[f64; 3]], i: usize, v: Group) {
         let p = s.as_mut_ptr().add(i) as *mut f64;
         _mm256_storeu_pd(p, v.0[0]);
         _mm256_storeu_pd(p.add(4), v.0[1]);
@@ -216,8 +315,8 @@ mod avx2 {
 
     /// a + c b with c per grain (spread), as the scalar a + c * b.
     #[inline(always)]
-    unsafe fn add_scaled(a: Four, c: [__m256d; 3], b: Four) -> Four {
-        Four(std::array::from_fn(|k| {
+    unsafe fn add_scaled(a: Group, c: [__m256d; 3], b: Group) -> Group {
+        Group(std::array::from_fn(|k| {
             _mm256_add_pd(a.0[k], _mm256_mul_pd(c[k], b.0[k]))
         }))
     }
@@ -233,7 +332,7 @@ mod avx2 {
 
     /// Whether any bit of a differs from b.
     #[inline(always)]
-    unsafe fn changed(a: Four, b: Four) -> bool {
+    unsafe fn changed(a: Group, b: Group) -> bool {
         let x =
             |k: usize| _mm256_xor_si256(_mm256_castpd_si256(a.0[k]), _mm256_castpd_si256(b.0[k]));
         let any = _mm256_or_si256(_mm256_or_si256(x(0), x(1)), x(2));
@@ -242,7 +341,7 @@ mod avx2 {
 
     /// |a - b|^2 of the four grains, each as (d_x^2 + d_y^2) + d_z^2.
     #[inline(always)]
-    unsafe fn dist2(a: Four, b: Four) -> __m256d {
+    unsafe fn dist2(a: Group, b: Group) -> __m256d {
         let s: [__m256d; 3] = std::array::from_fn(|k| {
             let d = _mm256_sub_pd(a.0[k], b.0[k]);
             _mm256_mul_pd(d, d)
@@ -264,113 +363,72 @@ mod avx2 {
         _mm256_add_pd(_mm256_add_pd(x, y), z)
     }
 
-    /// The loop four grains at a time, the remainder by [`scalar`].
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
-        match a.factors {
-            Factors::All { .. } => with::<FINAL, true>(c, a),
-            Factors::Each { .. } => with::<FINAL, false>(c, a),
-        }
-    }
+    /// The grains of one pass of the loop.
+    const W: usize = 4;
+    type R = __m256d;
+    /// A mask per grain (all ones where set).
+    type M = __m256d;
+    /// The grains' `loaded` flags as one word.
+    type Flags = u32;
 
-    /// [`run`] for factors given once (`EQUAL`) or per grain, each its own loop.
-    #[target_feature(enable = "avx2")]
-    unsafe fn with<const FINAL: bool, const EQUAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
-        let n = a.len();
-        let zero = Four([_mm256_setzero_pd(); 3]);
-        let (g, dt) = (_mm256_set1_pd(c.g_eff), _mm256_set1_pd(c.dt));
-        let (skin, inner) = (_mm256_set1_pd(c.skin_limit), _mm256_set1_pd(c.inner_limit));
-        let mut moved = _mm256_setzero_pd();
-        let mut inner_moved = _mm256_setzero_pd();
-        let n4 = n / 4 * 4;
-        let mut i = 0;
-        // the factors of equal grains, spread once ([c c c c] spread is itself), or the
-        // arrays of the factors of each
-        let (once, each) = match a.factors {
-            Factors::All { coef, mass } => ((coef, mass), ([].as_slice(), [].as_slice())),
-            Factors::Each { coef, mass } => (([0.0; 2], 0.0), (coef, mass)),
-        };
-        let (cv_once, cw_once) = (_mm256_set1_pd(once.0[0]), _mm256_set1_pd(once.0[1]));
-        let mg_once = _mm256_mul_pd(_mm256_set1_pd(once.1), g);
-        while i < n4 {
-            let (cv, cw, mg) = match EQUAL {
-                true => ([cv_once; 3], [cw_once; 3], [mg_once; 3]),
-                false => {
-                    let (coef, mass) = each;
-                    // [dtfm dtirot] of four grains -> [dtfm0..3], [dtirot0..3]
-                    let cp = coef.as_ptr().add(i) as *const f64;
-                    let (p, q) = (_mm256_loadu_pd(cp), _mm256_loadu_pd(cp.add(4)));
-                    let cv = spread(_mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(
-                        _mm256_unpacklo_pd(p, q),
-                    ));
-                    let cw = spread(_mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(
-                        _mm256_unpackhi_pd(p, q),
-                    ));
-                    let mg = if FINAL {
-                        spread(_mm256_mul_pd(_mm256_loadu_pd(mass.as_ptr().add(i)), g))
-                    } else {
-                        [_mm256_setzero_pd(); 3]
-                    };
-                    (cv, cw, mg)
-                }
-            };
-            let (x, mut v, w0) = (load(a.x, i), load(a.v, i), load(a.w, i));
-            let mut w = w0;
-            // the four grains' flags as one word: 0 when none has a force or torque
-            let flags = a.loaded.as_mut_ptr().add(i) as *mut u32;
-            let loaded = flags.read_unaligned() != 0;
-            let (mut f, t) = if loaded {
-                (load(a.f, i), load(a.t, i))
-            } else {
-                (zero, zero)
-            };
-            if FINAL {
-                // F_z += m g: the z slots are A2, B1, C0 and C3
-                f = Four([
-                    _mm256_blend_pd::<0b0100>(f.0[0], _mm256_add_pd(f.0[0], mg[0])),
-                    _mm256_blend_pd::<0b0010>(f.0[1], _mm256_add_pd(f.0[1], mg[1])),
-                    _mm256_blend_pd::<0b1001>(f.0[2], _mm256_add_pd(f.0[2], mg[2])),
-                ]);
-                if c.kick {
-                    v = add_scaled(v, cv, f);
-                    w = add_scaled(w, cw, t);
-                }
-            }
-            v = add_scaled(v, cv, f);
-            w = add_scaled(w, cw, t);
-            let xn = add_scaled(x, [dt; 3], v);
-            store(a.x, i, xn);
-            store(a.v, i, v);
-            if loaded {
-                store(a.w, i, w);
-                store(a.f, i, zero);
-                store(a.t, i, zero);
-                flags.write_unaligned(0);
-            } else if changed(w, w0) {
-                // T = 0: w + c 0 is w itself, bit for bit, unless a component is -0 (which
-                // becomes +0): only then is there anything to store
-                store(a.w, i, w);
-            }
-            // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
-            let d_in = dist2(xn, load(a.x_in, i));
-            let both = !c.outer_implied
-                || _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_NLE_UQ>(d_in, inner)) != 0;
-            if both {
-                moved = _mm256_or_pd(
-                    moved,
-                    _mm256_cmp_pd::<_CMP_NLE_UQ>(dist2(xn, load(a.x_ref, i)), skin),
-                );
-                inner_moved = _mm256_or_pd(inner_moved, _mm256_cmp_pd::<_CMP_GT_OQ>(d_in, inner));
-            }
-            i += 4;
-        }
-        let (m, q) = scalar::<FINAL>(c, a, n4);
+    #[inline(always)]
+    unsafe fn splat(a: f64) -> R {
+        _mm256_set1_pd(a)
+    }
+    #[inline(always)]
+    unsafe fn zero() -> R {
+        _mm256_setzero_pd()
+    }
+    #[inline(always)]
+    unsafe fn mul(a: R, b: R) -> R {
+        _mm256_mul_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn loadu(p: *const f64) -> R {
+        _mm256_loadu_pd(p)
+    }
+    /// [dtfm dtirot] of four grains at p -> [dtfm0..3], [dtirot0..3].
+    #[inline(always)]
+    unsafe fn factors(p: *const f64) -> (R, R) {
+        let (a, b) = (_mm256_loadu_pd(p), _mm256_loadu_pd(p.add(4)));
         (
-            m || _mm256_movemask_pd(moved) != 0,
-            q || _mm256_movemask_pd(inner_moved) != 0,
+            _mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(_mm256_unpacklo_pd(a, b)),
+            _mm256_permute4x64_pd::<{ perm([0, 2, 1, 3]) }>(_mm256_unpackhi_pd(a, b)),
         )
     }
+    /// F_z += m g: the z slots are A2, B1, C0 and C3.
+    #[inline(always)]
+    unsafe fn add_z(f: Group, mg: [R; 3]) -> Group {
+        Group([
+            _mm256_blend_pd::<0b0100>(f.0[0], _mm256_add_pd(f.0[0], mg[0])),
+            _mm256_blend_pd::<0b0010>(f.0[1], _mm256_add_pd(f.0[1], mg[1])),
+            _mm256_blend_pd::<0b1001>(f.0[2], _mm256_add_pd(f.0[2], mg[2])),
+        ])
+    }
+    /// !(d <= limit): true for NaN.
+    #[inline(always)]
+    unsafe fn outside(d: R, limit: R) -> M {
+        _mm256_cmp_pd::<_CMP_NLE_UQ>(d, limit)
+    }
+    /// d > limit: false for NaN.
+    #[inline(always)]
+    unsafe fn beyond(d: R, limit: R) -> M {
+        _mm256_cmp_pd::<_CMP_GT_OQ>(d, limit)
+    }
+    #[inline(always)]
+    unsafe fn none() -> M {
+        _mm256_setzero_pd()
+    }
+    #[inline(always)]
+    unsafe fn or(a: M, b: M) -> M {
+        _mm256_or_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn any(m: M) -> bool {
+        _mm256_movemask_pd(m) != 0
+    }
 
+    lane_drift!("avx2");
     #[cfg(test)]
     mod tests {
         use super::*;
@@ -427,15 +485,15 @@ mod avx512 {
     /// Three registers of eight grains' vectors: A = [x0 y0 z0 x1 y1 z1 x2 y2],
     /// B = [z2 x3 y3 z3 x4 y4 z4 x5], C = [y5 z5 x6 y6 z6 x7 y7 z7].
     #[derive(Clone, Copy)]
-    struct Eight([__m512d; 3]);
+    struct Group([__m512d; 3]);
 
     /// Lanes of A, B, C that hold a z component.
     const Z_SLOTS: [__mmask8; 3] = [0b0010_0100, 0b0100_1001, 0b1001_0010];
 
     #[inline(always)]
-    unsafe fn load(s: &[[f64; 3]], i: usize) -> Eight {
+    unsafe fn load(s: &[[f64; 3]], i: usize) -> Group {
         let p = s.as_ptr().add(i) as *const f64;
-        Eight([
+        Group([
             _mm512_loadu_pd(p),
             _mm512_loadu_pd(p.add(8)),
             _mm512_loadu_pd(p.add(16)),
@@ -443,7 +501,7 @@ mod avx512 {
     }
 
     #[inline(always)]
-    unsafe fn store(s: &mut [[f64; 3]], i: usize, v: Eight) {
+    unsafe fn store(s: &mut [[f64; 3]], i: usize, v: Group) {
         let p = s.as_mut_ptr().add(i) as *mut f64;
         _mm512_storeu_pd(p, v.0[0]);
         _mm512_storeu_pd(p.add(8), v.0[1]);
@@ -452,13 +510,13 @@ mod avx512 {
 
     /// a + c b with c per grain (spread), as the scalar a + c * b.
     #[inline(always)]
-    unsafe fn add_scaled(a: Eight, c: [__m512d; 3], b: Eight) -> Eight {
-        Eight(std::array::from_fn(|k| {
+    unsafe fn add_scaled(a: Group, c: [__m512d; 3], b: Group) -> Group {
+        Group(std::array::from_fn(|k| {
             _mm512_add_pd(a.0[k], _mm512_mul_pd(c[k], b.0[k]))
         }))
     }
 
-    /// Eight per-grain values [c0 .. c7] spread over the x, y, z slots of the three registers:
+    /// Group per-grain values [c0 .. c7] spread over the x, y, z slots of the three registers:
     /// [c0 c0 c0 c1 c1 c1 c2 c2], [c2 c3 c3 c3 c4 c4 c4 c5], [c5 c5 c6 c6 c6 c7 c7 c7].
     #[inline(always)]
     unsafe fn spread(c: __m512d) -> [__m512d; 3] {
@@ -471,7 +529,7 @@ mod avx512 {
 
     /// Whether any bit of a differs from b.
     #[inline(always)]
-    unsafe fn changed(a: Eight, b: Eight) -> bool {
+    unsafe fn changed(a: Group, b: Group) -> bool {
         let x =
             |k: usize| _mm512_xor_si512(_mm512_castpd_si512(a.0[k]), _mm512_castpd_si512(b.0[k]));
         let any = _mm512_or_si512(_mm512_or_si512(x(0), x(1)), x(2));
@@ -481,7 +539,7 @@ mod avx512 {
     /// |a - b|^2 of the eight grains, each as (d_x^2 + d_y^2) + d_z^2: the squares' x, y and z
     /// components gathered from A and B (one two-source permutation), then C.
     #[inline(always)]
-    unsafe fn dist2(a: Eight, b: Eight) -> __m512d {
+    unsafe fn dist2(a: Group, b: Group) -> __m512d {
         let s: [__m512d; 3] = std::array::from_fn(|k| {
             let d = _mm512_sub_pd(a.0[k], b.0[k]);
             _mm512_mul_pd(d, d)
@@ -512,103 +570,76 @@ mod avx512 {
         _mm512_add_pd(_mm512_add_pd(x, y), z)
     }
 
+    /// The grains of one pass of the loop.
+    const W: usize = 8;
+    type R = __m512d;
+    type M = __mmask8;
+    /// The grains' `loaded` flags as one word.
+    type Flags = u64;
+
+    #[inline(always)]
+    unsafe fn splat(a: f64) -> R {
+        _mm512_set1_pd(a)
+    }
+    #[inline(always)]
+    unsafe fn zero() -> R {
+        _mm512_setzero_pd()
+    }
+    #[inline(always)]
+    unsafe fn mul(a: R, b: R) -> R {
+        _mm512_mul_pd(a, b)
+    }
+    #[inline(always)]
+    unsafe fn loadu(p: *const f64) -> R {
+        _mm512_loadu_pd(p)
+    }
+    /// [dtfm dtirot] of eight grains at p -> [dtfm0..7], [dtirot0..7].
+    #[inline(always)]
+    unsafe fn factors(p: *const f64) -> (R, R) {
+        let (a, b) = (_mm512_loadu_pd(p), _mm512_loadu_pd(p.add(8)));
+        let even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
+        let odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
+        (
+            _mm512_permutex2var_pd(a, even, b),
+            _mm512_permutex2var_pd(a, odd, b),
+        )
+    }
+    /// F_z += m g in the z slots only.
+    #[inline(always)]
+    unsafe fn add_z(f: Group, mg: [R; 3]) -> Group {
+        Group(std::array::from_fn(|k| {
+            _mm512_mask_add_pd(f.0[k], Z_SLOTS[k], f.0[k], mg[k])
+        }))
+    }
+    /// !(d <= limit): true for NaN.
+    #[inline(always)]
+    unsafe fn outside(d: R, limit: R) -> M {
+        _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(d, limit)
+    }
+    /// d > limit: false for NaN.
+    #[inline(always)]
+    unsafe fn beyond(d: R, limit: R) -> M {
+        _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, limit)
+    }
+    #[inline(always)]
+    unsafe fn none() -> M {
+        0
+    }
+    #[inline(always)]
+    unsafe fn or(a: M, b: M) -> M {
+        a | b
+    }
+    #[inline(always)]
+    unsafe fn any(m: M) -> bool {
+        m != 0
+    }
+
     /// Whether the CPU has the instructions of this loop.
     pub fn available() -> bool {
         std::arch::is_x86_feature_detected!("avx512f")
     }
 
-    /// The loop eight grains at a time, the remainder by [`scalar`].
-    #[target_feature(enable = "avx512f")]
-    pub unsafe fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
-        match a.factors {
-            Factors::All { .. } => with::<FINAL, true>(c, a),
-            Factors::Each { .. } => with::<FINAL, false>(c, a),
-        }
-    }
-
-    /// [`run`] for factors given once (`EQUAL`) or per grain, each its own loop.
-    #[target_feature(enable = "avx512f")]
-    unsafe fn with<const FINAL: bool, const EQUAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
-        let n = a.len();
-        let zero = Eight([_mm512_setzero_pd(); 3]);
-        let (g, dt) = (_mm512_set1_pd(c.g_eff), _mm512_set1_pd(c.dt));
-        let (skin, inner) = (_mm512_set1_pd(c.skin_limit), _mm512_set1_pd(c.inner_limit));
-        let (mut moved, mut inner_moved): (__mmask8, __mmask8) = (0, 0);
-        let n8 = n / 8 * 8;
-        let mut i = 0;
-        let (once, each) = match a.factors {
-            Factors::All { coef, mass } => ((coef, mass), ([].as_slice(), [].as_slice())),
-            Factors::Each { coef, mass } => (([0.0; 2], 0.0), (coef, mass)),
-        };
-        let (cv_once, cw_once) = (_mm512_set1_pd(once.0[0]), _mm512_set1_pd(once.0[1]));
-        let mg_once = _mm512_mul_pd(_mm512_set1_pd(once.1), g);
-        while i < n8 {
-            let (cv, cw, mg) = match EQUAL {
-                true => ([cv_once; 3], [cw_once; 3], [mg_once; 3]),
-                false => {
-                    let (coef, mass) = each;
-                    // [dtfm dtirot] of eight grains -> [dtfm0..7], [dtirot0..7]
-                    let cp = coef.as_ptr().add(i) as *const f64;
-                    let (p, q) = (_mm512_loadu_pd(cp), _mm512_loadu_pd(cp.add(8)));
-                    let even = _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14);
-                    let odd = _mm512_setr_epi64(1, 3, 5, 7, 9, 11, 13, 15);
-                    let cv = spread(_mm512_permutex2var_pd(p, even, q));
-                    let cw = spread(_mm512_permutex2var_pd(p, odd, q));
-                    let mg = if FINAL {
-                        spread(_mm512_mul_pd(_mm512_loadu_pd(mass.as_ptr().add(i)), g))
-                    } else {
-                        [_mm512_setzero_pd(); 3]
-                    };
-                    (cv, cw, mg)
-                }
-            };
-            let (x, mut v, w0) = (load(a.x, i), load(a.v, i), load(a.w, i));
-            let mut w = w0;
-            // the eight grains' flags as one word: 0 when none has a force or torque
-            let flags = a.loaded.as_mut_ptr().add(i) as *mut u64;
-            let loaded = flags.read_unaligned() != 0;
-            let (mut f, t) = if loaded {
-                (load(a.f, i), load(a.t, i))
-            } else {
-                (zero, zero)
-            };
-            if FINAL {
-                // F_z += m g in the z slots only
-                f = Eight(std::array::from_fn(|k| {
-                    _mm512_mask_add_pd(f.0[k], Z_SLOTS[k], f.0[k], mg[k])
-                }));
-                if c.kick {
-                    v = add_scaled(v, cv, f);
-                    w = add_scaled(w, cw, t);
-                }
-            }
-            v = add_scaled(v, cv, f);
-            w = add_scaled(w, cw, t);
-            let xn = add_scaled(x, [dt; 3], v);
-            store(a.x, i, xn);
-            store(a.v, i, v);
-            if loaded {
-                store(a.w, i, w);
-                store(a.f, i, zero);
-                store(a.t, i, zero);
-                flags.write_unaligned(0);
-            } else if changed(w, w0) {
-                // T = 0: w + c 0 is w itself, bit for bit, unless a component is -0
-                store(a.w, i, w);
-            }
-            // !(d2 <= skin) is true for NaN; d2 > inner is false for NaN
-            let d_in = dist2(xn, load(a.x_in, i));
-            let both = !c.outer_implied || _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(d_in, inner) != 0;
-            if both {
-                moved |= _mm512_cmp_pd_mask::<_CMP_NLE_UQ>(dist2(xn, load(a.x_ref, i)), skin);
-                inner_moved |= _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d_in, inner);
-            }
-            i += 8;
-        }
-        let (m, q) = scalar::<FINAL>(c, a, n8);
-        (m || moved != 0, q || inner_moved != 0)
-    }
-
+    lane_drift!("avx512f");
     #[cfg(test)]
     mod tests {
         use super::*;
@@ -680,7 +711,7 @@ mod tests {
             eprintln!("no AVX-512F here: the eight-lane loop is not checked");
         }
         for n in [0usize, 1, 3, 4, 7, 8, 15, 16, 31, 64, 257] {
-            for (kick, limit) in [(true, 1e-12), (false, 1e-12), (true, 1.0)] {
+            for (kick, limit) in [(true, 1e-12), (false, 1e-12), (true, 1.0), (false, 1.0)] {
                 let mk = |s: f64, v3: &mut dyn FnMut(f64) -> V3| (0..n).map(|_| v3(s)).collect();
                 let x: Vec<V3> = mk(0.05, &mut v3);
                 let mut v: Vec<V3> = mk(1.0, &mut v3);
@@ -700,9 +731,13 @@ mod tests {
                 let t: Vec<V3> = mk(1e-5, &mut v3);
                 let x_ref: Vec<V3> = x.iter().map(|p| [p[0], p[1] + 1e-7, p[2]]).collect();
                 let x_in: Vec<V3> = mk(0.05, &mut v3);
+                // (without the kick a NaN grain alone: the inner test, false for NaN, trips
+                // nowhere at the wide limits, the outer one at that grain)
                 if n > 5 {
                     v[5][1] = f64::NAN;
-                    v[2][2] = f64::INFINITY;
+                    if kick {
+                        v[2][2] = f64::INFINITY;
+                    }
                 }
                 // equal grains (`equal`: the factors given once) or each its own
                 let equal = kick && limit > 0.5;
