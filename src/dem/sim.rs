@@ -12,7 +12,7 @@ use super::integrate;
 use super::neighbor::Neighbor;
 use super::pairs;
 use super::params::{ConeHistory, Params};
-use super::state::State;
+use super::state::{permute, PermuteBuffers, State};
 use super::team::{self, Disjoint, Team};
 use super::vec3::{add, all_finite, cross, scale, V3};
 use super::walls::{self, Face, MAX_FACES};
@@ -207,9 +207,7 @@ pub struct Simulation {
     /// Buffers of the grain re-sort.
     perm: Vec<u32>,
     inv: Vec<u32>,
-    buf3: Vec<V3>,
-    buf1: Vec<f64>,
-    buf_id: Vec<u64>,
+    sort_bufs: PermuteBuffers,
     team: std::sync::Arc<Team>,
 }
 
@@ -261,9 +259,7 @@ impl Simulation {
             loaded: vec![1; n],
             perm: Vec::new(),
             inv: Vec::new(),
-            buf3: Vec::new(),
-            buf1: Vec::new(),
-            buf_id: Vec::new(),
+            sort_bufs: PermuteBuffers::default(),
             team,
             params,
             state,
@@ -587,7 +583,7 @@ impl Simulation {
                     .faces
                     .iter()
                     .enumerate()
-                    .filter(|(_, f)| matches!(f, walls::Face::Cone(..)))
+                    .filter(|(_, f)| matches!(f, Face::Cone(..)))
                     .fold(0, |m, (k, _)| m | 1 << k),
                 zw: p.drive.wall_z(time),
                 vw: [0.0, 0.0, p.drive.wall_vz(time)],
@@ -880,43 +876,27 @@ impl Simulation {
         }
         let mut perm = std::mem::take(&mut self.perm);
         self.nbr.cell_order(&self.state.x, &mut perm);
-        // perm[new] = old: v's blocks of `width` in the new order, built in `buf`, which then
-        // takes v's place (v's old allocation becoming the buffer)
-        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32], width: usize, buf: &mut Vec<T>) {
-            buf.clear();
-            if width == 1 {
-                buf.extend(perm.iter().map(|&o| v[o as usize]));
-            } else {
-                buf.reserve(v.len());
-                for &o in perm {
-                    let o = o as usize * width;
-                    buf.extend_from_slice(&v[o..o + width]);
-                }
-            }
-            assert_eq!(buf.len(), v.len(), "a per-grain array of another length");
-            std::mem::swap(v, buf);
-        }
-        let s = &mut self.state;
-        let b3 = &mut self.buf3;
-        for a in [&mut s.x, &mut s.v, &mut s.omega, &mut s.f, &mut s.torque] {
-            apply(a, &perm, 1, b3);
-        }
-        apply(&mut self.wall_hist, &perm, MAX_FACES, b3);
+        // perm[new] = old
+        let bufs = &mut self.sort_bufs;
+        self.state.permute(&perm, bufs);
+        permute(&mut self.wall_hist, &perm, MAX_FACES, &mut bufs.v3);
         if self.wall_mask.len() == n {
             // with the histories, so that a grain's mask still names its non-zero ones
             let mut buf = Vec::with_capacity(n);
-            apply(&mut self.wall_mask, &perm, 1, &mut buf);
+            permute(&mut self.wall_mask, &perm, 1, &mut buf);
         }
-        apply(&mut self.blade_hist, &perm, blade_slots(&self.params), b3);
+        permute(
+            &mut self.blade_hist,
+            &perm,
+            blade_slots(&self.params),
+            &mut bufs.v3,
+        );
         if !self.blade_ids.is_empty() {
             let mut buf = Vec::new();
-            apply(&mut self.blade_ids, &perm, SPHERE_SLOTS, &mut buf);
+            permute(&mut self.blade_ids, &perm, SPHERE_SLOTS, &mut buf);
         }
-        apply(&mut s.radius, &perm, 1, &mut self.buf1);
-        apply(&mut s.mass, &perm, 1, &mut self.buf1);
-        apply(&mut s.id, &perm, 1, &mut self.buf_id);
         let mut buf = Vec::with_capacity(n);
-        apply(&mut self.loaded, &perm, 1, &mut buf);
+        permute(&mut self.loaded, &perm, 1, &mut buf);
         self.inv.clear();
         self.inv.resize(n, 0);
         for (new, &old) in perm.iter().enumerate() {

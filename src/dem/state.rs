@@ -27,7 +27,50 @@ pub struct State {
     pub mass: Vec<f64>,
 }
 
+/// The arrays' blocks of `width` values per grain in the order `perm` (`perm[new] = old`),
+/// built in `buf`, which then takes v's place (v's old allocation becoming the buffer, so that
+/// a re-sort with kept buffers allocates nothing).
+pub fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32], width: usize, buf: &mut Vec<T>) {
+    buf.clear();
+    if width == 1 {
+        buf.extend(perm.iter().map(|&o| v[o as usize]));
+    } else {
+        buf.reserve(v.len());
+        for &o in perm {
+            let o = o as usize * width;
+            buf.extend_from_slice(&v[o..o + width]);
+        }
+    }
+    assert_eq!(buf.len(), v.len(), "a per-grain array of another length");
+    std::mem::swap(v, buf);
+}
+
+/// Buffers of [`State::permute`], one per element type (kept between re-sorts).
+#[derive(Debug, Clone, Default)]
+pub struct PermuteBuffers {
+    pub v3: Vec<V3>,
+    pub f64: Vec<f64>,
+    pub id: Vec<u64>,
+}
+
 impl State {
+    /// Re-store the grains in the order `perm` (`perm[new] = old`): every per-grain array,
+    /// ids with them (the physics unchanged).
+    pub fn permute(&mut self, perm: &[u32], bufs: &mut PermuteBuffers) {
+        for a in [
+            &mut self.x,
+            &mut self.v,
+            &mut self.omega,
+            &mut self.f,
+            &mut self.torque,
+        ] {
+            permute(a, perm, 1, &mut bufs.v3);
+        }
+        permute(&mut self.radius, perm, 1, &mut bufs.f64);
+        permute(&mut self.mass, perm, 1, &mut bufs.f64);
+        permute(&mut self.id, perm, 1, &mut bufs.id);
+    }
+
     pub fn len(&self) -> usize {
         self.x.len()
     }

@@ -28,6 +28,7 @@ use crate::deck::data::{read_lammps_data, write_lammps_data};
 use crate::deck::{self, Deck};
 use crate::dem::contact::damping::Damping;
 use crate::dem::neighbor::Neighbor;
+use crate::dem::state::PermuteBuffers;
 use crate::dem::{Params, Simulation, State};
 use anyhow::{bail, Context};
 use rand::{Rng, SeedableRng};
@@ -309,17 +310,7 @@ pub fn spatial_order(s: &mut State, skin: f64) {
     }
     let mut perm = Vec::new();
     Neighbor::new(skin, s.max_radius()).cell_order(&s.x, &mut perm);
-    fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
-        *v = perm.iter().map(|&i| v[i as usize]).collect();
-    }
-    apply(&mut s.id, &perm);
-    apply(&mut s.x, &perm);
-    apply(&mut s.v, &perm);
-    apply(&mut s.omega, &perm);
-    apply(&mut s.f, &perm);
-    apply(&mut s.torque, &perm);
-    apply(&mut s.radius, &perm);
-    apply(&mut s.mass, &perm);
+    s.permute(&perm, &mut PermuteBuffers::default());
 }
 
 /// Main input of the bench deck.
