@@ -14,12 +14,12 @@
 //! factors and its two reference positions: 312 bytes, read and written back at ~30 bytes
 //! per cycle here), so it moves fewer where it can without changing an operation: a grain
 //! whose flag in `loaded` is 0 has F = T = +0 (most grains touch nothing), which the loop
-//! then neither reads nor writes back; the four-lane loop does not write back the w of four
-//! such grains either (a zero torque leaves it as it is, bit for bit, but for a -0
-//! component, which becomes +0: it stores w only then). A bed of equal spheres has one mass
+//! then neither reads nor writes back; the vector loops do not write back the w of a group
+//! of such grains either (a zero torque leaves it as it is, bit for bit, but for a -0
+//! component, which becomes +0: they store w only then). A bed of equal spheres has one mass
 //! and one pair of factors for all ([`Factors::All`]), and while the inner test implies the
-//! outer one ([`Consts::outer_implied`]) the four-lane loop reads x_ref only for a group of
-//! four with a grain beyond skin_in/2. Either way the operations are the same, on the same
+//! outer one ([`Consts::outer_implied`]) the vector loops read x_ref only for a group with a
+//! grain beyond skin_in/2. Either way the operations are the same, on the same
 //! values, and the flags are those of both tests on every grain, so the bits are.
 //!
 //! Three implementations of the same floating-point operations in the same order: a scalar
@@ -41,8 +41,8 @@ pub struct Consts {
     pub skin_limit: f64,
     pub inner_limit: f64,
     /// Every grain that passes the inner test, |x_(n+1) - x_in|^2 <= skin_in^2/4, passes the
-    /// outer one ([`super::neighbor::Neighbor::outer_implied`]): the four-lane loop then reads
-    /// x_ref only for a group of four with a grain beyond skin_in/2 (or NaN), and the flags
+    /// outer one ([`super::neighbor::Neighbor::outer_implied`]): the vector loops then read
+    /// x_ref only for a group with a grain beyond skin_in/2 (or NaN), and the flags
     /// are those of both tests on every grain.
     pub outer_implied: bool,
     /// Eight grains at a time where the CPU has AVX-512F (else four with AVX2, else one).
@@ -124,7 +124,7 @@ pub fn run<const FINAL: bool>(c: Consts, a: Arrays<'_>) -> (bool, bool) {
         return unsafe { avx512::run::<FINAL>(c, a) };
     }
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
+    if avx2::available() {
         // SAFETY: the CPU has AVX2 (checked just above).
         return unsafe { avx2::run::<FINAL>(c, a) };
     }
@@ -181,8 +181,9 @@ pub fn scalar<const FINAL: bool>(c: Consts, a: Arrays<'_>, from: usize) -> (bool
 /// [`avx512`] (eight) with the target feature `$feature`, each of which defines the group of
 /// `W` grains' vectors `Group` (three registers `R` per array: `load`, `store`, `add_scaled`,
 /// `changed`, `dist2`), the per-grain spread of a register (`spread`), the mask type `M` and
-/// the operations `splat`, `zero`, `mul`, `loadu`, `factors`, `add_z`, `outside`, `beyond`,
-/// `none`, `or`, `any`, and `Flags`, the word of `W` `loaded` flags.
+/// the operations `splat`, `zero`, `mul`, `loadu`, `storeu` (tests), `factors`, `add_z`,
+/// `outside`, `beyond`, `none`, `or`, `any`, `available`, and `Flags`, the word of `W`
+/// `loaded` flags.
 macro_rules! lane_drift {
     ($feature:literal) => {
         /// The loop `W` grains at a time, the remainder by [`scalar`].
@@ -272,6 +273,51 @@ macro_rules! lane_drift {
             }
             let (m, q) = scalar::<FINAL>(c, a, nw);
             (m || any(moved), q || any(inner_moved))
+        }
+
+        #[cfg(test)]
+        mod tests {
+            use super::*;
+
+            /// The squared distances of the loop are the scalar (d_x^2 + d_y^2) + d_z^2 bit for
+            /// bit, each grain in its own lane (grains for which another order of the sum gives
+            /// other bits).
+            #[test]
+            fn squared_distances_are_summed_in_the_scalar_order() {
+                if !available() {
+                    return;
+                }
+                use rand::{Rng, SeedableRng};
+                let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                while a.len() < W {
+                    let p: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                    let q: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+                    let d: [f64; 3] = std::array::from_fn(|c| p[c] - q[c]);
+                    let s = d.map(|e| e * e);
+                    let one = s[0] + s[1] + s[2];
+                    if one.to_bits() != (s[0] + (s[1] + s[2])).to_bits()
+                        && one.to_bits() != ((s[0] + s[2]) + s[1]).to_bits()
+                    {
+                        a.push(p);
+                        b.push(q);
+                    }
+                }
+                let mut out = [0.0; W];
+                // SAFETY: the CPU's features checked above; a and b hold W grains each.
+                unsafe {
+                    #[target_feature(enable = $feature)]
+                    unsafe fn go(a: &[[f64; 3]], b: &[[f64; 3]], out: &mut [f64; W]) {
+                        storeu(out.as_mut_ptr(), dist2(load(a, 0), load(b, 0)));
+                    }
+                    go(&a, &b, &mut out);
+                }
+                for k in 0..W {
+                    let d: [f64; 3] = std::array::from_fn(|c| a[k][c] - b[k][c]);
+                    let want = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    assert_eq!(out[k].to_bits(), want.to_bits(), "grain {k}");
+                }
+            }
         }
     };
 }
@@ -387,6 +433,11 @@ mod avx2 {
     unsafe fn loadu(p: *const f64) -> R {
         _mm256_loadu_pd(p)
     }
+    #[cfg(test)]
+    #[inline(always)]
+    unsafe fn storeu(p: *mut f64, v: R) {
+        _mm256_storeu_pd(p, v)
+    }
     /// [dtfm dtirot] of four grains at p -> [dtfm0..3], [dtirot0..3].
     #[inline(always)]
     unsafe fn factors(p: *const f64) -> (R, R) {
@@ -428,50 +479,12 @@ mod avx2 {
         _mm256_movemask_pd(m) != 0
     }
 
-    lane_drift!("avx2");
-    #[cfg(test)]
-    mod tests {
-        use super::*;
-
-        /// The squared distances of the vector loop are the scalar (d_x^2 + d_y^2) + d_z^2 bit
-        /// for bit, each grain in its own lane (grains for which the other order of the sum
-        /// gives other bits).
-        #[test]
-        fn squared_distances_are_summed_in_the_scalar_order() {
-            if !std::arch::is_x86_feature_detected!("avx2") {
-                return;
-            }
-            // random grains for which the other order of the sum gives other bits
-            use rand::{Rng, SeedableRng};
-            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-            let (mut a, mut b) = (Vec::new(), Vec::new());
-            while a.len() < 4 {
-                let p: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-                let q: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-                let d: [f64; 3] = std::array::from_fn(|c| p[c] - q[c]);
-                let one = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let other = d[0] * d[0] + (d[1] * d[1] + d[2] * d[2]);
-                if one.to_bits() != other.to_bits() {
-                    a.push(p);
-                    b.push(q);
-                }
-            }
-            let mut out = [0.0; 4];
-            // SAFETY: AVX2 checked above; a and b hold four grains each.
-            unsafe {
-                #[target_feature(enable = "avx2")]
-                unsafe fn go(a: &[[f64; 3]], b: &[[f64; 3]], out: &mut [f64; 4]) {
-                    _mm256_storeu_pd(out.as_mut_ptr(), dist2(load(a, 0), load(b, 0)));
-                }
-                go(&a, &b, &mut out);
-            }
-            for k in 0..4 {
-                let d: [f64; 3] = std::array::from_fn(|c| a[k][c] - b[k][c]);
-                let want = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                assert_eq!(out[k].to_bits(), want.to_bits(), "grain {k}");
-            }
-        }
+    /// Whether the CPU has the instructions of this loop.
+    pub fn available() -> bool {
+        std::arch::is_x86_feature_detected!("avx2")
     }
+
+    lane_drift!("avx2");
 }
 
 /// The loop eight grains at a time (x86-64 with AVX-512F), the same operations as
@@ -516,7 +529,7 @@ mod avx512 {
         }))
     }
 
-    /// Group per-grain values [c0 .. c7] spread over the x, y, z slots of the three registers:
+    /// Eight per-grain values [c0 .. c7] spread over the x, y, z slots of the three registers:
     /// [c0 c0 c0 c1 c1 c1 c2 c2], [c2 c3 c3 c3 c4 c4 c4 c5], [c5 c5 c6 c6 c6 c7 c7 c7].
     #[inline(always)]
     unsafe fn spread(c: __m512d) -> [__m512d; 3] {
@@ -593,6 +606,11 @@ mod avx512 {
     unsafe fn loadu(p: *const f64) -> R {
         _mm512_loadu_pd(p)
     }
+    #[cfg(test)]
+    #[inline(always)]
+    unsafe fn storeu(p: *mut f64, v: R) {
+        _mm512_storeu_pd(p, v)
+    }
     /// [dtfm dtirot] of eight grains at p -> [dtfm0..7], [dtirot0..7].
     #[inline(always)]
     unsafe fn factors(p: *const f64) -> (R, R) {
@@ -640,50 +658,6 @@ mod avx512 {
     }
 
     lane_drift!("avx512f");
-    #[cfg(test)]
-    mod tests {
-        use super::*;
-
-        /// The squared distances of the eight-lane loop are the scalar (d_x^2 + d_y^2) + d_z^2
-        /// bit for bit, each grain in its own lane (grains for which another order of the sum
-        /// gives other bits).
-        #[test]
-        fn squared_distances_are_summed_in_the_scalar_order() {
-            if !available() {
-                return;
-            }
-            use rand::{Rng, SeedableRng};
-            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-            let (mut a, mut b) = (Vec::new(), Vec::new());
-            while a.len() < 8 {
-                let p: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-                let q: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
-                let d: [f64; 3] = std::array::from_fn(|c| p[c] - q[c]);
-                let s = d.map(|e| e * e);
-                let one = s[0] + s[1] + s[2];
-                if one.to_bits() != (s[0] + (s[1] + s[2])).to_bits()
-                    && one.to_bits() != ((s[0] + s[2]) + s[1]).to_bits()
-                {
-                    a.push(p);
-                    b.push(q);
-                }
-            }
-            let mut out = [0.0; 8];
-            // SAFETY: AVX-512F checked above; a and b hold eight grains each.
-            unsafe {
-                #[target_feature(enable = "avx512f")]
-                unsafe fn go(a: &[[f64; 3]], b: &[[f64; 3]], out: &mut [f64; 8]) {
-                    _mm512_storeu_pd(out.as_mut_ptr(), dist2(load(a, 0), load(b, 0)));
-                }
-                go(&a, &b, &mut out);
-            }
-            for k in 0..8 {
-                let d: [f64; 3] = std::array::from_fn(|c| a[k][c] - b[k][c]);
-                let want = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                assert_eq!(out[k].to_bits(), want.to_bits(), "grain {k}");
-            }
-        }
-    }
 }
 
 #[cfg(test)]
@@ -691,16 +665,16 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    /// The AVX2 loop and the scalar loop give the same bits (next x, v, w) and the same flags,
-    /// for lengths that are and are not multiples of four, with and without gravity and the final
-    /// kick, with every grain loaded or some (and a group of four) flagged force-free, with the
-    /// factors per grain or (equal grains) once,
-    /// on data with NaN and infinities in some grains, and for limits that trip some grains
-    /// and none.
+    /// The four- and eight-lane loops and the scalar loop give the same bits (next x, v, w)
+    /// and the same flags, for lengths that are and are not multiples of four and eight, with
+    /// and without gravity and the final kick, with every grain loaded or some (and a group of
+    /// four and one of eight) flagged force-free, with the factors per grain or (equal grains)
+    /// once, on data with NaN and infinities in some grains, and for limits that trip some
+    /// grains and none.
     #[test]
     fn the_vector_loop_gives_the_scalar_bits() {
         #[cfg(target_arch = "x86_64")]
-        if !std::arch::is_x86_feature_detected!("avx2") {
+        if !avx2::available() {
             eprintln!("no AVX2 here: only the scalar loop runs");
             return;
         }

@@ -273,9 +273,10 @@ macro_rules! lane_law {
             m_eff: F,
         }
 
-        /// The law of the lanes' contacts from their geometry, relative velocity v_r, R-weighted spin
-        /// w_r and history xi, with the operations of [`crate::dem::contact::evaluate`] in its
-        /// order: the force on the first body, n x F_t (for the torques) and the new history.
+        /// The law of the lanes' contacts from their geometry, relative velocity v_r,
+        /// R-weighted spin w_r and history xi, with the operations of
+        /// [`crate::dem::contact::evaluate`] in its order: the force on the first body, n x F_t
+        /// (for the torques) and the new history.
         #[inline(always)]
         unsafe fn contact_law(
             law: &ContactLaw,
@@ -433,6 +434,7 @@ mod avx2 {
     }
 
     lane_law!();
+
     /// Evaluate the four wall contacts of `input` into `out` (see [`super::WallInputs`];
     /// `lever_c`: the torque's lever R - lever_c delta).
     ///
