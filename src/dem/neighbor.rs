@@ -92,8 +92,9 @@ pub struct Neighbor {
     /// histories and segments keep the old numbering until the next rebuild, which looks the
     /// histories up there.
     renumbered: Vec<u32>,
-    /// Per team member: the pairs it found in the last build's search.
-    parts: Vec<Vec<[u32; 2]>>,
+    /// Per team member: the pairs it found in the last build's search (each list's length,
+    /// written at every row of cells, on its own cache lines).
+    parts: Vec<team::Line<Vec<[u32; 2]>>>,
     /// Number of builds so far.
     pub builds: u64,
 }
@@ -302,12 +303,12 @@ impl Neighbor {
         let cut2 = self.cutoff * self.cutoff;
         let members = team.threads();
         let mut parts = std::mem::take(&mut self.parts);
-        parts.resize_with(members, Vec::new);
+        parts.resize_with(members, Default::default);
         let (cell_of, cell_start, cell_items) = (&self.cell_of, &self.cell_start, &self.cell_items);
         let out = Disjoint::new(&mut parts);
         team.run(&|m| {
             // SAFETY: member m takes part m only.
-            let part = unsafe { &mut out.range(m, m + 1)[0] };
+            let part = unsafe { &mut out.range(m, m + 1)[0].0 };
             part.clear();
             let (i0, i1) = team::share(n, 1, members, m);
             for i in i0..i1 {
@@ -349,7 +350,7 @@ impl Neighbor {
         });
         // the members' parts in order: the pairs sorted by (i, j)
         for part in &parts {
-            self.new_pairs.extend_from_slice(part);
+            self.new_pairs.extend_from_slice(&part.0);
         }
         self.parts = parts;
     }

@@ -443,7 +443,11 @@ fn block<const BUILD: bool>(l: Lists<'_>, c: &BlockCtx<'_>, tb: &mut Touching) {
 /// write: each grain gets its pairs' terms in pair order, as one pair at a time would give
 /// them (the law of one pair reads no force, torque or other pair's history), so the result
 /// has the same bits either way and for any team.
+///
+/// On cache lines of its own ([`super::team::Line`]'s alignment): each member pushes to its
+/// buffer's vectors at every contact, and the members' buffers lie side by side.
 #[derive(Debug, Clone, Default)]
+#[repr(align(128))]
 pub struct Touching {
     /// (history slot in its block, i, j) of each contact.
     pairs: Vec<[u32; 3]>,
