@@ -311,9 +311,7 @@ const WALL_BATCH: usize = 32;
 /// where the CPU has AVX2 and [`WallCtx::lanes`], else one by one: the same bits), with the
 /// grain (index in the range) and face of each, in the order they were found. One per member
 /// of the team, kept between passes (6.4 kB, which a fresh one per pass zeroed: 2.5 % of the
-/// step's instructions at N = 2600). On cache lines of its own (each member writes its `len`
-/// at every contact, the next member its first inputs).
-#[repr(align(128))]
+/// step's instructions at N = 2600).
 pub struct WallBatch {
     input: [four::WallInputs; WALL_BATCH / 4],
     out: [four::WallOutputs; WALL_BATCH / 4],

@@ -72,8 +72,9 @@ pub struct Neighbor {
     /// Test the listed pairs' distances one pair at a time even where the CPU tests four at a
     /// time (`pairs`, [`super::filter`]; the same pairs, for verification).
     pub scalar_filter: bool,
-    /// Per team member: the touching pairs of the last pair pass (`pairs`).
-    pub(super) touching: Vec<super::pairs::Touching>,
+    /// Per team member: the touching pairs of the last pair pass (`pairs`; each on its own
+    /// cache lines, as its vectors' lengths are written at every contact).
+    pub(super) touching: Vec<team::Line<super::pairs::Touching>>,
     new_pairs: Vec<[u32; 2]>,
     new_hist: Vec<V3>,
     cell_start: Vec<u32>,

@@ -230,7 +230,7 @@ pub fn pass(
                 (lo, hi)
             };
             // SAFETY: member m takes buffer m only.
-            let tb = unsafe { &mut bufs.range(m, m + 1)[0] };
+            let tb = unsafe { &mut bufs.range(m, m + 1)[0].0 };
             tb.clear();
             // the touching pairs of all its blocks, evaluated in groups of four (no force is
             // written yet, so no block waits for another)
@@ -443,11 +443,7 @@ fn block<const BUILD: bool>(l: Lists<'_>, c: &BlockCtx<'_>, tb: &mut Touching) {
 /// write: each grain gets its pairs' terms in pair order, as one pair at a time would give
 /// them (the law of one pair reads no force, torque or other pair's history), so the result
 /// has the same bits either way and for any team.
-///
-/// On cache lines of its own ([`super::team::Line`]'s alignment): each member pushes to its
-/// buffer's vectors at every contact, and the members' buffers lie side by side.
 #[derive(Debug, Clone, Default)]
-#[repr(align(128))]
 pub struct Touching {
     /// (history slot in its block, i, j) of each contact.
     pairs: Vec<[u32; 3]>,

@@ -180,8 +180,9 @@ pub struct Simulation {
     snapshot_every: u64,
     /// Blade torque partials, one per [`grains::CHUNK`] grains.
     blade_partials: Vec<f64>,
-    /// Per member: its wall contacts awaiting their law ([`grains::WallBatch`]).
-    wall_batches: Vec<grains::WallBatch>,
+    /// Per member: its wall contacts awaiting their law ([`grains::WallBatch`]; each on its
+    /// own cache lines, as a member writes its batch's count at every contact).
+    wall_batches: Vec<team::Line<grains::WallBatch>>,
     /// Largest pair overlap of the last force pass.
     pair_max_overlap: f64,
     /// The largest grain radius, fixed at [`Simulation::new`] (as the neighbour cutoff is).
@@ -673,7 +674,7 @@ impl Simulation {
                     blade_hist: bh.range(lo * bs, hi * bs),
                     blade_ids: bi.range(lo * ss, hi * ss),
                     blade_torque: bt.range(c0, c1),
-                    batch: &mut batches.range(m, m + 1)[0],
+                    batch: &mut batches.range(m, m + 1)[0].0,
                 }
             };
             grains::pass::<FINAL, INITIAL>(&ctx, r)
