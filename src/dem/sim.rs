@@ -883,8 +883,7 @@ impl Simulation {
         permute(&mut self.wall_hist, &perm, MAX_FACES, &mut bufs.v3);
         if self.wall_mask.len() == n {
             // with the histories, so that a grain's mask still names its non-zero ones
-            let mut buf = Vec::with_capacity(n);
-            permute(&mut self.wall_mask, &perm, 1, &mut buf);
+            permute(&mut self.wall_mask, &perm, 1, &mut bufs.u8);
         }
         permute(
             &mut self.blade_hist,
@@ -893,11 +892,9 @@ impl Simulation {
             &mut bufs.v3,
         );
         if !self.blade_ids.is_empty() {
-            let mut buf = Vec::new();
-            permute(&mut self.blade_ids, &perm, SPHERE_SLOTS, &mut buf);
+            permute(&mut self.blade_ids, &perm, SPHERE_SLOTS, &mut bufs.u16);
         }
-        let mut buf = Vec::with_capacity(n);
-        permute(&mut self.loaded, &perm, 1, &mut buf);
+        permute(&mut self.loaded, &perm, 1, &mut bufs.u8);
         self.inv.clear();
         self.inv.resize(n, 0);
         for (new, &old) in perm.iter().enumerate() {

@@ -45,12 +45,15 @@ pub fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32], width: usize, buf: &mut Ve
     std::mem::swap(v, buf);
 }
 
-/// Buffers of [`State::permute`], one per element type (kept between re-sorts).
+/// Buffers of [`permute`], one per element type of the per-grain arrays (kept between
+/// re-sorts: [`State::permute`]'s, and the engine's flags, masks and blade slots).
 #[derive(Debug, Clone, Default)]
 pub struct PermuteBuffers {
     pub v3: Vec<V3>,
     pub f64: Vec<f64>,
     pub id: Vec<u64>,
+    pub u16: Vec<u16>,
+    pub u8: Vec<u8>,
 }
 
 impl State {
