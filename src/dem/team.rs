@@ -61,6 +61,7 @@ struct Mailbox {
 
 /// Largest result of [`Team::reduce`], in 8-byte words (the mailbox fills one 64-byte line).
 const RESULT_WORDS: usize = 5;
+const _: () = assert!(std::mem::size_of::<Mailbox>() <= 64);
 
 struct Shared {
     head: Line<Head>,
