@@ -90,6 +90,11 @@ pub struct Case {
     pub native_cost_vs_2600: Option<f64>,
     pub lammps_cost_vs_2600: Option<f64>,
     pub native_profile: String,
+    /// With more than one core: this case's native steps/s over those of a one-thread run of
+    /// the same bed just before it, the median over the repeats (each multi-thread run is
+    /// preceded by its own one-thread run, so that both see the same machine; the medians of
+    /// the two cases, minutes apart, also carry the machine's drift in between).
+    pub native_vs_one_thread: Option<f64>,
     /// With 2 cores: the summed steps/s of two independent one-thread native runs of the same
     /// bed at the same time (the other way to use two cores: `shaker make -j 2`, one thread per
     /// point), and that sum over the two-thread run's steps/s.
@@ -335,14 +340,20 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
     for &cores in &a.cores {
         // native and LAMMPS runs alternate, so that both see the same machine (a shared
         // machine's speed drifts over seconds); the ratios are medians of the paired runs
-        let (mut nat, mut nat_cpu) = (Vec::new(), Vec::new());
+        let (mut nat, mut nat_cpu, mut scaling) = (Vec::new(), Vec::new(), Vec::new());
         let (mut v, mut vc, mut pair, mut pair_cpu) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut mem = None;
         let mut prof = String::new();
         let ticks = machine_ticks();
         for _ in 0..a.repeat.max(1) {
+            let one = if cores > 1 {
+                Some(native_case(&point, &state, 1, steps, warm)?.0)
+            } else {
+                None
+            };
             let (s, c, p) = native_case(&point, &state, cores, steps, warm)?;
+            scaling.extend(one.map(|one| s / one));
             nat.push(s);
             nat_cpu.push(c);
             prof = p;
@@ -393,6 +404,7 @@ fn dem_cases(a: &DemArgs, base: &Point, n: u64, cache: &Path) -> anyhow::Result<
             native_cost_vs_2600: None,
             lammps_cost_vs_2600: None,
             native_profile: prof,
+            native_vs_one_thread: (!scaling.is_empty()).then(|| median(scaling)),
             native_two_single_runs_steps_per_s: None,
             two_single_runs_vs_two_threads: None,
             steal_percent: steal_percent(ticks, machine_ticks()),
@@ -468,6 +480,12 @@ fn print_table(cases: &[Case]) {
             "        native profile ({} cores): {}",
             c.cores, c.native_profile
         );
+        if let Some(r) = c.native_vs_one_thread {
+            println!(
+                "        {} threads over one thread, paired runs: {r:.2} (median)",
+                c.cores
+            );
+        }
         if let (Some(sum), Some(r)) = (
             c.native_two_single_runs_steps_per_s,
             c.two_single_runs_vs_two_threads,
