@@ -19,7 +19,8 @@
 //! - [`neighbor`]: cell list + Verlet list with skin and an inner list of the pairs near
 //!   contact, contact history in flat arrays;
 //! - [`pairs`]: grain-grain forces by blocks of the pair list (Newton's third law);
-//! - [`team`]: the threads of the step loop (spinning fork-join, fixed ranges);
+//! - [`team`]: the threads of the step loop (spinning fork-join, fixed ranges), on CPUs of
+//!   their own where the process has as many ([`affinity`]);
 //! - [`checkpoint`]: complete state, bit-for-bit resume; [`dump`]: LAMMPS text dumps;
 //! - [`counters`]: time per stage.
 //!
@@ -32,6 +33,7 @@
 /// run beside this version and fails when the bits change without a bump.
 pub const VERSION: &str = "0.2.2";
 
+pub mod affinity;
 pub mod blade;
 pub mod checkpoint;
 pub mod contact;

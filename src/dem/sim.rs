@@ -349,6 +349,8 @@ impl Simulation {
         if n == 0 {
             return Ok(());
         }
+        // the caller on its own CPU for the step loop, where the team is pinned
+        let _pinned = self.team.pin_caller();
         let changed = self.digest() != self.exit_digest;
         if changed
             || self
