@@ -423,9 +423,14 @@ impl Neighbor {
     /// reference positions move to their new slots; the pair list and its histories stay in
     /// the old numbering for the next [`Neighbor::rebuild`] (which must come before any other
     /// use of the list), which finds each new pair's history there.
-    pub fn renumber(&mut self, perm: &[u32], inv: &[u32]) {
+    pub fn renumber(&mut self, team: &Team, perm: &[u32], inv: &[u32]) {
         self.renumbered.clear();
         self.renumbered.extend_from_slice(perm);
+        if self.x_ref.len() == perm.len() {
+            // sort_x[new] = x_ref[perm[new]], shared by the team
+            super::state::permute(team, &mut self.x_ref, perm, 1, &mut self.sort_x);
+            return;
+        }
         self.sort_x.clear();
         self.sort_x.resize(self.x_ref.len(), [0.0; 3]);
         for (old, &new) in inv.iter().enumerate() {
@@ -615,7 +620,7 @@ mod tests {
             for (new, &old) in perm.iter().enumerate() {
                 inv[old as usize] = new as u32;
             }
-            nb.renumber(&perm, &inv);
+            nb.renumber(&team, &perm, &inv);
             let sorted: Vec<V3> = perm.iter().map(|&o| moved[o as usize]).collect();
             nb.rebuild(&team, &sorted);
             let bits = |h: &[V3]| h.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();

@@ -3,6 +3,7 @@
 //! grains can be reordered without changing what is written out.
 
 use super::params::{BladeParams, Container};
+use super::team::{self, Disjoint, Team};
 use super::vec3::V3;
 use rand::seq::SliceRandom;
 use rand::Rng;
@@ -29,19 +30,38 @@ pub struct State {
 
 /// The arrays' blocks of `width` values per grain in the order `perm` (`perm[new] = old`),
 /// built in `buf`, which then takes v's place (v's old allocation becoming the buffer, so that
-/// a re-sort with kept buffers allocates nothing).
-pub fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32], width: usize, buf: &mut Vec<T>) {
-    buf.clear();
-    if width == 1 {
-        buf.extend(perm.iter().map(|&o| v[o as usize]));
-    } else {
-        buf.reserve(v.len());
-        for &o in perm {
-            let o = o as usize * width;
-            buf.extend_from_slice(&v[o..o + width]);
+/// a re-sort with kept buffers of the same length allocates and clears nothing). The members of
+/// `team` each write one range of the new order (`buf[new] = v[perm[new]]`: a pure gather,
+/// the same values for any team).
+pub fn permute<T: Copy + Default + Send + Sync>(
+    team: &Team,
+    v: &mut Vec<T>,
+    perm: &[u32],
+    width: usize,
+    buf: &mut Vec<T>,
+) {
+    assert_eq!(
+        perm.len() * width,
+        v.len(),
+        "a per-grain array of another length"
+    );
+    buf.resize(v.len(), T::default());
+    let (src, out, members) = (&v[..], Disjoint::new(buf), team.threads());
+    team.run(&|m| {
+        let (lo, hi) = team::share(perm.len(), 1, members, m);
+        // SAFETY: the members' ranges of new indices, and so of `buf`, are disjoint.
+        let dst = unsafe { out.range(lo * width, hi * width) };
+        if width == 1 {
+            for (d, &o) in dst.iter_mut().zip(&perm[lo..hi]) {
+                *d = src[o as usize];
+            }
+        } else {
+            for (d, &o) in dst.chunks_exact_mut(width).zip(&perm[lo..hi]) {
+                let o = o as usize * width;
+                d.copy_from_slice(&src[o..o + width]);
+            }
         }
-    }
-    assert_eq!(buf.len(), v.len(), "a per-grain array of another length");
+    });
     std::mem::swap(v, buf);
 }
 
@@ -50,6 +70,10 @@ pub fn permute<T: Copy>(v: &mut Vec<T>, perm: &[u32], width: usize, buf: &mut Ve
 #[derive(Debug, Clone, Default)]
 pub struct PermuteBuffers {
     pub v3: Vec<V3>,
+    /// For the arrays of several slots per grain (wall and blade histories), so that each
+    /// buffer keeps the length of its arrays.
+    pub wall_hist: Vec<V3>,
+    pub blade_hist: Vec<V3>,
     pub f64: Vec<f64>,
     pub id: Vec<u64>,
     pub u16: Vec<u16>,
@@ -59,7 +83,7 @@ pub struct PermuteBuffers {
 impl State {
     /// Re-store the grains in the order `perm` (`perm[new] = old`): every per-grain array,
     /// ids with them (the physics unchanged).
-    pub fn permute(&mut self, perm: &[u32], bufs: &mut PermuteBuffers) {
+    pub fn permute(&mut self, team: &Team, perm: &[u32], bufs: &mut PermuteBuffers) {
         for a in [
             &mut self.x,
             &mut self.v,
@@ -67,11 +91,11 @@ impl State {
             &mut self.f,
             &mut self.torque,
         ] {
-            permute(a, perm, 1, &mut bufs.v3);
+            permute(team, a, perm, 1, &mut bufs.v3);
         }
-        permute(&mut self.radius, perm, 1, &mut bufs.f64);
-        permute(&mut self.mass, perm, 1, &mut bufs.f64);
-        permute(&mut self.id, perm, 1, &mut bufs.id);
+        permute(team, &mut self.radius, perm, 1, &mut bufs.f64);
+        permute(team, &mut self.mass, perm, 1, &mut bufs.f64);
+        permute(team, &mut self.id, perm, 1, &mut bufs.id);
     }
 
     pub fn len(&self) -> usize {
@@ -291,5 +315,40 @@ mod momentum_tests {
         let scale: f64 = s.mass.iter().zip(&s.v).map(|(m, v)| m * v[0].abs()).sum();
         assert!(p.iter().all(|c| c.abs() < 1e-14 * scale), "{p:?}");
         assert!(l.iter().all(|c| c.abs() < 1e-14 * scale * 0.02), "{l:?}");
+    }
+}
+
+#[cfg(test)]
+mod permute_tests {
+    use super::*;
+
+    /// The team's permutation is the gather `out[new] = v[perm[new]]` (blocks of `width`), for
+    /// teams of one to three, with buffers of another length and kept ones.
+    #[test]
+    fn permute_gathers_every_block_for_any_team() {
+        let n = 1001;
+        let mut perm: Vec<u32> = (0..n as u32).collect();
+        perm.shuffle(&mut Xoshiro256PlusPlus::seed_from_u64(5));
+        for width in [1, 5] {
+            let v0: Vec<u64> = (0..(n * width) as u64).map(|k| k * 7 + 1).collect();
+            let want: Vec<u64> = perm
+                .iter()
+                .flat_map(|&o| v0[o as usize * width..(o as usize + 1) * width].to_vec())
+                .collect();
+            for threads in [1, 2, 3] {
+                let team = Team::new(threads).expect("team");
+                let mut buf = vec![0u64; 3];
+                let mut v = v0.clone();
+                permute(&team, &mut v, &perm, width, &mut buf);
+                assert_eq!(v, want, "width {width}, {threads} threads");
+                // back with the kept buffer: the inverse permutation
+                let mut inv = vec![0u32; n];
+                for (new, &old) in perm.iter().enumerate() {
+                    inv[old as usize] = new as u32;
+                }
+                permute(&team, &mut v, &inv, width, &mut buf);
+                assert_eq!(v, v0, "width {width}, {threads} threads, inverse");
+            }
+        }
     }
 }

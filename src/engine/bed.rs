@@ -29,6 +29,7 @@ use crate::deck::{self, Deck};
 use crate::dem::contact::damping::Damping;
 use crate::dem::neighbor::Neighbor;
 use crate::dem::state::PermuteBuffers;
+use crate::dem::team::Team;
 use crate::dem::{Params, Simulation, State};
 use anyhow::{bail, Context};
 use rand::{Rng, SeedableRng};
@@ -310,7 +311,8 @@ pub fn spatial_order(s: &mut State, skin: f64) {
     }
     let mut perm = Vec::new();
     Neighbor::new(skin, s.max_radius()).cell_order(&s.x, &mut perm);
-    s.permute(&perm, &mut PermuteBuffers::default());
+    let one = Team::new(1).expect("a team of one starts no thread");
+    s.permute(&one, &perm, &mut PermuteBuffers::default());
 }
 
 /// Main input of the bench deck.
