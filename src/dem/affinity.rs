@@ -14,8 +14,10 @@
 //! Where the process may use more CPUs than the team has members nothing is pinned: other
 //! processes (two sweeps on one node) would pin their teams to the same first CPUs, and with
 //! CPUs to spare the scheduler keeps spinning threads apart by itself. The caller (member 0) is
-//! pinned only while it runs the step loop ([`Pinned`] restores its CPUs), so that threads it
-//! starts elsewhere (a thread pool of the fits, say) do not inherit one CPU.
+//! pinned from its first step loop until the simulation is dropped ([`Pinned`] restores its
+//! CPUs), so that threads it starts later (a thread pool of the fits, say) do not inherit one
+//! CPU; not for each step loop only, as a pin and its restore cost 5-12 us here (a run of 80
+//! steps between two samples takes ~1 ms).
 
 /// The CPU of each of `threads` members, given the CPUs the process may use (`allowed`, in
 /// order): those CPUs when there are exactly `threads` of them and more than one; otherwise
@@ -39,18 +41,29 @@ pub fn pin_current(cpu: usize) -> Option<Pinned> {
 /// The calling thread restricted to `cpus`, as [`pin_current`].
 pub fn restrict(cpus: &[usize]) -> Option<Pinned> {
     let previous = sys::allowed()?;
-    sys::set(cpus).then_some(Pinned { previous })
+    let thread = sys::thread();
+    sys::set(thread, cpus).then_some(Pinned { previous, thread })
 }
 
-/// A thread pinned by [`pin_current`]; restores its CPUs when dropped.
+/// A thread pinned by [`pin_current`]; restores that thread's CPUs when dropped (on whichever
+/// thread drops it).
 #[must_use = "the thread is unpinned when this is dropped"]
+#[derive(Debug)]
 pub struct Pinned {
     previous: Vec<usize>,
+    thread: i64,
+}
+
+impl Pinned {
+    /// Whether the calling thread is the one pinned.
+    pub fn is_current(&self) -> bool {
+        sys::thread() == self.thread
+    }
 }
 
 impl Drop for Pinned {
     fn drop(&mut self) {
-        sys::set(&self.previous);
+        sys::set(self.thread, &self.previous);
     }
 }
 
@@ -69,9 +82,15 @@ mod sys {
         }
     }
 
-    /// sched_setaffinity of the calling thread to `cpus`; false where refused (or a CPU is
-    /// beyond the set's size).
-    pub fn set(cpus: &[usize]) -> bool {
+    /// The calling thread's id (gettid).
+    pub fn thread() -> i64 {
+        // SAFETY: gettid has no preconditions.
+        unsafe { libc::gettid() as i64 }
+    }
+
+    /// sched_setaffinity of thread `thread` to `cpus`; false where refused (or a CPU is
+    /// beyond the set's size, or the thread is gone).
+    pub fn set(thread: i64, cpus: &[usize]) -> bool {
         if cpus.is_empty() || cpus.iter().any(|&c| c >= libc::CPU_SETSIZE as usize) {
             return false;
         }
@@ -81,7 +100,8 @@ mod sys {
             for &c in cpus {
                 libc::CPU_SET(c, &mut set);
             }
-            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0
+            let tid = thread as libc::pid_t;
+            libc::sched_setaffinity(tid, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0
         }
     }
 }
@@ -91,7 +111,10 @@ mod sys {
     pub fn allowed() -> Option<Vec<usize>> {
         None
     }
-    pub fn set(_: &[usize]) -> bool {
+    pub fn thread() -> i64 {
+        0
+    }
+    pub fn set(_: i64, _: &[usize]) -> bool {
         false
     }
 }
@@ -119,10 +142,15 @@ mod tests {
             let before = allowed().expect("affinity readable");
             let cpu = *before.last().expect("a CPU");
             {
-                let _p = pin_current(cpu).expect("pinned");
+                let p = pin_current(cpu).expect("pinned");
+                assert!(p.is_current());
                 assert_eq!(allowed(), Some(vec![cpu]));
                 // SAFETY: sched_getcpu has no preconditions.
                 assert_eq!(unsafe { libc::sched_getcpu() }, cpu as i32);
+                // dropped on another thread: still this thread's CPUs that come back
+                std::thread::spawn(move || assert!(!p.is_current()))
+                    .join()
+                    .unwrap();
             }
             assert_eq!(allowed(), Some(before));
         })

@@ -142,8 +142,8 @@ impl Team {
     }
 
     /// The caller on member 0's CPU until the value is dropped, where the team is pinned
-    /// ([`affinity`]); None otherwise. For the span of a step loop: threads the caller starts
-    /// meanwhile inherit the one CPU.
+    /// ([`affinity`]); None otherwise. Threads the caller starts meanwhile inherit the one
+    /// CPU.
     pub fn pin_caller(&self) -> Option<affinity::Pinned> {
         self.cpus.as_ref().and_then(|c| affinity::pin_current(c[0]))
     }
