@@ -6,8 +6,7 @@
 //! face of every grain and every listed pair at every step with the law evaluated contact by
 //! contact and every grain's force and factors read four grains at a time, in the
 //! lab frame (moving walls) and the container frame, over a shaken bed on a raised cone floor
-//! with a cap (cap, slope and ridge contacts). Two threads give the bits of one, and where they
-//! are pinned to CPUs of their own the caller gets its CPUs back.
+//! with a cap (cap, slope and ridge contacts).
 
 mod dem_support;
 use dem_support::*;
@@ -77,9 +76,11 @@ fn wall_culling_and_the_inner_list_change_no_bit() {
     }
 }
 
-/// A bed large enough to be shared by `threads` (2400 grains in a shaken cone with a cap),
-/// its lists re-sorted at every build.
-fn shared_bed(threads: usize) -> Simulation {
+/// One and two threads give the same bits on a bed large enough to be shared (the per-grain
+/// pass cut into two ranges, the pair blocks into two runs with waits at the edge), over
+/// list rebuilds with grain re-sorting, with wall and pair contacts.
+#[test]
+fn threads_change_no_bit() {
     let (g, f, gamma) = (9.81, 200.0, 40.0);
     let w = 2.0 * std::f64::consts::PI * f;
     let container = Container {
@@ -92,33 +93,25 @@ fn shared_bed(threads: usize) -> Simulation {
         side_and_lid: true,
         has_floor: true,
     };
-    let drive = Drive {
-        gravity: g,
-        amplitude: gamma * g / (w * w),
-        omega: w,
-        start: 0.0,
-        frame: Frame::Container,
-    };
-    let mut p = params(
-        1e-6,
-        0.4,
-        Damping::tsuji_for_restitution(0.8),
-        container,
-        drive,
-    );
-    p.threads = threads;
-    p.reorder = true;
-    let s = State::lattice_in_container(&container, None, 2400, R, RHO, 0.3, 5).expect("bed");
-    Simulation::new(p, s, 0.0).expect("setup")
-}
-
-/// One and two threads give the same bits on a bed large enough to be shared (the per-grain
-/// pass cut into two ranges, the pair blocks into two runs with waits at the edge), over
-/// list rebuilds with grain re-sorting, with wall and pair contacts.
-#[test]
-fn threads_change_no_bit() {
     let run = |threads: usize| {
-        let mut sim = shared_bed(threads);
+        let drive = Drive {
+            gravity: g,
+            amplitude: gamma * g / (w * w),
+            omega: w,
+            start: 0.0,
+            frame: Frame::Container,
+        };
+        let mut p = params(
+            1e-6,
+            0.4,
+            Damping::tsuji_for_restitution(0.8),
+            container,
+            drive,
+        );
+        p.threads = threads;
+        p.reorder = true;
+        let s = State::lattice_in_container(&container, None, 2400, R, RHO, 0.3, 5).expect("bed");
+        let mut sim = Simulation::new(p, s, 0.0).expect("setup");
         sim.run(4000).expect("run");
         sim
     };
@@ -133,56 +126,4 @@ fn threads_change_no_bit() {
     assert_eq!(a.state, b.state);
     assert_eq!(a.nbr.hist, b.nbr.hist);
     assert_eq!(a.wall_hist, b.wall_hist);
-}
-
-/// A two-thread simulation in a thread that may use exactly two CPUs keeps its caller on the
-/// first of them from its first run until it is dropped, through several runs (the bits are
-/// those of one thread), and gives the thread both CPUs back then; run on another thread it
-/// pins that one instead and gives the first its CPUs back.
-#[cfg(target_os = "linux")]
-#[test]
-fn a_pinned_simulation_gives_its_caller_back_its_cpus() {
-    use shaker::dem::affinity;
-    let all = affinity::allowed().expect("affinity readable");
-    if all.len() < 2 {
-        eprintln!("one CPU only: nothing to pin");
-        return;
-    }
-    let two = vec![all[0], all[all.len() - 1]];
-    std::thread::spawn(move || {
-        let _two = affinity::restrict(&two).expect("restricted to two CPUs");
-        let mut one = shared_bed(1);
-        let mut b = shared_bed(2);
-        assert_eq!(
-            affinity::allowed(),
-            Some(two.clone()),
-            "pinned before a run"
-        );
-        for _ in 0..3 {
-            one.run(300).expect("one thread");
-            b.run(300).expect("two threads");
-            assert_eq!(affinity::allowed(), Some(vec![two[0]]), "between runs");
-        }
-        assert_eq!(one.state, b.state);
-        // run on another thread (restricted to the same two CPUs): this one is restored
-        let b = std::thread::scope(|s| {
-            s.spawn(|| {
-                let _two = affinity::restrict(&two).expect("restricted");
-                b.run(300).expect("two threads elsewhere");
-                assert_eq!(affinity::allowed(), Some(vec![two[0]]), "the other thread");
-                b
-            })
-            .join()
-            .unwrap()
-        });
-        assert_eq!(
-            affinity::allowed(),
-            Some(two.clone()),
-            "after another thread ran it"
-        );
-        drop(b);
-        assert_eq!(affinity::allowed(), Some(two.clone()), "after the drop");
-    })
-    .join()
-    .unwrap();
 }

@@ -19,8 +19,7 @@
 //! - [`neighbor`]: cell list + Verlet list with skin and an inner list of the pairs near
 //!   contact, contact history in flat arrays;
 //! - [`pairs`]: grain-grain forces by blocks of the pair list (Newton's third law);
-//! - [`team`]: the threads of the step loop (spinning fork-join, fixed ranges), on CPUs of
-//!   their own where the process has as many ([`affinity`]);
+//! - [`team`]: the threads of the step loop (spinning fork-join, fixed ranges);
 //! - [`checkpoint`]: complete state, bit-for-bit resume; [`dump`]: LAMMPS text dumps;
 //! - [`counters`]: time per stage.
 //!
@@ -33,7 +32,6 @@
 /// run beside this version and fails when the bits change without a bump.
 pub const VERSION: &str = "0.2.2";
 
-pub mod affinity;
 pub mod blade;
 pub mod checkpoint;
 pub mod contact;

@@ -210,9 +210,6 @@ pub struct Simulation {
     inv: Vec<u32>,
     sort_bufs: PermuteBuffers,
     team: std::sync::Arc<Team>,
-    /// The thread that runs the steps on member 0's CPU ([`Team::pin_caller`]), from the
-    /// first [`Simulation::run`] on; its CPUs come back when this is dropped.
-    caller_pin: Option<super::affinity::Pinned>,
 }
 
 impl Simulation {
@@ -265,7 +262,6 @@ impl Simulation {
             inv: Vec::new(),
             sort_bufs: PermuteBuffers::default(),
             team,
-            caller_pin: None,
             params,
             state,
         };
@@ -352,12 +348,6 @@ impl Simulation {
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
         if n == 0 {
             return Ok(());
-        }
-        // the caller on its own CPU, where the team is pinned (kept until the simulation is
-        // dropped; again if another thread runs it)
-        if !self.caller_pin.as_ref().is_some_and(|p| p.is_current()) {
-            self.caller_pin = None;
-            self.caller_pin = self.team.pin_caller();
         }
         let changed = self.digest() != self.exit_digest;
         if changed

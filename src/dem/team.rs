@@ -15,7 +15,6 @@
 //! index; which data a member touches is decided by the caller from the index alone (fixed
 //! ranges), so results never depend on timing. With one thread no worker exists and jobs run inline.
 
-use super::affinity;
 use std::cell::UnsafeCell;
 use std::mem::MaybeUninit;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -90,9 +89,6 @@ pub struct Team {
     /// [`Team::take_busy`]: the caller's own counters, apart from the workers' mailboxes.
     own_busy: AtomicU64,
     taken: Vec<AtomicU64>,
-    /// The CPU of each member where the team is pinned ([`affinity::plan`]): the workers pin
-    /// themselves when they start, the caller in [`Team::pin_caller`].
-    cpus: Option<Vec<usize>>,
 }
 
 impl Team {
@@ -117,19 +113,13 @@ impl Team {
                 })
                 .collect(),
         });
-        let cpus = affinity::allowed().and_then(|a| affinity::plan(&a, threads));
         let mut workers = Vec::new();
         for member in 1..threads {
             let sh = shared.clone();
-            let cpu = cpus.as_ref().map(|c| c[member]);
             workers.push(
                 std::thread::Builder::new()
                     .name(format!("shaker-dem-{member}"))
-                    .spawn(move || {
-                        // pinned for the thread's life (it runs nothing but jobs)
-                        let _pinned = cpu.and_then(affinity::pin_current);
-                        worker(&sh, member)
-                    })?,
+                    .spawn(move || worker(&sh, member))?,
             );
         }
         Ok(Self {
@@ -137,15 +127,7 @@ impl Team {
             workers,
             own_busy: AtomicU64::new(0),
             taken: (0..threads).map(|_| AtomicU64::new(0)).collect(),
-            cpus,
         })
-    }
-
-    /// The caller on member 0's CPU until the value is dropped, where the team is pinned
-    /// ([`affinity`]); None otherwise. Threads the caller starts meanwhile inherit the one
-    /// CPU.
-    pub fn pin_caller(&self) -> Option<affinity::Pinned> {
-        self.cpus.as_ref().and_then(|c| affinity::pin_current(c[0]))
     }
 
     /// Run `job(member)` on every member and merge the results in member order (so an
@@ -414,43 +396,6 @@ mod tests {
         let mut again = [Duration::ZERO; 2];
         team.take_busy(&mut again);
         assert!(again.iter().all(|d| d.is_zero()), "{again:?}");
-    }
-
-    /// A team of two in a thread that may use exactly two CPUs runs each member on a CPU of its
-    /// own (the caller while pinned), and gives the caller its two CPUs back.
-    #[cfg(target_os = "linux")]
-    #[test]
-    fn a_team_of_the_allowed_cpus_runs_one_member_on_each() {
-        let all = affinity::allowed().expect("affinity readable");
-        if all.len() < 2 {
-            eprintln!("one CPU only: nothing to pin");
-            return;
-        }
-        let two = vec![all[0], all[all.len() - 1]];
-        std::thread::spawn(move || {
-            let _two = affinity::restrict(&two).expect("restricted to two CPUs");
-            let team = Team::new(2).unwrap();
-            {
-                let _pinned = team.pin_caller().expect("the caller pinned");
-                for _ in 0..20 {
-                    team.run(&|m| {
-                        // SAFETY: sched_getcpu has no preconditions.
-                        let cpu = unsafe { libc::sched_getcpu() } as usize;
-                        assert_eq!(cpu, two[m], "member {m}");
-                        assert_eq!(affinity::allowed(), Some(vec![two[m]]), "member {m}");
-                    });
-                }
-            }
-            assert_eq!(affinity::allowed(), Some(two.clone()));
-            // a team of one is not pinned
-            assert!(Team::new(1).unwrap().pin_caller().is_none());
-        })
-        .join()
-        .unwrap();
-        // more CPUs than members: nothing pinned
-        if all.len() > 2 {
-            assert!(Team::new(2).unwrap().pin_caller().is_none());
-        }
     }
 
     /// Every member runs every job exactly once, jobs do not overlap, and the team survives
