@@ -65,13 +65,15 @@ pub fn permute<T: Copy + Default + Send + Sync>(
     std::mem::swap(v, buf);
 }
 
-/// Buffers of [`permute`], one per element type of the per-grain arrays (kept between
-/// re-sorts: [`State::permute`]'s, and the engine's flags, masks and blade slots).
+/// Buffers of [`permute`], one per element type of the per-grain arrays and one per history
+/// (kept between re-sorts: [`State::permute`]'s, and the engine's histories, flags, masks and
+/// blade slots).
 #[derive(Debug, Clone, Default)]
 pub struct PermuteBuffers {
     pub v3: Vec<V3>,
     /// For the arrays of several slots per grain (wall and blade histories), so that each
-    /// buffer keeps the length of its arrays.
+    /// buffer keeps the length of its arrays (a buffer swapped with an array of another length
+    /// is resized, and cleared where it grows).
     pub wall_hist: Vec<V3>,
     pub blade_hist: Vec<V3>,
     pub f64: Vec<f64>,
