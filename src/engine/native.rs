@@ -717,7 +717,7 @@ pub fn run_point_limited(
         let persisted = persisted.first().copied().unwrap_or(0.0) as usize;
         dump_len = dl.first().copied().unwrap_or(0.0) as u64;
         skip_dump_at = Some(sim.step);
-        SeriesAppender::resume(&target, &specs, persisted)?
+        SeriesAppender::resume(&target, &specs, persisted, prov)?
     } else {
         SeriesAppender::create(&target, &specs, prov)?
     };

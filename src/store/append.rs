@@ -95,8 +95,20 @@ impl SeriesAppender {
 
     /// Continue the in-progress file of `target` (or, when the run had already finished, a
     /// copy of `target` itself) holding at least `persisted` samples of each of `specs`:
-    /// every series is cut back to `persisted` samples. Errors name the file and what differs.
-    pub fn resume(target: &Path, specs: &[SeriesSpec], persisted: usize) -> Result<Self> {
+    /// every series is cut back to `persisted` samples. With none persisted nothing of the old
+    /// file is kept, so a new one is started, stamped with `prov` (the old one may have been
+    /// killed in the middle of a write: HDF5's metadata is then torn, and cutting it back fails
+    /// with "addr overflow", seen here in a run killed right after its first checkpoint).
+    /// Errors name the file and what differs.
+    pub fn resume(
+        target: &Path,
+        specs: &[SeriesSpec],
+        persisted: usize,
+        prov: &Provenance,
+    ) -> Result<Self> {
+        if persisted == 0 {
+            return Self::create(target, specs, prov);
+        }
         let partial = partial_path(target);
         if !partial.is_file() {
             if !target.is_file() {
@@ -112,8 +124,6 @@ impl SeriesAppender {
         }
         let file = match builder().open_rw(&partial) {
             Ok(f) => f,
-            // killed while the file was being created: nothing was persisted, start afresh
-            Err(_) if persisted == 0 => return Self::create(target, specs, &Provenance::now()),
             Err(e) => {
                 return Err(StoreError::Hdf5 {
                     file: partial.display().to_string(),
@@ -147,7 +157,10 @@ impl SeriesAppender {
                 ));
             }
             ds.resize(persisted).ctx(&partial, || {
-                format!("/series/{}: cutting back to {persisted}", s.name)
+                format!(
+                    "/series/{}: cutting back to {persisted} (damaged by a crash during a write?)",
+                    s.name
+                )
             })?;
             datasets.push(ds);
         }
@@ -229,5 +242,73 @@ impl SeriesAppender {
         file.close().ctx(&self.partial, || "close".into())?;
         std::fs::rename(&self.partial, &self.target).map_err(|e| io(&self.target, e))?;
         Ok(self.target.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn specs() -> Vec<SeriesSpec> {
+        ["omega", "tracer"]
+            .iter()
+            .map(|n| SeriesSpec {
+                name: n.to_string(),
+                meta: SeriesMeta {
+                    dt: 1e-4,
+                    units: "rad/s".into(),
+                    ..Default::default()
+                },
+            })
+            .collect()
+    }
+
+    fn column(k: usize, n: usize) -> Vec<f64> {
+        (0..n).map(|i| (k * 1000 + i) as f64).collect()
+    }
+
+    /// A resumed file keeps the persisted samples and continues after them; with none
+    /// persisted a file whose metadata a crash tore (its tail cut off) is started afresh, with
+    /// the run's provenance; with samples persisted the torn file is an error naming it.
+    #[test]
+    fn resume_cuts_back_and_starts_afresh_when_nothing_was_persisted() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("series.h5");
+        let prov = Provenance::now().with_seed(17);
+        let mut a = SeriesAppender::create(&target, &specs(), &prov).unwrap();
+        a.append(&[column(0, 10), column(1, 10)]).unwrap();
+        drop(a);
+        let mut a = SeriesAppender::resume(&target, &specs(), 6, &prov).unwrap();
+        assert_eq!(a.len(), 6);
+        a.append(&[column(2, 3), column(3, 3)]).unwrap();
+        a.finish(&prov).unwrap();
+        let omega = super::super::read_series(&target, "omega").unwrap().values;
+        assert_eq!(omega, [&column(0, 10)[..6], &column(2, 3)[..]].concat());
+
+        // a partial file torn by a kill in a write: the superblock (its end of allocation) of
+        // the file as created, the rest as after an append
+        let mut a = SeriesAppender::create(&target, &specs(), &prov).unwrap();
+        let partial = partial_path(&target);
+        let created = std::fs::read(&partial).unwrap();
+        a.append(&[column(0, 10), column(1, 10)]).unwrap();
+        drop(a);
+        let mut bytes = std::fs::read(&partial).unwrap();
+        assert!(bytes.len() > created.len());
+        bytes[..96].copy_from_slice(&created[..96]);
+        std::fs::write(&partial, &bytes).unwrap();
+        let err = SeriesAppender::resume(&target, &specs(), 4, &prov)
+            .err()
+            .expect("a torn file with samples to keep");
+        assert!(err.to_string().contains(".series.h5.partial"), "{err}");
+        let mut a = SeriesAppender::resume(&target, &specs(), 0, &prov).unwrap();
+        assert_eq!(a.len(), 0);
+        a.append(&[column(4, 2), column(5, 2)]).unwrap();
+        a.finish(&prov).unwrap();
+        assert_eq!(
+            super::super::read_series(&target, "tracer").unwrap().values,
+            column(5, 2)
+        );
+        let file = hdf5::File::open(&target).unwrap();
+        assert_eq!(Provenance::read(&file).unwrap().seed, 17);
     }
 }
