@@ -419,26 +419,17 @@ impl Neighbor {
         }
     }
 
-    /// Renumber after the grains were reordered (`perm[new] = old`, `inv[old] = new`): the
-    /// reference positions move to their new slots; the pair list and its histories stay in
-    /// the old numbering for the next [`Neighbor::rebuild`] (which must come before any other
-    /// use of the list), which finds each new pair's history there.
-    pub fn renumber(&mut self, team: &Team, perm: &[u32], inv: &[u32]) {
+    /// Renumber after the grains were reordered (`perm[new] = old`): the reference positions
+    /// move to their new slots (`x_ref[new] = x_ref[perm[new]]`, shared by the team; none before
+    /// the first build); the pair list and its histories stay in the old numbering for the next
+    /// [`Neighbor::rebuild`] (which must come before any other use of the list), which finds
+    /// each new pair's history there.
+    pub fn renumber(&mut self, team: &Team, perm: &[u32]) {
         self.renumbered.clear();
         self.renumbered.extend_from_slice(perm);
-        if self.x_ref.len() == perm.len() {
-            // sort_x[new] = x_ref[perm[new]], shared by the team
+        if !self.x_ref.is_empty() {
             super::state::permute(team, &mut self.x_ref, perm, 1, &mut self.sort_x);
-            return;
         }
-        self.sort_x.clear();
-        self.sort_x.resize(self.x_ref.len(), [0.0; 3]);
-        for (old, &new) in inv.iter().enumerate() {
-            if old < self.x_ref.len() {
-                self.sort_x[new as usize] = self.x_ref[old];
-            }
-        }
-        std::mem::swap(&mut self.x_ref, &mut self.sort_x);
     }
 
     /// Rebuild only the per-grain index, the checked copy and the live flags (after restoring a
@@ -616,11 +607,7 @@ mod tests {
             let carried = nb.hist.clone();
             let mut perm = Vec::new();
             nb.cell_order(&moved, &mut perm);
-            let mut inv = vec![0u32; n];
-            for (new, &old) in perm.iter().enumerate() {
-                inv[old as usize] = new as u32;
-            }
-            nb.renumber(&team, &perm, &inv);
+            nb.renumber(&team, &perm);
             let sorted: Vec<V3> = perm.iter().map(|&o| moved[o as usize]).collect();
             nb.rebuild(&team, &sorted);
             let bits = |h: &[V3]| h.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();

@@ -207,7 +207,6 @@ pub struct Simulation {
     four_lanes: bool,
     /// Buffers of the grain re-sort.
     perm: Vec<u32>,
-    inv: Vec<u32>,
     sort_bufs: PermuteBuffers,
     team: std::sync::Arc<Team>,
 }
@@ -259,7 +258,6 @@ impl Simulation {
             equal: None,
             loaded: vec![1; n],
             perm: Vec::new(),
-            inv: Vec::new(),
             sort_bufs: PermuteBuffers::default(),
             team,
             params,
@@ -913,12 +911,7 @@ impl Simulation {
             );
         }
         permute(team, &mut self.loaded, &perm, 1, &mut bufs.u8);
-        self.inv.clear();
-        self.inv.resize(n, 0);
-        for (new, &old) in perm.iter().enumerate() {
-            self.inv[old as usize] = new as u32;
-        }
-        self.nbr.renumber(&self.team, &perm, &self.inv);
+        self.nbr.renumber(&self.team, &perm);
         self.perm = perm;
     }
 
