@@ -268,8 +268,9 @@ mod tests {
     }
 
     /// A resumed file keeps the persisted samples and continues after them; with none
-    /// persisted a file whose metadata a crash tore (its tail cut off) is started afresh, with
-    /// the run's provenance; with samples persisted the torn file is an error naming it.
+    /// persisted a file whose metadata a crash tore (a superblock older than the rest) is
+    /// started afresh, stamped with the run's provenance; with samples persisted the torn file
+    /// is an error naming it.
     #[test]
     fn resume_cuts_back_and_starts_afresh_when_nothing_was_persisted() {
         let dir = tempfile::tempdir().unwrap();
@@ -302,13 +303,13 @@ mod tests {
         assert!(err.to_string().contains(".series.h5.partial"), "{err}");
         let mut a = SeriesAppender::resume(&target, &specs(), 0, &prov).unwrap();
         assert_eq!(a.len(), 0);
+        // the new file's provenance is the run's before `finish` stamps it again
+        assert_eq!(Provenance::read(a.file()).unwrap().seed, 17);
         a.append(&[column(4, 2), column(5, 2)]).unwrap();
-        a.finish(&prov).unwrap();
+        a.finish(&Provenance::now()).unwrap();
         assert_eq!(
             super::super::read_series(&target, "tracer").unwrap().values,
             column(5, 2)
         );
-        let file = hdf5::File::open(&target).unwrap();
-        assert_eq!(Provenance::read(&file).unwrap().seed, 17);
     }
 }
